@@ -1,0 +1,78 @@
+//! Whole-step throughput and per-phase cost at three sizes, one and two threads.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use sionne_benches::dense_bed;
+use sionne_host::arena::Arena;
+use sionne_host::threads::Threads;
+
+fn step(c: &mut Criterion) {
+    let mut group = c.benchmark_group("step");
+    group.sample_size(10);
+    for n in [4_000usize, 22_000, 100_000] {
+        let (spheres, params, cap) = dense_bed(n);
+        for threads in [1usize, 2] {
+            let exec = Threads::new(threads).unwrap();
+            let mut arena = Arena::new(cap);
+            let mut world = arena.world().unwrap();
+            for s in &spheres {
+                world.spawn(*s).unwrap();
+            }
+            // Let it come into contact and the lists settle.
+            for _ in 0..200 {
+                world.step(&params, &exec).unwrap();
+            }
+            group.throughput(Throughput::Elements(spheres.len() as u64));
+            group.bench_with_input(
+                BenchmarkId::new(format!("{threads}t"), spheres.len()),
+                &(),
+                |b, ()| {
+                    b.iter(|| world.step(&params, &exec).unwrap());
+                },
+            );
+        }
+    }
+    group.finish();
+}
+
+fn phases(c: &mut Criterion) {
+    let mut group = c.benchmark_group("phase");
+    group.sample_size(10);
+    for n in [4_000usize, 22_000, 100_000] {
+        let (spheres, params, cap) = dense_bed(n);
+        let exec = Threads::new(1).unwrap();
+        let mut arena = Arena::new(cap);
+        let mut world = arena.world().unwrap();
+        for s in &spheres {
+            world.spawn(*s).unwrap();
+        }
+        for _ in 0..200 {
+            world.step(&params, &exec).unwrap();
+        }
+        group.throughput(Throughput::Elements(spheres.len() as u64));
+        group.bench_with_input(
+            BenchmarkId::new("neighbour_rebuild", spheres.len()),
+            &(),
+            |b, ()| {
+                b.iter(|| world.rebuild_neighbours(&params).unwrap());
+            },
+        );
+        group.bench_with_input(
+            BenchmarkId::new("forces_and_gather", spheres.len()),
+            &(),
+            |b, ()| {
+                b.iter(|| world.compute_forces(&params, &exec).unwrap());
+            },
+        );
+        group.bench_with_input(
+            BenchmarkId::new("kick_drift", spheres.len()),
+            &(),
+            |b, ()| {
+                b.iter(|| world.kick_drift(&params, &exec));
+            },
+        );
+    }
+    group.finish();
+}
+
+criterion_group!(benches, step, phases);
+criterion_main!(benches);

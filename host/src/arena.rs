@@ -1,0 +1,45 @@
+//! Heap storage for a kernel world, sized at run time from the scene.
+
+use sionne_kernel::{Aux, Body, Capacity, Error, PairOut, PairSlot, Storage, WallSlot, World};
+
+/// Owns every array a [`World`] works in (allocated once, zeroed).
+pub struct Arena {
+    bodies: Vec<Body>,
+    aux: Vec<Aux>,
+    pairs: Vec<PairSlot>,
+    pair_out: Vec<PairOut>,
+    pairs_by_j: Vec<u32>,
+    walls: Vec<WallSlot>,
+    cells: Vec<u32>,
+    sorted: Vec<u32>,
+}
+
+impl Arena {
+    /// Storage for the given capacities.
+    pub fn new(cap: Capacity) -> Arena {
+        Arena {
+            bodies: vec![Body::ZERO; cap.particles],
+            aux: vec![Aux::ZERO; cap.particles],
+            pairs: vec![PairSlot::ZERO; 2 * cap.pairs],
+            pair_out: vec![PairOut::ZERO; cap.pairs],
+            pairs_by_j: vec![0; cap.pairs],
+            walls: vec![WallSlot::ZERO; 2 * cap.wall_contacts],
+            cells: vec![0; cap.cells + 1],
+            sorted: vec![0; cap.particles],
+        }
+    }
+
+    /// A world borrowing this storage.
+    pub fn world(&mut self) -> Result<World<'_>, Error> {
+        World::new(Storage {
+            bodies: &mut self.bodies,
+            aux: &mut self.aux,
+            pairs: &mut self.pairs,
+            pair_out: &mut self.pair_out,
+            pairs_by_j: &mut self.pairs_by_j,
+            walls: &mut self.walls,
+            cells: &mut self.cells,
+            sorted: &mut self.sorted,
+        })
+    }
+}

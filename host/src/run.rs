@@ -1,0 +1,183 @@
+//! The run loop: build the world from a scene, step it, trace it, report.
+
+use crate::arena::Arena;
+use crate::build::{self, Built};
+use crate::progress::Progress;
+use crate::scene::Scene;
+use crate::threads::Threads;
+use crate::trace::Trace;
+use serde::Serialize;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// How long to run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Length {
+    /// A number of steps.
+    Steps(u64),
+    /// A simulated duration, s.
+    Duration(f64),
+}
+
+/// Options of `sionne run`.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Steps or duration (None: the scene's `run.steps`/`run.duration`).
+    pub length: Option<Length>,
+    /// Worker threads.
+    pub threads: usize,
+    /// CSV trace file.
+    pub trace: Option<PathBuf>,
+    /// Trace every K steps.
+    pub trace_every: u64,
+    /// Show a progress bar (only on a terminal).
+    pub progress: bool,
+}
+
+/// The result of a run (the `--summary` JSON).
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    /// Where the scene came from.
+    pub scene: String,
+    /// Particles.
+    pub particles: usize,
+    /// Steps taken.
+    pub steps: u64,
+    /// Time step, s.
+    pub dt_s: f64,
+    /// Critical time step, s.
+    pub dt_crit_s: f64,
+    /// Simulated time at the end, s.
+    pub time_s: f64,
+    /// Worker threads.
+    pub threads: usize,
+    /// Floating-point precision of the kernel build.
+    pub precision: &'static str,
+    /// Wall-clock time of the stepping loop (setup excluded), s.
+    pub wall_s: f64,
+    /// Particles × steps / wall_s.
+    pub particle_steps_per_s: f64,
+    /// Neighbour-list rebuilds.
+    pub rebuilds: u64,
+    /// Translational kinetic energy at the end, J.
+    pub ke_translational_j: f64,
+    /// Rotational kinetic energy at the end, J.
+    pub ke_rotational_j: f64,
+    /// Touching pairs at the end (particle–particle plus particle–wall).
+    pub contacts: u32,
+    /// Largest overlap ratio at the end.
+    pub max_overlap_ratio: f64,
+    /// FNV-1a over the bits of every position and velocity, in id order (hex).
+    pub state_hash: String,
+    /// Why the run stopped early, if it did.
+    pub error: Option<String>,
+}
+
+/// Run a scene. On a kernel error the summary is still returned (with `error` set) so that
+/// the caller can write it; the trace keeps every row written before.
+pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, String> {
+    let particles = crate::packing::load_particles(scene).map_err(|e| e.to_string())?;
+    let Built {
+        params,
+        spheres,
+        capacity,
+    } = build::build(scene, &particles)?;
+    let threads = Threads::new(opts.threads)?;
+    let mut arena = Arena::new(capacity);
+    let mut world = arena.world().map_err(|e| e.to_string())?;
+    for (k, s) in spheres.into_iter().enumerate() {
+        world
+            .spawn(s)
+            .map_err(|e| format!("{}: particle {}: {e}", scene.origin, k + 1))?;
+    }
+    let dt = f64::from(params.dt);
+    let steps = match opts.length.or(scene_length(scene)) {
+        Some(Length::Steps(n)) => n,
+        Some(Length::Duration(t)) => (t / dt).round() as u64,
+        None => {
+            return Err(format!(
+                "{}: no run length: give --steps or --duration, or set run.steps",
+                scene.origin
+            ))
+        }
+    };
+    let mut trace = opts.trace.as_deref().map(Trace::create).transpose()?;
+    let mut stats = world
+        .prime(&params, &threads)
+        .map_err(|e| format!("{}: {e}", scene.origin))?;
+    if let Some(t) = trace.as_mut() {
+        t.row(&world, &stats)?;
+    }
+
+    let every = opts.trace_every.max(1);
+    let mut progress = Progress::new(steps, opts.progress);
+    let mut rebuilds = 1u64;
+    let mut error = None;
+    let start = Instant::now();
+    for _ in 0..steps {
+        match world.step(&params, &threads) {
+            Ok(s) => {
+                stats = s;
+                rebuilds += u64::from(s.rebuilt);
+            }
+            Err(e) => {
+                error = Some(format!("{}: {e}", scene.origin));
+                break;
+            }
+        }
+        let step = world.step_count();
+        if step % every == 0 {
+            if let Some(t) = trace.as_mut() {
+                t.row(&world, &stats)?;
+            }
+        }
+        progress.set(step);
+    }
+    let wall_s = start.elapsed().as_secs_f64();
+    progress.finish();
+    if let Some(t) = trace.as_mut() {
+        t.flush()?;
+    }
+    let (ke_t, ke_r) = world.kinetic_energy();
+    let done = world.step_count();
+    Ok(Summary {
+        scene: scene.origin.clone(),
+        particles: world.len(),
+        steps: done,
+        dt_s: dt,
+        dt_crit_s: world.critical_step(&params),
+        time_s: world.time(),
+        threads: threads.threads(),
+        precision: precision(),
+        wall_s,
+        particle_steps_per_s: if wall_s > 0.0 {
+            world.len() as f64 * done as f64 / wall_s
+        } else {
+            0.0
+        },
+        rebuilds,
+        ke_translational_j: ke_t,
+        ke_rotational_j: ke_r,
+        contacts: stats.contacts + stats.wall_contacts,
+        max_overlap_ratio: f64::from(stats.max_overlap_ratio),
+        state_hash: format!("{:016x}", world.state_hash()),
+        error,
+    })
+}
+
+fn scene_length(scene: &Scene) -> Option<Length> {
+    scene
+        .run
+        .steps
+        .map(Length::Steps)
+        .or(scene.run.duration.map(Length::Duration))
+}
+
+/// The kernel build's precision.
+pub fn precision() -> &'static str {
+    if std::mem::size_of::<sionne_kernel::Real>() == 8 {
+        "f64"
+    } else {
+        "f32"
+    }
+}

@@ -1,0 +1,312 @@
+//! The contact phase: the linear spring–dashpot law with Coulomb friction, and the pass
+//! that evaluates it for every listed pair (in parallel over pair ranges; each pair writes
+//! only its own slot and output).
+
+use crate::math::{self, Real, Vec3};
+use crate::params::ContactLaw;
+use crate::storage::{Body, PairOut, PairSlot};
+
+/// Per-contact coefficients of the law.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Coefficients {
+    /// Normal stiffness, N/m.
+    pub kn: Real,
+    /// Tangential stiffness, N/m.
+    pub kt: Real,
+    /// Normal dashpot, N·s/m.
+    pub cn: Real,
+    /// Tangential dashpot, N·s/m.
+    pub ct: Real,
+}
+
+/// The law with its per-step constants resolved.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Law {
+    law: ContactLaw,
+    /// Friction coefficient.
+    pub mu: Real,
+    /// Whether the total normal force is clamped at zero (no pull).
+    pub no_tension: bool,
+    /// Whether the shear history keeps its magnitude when carried to the new plane.
+    pub rotate_history: bool,
+}
+
+impl Law {
+    pub(crate) fn new(law: ContactLaw) -> Law {
+        let linear = matches!(law, ContactLaw::Linear { .. });
+        Law {
+            law,
+            mu: law.mu(),
+            no_tension: linear,
+            rotate_history: linear,
+        }
+    }
+
+    /// Coefficients for a contact of radii `ri`, `rj` (`rj = 0` for a wall) and effective
+    /// mass `meff`, kg.
+    #[inline(always)]
+    pub(crate) fn coefficients(&self, ri: Real, rj: Real, meff: Real) -> Coefficients {
+        match self.law {
+            ContactLaw::Hooke {
+                kn,
+                kt,
+                gamma_n,
+                gamma_t,
+                ..
+            } => Coefficients {
+                kn,
+                kt,
+                cn: meff * gamma_n,
+                ct: meff * gamma_t,
+            },
+            ContactLaw::Linear {
+                modulus,
+                stiffness_ratio,
+                damping_normal,
+                damping_shear,
+                ..
+            } => {
+                let kn = linear_normal_stiffness(modulus, ri, rj);
+                let kt = kn / stiffness_ratio;
+                Coefficients {
+                    kn,
+                    kt,
+                    cn: 2.0 * damping_normal * math::sqrt(meff * kn),
+                    ct: 2.0 * damping_shear * math::sqrt(meff * kt),
+                }
+            }
+        }
+    }
+}
+
+/// kₙ = E*·π·min(R₁,R₂)²/(R₁+R₂) for two spheres, E*·π·R²/R = E*·π·R for a wall (`rj = 0`).
+#[inline(always)]
+pub(crate) fn linear_normal_stiffness(modulus: Real, ri: Real, rj: Real) -> Real {
+    if rj > 0.0 {
+        let rmin = if ri < rj { ri } else { rj };
+        modulus * math::PI * rmin * rmin / (ri + rj)
+    } else {
+        modulus * math::PI * ri
+    }
+}
+
+/// Effective mass m₁m₂/(m₁+m₂); a fixed partner (inverse mass 0) contributes infinite mass.
+#[inline(always)]
+pub(crate) fn effective_mass(a: &Body, b: &Body) -> Real {
+    if a.inv_mass == 0.0 {
+        b.mass
+    } else if b.inv_mass == 0.0 {
+        a.mass
+    } else {
+        a.mass * b.mass / (a.mass + b.mass)
+    }
+}
+
+/// The kinematics of one touching contact, seen from particle `i`.
+pub(crate) struct Touch {
+    /// Branch vector xᵢ − xⱼ (or from the wall's foot point), m.
+    pub del: Vec3,
+    /// |del|², m².
+    pub rsq: Real,
+    /// Rᵢ + Rⱼ (Rᵢ for a wall), m.
+    pub radsum: Real,
+    /// vᵢ − vⱼ, m/s.
+    pub vrel: Vec3,
+    /// Rᵢωᵢ + Rⱼωⱼ, m/s.
+    pub spin: Vec3,
+}
+
+/// Force on `i` and the torque lever of one contact: F = (kₙδ − cₙ v·n) n + F_t with the
+/// tangential law of [`ContactLaw`]; `lever` = (n × F_t) so that particle k gets torque
+/// −R_k·lever. Updates the shear history `shear` (m) by `dt` (s).
+#[inline(always)]
+pub(crate) fn force(
+    touch: &Touch,
+    c: &Coefficients,
+    law: &Law,
+    dt: Real,
+    shear: &mut Vec3,
+) -> (Vec3, Vec3) {
+    let del = touch.del;
+    let r = math::sqrt(touch.rsq);
+    let rinv = 1.0 / r;
+    let rsqinv = 1.0 / touch.rsq;
+
+    // Normal and tangential relative velocity.
+    let vnnr = touch.vrel.dot(del);
+    let vn = del * (vnnr * rsqinv);
+    let vt = touch.vrel - vn;
+    let wr = touch.spin * rinv;
+
+    // Normal force per unit branch length: Hookean spring and dashpot.
+    let damp = c.cn * vnnr * rsqinv;
+    let mut ccel = c.kn * (touch.radsum - r) * rinv - damp;
+    if law.no_tension && ccel < 0.0 {
+        ccel = 0.0;
+    }
+
+    // Tangential relative velocity at the contact point.
+    let vtr = vt + del.cross(wr);
+
+    // Shear history: integrate, then carry into the current tangent plane.
+    let mut s = *shear + vtr * dt;
+    let shrmag2 = s.length_squared();
+    let rsht = s.dot(del) * rsqinv;
+    s -= del * rsht;
+    if law.rotate_history {
+        let proj2 = s.length_squared();
+        if proj2 > 0.0 {
+            s *= math::sqrt(shrmag2 / proj2);
+        }
+    }
+
+    // Tangential force: spring and dashpot, capped by Coulomb.
+    let mut fs = -(s * c.kt + vtr * c.ct);
+    let fs_mag = math::length(fs);
+    let fn_cap = law.mu * math::abs(ccel * r);
+    if fs_mag > fn_cap {
+        if shrmag2 != 0.0 && c.kt > 0.0 {
+            let ratio = fn_cap / fs_mag;
+            let damp_t = vtr * (c.ct / c.kt);
+            s = (s + damp_t) * ratio - damp_t;
+            fs *= ratio;
+        } else {
+            fs = Vec3::ZERO;
+        }
+    }
+    *shear = s;
+
+    let f = del * ccel + fs;
+    let lever = del.cross(fs) * rinv;
+    (f, lever)
+}
+
+/// What one pair-phase chunk found besides the forces.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct PairStats {
+    /// Touching pairs.
+    pub contacts: u32,
+    /// Largest δ / min(Rᵢ,Rⱼ).
+    pub max_overlap_ratio: Real,
+    /// Storage index of a particle in the pair with the largest ratio.
+    pub worst_particle: u32,
+    /// A non-finite force appeared at this particle (storage index + 1; 0 = none).
+    pub non_finite: u32,
+}
+
+/// One chunk of the pair phase.
+pub(crate) struct PairJob<'a> {
+    pub slots: &'a mut [PairSlot],
+    pub out: &'a mut [PairOut],
+    pub stats: PairStats,
+}
+
+/// Evaluate the contact law for every pair of the chunk.
+pub(crate) fn pair_forces(
+    job: &mut PairJob<'_>,
+    bodies: &[Body],
+    images: &[Vec3; 27],
+    law: &Law,
+    dt: Real,
+) {
+    let mut stats = PairStats::default();
+    for (slot, out) in job.slots.iter_mut().zip(job.out.iter_mut()) {
+        let a = &bodies[slot.i as usize];
+        let b = &bodies[slot.j as usize];
+        let del = a.x - (b.x + images[slot.image as usize]);
+        let rsq = del.length_squared();
+        let radsum = a.radius + b.radius;
+        if rsq >= radsum * radsum {
+            slot.shear = Vec3::ZERO;
+            *out = PairOut::ZERO;
+            continue;
+        }
+        let touch = Touch {
+            del,
+            rsq,
+            radsum,
+            vrel: a.v - b.v,
+            spin: a.w * a.radius + b.w * b.radius,
+        };
+        let meff = effective_mass(a, b);
+        let c = law.coefficients(a.radius, b.radius, meff);
+        let (f, lever) = force(&touch, &c, law, dt, &mut slot.shear);
+        out.force = f;
+        out.lever = lever;
+
+        stats.contacts += 1;
+        let rmin = if a.radius < b.radius {
+            a.radius
+        } else {
+            b.radius
+        };
+        let ratio = (radsum - math::sqrt(rsq)) / rmin;
+        if ratio > stats.max_overlap_ratio {
+            stats.max_overlap_ratio = ratio;
+            stats.worst_particle = slot.i;
+        }
+        if !(f.is_finite() && lever.is_finite()) && stats.non_finite == 0 {
+            stats.non_finite = slot.i + 1;
+        }
+    }
+    job.stats = stats;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn hooke() -> Law {
+        Law::new(ContactLaw::Hooke {
+            kn: 1000.0,
+            kt: 400.0,
+            gamma_n: 0.0,
+            gamma_t: 0.0,
+            mu: 0.5,
+        })
+    }
+
+    #[test]
+    fn normal_spring_is_kn_delta() {
+        let law = hooke();
+        let c = law.coefficients(0.1, 0.1, 1.0);
+        let t = Touch {
+            del: Vec3::new(0.19, 0.0, 0.0),
+            rsq: 0.19 * 0.19,
+            radsum: 0.2,
+            vrel: Vec3::ZERO,
+            spin: Vec3::ZERO,
+        };
+        let mut s = Vec3::ZERO;
+        let (f, lever) = force(&t, &c, &law, 1e-4, &mut s);
+        assert!(math::abs(f.x - 10.0) < 1e-3, "{f:?}");
+        assert_eq!(lever, Vec3::ZERO);
+    }
+
+    #[test]
+    fn tangential_force_is_capped_by_coulomb() {
+        let law = hooke();
+        let c = law.coefficients(0.1, 0.1, 1.0);
+        let t = Touch {
+            del: Vec3::new(0.19, 0.0, 0.0),
+            rsq: 0.19 * 0.19,
+            radsum: 0.2,
+            vrel: Vec3::new(0.0, 1.0, 0.0),
+            spin: Vec3::ZERO,
+        };
+        let mut s = Vec3::new(0.0, 1.0, 0.0);
+        let (f, _) = force(&t, &c, &law, 1e-4, &mut s);
+        // |Ft| = mu * Fn = 0.5 * 10 N, opposing the sliding.
+        assert!(math::abs(f.y + 5.0) < 1e-3, "{f:?}");
+        // The history was set back so that kt·s matches the cap.
+        assert!(math::abs(s.y * 400.0 - 5.0) < 1e-3, "{s:?}");
+    }
+
+    #[test]
+    fn linear_stiffness_of_equal_spheres() {
+        // E* = 1e5 Pa, R = 40 mm: kn = E·π·R/2 = 6283 N/m, the reference scene's number.
+        let kn = linear_normal_stiffness(1e5, 0.04, 0.04);
+        assert!(math::abs(kn - 6283.185) < 0.01, "{kn}");
+        assert!(math::abs(linear_normal_stiffness(1e5, 0.04, 0.0) - 2.0 * kn) < 0.02);
+    }
+}

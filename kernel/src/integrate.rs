@@ -1,0 +1,39 @@
+//! Integration: velocity Verlet for translation and rotation (spheres, isotropic inertia).
+//!
+//! Each step: v ← v + (F/m)·dt/2, x ← x + v·dt, ω ← ω + (τ/I)·dt/2 ("kick-drift", here), then
+//! forces at the new positions, then v ← v + (F/m)·dt/2, ω ← ω + (τ/I)·dt/2 (the closing
+//! kick, fused into the gather). The same splitting as LAMMPS `fix nve/sphere`, so runs
+//! port 1:1. Fixed particles have zero inverse mass and inertia and never move.
+
+use crate::math::{Real, Vec3};
+use crate::storage::{Aux, Body};
+
+/// One chunk of the kick-drift phase.
+pub(crate) struct DriftJob<'a> {
+    pub bodies: &'a mut [Body],
+    pub aux: &'a mut [Aux],
+}
+
+/// Half kick with the last step's loads, then drift.
+pub(crate) fn kick_drift(job: &mut DriftJob<'_>, gravity: Vec3, dt: Real) {
+    let half = 0.5 * dt;
+    for (b, a) in job.bodies.iter_mut().zip(job.aux.iter()) {
+        if b.inv_mass == 0.0 {
+            continue;
+        }
+        b.v += (a.force * b.inv_mass + gravity) * half;
+        b.x += b.v * dt;
+        b.w += a.torque * (b.inv_inertia * half);
+    }
+}
+
+/// The closing half kick of one particle with its new loads.
+#[inline(always)]
+pub(crate) fn closing_kick(b: &mut Body, force: Vec3, torque: Vec3, gravity: Vec3, dt: Real) {
+    if b.inv_mass == 0.0 {
+        return;
+    }
+    let half = 0.5 * dt;
+    b.v += (force * b.inv_mass + gravity) * half;
+    b.w += torque * (b.inv_inertia * half);
+}

@@ -1,0 +1,27 @@
+#![no_std]
+#![doc = include_str!("../README.md")]
+
+mod contact;
+mod diagnostics;
+mod error;
+mod exec;
+mod gather;
+mod grid;
+mod integrate;
+pub mod math;
+mod neighbor;
+mod params;
+mod stability;
+mod storage;
+mod wall;
+mod world;
+
+pub use heapless;
+
+pub use diagnostics::Fnv1a;
+pub use error::{Cause, Error};
+pub use exec::{Executor, Serial, MAX_CHUNKS};
+pub use math::Real;
+pub use params::{ContactLaw, Domain, Params, Wall, MAX_WALLS};
+pub use storage::{Aux, Body, Capacity, InlineStorage, PairOut, PairSlot, Storage, WallSlot};
+pub use world::{Sphere, StepStats, World};

@@ -1,0 +1,219 @@
+//! Run parameters: passed to every step, never stored as the source of truth in the world.
+
+use crate::error::Error;
+use crate::math::Real;
+
+/// Largest number of planar walls.
+pub const MAX_WALLS: usize = 16;
+
+/// The linear spring–dashpot contact with Coulomb friction, in one of two conventions.
+///
+/// For overlap δ > 0 along the unit normal n (from `j` to `i`), relative velocity
+/// v = vᵢ − vⱼ, its normal part vₙ and tangential part v_t (including the surface velocity
+/// from spins, v_t ← v_t − ((Rᵢωᵢ + Rⱼωⱼ)/r) × (r n)), effective mass
+/// m_c = mᵢmⱼ/(mᵢ+mⱼ) (a fixed particle or wall: m_c = m of the other):
+///
+/// - normal: Fₙ = (kₙ·δ − cₙ·(v·n))·n;
+/// - tangential: the shear displacement s ← s + v_t·dt, kept in the contact plane, gives
+///   F_t = −(k_t·s + c_t·v_t), and when |F_t| > μ·|Fₙ| it is scaled onto the Coulomb cone
+///   and s set back so that k_t·s + c_t·v_t matches (the LAMMPS rule);
+/// - torque on particle k: −R_k · n × F_t.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum ContactLaw {
+    /// LAMMPS/LIGGGHTS `gran/hooke/history`: stiffnesses in N/m, damping per unit effective
+    /// mass (cₙ = m_c·γₙ), tension allowed from the dashpot, shear history projected onto the
+    /// new contact plane. Ports peer scripts 1:1.
+    Hooke {
+        /// Normal stiffness kₙ, N/m.
+        kn: Real,
+        /// Tangential stiffness k_t, N/m.
+        kt: Real,
+        /// Normal damping γₙ, 1/s (times the effective mass).
+        gamma_n: Real,
+        /// Tangential damping γ_t, 1/s (times the effective mass).
+        gamma_t: Real,
+        /// Friction coefficient μ.
+        mu: Real,
+    },
+    /// PFC-style linear contact: kₙ = E*·A/L with A = π·min(R₁,R₂)², L = R₁+R₂ (a wall:
+    /// A = πR², L = R), k_t = kₙ/κ, dashpots c = 2β·√(m_c·k); the normal force never pulls,
+    /// and the shear history is rotated (magnitude kept) with the contact plane.
+    Linear {
+        /// Effective modulus E*, Pa.
+        modulus: Real,
+        /// Normal-to-shear stiffness ratio κ.
+        stiffness_ratio: Real,
+        /// Normal critical-damping ratio βₙ.
+        damping_normal: Real,
+        /// Shear critical-damping ratio β_t.
+        damping_shear: Real,
+        /// Friction coefficient μ.
+        mu: Real,
+    },
+}
+
+impl ContactLaw {
+    /// Friction coefficient.
+    pub fn mu(&self) -> Real {
+        match *self {
+            ContactLaw::Hooke { mu, .. } | ContactLaw::Linear { mu, .. } => mu,
+        }
+    }
+
+    fn validate(&self) -> Result<(), Error> {
+        let bad = |field| Err(Error::InvalidParameter { field });
+        match *self {
+            ContactLaw::Hooke {
+                kn,
+                kt,
+                gamma_n,
+                gamma_t,
+                mu,
+            } => {
+                if !(kn.is_finite() && kn > 0.0) {
+                    return bad("contact.kn");
+                }
+                if !(kt.is_finite() && kt >= 0.0) {
+                    return bad("contact.kt");
+                }
+                if !(gamma_n.is_finite() && gamma_n >= 0.0) {
+                    return bad("contact.gamma_n");
+                }
+                if !(gamma_t.is_finite() && gamma_t >= 0.0) {
+                    return bad("contact.gamma_t");
+                }
+                if !(mu.is_finite() && mu >= 0.0) {
+                    return bad("contact.mu");
+                }
+            }
+            ContactLaw::Linear {
+                modulus,
+                stiffness_ratio,
+                damping_normal,
+                damping_shear,
+                mu,
+            } => {
+                if !(modulus.is_finite() && modulus > 0.0) {
+                    return bad("contact.modulus");
+                }
+                if !(stiffness_ratio.is_finite() && stiffness_ratio > 0.0) {
+                    return bad("contact.stiffness_ratio");
+                }
+                if !(damping_normal.is_finite() && damping_normal >= 0.0) {
+                    return bad("contact.damping_normal");
+                }
+                if !(damping_shear.is_finite() && damping_shear >= 0.0) {
+                    return bad("contact.damping_shear");
+                }
+                if !(mu.is_finite() && mu >= 0.0) {
+                    return bad("contact.mu");
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The simulation box. Periodic axes wrap; on the others particles must stay inside.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Domain {
+    /// Lower corner, m.
+    pub lo: [Real; 3],
+    /// Upper corner, m.
+    pub hi: [Real; 3],
+    /// Which axes are periodic.
+    pub periodic: [bool; 3],
+}
+
+/// A planar wall: particles live on the side its normal points to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Wall {
+    /// A point of the plane at time 0, m.
+    pub point: [Real; 3],
+    /// Unit normal pointing into the particles' side.
+    pub normal: [Real; 3],
+    /// Velocity of the wall (translation), m/s; the contact sees it as the surface velocity.
+    pub velocity: [Real; 3],
+}
+
+impl Wall {
+    /// A fixed floor at height `z`, facing up.
+    pub const fn floor(z: Real) -> Wall {
+        Wall {
+            point: [0.0, 0.0, z],
+            normal: [0.0, 0.0, 1.0],
+            velocity: [0.0; 3],
+        }
+    }
+}
+
+/// Everything a step needs besides the state.
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Params {
+    /// Time step, s.
+    pub dt: Real,
+    /// Gravitational acceleration, m/s².
+    pub gravity: [Real; 3],
+    /// Contact law (particle–particle and particle–wall).
+    pub contact: ContactLaw,
+    /// The box.
+    pub domain: Domain,
+    /// Planar walls (the floor among them).
+    pub walls: heapless::Vec<Wall, MAX_WALLS>,
+    /// Neighbour-list skin, m: pairs closer than R₁+R₂+skin are listed; the list is rebuilt
+    /// when some particle may have moved more than half of it. Default: 0.4 × mean radius.
+    pub skin: Real,
+    /// `dt` may be at most `dt_safety` × the critical step (default 0.2).
+    pub dt_safety: Real,
+    /// Stop when an overlap exceeds this fraction of the smaller radius (default 0.5).
+    pub max_overlap_ratio: Real,
+}
+
+impl Params {
+    /// Check every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<(), Error> {
+        let bad = |field| Err(Error::InvalidParameter { field });
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return bad("run.dt");
+        }
+        if !self.gravity.iter().all(|g| g.is_finite()) {
+            return bad("run.gravity");
+        }
+        self.contact.validate()?;
+        for a in 0..3 {
+            let (lo, hi) = (self.domain.lo[a], self.domain.hi[a]);
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return bad("domain.lo/hi");
+            }
+        }
+        for wall in &self.walls {
+            let n = wall.normal;
+            let len2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+            if !(len2.is_finite() && crate::math::abs(len2 - 1.0) < 1e-4) {
+                return bad("wall.normal");
+            }
+            if !wall
+                .point
+                .iter()
+                .chain(&wall.velocity)
+                .all(|c| c.is_finite())
+            {
+                return bad("wall.point/velocity");
+            }
+        }
+        if !(self.skin.is_finite() && self.skin > 0.0) {
+            return bad("run.skin");
+        }
+        if !(self.dt_safety.is_finite() && self.dt_safety > 0.0) {
+            return bad("run.dt_safety");
+        }
+        if !(self.max_overlap_ratio > 0.0 && self.max_overlap_ratio <= 1.0) {
+            return bad("run.max_overlap_ratio");
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,254 @@
+//! Caller-owned, fixed-capacity storage.
+//!
+//! The kernel never allocates: every array it works on is a slice the caller hands to
+//! [`crate::World::new`]. The element types are opaque (their fields are the kernel's
+//! business) but all-zero constructible, so a host can allocate them zeroed on the heap
+//! (`vec![Body::ZERO; n]`) and a firmware can place them in a `static`.
+//!
+//! Layout is chosen for the step's access pattern rather than by kind: the pair kernel
+//! gathers, for each pair, everything it needs of particle `j` in one [`Body`] record (one
+//! 64-byte cache line in `f32`), so the hot per-particle data is array-of-structures;
+//! per-pair state is structure-of-arrays by phase (persistent [`PairSlot`]s, per-step
+//! [`PairOut`]s).
+
+use crate::math::{Real, Vec3};
+
+/// Hot per-particle state: everything the pair kernel reads of a particle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Body {
+    /// Position, m.
+    pub(crate) x: Vec3,
+    /// Velocity, m/s.
+    pub(crate) v: Vec3,
+    /// Angular velocity, rad/s.
+    pub(crate) w: Vec3,
+    /// Radius, m.
+    pub(crate) radius: Real,
+    /// Mass, kg (kept for fixed particles too: it sets the effective mass of their contacts).
+    pub(crate) mass: Real,
+    /// 1/mass, 1/kg; 0 for a fixed particle.
+    pub(crate) inv_mass: Real,
+    /// 1/moment of inertia, 1/(kg·m²); 0 for a fixed particle.
+    pub(crate) inv_inertia: Real,
+}
+
+impl Body {
+    /// An all-zero record (an empty pool slot).
+    pub const ZERO: Body = Body {
+        x: Vec3::ZERO,
+        v: Vec3::ZERO,
+        w: Vec3::ZERO,
+        radius: 0.0,
+        mass: 0.0,
+        inv_mass: 0.0,
+        inv_inertia: 0.0,
+    };
+}
+
+/// Cold per-particle state: loads, neighbour-list bookkeeping and the stable id.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aux {
+    /// Force of the last step, N.
+    pub(crate) force: Vec3,
+    /// Torque of the last step, N·m.
+    pub(crate) torque: Vec3,
+    /// Position at the last neighbour-list build, m.
+    pub(crate) x_ref: Vec3,
+    /// This particle's pairs (as `i`) in the active pair table: `pairs.0 .. pairs.1`.
+    pub(crate) pairs: (u32, u32),
+    /// Positions in the transpose index of the pairs where this particle is `j`.
+    pub(crate) pairs_as_j: (u32, u32),
+    /// This particle's wall contacts in the active wall table.
+    pub(crate) walls: (u32, u32),
+    /// Stable id (spawn order), for output.
+    pub(crate) id: u32,
+}
+
+impl Aux {
+    /// An all-zero record.
+    pub const ZERO: Aux = Aux {
+        force: Vec3::ZERO,
+        torque: Vec3::ZERO,
+        x_ref: Vec3::ZERO,
+        pairs: (0, 0),
+        pairs_as_j: (0, 0),
+        walls: (0, 0),
+        id: 0,
+    };
+}
+
+/// Persistent state of one particle pair within reach (cutoff plus skin).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairSlot {
+    /// First particle (storage index), `i < j`.
+    pub(crate) i: u32,
+    /// Second particle (storage index).
+    pub(crate) j: u32,
+    /// Periodic image of `j` seen from `i` (index into the 27 image shifts; 13 = none).
+    pub(crate) image: u8,
+    /// Tangential spring displacement (shear history), m.
+    pub(crate) shear: Vec3,
+}
+
+impl PairSlot {
+    /// An all-zero record.
+    pub const ZERO: PairSlot = PairSlot {
+        i: 0,
+        j: 0,
+        image: 0,
+        shear: Vec3::ZERO,
+    };
+}
+
+/// What the pair kernel wrote for one pair this step; the gather reads it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PairOut {
+    /// Contact force on `i` (on `j` it is the opposite), N.
+    pub(crate) force: Vec3,
+    /// Torque per unit radius: particle `k` of the pair receives `-radius_k · lever`, N.
+    pub(crate) lever: Vec3,
+}
+
+impl PairOut {
+    /// An all-zero record.
+    pub const ZERO: PairOut = PairOut {
+        force: Vec3::ZERO,
+        lever: Vec3::ZERO,
+    };
+}
+
+/// Persistent state of one particle–wall pair within reach.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WallSlot {
+    /// Particle (storage index).
+    pub(crate) particle: u32,
+    /// Wall index in [`crate::Params::walls`].
+    pub(crate) wall: u8,
+    /// Tangential spring displacement, m.
+    pub(crate) shear: Vec3,
+}
+
+impl WallSlot {
+    /// An all-zero record.
+    pub const ZERO: WallSlot = WallSlot {
+        particle: 0,
+        wall: 0,
+        shear: Vec3::ZERO,
+    };
+}
+
+/// Every slice the world works in. Lengths set the capacities:
+///
+/// | slice | length |
+/// |---|---|
+/// | `bodies`, `aux`, `sorted` | particle capacity N |
+/// | `pairs` | 2 × pair capacity P (active table and rebuild target) |
+/// | `pair_out`, `pairs_by_j` | P |
+/// | `walls` | 2 × wall-contact capacity W |
+/// | `cells` | cell capacity C + 1 |
+pub struct Storage<'a> {
+    /// Hot particle records.
+    pub bodies: &'a mut [Body],
+    /// Cold particle records.
+    pub aux: &'a mut [Aux],
+    /// Pair tables (two halves).
+    pub pairs: &'a mut [PairSlot],
+    /// Per-step pair results.
+    pub pair_out: &'a mut [PairOut],
+    /// Transpose index: pair numbers grouped by their `j` particle.
+    pub pairs_by_j: &'a mut [u32],
+    /// Wall-contact tables (two halves).
+    pub walls: &'a mut [WallSlot],
+    /// Cell start offsets of the neighbour grid.
+    pub cells: &'a mut [u32],
+    /// Particle indices sorted by cell.
+    pub sorted: &'a mut [u32],
+}
+
+/// Storage capacities, for sizing the slices of [`Storage`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Capacity {
+    /// Particles.
+    pub particles: usize,
+    /// Particle pairs within reach.
+    pub pairs: usize,
+    /// Particle–wall pairs within reach.
+    pub wall_contacts: usize,
+    /// Neighbour-grid cells.
+    pub cells: usize,
+}
+
+impl Capacity {
+    /// Capacities that fit a dense packing of `particles` spheres touching `walls` planes:
+    /// 8 pairs per particle (a dense random packing has about 3 contacts per particle as
+    /// `i`, and the skin adds a few), a wall slot per particle and wall-in-reach, and about
+    /// one cell per particle.
+    pub const fn for_particles(particles: usize, walls: usize) -> Capacity {
+        Capacity {
+            particles,
+            pairs: particles * 8 + 64,
+            wall_contacts: particles * if walls < 3 { walls } else { 3 } + 64,
+            cells: particles * 2 + 1024,
+        }
+    }
+}
+
+/// Inline storage for a compile-time capacity, all-zero and `const`-constructible, so it
+/// can live in a `static` (in `.bss`, not a copied image) on a target without a heap.
+pub struct InlineStorage<
+    const N: usize,
+    const P2: usize,
+    const P: usize,
+    const W2: usize,
+    const C1: usize,
+> {
+    bodies: [Body; N],
+    aux: [Aux; N],
+    pairs: [PairSlot; P2],
+    pair_out: [PairOut; P],
+    pairs_by_j: [u32; P],
+    walls: [WallSlot; W2],
+    cells: [u32; C1],
+    sorted: [u32; N],
+}
+
+impl<const N: usize, const P2: usize, const P: usize, const W2: usize, const C1: usize>
+    InlineStorage<N, P2, P, W2, C1>
+{
+    /// All-zero storage. `P2` must be `2·P`, `W2` twice the wall capacity, `C1` cells + 1.
+    pub const fn new() -> Self {
+        InlineStorage {
+            bodies: [Body::ZERO; N],
+            aux: [Aux::ZERO; N],
+            pairs: [PairSlot::ZERO; P2],
+            pair_out: [PairOut::ZERO; P],
+            pairs_by_j: [0; P],
+            walls: [WallSlot::ZERO; W2],
+            cells: [0; C1],
+            sorted: [0; N],
+        }
+    }
+
+    /// Borrow every array as the world's [`Storage`].
+    pub fn view(&mut self) -> Storage<'_> {
+        Storage {
+            bodies: &mut self.bodies,
+            aux: &mut self.aux,
+            pairs: &mut self.pairs,
+            pair_out: &mut self.pair_out,
+            pairs_by_j: &mut self.pairs_by_j,
+            walls: &mut self.walls,
+            cells: &mut self.cells,
+            sorted: &mut self.sorted,
+        }
+    }
+}
+
+impl<const N: usize, const P2: usize, const P: usize, const W2: usize, const C1: usize> Default
+    for InlineStorage<N, P2, P, W2, C1>
+{
+    fn default() -> Self {
+        Self::new()
+    }
+}

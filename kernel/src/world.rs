@@ -1,0 +1,672 @@
+//! The world: particle state in caller-owned storage, and `step`, which reads as the table
+//! of contents of a time step.
+
+use crate::contact::{self, Law, PairJob, PairStats};
+use crate::error::{Cause, Error};
+use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
+use crate::gather::{self, GatherInput, GatherJob, GatherStats};
+use crate::integrate::{self, DriftJob};
+use crate::math::{self, Real, Vec3};
+use crate::neighbor::{self, Lists, Tables};
+use crate::params::{Domain, Params, MAX_WALLS};
+use crate::stability;
+use crate::storage::{Aux, Body, Capacity, PairOut, PairSlot, Storage, WallSlot};
+use crate::wall::WallNow;
+
+/// A sphere to add to the world.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Sphere {
+    /// Centre, m.
+    pub position: [Real; 3],
+    /// Velocity, m/s.
+    pub velocity: [Real; 3],
+    /// Angular velocity, rad/s.
+    pub omega: [Real; 3],
+    /// Radius, m.
+    pub radius: Real,
+    /// Density, kg/m³ (mass = density·4/3·π·R³, inertia = 2/5·m·R²).
+    pub density: Real,
+    /// A fixed particle takes part in contacts but never moves.
+    pub fixed: bool,
+}
+
+impl Sphere {
+    /// A sphere at rest.
+    pub const fn at_rest(position: [Real; 3], radius: Real, density: Real) -> Sphere {
+        Sphere {
+            position,
+            velocity: [0.0; 3],
+            omega: [0.0; 3],
+            radius,
+            density,
+            fixed: false,
+        }
+    }
+}
+
+/// What a step (or the priming force evaluation) saw.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct StepStats {
+    /// Touching particle pairs.
+    pub contacts: u32,
+    /// Touching particle–wall pairs.
+    pub wall_contacts: u32,
+    /// Largest overlap over the smaller radius, of any contact.
+    pub max_overlap_ratio: Real,
+    /// Whether the neighbour lists were rebuilt this step.
+    pub rebuilt: bool,
+}
+
+/// The parameters the last validation was done for (re-validated when they change).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Checked {
+    contact: crate::params::ContactLaw,
+    dt: Real,
+    dt_safety: Real,
+    has_walls: bool,
+    generation: u64,
+}
+
+/// The parameters the neighbour lists were built for.
+#[derive(Clone, Debug, PartialEq)]
+struct ListKey {
+    domain: Domain,
+    skin: Real,
+    walls: heapless::Vec<crate::params::Wall, MAX_WALLS>,
+    dt: Real,
+    generation: u64,
+}
+
+/// The DEM world. See the crate docs for the step and the determinism contract.
+pub struct World<'a> {
+    bodies: &'a mut [Body],
+    aux: &'a mut [Aux],
+    pairs: &'a mut [PairSlot],
+    pair_out: &'a mut [PairOut],
+    pairs_by_j: &'a mut [u32],
+    walls: &'a mut [WallSlot],
+    cells: &'a mut [u32],
+    sorted: &'a mut [u32],
+    len: usize,
+    step: u64,
+    time: f64,
+    generation: u64,
+    lists: Lists,
+    list_key: Option<ListKey>,
+    built_time: f64,
+    primed: bool,
+    checked: Option<Checked>,
+    dt_crit: f64,
+    next_displacement: Real,
+    next_step: Real,
+    worst_overlap: u32,
+    last: StepStats,
+}
+
+impl<'a> World<'a> {
+    /// An empty world in the given storage (its lengths set the capacities, see
+    /// [`Storage`]).
+    pub fn new(storage: Storage<'a>) -> Result<World<'a>, Error> {
+        let n = storage.bodies.len();
+        let p = storage.pair_out.len();
+        let check = |what, len: usize, required: usize| {
+            if len < required {
+                Err(Error::StorageMismatch {
+                    what,
+                    len,
+                    required,
+                })
+            } else {
+                Ok(())
+            }
+        };
+        check("aux", storage.aux.len(), n)?;
+        check("sorted", storage.sorted.len(), n)?;
+        check("pairs", storage.pairs.len(), 2 * p)?;
+        check("pairs_by_j", storage.pairs_by_j.len(), p)?;
+        check("cells", storage.cells.len(), 2)?;
+        if n > u32::MAX as usize / 2 || p > u32::MAX as usize / 2 {
+            return Err(Error::StorageMismatch {
+                what: "bodies/pair_out",
+                len: n.max(p),
+                required: u32::MAX as usize / 2,
+            });
+        }
+        Ok(World {
+            bodies: storage.bodies,
+            aux: storage.aux,
+            pairs: storage.pairs,
+            pair_out: storage.pair_out,
+            pairs_by_j: storage.pairs_by_j,
+            walls: storage.walls,
+            cells: storage.cells,
+            sorted: storage.sorted,
+            len: 0,
+            step: 0,
+            time: 0.0,
+            generation: 0,
+            lists: Lists::default(),
+            list_key: None,
+            built_time: 0.0,
+            primed: false,
+            checked: None,
+            dt_crit: f64::INFINITY,
+            next_displacement: 0.0,
+            next_step: 0.0,
+            worst_overlap: 0,
+            last: StepStats::default(),
+        })
+    }
+
+    /// The capacities of this world's storage.
+    pub fn capacity(&self) -> Capacity {
+        Capacity {
+            particles: self.bodies.len(),
+            pairs: self.pair_out.len(),
+            wall_contacts: self.walls.len() / 2,
+            cells: self.cells.len().saturating_sub(1),
+        }
+    }
+
+    /// Add a sphere; returns its stable id. Fails, changing nothing, when the pool is full or
+    /// the sphere is invalid.
+    pub fn spawn(&mut self, s: Sphere) -> Result<u32, Error> {
+        let particle = self.len;
+        if particle >= self.bodies.len() {
+            return Err(Error::PoolFull {
+                capacity: self.bodies.len(),
+            });
+        }
+        let finite3 = |a: [Real; 3]| a.iter().all(|c| c.is_finite());
+        let invalid = |field| Err(Error::InvalidParticle { particle, field });
+        if !(s.radius.is_finite() && s.radius > 0.0) {
+            return invalid("radius");
+        }
+        if !(s.density.is_finite() && s.density > 0.0) {
+            return invalid("density");
+        }
+        if !finite3(s.position) {
+            return invalid("position");
+        }
+        if !(finite3(s.velocity) && finite3(s.omega)) {
+            return invalid("velocity");
+        }
+        let r = s.radius;
+        let mass = s.density * (4.0 / 3.0) * math::PI * r * r * r;
+        let inertia = 0.4 * mass * r * r;
+        if !(mass.is_finite() && mass > 0.0 && inertia > 0.0) {
+            return invalid("density");
+        }
+        let (inv_mass, inv_inertia) = if s.fixed {
+            (0.0, 0.0)
+        } else {
+            (1.0 / mass, 1.0 / inertia)
+        };
+        self.bodies[particle] = Body {
+            x: math::vec3(s.position),
+            v: if s.fixed {
+                Vec3::ZERO
+            } else {
+                math::vec3(s.velocity)
+            },
+            w: if s.fixed {
+                Vec3::ZERO
+            } else {
+                math::vec3(s.omega)
+            },
+            radius: r,
+            mass,
+            inv_mass,
+            inv_inertia,
+        };
+        self.aux[particle] = Aux {
+            id: particle as u32,
+            ..Aux::ZERO
+        };
+        self.len += 1;
+        self.generation += 1;
+        self.primed = false;
+        Ok(particle as u32)
+    }
+
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether the world has no particles.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Steps taken.
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Statistics of the last step.
+    pub fn last_stats(&self) -> StepStats {
+        self.last
+    }
+
+    /// Position of particle `id`, m (`None` past the end).
+    pub fn position(&self, id: usize) -> Option<[Real; 3]> {
+        self.body(id).map(|b| math::array(b.x))
+    }
+
+    /// Velocity of particle `id`, m/s.
+    pub fn velocity(&self, id: usize) -> Option<[Real; 3]> {
+        self.body(id).map(|b| math::array(b.v))
+    }
+
+    /// Angular velocity of particle `id`, rad/s.
+    pub fn omega(&self, id: usize) -> Option<[Real; 3]> {
+        self.body(id).map(|b| math::array(b.w))
+    }
+
+    /// Radius of particle `id`, m.
+    pub fn radius(&self, id: usize) -> Option<Real> {
+        self.body(id).map(|b| b.radius)
+    }
+
+    /// Mass of particle `id`, kg.
+    pub fn mass(&self, id: usize) -> Option<Real> {
+        self.body(id).map(|b| b.mass)
+    }
+
+    /// Contact force on particle `id` at the end of the last step (gravity excluded), N.
+    pub fn force(&self, id: usize) -> Option<[Real; 3]> {
+        (id < self.len).then(|| math::array(self.aux[id].force))
+    }
+
+    /// Torque on particle `id` at the end of the last step, N·m.
+    pub fn torque(&self, id: usize) -> Option<[Real; 3]> {
+        (id < self.len).then(|| math::array(self.aux[id].torque))
+    }
+
+    /// Set the velocity of a movable particle, m/s (ignored for fixed or unknown ones).
+    pub fn set_velocity(&mut self, id: usize, v: [Real; 3]) {
+        if id < self.len && self.bodies[id].inv_mass != 0.0 {
+            self.bodies[id].v = math::vec3(v);
+            self.primed = false;
+        }
+    }
+
+    /// Set the angular velocity of a movable particle, rad/s.
+    pub fn set_omega(&mut self, id: usize, w: [Real; 3]) {
+        if id < self.len && self.bodies[id].inv_mass != 0.0 {
+            self.bodies[id].w = math::vec3(w);
+            self.primed = false;
+        }
+    }
+
+    fn body(&self, id: usize) -> Option<&Body> {
+        self.bodies[..self.len].get(id)
+    }
+
+    pub(crate) fn live_bodies(&self) -> &[Body] {
+        &self.bodies[..self.len]
+    }
+
+    pub(crate) fn live_aux(&self) -> &[Aux] {
+        &self.aux[..self.len]
+    }
+
+    /// The active pair table.
+    pub(crate) fn active_pairs(&self) -> &[PairSlot] {
+        let base = self.lists.pair_half * (self.pairs.len() / 2);
+        &self.pairs[base..base + self.lists.pair_count]
+    }
+
+    /// The active wall-contact table.
+    pub(crate) fn active_walls(&self) -> &[WallSlot] {
+        let base = self.lists.wall_half * (self.walls.len() / 2);
+        &self.walls[base..base + self.lists.wall_count]
+    }
+
+    /// The critical time step for these parameters and the current particles, s.
+    pub fn critical_step(&self, params: &Params) -> f64 {
+        stability::critical_step(
+            self.live_bodies(),
+            &params.contact,
+            !params.walls.is_empty(),
+        )
+    }
+
+    /// Validate `params` (cached until they or the particles change) and refuse a `dt`
+    /// above `dt_safety · dt_crit`.
+    fn check(&mut self, params: &Params) -> Result<(), Error> {
+        let key = Checked {
+            contact: params.contact,
+            dt: params.dt,
+            dt_safety: params.dt_safety,
+            has_walls: !params.walls.is_empty(),
+            generation: self.generation,
+        };
+        if self.checked == Some(key) {
+            return Ok(());
+        }
+        params.validate()?;
+        self.dt_crit = self.critical_step(params);
+        let max_dt = f64::from(params.dt_safety) * self.dt_crit;
+        if f64::from(params.dt) > max_dt {
+            return Err(Error::TimeStepTooLarge {
+                dt: f64::from(params.dt),
+                max_dt,
+                dt_crit: self.dt_crit,
+            });
+        }
+        self.checked = Some(key);
+        Ok(())
+    }
+
+    /// Evaluate the loads at the current state without moving anything (done by the first
+    /// step anyway; call it to read forces or contacts before stepping).
+    pub fn prime<E: Executor>(&mut self, params: &Params, exec: &E) -> Result<StepStats, Error> {
+        self.check(params)?;
+        self.refresh_lists(params, true)?;
+        let mut stats = self.evaluate(params, exec, false)?;
+        stats.rebuilt = true;
+        self.primed = true;
+        self.last = stats;
+        Ok(stats)
+    }
+
+    /// Phase API (benches, diagnostics): rebuild the neighbour lists now.
+    pub fn rebuild_neighbours(&mut self, params: &Params) -> Result<(), Error> {
+        self.check(params)?;
+        self.refresh_lists(params, true).map(|_| ())
+    }
+
+    /// Phase API: the contact forces and the gather at the current state, without moving
+    /// anything or advancing the shear histories (the lists must be current).
+    pub fn compute_forces<E: Executor>(
+        &mut self,
+        params: &Params,
+        exec: &E,
+    ) -> Result<StepStats, Error> {
+        self.check(params)?;
+        if self.list_key.is_none() {
+            self.refresh_lists(params, true)?;
+        }
+        self.evaluate(params, exec, false)
+    }
+
+    /// Phase API: the kick-drift alone (no forces, no time advance).
+    pub fn kick_drift<E: Executor>(&mut self, params: &Params, exec: &E) {
+        self.run_drift(exec, math::vec3(params.gravity), params.dt);
+    }
+
+    /// Advance one step of `params.dt`:
+    ///
+    /// 1. validate the parameters (once) and, on the first step, evaluate the initial loads;
+    /// 2. rebuild the neighbour lists if a particle or wall may have used up the skin;
+    /// 3. kick-drift;
+    /// 4. contact forces of every listed pair;
+    /// 5. gather per particle, wall contacts, closing kick;
+    /// 6. the guards: non-finite state, overlap beyond `max_overlap_ratio`.
+    pub fn step<E: Executor>(&mut self, params: &Params, exec: &E) -> Result<StepStats, Error> {
+        self.check(params)?;
+        if !self.primed {
+            self.prime(params, exec)?;
+        }
+        let rebuilt = self.refresh_lists(params, false)?;
+
+        let gravity = math::vec3(params.gravity);
+        self.run_drift(exec, gravity, params.dt);
+        self.time += f64::from(params.dt);
+
+        let mut stats = self.evaluate(params, exec, true)?;
+        self.step += 1;
+        stats.rebuilt = rebuilt;
+        self.last = stats;
+        if stats.max_overlap_ratio > params.max_overlap_ratio {
+            let particle = self.worst_overlap;
+            return Err(Error::Unstable {
+                step: self.step,
+                particle: self.aux[particle as usize].id,
+                cause: Cause::Overlap,
+            });
+        }
+        Ok(stats)
+    }
+}
+
+impl World<'_> {
+    /// Rebuild the neighbour lists when they are missing, were built for other parameters,
+    /// or the next drift may carry a particle (or wall) past the skin. Returns whether it
+    /// rebuilt. Refuses a step whose single drift would use up half the skin.
+    fn refresh_lists(&mut self, params: &Params, force: bool) -> Result<bool, Error> {
+        let key = ListKey {
+            domain: params.domain,
+            skin: params.skin,
+            walls: params.walls.clone(),
+            dt: params.dt,
+            generation: self.generation,
+        };
+        let skin = params.skin;
+        let wall_speed = params
+            .walls
+            .iter()
+            .map(|w| math::length(math::vec3(w.velocity)))
+            .fold(0.0, |a: Real, b| if b > a { b } else { a });
+        let valid = self.list_key.as_ref() == Some(&key);
+        let t_new = self.time + f64::from(params.dt);
+        let wall_travel = wall_speed * (t_new - self.built_time) as Real;
+        let needed = force
+            || !valid
+            || 2.0 * self.next_displacement >= skin
+            || self.next_displacement + wall_travel >= skin;
+        if !needed {
+            return Ok(false);
+        }
+        if valid
+            && (2.0 * self.next_step >= skin || self.next_step + wall_speed * params.dt >= skin)
+        {
+            return Err(Error::Unstable {
+                step: self.step,
+                particle: self.fastest_particle(params),
+                cause: Cause::TooFast,
+            });
+        }
+        let walls_now: heapless::Vec<WallNow, MAX_WALLS> = params
+            .walls
+            .iter()
+            .map(|w| WallNow::at(w, self.time))
+            .collect();
+        neighbor::rebuild(
+            Tables {
+                bodies: self.bodies,
+                aux: self.aux,
+                pairs: self.pairs,
+                pairs_by_j: self.pairs_by_j,
+                walls: self.walls,
+                cells: self.cells,
+                sorted: self.sorted,
+            },
+            &mut self.lists,
+            self.len,
+            &params.domain,
+            &walls_now,
+            skin,
+            self.step,
+        )?;
+        self.list_key = Some(key);
+        self.built_time = self.time;
+        self.next_displacement = self.next_step;
+        Ok(true)
+    }
+
+    /// Stable id of the particle whose next drift is longest (for the error message).
+    fn fastest_particle(&self, params: &Params) -> u32 {
+        let g = math::vec3(params.gravity);
+        let mut best = (0.0, 0u32);
+        for (b, a) in self.live_bodies().iter().zip(self.live_aux()) {
+            let v = math::length(b.v + (a.force * b.inv_mass + g) * (0.5 * params.dt));
+            if v > best.0 {
+                best = (v, a.id);
+            }
+        }
+        best.1
+    }
+
+    fn run_drift<E: Executor>(&mut self, exec: &E, gravity: Vec3, dt: Real) {
+        let n = self.len;
+        let bounds = even_bounds(n, exec.chunks());
+        let bodies = split_at_bounds(&mut self.bodies[..n], &bounds);
+        let aux = split_at_bounds(&mut self.aux[..n], &bounds);
+        let mut jobs: heapless::Vec<DriftJob<'_>, MAX_CHUNKS> = bodies
+            .into_iter()
+            .zip(aux)
+            .map(|(bodies, aux)| DriftJob { bodies, aux })
+            .collect();
+        exec.run(&mut jobs, &|job| integrate::kick_drift(job, gravity, dt));
+    }
+
+    /// Loads at the current positions: pair forces, then the gather (with the closing kick
+    /// when `kick`; without it, and without advancing the shear history, when priming).
+    fn evaluate<E: Executor>(
+        &mut self,
+        params: &Params,
+        exec: &E,
+        kick: bool,
+    ) -> Result<StepStats, Error> {
+        let law = Law::new(params.contact);
+        let dt = params.dt;
+        let history_dt = if kick { dt } else { 0.0 };
+        let images = neighbor::image_shifts(&params.domain);
+        let walls_now: heapless::Vec<WallNow, MAX_WALLS> = params
+            .walls
+            .iter()
+            .map(|w| WallNow::at(w, self.time))
+            .collect();
+        let chunks = exec.chunks().clamp(1, MAX_CHUNKS);
+        let n = self.len;
+
+        // Pair phase.
+        let count = self.lists.pair_count;
+        let base = self.lists.pair_half * (self.pairs.len() / 2);
+        let bounds = even_bounds(count, chunks);
+        let slots = split_at_bounds(&mut self.pairs[base..base + count], &bounds);
+        let outs = split_at_bounds(&mut self.pair_out[..count], &bounds);
+        let mut jobs: heapless::Vec<PairJob<'_>, MAX_CHUNKS> = slots
+            .into_iter()
+            .zip(outs)
+            .map(|(slots, out)| PairJob {
+                slots,
+                out,
+                stats: PairStats::default(),
+            })
+            .collect();
+        let bodies: &[Body] = &self.bodies[..n];
+        exec.run(&mut jobs, &|job| {
+            contact::pair_forces(job, bodies, &images, &law, history_dt)
+        });
+        let mut pair = PairStats::default();
+        for job in &jobs {
+            let s = job.stats;
+            pair.contacts += s.contacts;
+            if s.max_overlap_ratio > pair.max_overlap_ratio {
+                pair.max_overlap_ratio = s.max_overlap_ratio;
+                pair.worst_particle = s.worst_particle;
+            }
+            if pair.non_finite == 0 {
+                pair.non_finite = s.non_finite;
+            }
+        }
+        drop(jobs);
+
+        // Gather phase.
+        let pbounds = even_bounds(n, chunks);
+        let wall_count = self.lists.wall_count;
+        let wall_base = self.lists.wall_half * (self.walls.len() / 2);
+        let wbounds: heapless::Vec<usize, { MAX_CHUNKS + 1 }> = pbounds
+            .iter()
+            .map(|&b| {
+                if b >= n {
+                    wall_count
+                } else {
+                    self.aux[b].walls.0 as usize
+                }
+            })
+            .collect();
+        let firsts = pbounds.clone();
+        let bodies = split_at_bounds(&mut self.bodies[..n], &pbounds);
+        let aux = split_at_bounds(&mut self.aux[..n], &pbounds);
+        let walls = split_at_bounds(&mut self.walls[wall_base..wall_base + wall_count], &wbounds);
+        let mut jobs: heapless::Vec<GatherJob<'_>, MAX_CHUNKS> = bodies
+            .into_iter()
+            .zip(aux)
+            .zip(walls)
+            .enumerate()
+            .map(|(t, ((bodies, aux), walls))| GatherJob {
+                first: firsts[t],
+                bodies,
+                aux,
+                walls,
+                wall_base: wbounds[t] as u32,
+                stats: GatherStats::default(),
+            })
+            .collect();
+        let input = GatherInput {
+            pair_out: &self.pair_out[..count],
+            pairs_by_j: &self.pairs_by_j[..count],
+            walls_now: &walls_now,
+            law: &law,
+            gravity: math::vec3(params.gravity),
+            dt,
+            history_dt,
+            kick,
+        };
+        exec.run(&mut jobs, &|job| gather::gather(job, &input));
+        let mut g = GatherStats::default();
+        for job in &jobs {
+            let s = job.stats;
+            g.wall_contacts += s.wall_contacts;
+            if s.max_wall_overlap_ratio > g.max_wall_overlap_ratio {
+                g.max_wall_overlap_ratio = s.max_wall_overlap_ratio;
+                g.worst_particle = s.worst_particle;
+            }
+            g.max_next_displacement = g.max_next_displacement.max(s.max_next_displacement);
+            g.max_next_step = g.max_next_step.max(s.max_next_step);
+            if g.non_finite == 0 {
+                g.non_finite = s.non_finite;
+            }
+        }
+        drop(jobs);
+
+        self.next_displacement = g.max_next_displacement;
+        self.next_step = g.max_next_step;
+        let (max_overlap_ratio, worst) = if g.max_wall_overlap_ratio > pair.max_overlap_ratio {
+            (g.max_wall_overlap_ratio, g.worst_particle)
+        } else {
+            (pair.max_overlap_ratio, pair.worst_particle)
+        };
+        self.worst_overlap = worst;
+        let bad = if pair.non_finite != 0 {
+            pair.non_finite
+        } else {
+            g.non_finite
+        };
+        if bad != 0 {
+            return Err(Error::Unstable {
+                step: self.step + u64::from(kick),
+                particle: self.aux[bad as usize - 1].id,
+                cause: Cause::NonFinite,
+            });
+        }
+        Ok(StepStats {
+            contacts: pair.contacts,
+            wall_contacts: g.wall_contacts,
+            max_overlap_ratio,
+            rebuilt: false,
+        })
+    }
+}

@@ -1,0 +1,54 @@
+//! The determinism contract: same inputs, same bits — on rerun, for any thread count, and
+//! against a golden hash pinned for this build's precision.
+
+use sionne_host::run::{run, Length, RunOptions, Summary};
+use sionne_host::scene;
+
+fn run_bed(threads: usize, steps: u64) -> Summary {
+    let scene = scene::load("bed-small").expect("preset");
+    let opts = RunOptions {
+        length: Some(Length::Steps(steps)),
+        threads,
+        trace: None,
+        trace_every: 1,
+        progress: false,
+    };
+    let s = run(&scene, &opts).expect("run");
+    assert!(s.error.is_none(), "{:?}", s.error);
+    s
+}
+
+#[test]
+fn rerun_gives_the_same_bits() {
+    assert_eq!(run_bed(1, 4000).state_hash, run_bed(1, 4000).state_hash);
+}
+
+#[test]
+fn one_two_and_three_threads_give_the_same_bits() {
+    let one = run_bed(1, 4000);
+    assert!(
+        one.contacts > 300,
+        "the bed must be in contact ({})",
+        one.contacts
+    );
+    for threads in [2, 3] {
+        let many = run_bed(threads, 4000);
+        assert_eq!(one.state_hash, many.state_hash, "{threads} threads");
+        assert_eq!(
+            one.ke_translational_j.to_bits(),
+            many.ke_translational_j.to_bits()
+        );
+    }
+}
+
+/// The golden hash of `bed-small` after 4000 steps. It changes when the physics or the
+/// iteration order changes: update it deliberately, with the reason in the commit.
+#[test]
+fn golden_hash() {
+    let expected = if sionne_host::run::precision() == "f64" {
+        "0ab959f9b2ea04c0"
+    } else {
+        "43b90da0ba39844f"
+    };
+    assert_eq!(run_bed(1, 4000).state_hash, expected);
+}

@@ -1,0 +1,96 @@
+//! Properties over random inputs: no NaN after any valid step, spawn fails exactly when
+//! full, equal and opposite contact forces.
+
+use proptest::prelude::*;
+use sionne_host::arena::Arena;
+use sionne_kernel::{Capacity, Error, Real, Serial, Sphere};
+use sionne_tests::{hooke, params};
+
+fn sphere_strategy() -> impl Strategy<Value = Sphere> {
+    (
+        prop::array::uniform3(0.2f64..0.8),
+        prop::array::uniform3(-2.0f64..2.0),
+        prop::array::uniform3(-20.0f64..20.0),
+        0.02f64..0.06,
+    )
+        .prop_map(|(x, v, w, r)| Sphere {
+            velocity: v.map(|c| c as Real),
+            omega: w.map(|c| c as Real),
+            ..Sphere::at_rest(x.map(|c| c as Real), r as Real, 500.0)
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn no_nan_after_any_valid_step(spheres in prop::collection::vec(sphere_strategy(), 1..40)) {
+        let mut p = params(hooke(6283.0, 2513.0, 20.0, 10.0, 0.5), 1e-4, 1.0);
+        // Random placements may start deeply overlapped: let the guard judge, not the set-up.
+        p.max_overlap_ratio = 1.0;
+        let mut arena = Arena::new(Capacity::for_particles(spheres.len(), 0));
+        let mut world = arena.world().unwrap();
+        for s in &spheres {
+            world.spawn(*s).unwrap();
+        }
+        for _ in 0..200 {
+            match world.step(&p, &Serial) {
+                Ok(_) => {
+                    for i in 0..world.len() {
+                        let ok = world.position(i).unwrap().iter()
+                            .chain(&world.velocity(i).unwrap())
+                            .chain(&world.omega(i).unwrap())
+                            .all(|c| c.is_finite());
+                        prop_assert!(ok, "particle {} not finite after an Ok step", i);
+                    }
+                }
+                // Stopping is allowed; producing garbage silently is not.
+                Err(Error::Unstable { .. } | Error::LeftDomain { .. }) => break,
+                Err(e) => prop_assert!(false, "unexpected error {}", e),
+            }
+        }
+    }
+
+    #[test]
+    fn spawn_fails_exactly_when_full(capacity in 0usize..20, extra in 0usize..5) {
+        let mut arena = Arena::new(Capacity { particles: capacity, ..Capacity::for_particles(capacity, 0) });
+        let mut world = arena.world().unwrap();
+        for k in 0..capacity + extra {
+            let r = world.spawn(Sphere::at_rest([0.5, 0.5, 0.5], 0.01, 500.0));
+            if k < capacity {
+                prop_assert_eq!(r, Ok(k as u32));
+            } else {
+                prop_assert_eq!(r, Err(Error::PoolFull { capacity }));
+                prop_assert_eq!(world.len(), capacity);
+            }
+        }
+    }
+
+    #[test]
+    fn contact_forces_are_equal_and_opposite(
+        a in sphere_strategy(),
+        offset in prop::array::uniform3(-0.07f64..0.07),
+        b_v in prop::array::uniform3(-2.0f64..2.0),
+    ) {
+        let b = Sphere {
+            position: [a.position[0] + offset[0] as Real, a.position[1] + offset[1] as Real, a.position[2] + offset[2] as Real],
+            velocity: b_v.map(|c| c as Real),
+            ..a
+        };
+        let p = params(hooke(6283.0, 2513.0, 20.0, 10.0, 0.5), 1e-4, 1.0);
+        let mut arena = Arena::new(Capacity::for_particles(2, 0));
+        let mut world = arena.world().unwrap();
+        world.spawn(a).unwrap();
+        world.spawn(b).unwrap();
+        world.prime(&p, &Serial).unwrap();
+        for _ in 0..5 {
+            if world.step(&p, &Serial).is_err() {
+                break;
+            }
+            let (fa, fb) = (world.force(0).unwrap(), world.force(1).unwrap());
+            for k in 0..3 {
+                prop_assert_eq!(fa[k], -fb[k]);
+            }
+        }
+    }
+}

@@ -1,0 +1,95 @@
+//! Shared helpers of the integration tests: a small scene builder over the kernel.
+
+use sionne_host::arena::Arena;
+use sionne_kernel::{heapless, Capacity, ContactLaw, Domain, Params, Real, Wall};
+
+/// Hooke parameters with the given normal stiffness and damping.
+pub fn hooke(kn: Real, kt: Real, gamma_n: Real, gamma_t: Real, mu: Real) -> ContactLaw {
+    ContactLaw::Hooke {
+        kn,
+        kt,
+        gamma_n,
+        gamma_t,
+        mu,
+    }
+}
+
+/// Parameters in a closed box `[0, size]³` with no walls and no gravity.
+pub fn params(contact: ContactLaw, dt: Real, size: Real) -> Params {
+    Params {
+        dt,
+        gravity: [0.0; 3],
+        contact,
+        domain: Domain {
+            lo: [0.0; 3],
+            hi: [size; 3],
+            periodic: [false; 3],
+        },
+        walls: heapless::Vec::new(),
+        skin: 0.01,
+        dt_safety: 0.5,
+        max_overlap_ratio: 0.5,
+    }
+}
+
+/// Add a wall to the parameters.
+pub fn with_wall(mut p: Params, wall: Wall) -> Params {
+    p.walls.push(wall).expect("wall table");
+    p
+}
+
+/// Storage for a few particles.
+pub fn small_arena(particles: usize) -> Arena {
+    Arena::new(Capacity::for_particles(particles, 3))
+}
+
+/// A tiny deterministic PRNG (SplitMix64) for test set-ups.
+pub struct Rng(pub u64);
+
+impl Rng {
+    /// Next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [lo, hi).
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Spheres on a cubic lattice of spacing `spacing` filling `[lo, hi)`, radii uniform in
+/// `[r_min, r_max]`, velocities uniform in `±v` per component.
+pub fn lattice_gas(
+    lo: [f64; 3],
+    hi: [f64; 3],
+    spacing: f64,
+    r: (f64, f64),
+    v: f64,
+    seed: u64,
+) -> Vec<sionne_kernel::Sphere> {
+    let mut rng = Rng(seed);
+    let n = |a: usize| ((hi[a] - lo[a]) / spacing).floor() as usize;
+    let mut out = Vec::new();
+    for k in 0..n(2) {
+        for j in 0..n(1) {
+            for i in 0..n(0) {
+                let c = |a: usize, m: usize| (lo[a] + (m as f64 + 0.5) * spacing) as Real;
+                let mut vel = [0.0 as Real; 3];
+                for x in &mut vel {
+                    *x = rng.uniform(-v, v) as Real;
+                }
+                let radius = rng.uniform(r.0, r.1) as Real;
+                out.push(sionne_kernel::Sphere {
+                    velocity: vel,
+                    ..sionne_kernel::Sphere::at_rest([c(0, i), c(1, j), c(2, k)], radius, 500.0)
+                });
+            }
+        }
+    }
+    out
+}
