@@ -53,7 +53,7 @@ fn phases(c: &mut Criterion) {
             BenchmarkId::new("neighbour_rebuild", spheres.len()),
             &(),
             |b, ()| {
-                b.iter(|| world.rebuild_neighbours(&params).unwrap());
+                b.iter(|| world.rebuild_neighbours(&params, &exec).unwrap());
             },
         );
         group.bench_with_input(

@@ -263,8 +263,8 @@ def run_peer(program: str, data: Path, steps: int, thermo: int, workdir: Path, t
                           timeout=timeout)
     wall_s = time.perf_counter() - t0
     text = log.read_text(errors="replace") if log.exists() else ""
-    if proc.returncode != 0 or "ERROR" in text:
-        err = [l for l in (text + proc.stdout + proc.stderr).splitlines() if "ERROR" in l]
+    err = [l for l in (text + proc.stdout + proc.stderr).splitlines() if l.startswith("ERROR")]
+    if proc.returncode != 0 or err:
         raise RuntimeError(f"{program} ({tag}) failed, rc={proc.returncode}: "
                            f"{err[-1] if err else proc.stderr.strip()[-400:]} (log: {log})")
     rows, loop = parse_log(text)
@@ -360,12 +360,10 @@ def run_sionne(exe: Path, scene: Path, steps: int, threads: int, every: int, wor
     ke = {}
     with open(trace, newline="") as f:
         for row in csv.DictReader(f):
-            ke[int(row["step"])] = {
-                "ke_translational_j": float(row["ke_translational_j"]),
-                "ke_rotational_j": float(row["ke_rotational_j"]),
-                "contacts": int(float(row["contacts"])),
-                "max_overlap_ratio": float(row["max_overlap_ratio"]),
-            }
+            # ke_translational_j, ke_rotational_j, contacts, max_overlap_ratio, and
+            # whatever other columns the trace has (e.g. wall_contacts)
+            ke[int(row["step"])] = {k: float(v) for k, v in row.items()
+                                    if k not in ("step", "time_s")}
     return {
         "program": "sionne", "tag": tag, "procs": int(s.get("threads", threads)),
         "particles": int(s["particles"]), "steps": int(s["steps"]),
@@ -408,7 +406,7 @@ def summarize(results: list, checkpoints: list) -> dict:
                     re_ = ref["ke"].get(s, {})
                     entry[f"rel_diff_to_{name}"] = rel(t, re_.get("ke_translational_j"))
                     entry[f"rot_rel_diff_to_{name}"] = rel(w, re_.get("ke_rotational_j"))
-            for k in ("contacts", "max_overlap_ratio"):
+            for k in ("contacts", "wall_contacts", "max_overlap_ratio"):
                 if k in e:
                     entry[k] = e[k]
             row["ke"][str(s)] = entry

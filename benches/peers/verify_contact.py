@@ -43,7 +43,7 @@ CASES = {
                    [(0.5, 0.5, 0.05, 5.0, 0.0, -1.0)]),
     "wall_stick": ("sphere onto the floor, vx = 0.5, vz = -1 m/s (slip then stick)", True, 500,
                    [(0.5, 0.5, 0.05, 0.5, 0.0, -1.0)]),
-    "pair_oblique": ("two spheres, 2 m/s approach, offset R/1 sideways (b = R)", False, 1200,
+    "pair_oblique": ("two spheres, 2 m/s approach, impact parameter b = R", False, 1200,
                      [(0.40, 0.48, 0.5, 1.0, 0.0, 0.0), (0.60, 0.52, 0.5, -1.0, 0.0, 0.0)]),
 }
 

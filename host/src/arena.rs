@@ -12,6 +12,7 @@ pub struct Arena {
     walls: Vec<WallSlot>,
     cells: Vec<u32>,
     sorted: Vec<u32>,
+    index: Vec<u32>,
 }
 
 impl Arena {
@@ -26,6 +27,7 @@ impl Arena {
             walls: vec![WallSlot::ZERO; 2 * cap.wall_contacts],
             cells: vec![0; cap.cells + 1],
             sorted: vec![0; cap.particles],
+            index: vec![0; cap.particles],
         }
     }
 
@@ -40,6 +42,7 @@ impl Arena {
             walls: &mut self.walls,
             cells: &mut self.cells,
             sorted: &mut self.sorted,
+            index: &mut self.index,
         })
     }
 }

@@ -4,7 +4,7 @@
 
 use crate::math::{self, Real, Vec3};
 use crate::params::ContactLaw;
-use crate::storage::{Body, PairOut, PairSlot};
+use crate::storage::{Body, PairSlot};
 
 /// Per-contact coefficients of the law.
 #[derive(Clone, Copy, Debug)]
@@ -106,8 +106,8 @@ pub(crate) fn effective_mass(a: &Body, b: &Body) -> Real {
 pub(crate) struct Touch {
     /// Branch vector xᵢ − xⱼ (or from the wall's foot point), m.
     pub del: Vec3,
-    /// |del|², m².
-    pub rsq: Real,
+    /// |del|, m.
+    pub r: Real,
     /// Rᵢ + Rⱼ (Rᵢ for a wall), m.
     pub radsum: Real,
     /// vᵢ − vⱼ, m/s.
@@ -128,9 +128,9 @@ pub(crate) fn force(
     shear: &mut Vec3,
 ) -> (Vec3, Vec3) {
     let del = touch.del;
-    let r = math::sqrt(touch.rsq);
+    let r = touch.r;
     let rinv = 1.0 / r;
-    let rsqinv = 1.0 / touch.rsq;
+    let rsqinv = rinv * rinv;
 
     // Normal and tangential relative velocity.
     let vnnr = touch.vrel.dot(del);
@@ -162,11 +162,11 @@ pub(crate) fn force(
 
     // Tangential force: spring and dashpot, capped by Coulomb.
     let mut fs = -(s * c.kt + vtr * c.ct);
-    let fs_mag = math::length(fs);
+    let fs2 = fs.length_squared();
     let fn_cap = law.mu * math::abs(ccel * r);
-    if fs_mag > fn_cap {
+    if fs2 > fn_cap * fn_cap {
         if shrmag2 != 0.0 && c.kt > 0.0 {
-            let ratio = fn_cap / fs_mag;
+            let ratio = fn_cap / math::sqrt(fs2);
             let damp_t = vtr * (c.ct / c.kt);
             s = (s + damp_t) * ratio - damp_t;
             fs *= ratio;
@@ -190,66 +190,60 @@ pub(crate) struct PairStats {
     pub max_overlap_ratio: Real,
     /// Storage index of a particle in the pair with the largest ratio.
     pub worst_particle: u32,
-    /// A non-finite force appeared at this particle (storage index + 1; 0 = none).
-    pub non_finite: u32,
 }
 
-/// One chunk of the pair phase.
-pub(crate) struct PairJob<'a> {
-    pub slots: &'a mut [PairSlot],
-    pub out: &'a mut [PairOut],
-    pub stats: PairStats,
-}
-
-/// Evaluate the contact law for every pair of the chunk.
-pub(crate) fn pair_forces(
-    job: &mut PairJob<'_>,
-    bodies: &[Body],
-    images: &[Vec3; 27],
+/// The contact of one listed pair (`a` = particle `i`, `b` = particle `j`, `shift` the
+/// periodic image of `j`): force on `i` and torque lever, or `None` (history reset) when
+/// the spheres do not touch.
+#[inline(always)]
+pub(crate) fn pair_contact(
+    slot: &mut PairSlot,
+    a: &Body,
+    b: &Body,
+    shift: Vec3,
     law: &Law,
     dt: Real,
-) {
-    let mut stats = PairStats::default();
-    for (slot, out) in job.slots.iter_mut().zip(job.out.iter_mut()) {
-        let a = &bodies[slot.i as usize];
-        let b = &bodies[slot.j as usize];
-        let del = a.x - (b.x + images[slot.image as usize]);
-        let rsq = del.length_squared();
-        let radsum = a.radius + b.radius;
-        if rsq >= radsum * radsum {
-            slot.shear = Vec3::ZERO;
-            *out = PairOut::ZERO;
-            continue;
-        }
-        let touch = Touch {
-            del,
-            rsq,
-            radsum,
-            vrel: a.v - b.v,
-            spin: a.w * a.radius + b.w * b.radius,
-        };
-        let meff = effective_mass(a, b);
-        let c = law.coefficients(a.radius, b.radius, meff);
-        let (f, lever) = force(&touch, &c, law, dt, &mut slot.shear);
-        out.force = f;
-        out.lever = lever;
+    stats: &mut PairStats,
+) -> Option<(Vec3, Vec3)> {
+    let del = a.x - (b.x + shift);
+    let rsq = del.length_squared();
+    let radsum = a.radius + b.radius;
+    if rsq >= radsum * radsum {
+        slot.shear = Vec3::ZERO;
+        return None;
+    }
+    let r = math::sqrt(rsq);
+    let touch = Touch {
+        del,
+        r,
+        radsum,
+        vrel: a.v - b.v,
+        spin: a.w * a.radius + b.w * b.radius,
+    };
+    let c = law.coefficients(a.radius, b.radius, slot.meff);
+    let out = force(&touch, &c, law, dt, &mut slot.shear);
 
-        stats.contacts += 1;
-        let rmin = if a.radius < b.radius {
-            a.radius
-        } else {
-            b.radius
-        };
-        let ratio = (radsum - math::sqrt(rsq)) / rmin;
-        if ratio > stats.max_overlap_ratio {
-            stats.max_overlap_ratio = ratio;
-            stats.worst_particle = slot.i;
-        }
-        if !(f.is_finite() && lever.is_finite()) && stats.non_finite == 0 {
-            stats.non_finite = slot.i + 1;
+    // Non-finite forces surface in the assembled sums; here only the overlap statistic.
+    stats.contacts += 1;
+    let rmin = if a.radius < b.radius { a.radius } else { b.radius };
+    let overlap = radsum - r;
+    if overlap > stats.max_overlap_ratio * rmin {
+        stats.max_overlap_ratio = overlap / rmin;
+        stats.worst_particle = slot.i;
+    }
+    Some(out)
+}
+
+impl PairStats {
+    /// Combine with another chunk's statistics (order-independent but for ties, which
+    /// keep the earlier chunk).
+    pub(crate) fn merge(&mut self, other: &PairStats) {
+        self.contacts += other.contacts;
+        if other.max_overlap_ratio > self.max_overlap_ratio {
+            self.max_overlap_ratio = other.max_overlap_ratio;
+            self.worst_particle = other.worst_particle;
         }
     }
-    job.stats = stats;
 }
 
 #[cfg(test)]
@@ -272,7 +266,7 @@ mod tests {
         let c = law.coefficients(0.1, 0.1, 1.0);
         let t = Touch {
             del: Vec3::new(0.19, 0.0, 0.0),
-            rsq: 0.19 * 0.19,
+            r: 0.19,
             radsum: 0.2,
             vrel: Vec3::ZERO,
             spin: Vec3::ZERO,
@@ -289,7 +283,7 @@ mod tests {
         let c = law.coefficients(0.1, 0.1, 1.0);
         let t = Touch {
             del: Vec3::new(0.19, 0.0, 0.0),
-            rsq: 0.19 * 0.19,
+            r: 0.19,
             radsum: 0.2,
             vrel: Vec3::new(0.0, 1.0, 0.0),
             spin: Vec3::ZERO,

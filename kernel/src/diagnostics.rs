@@ -1,7 +1,7 @@
 //! Whole-world diagnostics: energies, momentum, the state hash. Computed serially in id
 //! order (f64 accumulation), so they are identical for any thread count.
 
-use crate::contact::{effective_mass, Law};
+use crate::contact::Law;
 use crate::math::{self, Real};
 use crate::params::Params;
 use crate::wall::WallNow;
@@ -42,7 +42,7 @@ impl World<'_> {
     pub fn kinetic_energy(&self) -> (f64, f64) {
         let mut trans = 0.0f64;
         let mut rot = 0.0f64;
-        for b in self.live_bodies() {
+        for b in self.bodies_by_id() {
             let m = f64::from(b.mass);
             let r = f64::from(b.radius);
             trans += 0.5 * m * f64::from(b.v.length_squared());
@@ -54,7 +54,7 @@ impl World<'_> {
     /// Total momentum Σ m·v, kg·m/s.
     pub fn momentum(&self) -> [f64; 3] {
         let mut p = [0.0f64; 3];
-        for b in self.live_bodies() {
+        for b in self.bodies_by_id() {
             let m = f64::from(b.mass);
             p[0] += m * f64::from(b.v.x);
             p[1] += m * f64::from(b.v.y);
@@ -66,7 +66,7 @@ impl World<'_> {
     /// Gravitational potential energy Σ m·(−g·x), J, for gravity `g` (m/s²).
     pub fn potential_energy(&self, gravity: [f64; 3]) -> f64 {
         let mut e = 0.0f64;
-        for b in self.live_bodies() {
+        for b in self.bodies_by_id() {
             let m = f64::from(b.mass);
             e -= m
                 * (gravity[0] * f64::from(b.x.x)
@@ -88,7 +88,7 @@ impl World<'_> {
             let del = a.x - (b.x + images[slot.image as usize]);
             let overlap = a.radius + b.radius - math::length(del);
             if overlap > 0.0 {
-                let c = law.coefficients(a.radius, b.radius, effective_mass(a, b));
+                let c = law.coefficients(a.radius, b.radius, slot.meff);
                 e += spring_energy(c.kn, overlap, c.kt, slot.shear.length_squared());
             }
         }

@@ -1,11 +1,11 @@
 #![no_std]
 #![doc = include_str!("../README.md")]
 
+mod assemble;
 mod contact;
 mod diagnostics;
 mod error;
 mod exec;
-mod gather;
 mod grid;
 mod integrate;
 pub mod math;

@@ -9,7 +9,9 @@
 //! (both sorted by `(i, j)`, resp. `(particle, wall)`), and the transpose index the gather
 //! reads is rebuilt — all in fixed orders.
 
+use crate::contact::effective_mass;
 use crate::error::Error;
+use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
 use crate::grid::Grid;
 use crate::math::{Real, Vec3};
 use crate::params::Domain;
@@ -38,6 +40,7 @@ pub(crate) struct Tables<'w> {
     pub walls: &'w mut [WallSlot],
     pub cells: &'w mut [u32],
     pub sorted: &'w mut [u32],
+    pub index: &'w mut [u32],
 }
 
 /// The 27 periodic image shifts, indexed `(sx+1) + 3(sy+1) + 9(sz+1)`; 13 is no shift.
@@ -80,8 +83,16 @@ pub(crate) fn wrap(domain: &Domain, x: Vec3) -> Vec3 {
     Vec3::new(p[0], p[1], p[2])
 }
 
-/// Rebuild both lists for the first `n` particles.
-pub(crate) fn rebuild(
+/// Rebuild both lists for the first `n` particles, renumbering them in cell order.
+///
+/// Steps: plan the grid (read-only; errors leave everything untouched); counting-sort the
+/// particles by cell; carry the old tables over to the new numbering (sorted again by
+/// `(i, j)`, into the inactive halves); permute the particle records into cell order and
+/// wrap them into the periodic box — a renumbering of the same physical state; search the
+/// pairs; merge the histories. If a table overflows, the renumbered old tables become the
+/// active ones again (still describing the state) and the lists are marked stale.
+pub(crate) fn rebuild<E: Executor>(
+    exec: &E,
     t: Tables<'_>,
     lists: &mut Lists,
     n: usize,
@@ -90,13 +101,11 @@ pub(crate) fn rebuild(
     skin: Real,
     step: u64,
 ) -> Result<(), Error> {
-    let bodies = &*t.bodies;
-
-    // Plan 1: the domain check, bounding box and largest radius.
+    // Plan: the domain check, bounding box, largest radius, grid.
     let mut min = [Real::MAX; 3];
     let mut max = [Real::MIN; 3];
     let mut r_max: Real = 0.0;
-    for (i, b) in bodies[..n].iter().enumerate() {
+    for (i, b) in t.bodies[..n].iter().enumerate() {
         let x = wrap(domain, b.x);
         let p = [x.x, x.y, x.z];
         for a in 0..3 {
@@ -117,84 +126,104 @@ pub(crate) fn rebuild(
     }
     let cutoff = 2.0 * r_max + skin;
     let grid = Grid::new(domain, min, max, cutoff, t.cells.len())?;
-    grid.bin(
-        bodies[..n].iter().map(|b| wrap(domain, b.x)),
-        t.cells,
-        t.sorted,
-    );
+    grid.bin(t.bodies[..n].iter().map(|b| wrap(domain, b.x)), t.cells, t.sorted);
 
-    // Plan 2: the new pair table, into the inactive half.
+    // Renumber: slot of each id in cell order; old tables to the new numbering.
+    let sorted = &mut t.sorted[..n];
+    for (k, &old) in sorted.iter().enumerate() {
+        t.index[t.aux[old as usize].id as usize] = k as u32;
+    }
     let pair_cap = t.pairs.len() / 2;
-    let (first, second) = t.pairs.split_at_mut(pair_cap);
-    let (old_pairs, new_pairs) = if lists.pair_half == 0 {
-        (&*first, second)
-    } else {
-        (&*second, first)
-    };
-    let images = image_shifts(domain);
-    let mut count = 0usize;
-    for i in 0..n {
-        let bi = &bodies[i];
-        let xi = wrap(domain, bi.x);
-        let ci = grid.coords(xi);
-        let start = count;
-        for dz in 0..3usize {
-            for dy in 0..3usize {
-                for dx in 0..3usize {
-                    let Some((cell, image)) = neighbour_cell(&grid, ci, [dx, dy, dz]) else {
-                        continue;
-                    };
-                    let range = t.cells[cell] as usize..t.cells[cell + 1] as usize;
-                    for &j in &t.sorted[range] {
-                        let bj = &bodies[j as usize];
-                        if j as usize <= i || (bi.inv_mass == 0.0 && bj.inv_mass == 0.0) {
-                            continue;
-                        }
-                        let xj = wrap(domain, bj.x) + images[image as usize];
-                        let cut = bi.radius + bj.radius + skin;
-                        if (xi - xj).length_squared() < cut * cut {
-                            if count < pair_cap {
-                                new_pairs[count] = PairSlot {
-                                    i: i as u32,
-                                    j,
-                                    image,
-                                    shear: Vec3::ZERO,
-                                };
-                            }
-                            count += 1;
-                        }
-                    }
-                }
-            }
-        }
-        if count <= pair_cap {
-            sort_by_j(&mut new_pairs[start..count]);
-        }
-    }
-    if count > pair_cap {
-        return Err(Error::PairTableFull {
-            needed: count,
-            capacity: pair_cap,
-        });
-    }
-    let new_pair_count = count;
-
-    // Plan 3: the new wall table.
     let wall_cap = t.walls.len() / 2;
-    let (first, second) = t.walls.split_at_mut(wall_cap);
-    let (old_walls, new_walls) = if lists.wall_half == 0 {
-        (&*first, second)
+    let (pairs_a, pairs_b) = t.pairs.split_at_mut(pair_cap);
+    let (walls_a, walls_b) = t.walls.split_at_mut(wall_cap);
+    let (active_pairs, spare_pairs) = if lists.pair_half == 0 {
+        (pairs_a, pairs_b)
     } else {
-        (&*second, first)
+        (pairs_b, pairs_a)
     };
+    let (active_walls, spare_walls) = if lists.wall_half == 0 {
+        (walls_a, walls_b)
+    } else {
+        (walls_b, walls_a)
+    };
+    let old_pairs = &mut active_pairs[..lists.pair_count];
+    for slot in old_pairs.iter_mut() {
+        slot.i = t.index[t.aux[slot.i as usize].id as usize];
+        slot.j = t.index[t.aux[slot.j as usize].id as usize];
+    }
+    let old_walls = &mut active_walls[..lists.wall_count];
+    for slot in old_walls.iter_mut() {
+        slot.particle = t.index[t.aux[slot.particle as usize].id as usize];
+    }
+    permute(t.bodies, t.aux, sorted);
+    for (b, a) in t.bodies[..n].iter_mut().zip(t.aux[..n].iter_mut()) {
+        b.x = wrap(domain, b.x);
+        a.x_ref = b.x;
+    }
+    for slot in old_pairs.iter_mut() {
+        if slot.i > slot.j {
+            core::mem::swap(&mut slot.i, &mut slot.j);
+            slot.shear = -slot.shear;
+        }
+        slot.image = nearest_image(&t.bodies[slot.i as usize], &t.bodies[slot.j as usize], domain);
+    }
+    let old_pair_count = lists.pair_count;
+    let old_wall_count = lists.wall_count;
+    sort_pairs(old_pairs, &mut spare_pairs[..old_pair_count], &mut t.aux[..n]);
+    sort_walls(old_walls, &mut spare_walls[..old_wall_count], &mut t.aux[..n]);
+    // The sorted old tables now live in the spare halves: make them the active ones until
+    // the new tables are complete.
+    lists.pair_half ^= 1;
+    lists.wall_half ^= 1;
+    let new_pairs = active_pairs;
+    let new_walls = active_walls;
+
+    // Search, in parallel over ranges of cells, each into its own slab of the new table;
+    // then the slabs are closed up. The result does not depend on the ranges.
+    let images = image_shifts(domain);
+    let bodies = &*t.bodies;
+    let cells = &*t.cells;
+    let ranges = exec.chunks().clamp(1, MAX_CHUNKS);
+    let cell_bounds = balanced_cell_bounds(&cells[..=grid.len()], n, ranges);
+    let slab_bounds = even_bounds(pair_cap, ranges);
+    let slabs = split_at_bounds(&mut new_pairs[..pair_cap], &slab_bounds);
+    let mut jobs: heapless::Vec<SearchJob<'_>, MAX_CHUNKS> = slabs
+        .into_iter()
+        .enumerate()
+        .map(|(k, out)| SearchJob {
+            cells: cell_bounds[k]..cell_bounds[k + 1],
+            out,
+            count: 0,
+        })
+        .collect();
+    let search = Search { grid: &grid, cells, bodies, images: &images, skin };
+    exec.run(&mut jobs, &|job| job.count = search.run(job.cells.clone(), job.out));
+    let fits = jobs.iter().all(|j| j.count <= j.out.len());
+    let total: usize = jobs.iter().map(|j| j.count).sum();
+    let counts: heapless::Vec<usize, MAX_CHUNKS> = jobs.iter().map(|j| j.count).collect();
+    drop(jobs);
+    let count = if fits {
+        let mut dest = 0;
+        for (k, &c) in counts.iter().enumerate() {
+            new_pairs.copy_within(slab_bounds[k]..slab_bounds[k] + c, dest);
+            dest += c;
+        }
+        total
+    } else if total <= pair_cap {
+        // A slab overflowed although the table can hold everything: search serially.
+        search.run(0..grid.len(), &mut new_pairs[..pair_cap])
+    } else {
+        total
+    };
+    let new_pair_count = count;
     let mut count = 0usize;
     for (p, b) in bodies[..n].iter().enumerate() {
         if b.inv_mass == 0.0 {
             continue;
         }
-        let x = wrap(domain, b.x);
         for (w, wall) in walls_now.iter().enumerate() {
-            if wall.distance(x) < b.radius + skin {
+            if wall.distance(b.x) < b.radius + skin {
                 if count < wall_cap {
                     new_walls[count] = WallSlot {
                         particle: p as u32,
@@ -206,30 +235,30 @@ pub(crate) fn rebuild(
             }
         }
     }
-    if count > wall_cap {
-        return Err(Error::WallTableFull {
-            needed: count,
-            capacity: wall_cap,
+    let new_wall_count = count;
+    if new_pair_count > pair_cap || new_wall_count > wall_cap {
+        // Keep the renumbered old tables active; they still describe the state.
+        lists.pair_count = old_pair_count;
+        lists.wall_count = old_wall_count;
+        let (old_pairs, old_walls) = (&spare_pairs[..old_pair_count], &spare_walls[..old_wall_count]);
+        index_pairs(old_pairs, &mut t.aux[..n], t.pairs_by_j);
+        index_walls(old_walls, &mut t.aux[..n]);
+        return Err(if new_pair_count > pair_cap {
+            Error::PairTableFull {
+                needed: new_pair_count,
+                capacity: pair_cap,
+            }
+        } else {
+            Error::WallTableFull {
+                needed: new_wall_count,
+                capacity: wall_cap,
+            }
         });
     }
-    let new_wall_count = count;
 
-    // Commit: wrap, reset the reference positions, carry the history over.
-    for (b, a) in t.bodies[..n].iter_mut().zip(t.aux[..n].iter_mut()) {
-        b.x = wrap(domain, b.x);
-        a.x_ref = b.x;
-        a.pairs = (0, 0);
-        a.pairs_as_j = (0, 0);
-        a.walls = (0, 0);
-    }
-    carry_pair_history(
-        &old_pairs[..lists.pair_count],
-        &mut new_pairs[..new_pair_count],
-    );
-    carry_wall_history(
-        &old_walls[..lists.wall_count],
-        &mut new_walls[..new_wall_count],
-    );
+    // Commit: histories carried over, indices rebuilt, new tables active.
+    carry_pair_history(&spare_pairs[..old_pair_count], &mut new_pairs[..new_pair_count]);
+    carry_wall_history(&spare_walls[..old_wall_count], &mut new_walls[..new_wall_count]);
     index_pairs(&new_pairs[..new_pair_count], &mut t.aux[..n], t.pairs_by_j);
     index_walls(&new_walls[..new_wall_count], &mut t.aux[..n]);
     lists.pair_half ^= 1;
@@ -237,6 +266,101 @@ pub(crate) fn rebuild(
     lists.wall_half ^= 1;
     lists.wall_count = new_wall_count;
     Ok(())
+}
+
+/// Apply the permutation `new[k] = old[perm[k]]` to both particle arrays in place,
+/// following its cycles (marking visited entries of `perm` with the top bit).
+fn permute(bodies: &mut [Body], aux: &mut [Aux], perm: &mut [u32]) {
+    const DONE: u32 = 1 << 31;
+    for start in 0..perm.len() {
+        if perm[start] & DONE != 0 {
+            continue;
+        }
+        let (body, extra) = (bodies[start], aux[start]);
+        let mut k = start;
+        loop {
+            let next = perm[k] as usize;
+            perm[k] |= DONE;
+            if next == start {
+                bodies[k] = body;
+                aux[k] = extra;
+                break;
+            }
+            bodies[k] = bodies[next];
+            aux[k] = aux[next];
+            k = next;
+        }
+    }
+}
+
+/// The periodic image code under which `b` is nearest to `a` (interacting pairs are much
+/// closer than half a box, so the nearest image is the interacting one).
+fn nearest_image(a: &Body, b: &Body, domain: &Domain) -> u8 {
+    let d = a.x - b.x;
+    let d = [d.x, d.y, d.z];
+    let mut code = 0u8;
+    let mut weight = 1u8;
+    for axis in 0..3 {
+        let mut shift = 1u8;
+        if domain.periodic[axis] {
+            let half = 0.5 * (domain.hi[axis] - domain.lo[axis]);
+            if d[axis] > half {
+                shift = 2;
+            } else if d[axis] < -half {
+                shift = 0;
+            }
+        }
+        code += shift * weight;
+        weight *= 3;
+    }
+    code
+}
+
+/// Counting sort of pairs by `i` (stable), then by `j` within each `i`, from `src` to
+/// `dst`; `aux[..].pairs` is used as scratch for the counts.
+fn sort_pairs(src: &[PairSlot], dst: &mut [PairSlot], aux: &mut [Aux]) {
+    for a in aux.iter_mut() {
+        a.pairs = (0, 0);
+    }
+    for p in src {
+        aux[p.i as usize].pairs.1 += 1;
+    }
+    let mut start = 0u32;
+    for a in aux.iter_mut() {
+        let len = a.pairs.1;
+        a.pairs = (start, start);
+        start += len;
+    }
+    for p in src {
+        let a = &mut aux[p.i as usize];
+        dst[a.pairs.1 as usize] = *p;
+        a.pairs.1 += 1;
+    }
+    for a in aux.iter() {
+        sort_by_j(&mut dst[a.pairs.0 as usize..a.pairs.1 as usize]);
+    }
+}
+
+/// Counting sort of wall contacts by particle (stable, so walls stay ascending), from `src`
+/// to `dst`; `aux[..].walls` is used as scratch.
+fn sort_walls(src: &[WallSlot], dst: &mut [WallSlot], aux: &mut [Aux]) {
+    for a in aux.iter_mut() {
+        a.walls = (0, 0);
+    }
+    for w in src {
+        aux[w.particle as usize].walls.1 += 1;
+    }
+    let mut start = 0u32;
+    for a in aux.iter_mut() {
+        let len = a.walls.1;
+        a.walls = (start, start);
+        start += len;
+    }
+    for w in src {
+        let a = &mut aux[w.particle as usize];
+        dst[a.walls.1 as usize] = *w;
+        a.walls.1 += 1;
+    }
 }
 
 /// The neighbour of cell `c` at offset `d - 1` per axis, with its periodic image code, or
@@ -268,6 +392,113 @@ fn neighbour_cell(grid: &Grid, c: [usize; 3], d: [usize; 3]) -> Option<(usize, u
     }
     Some((grid.index(out), image as u8))
 }
+
+/// One range of cells for the pair search.
+struct SearchJob<'a> {
+    cells: core::ops::Range<usize>,
+    out: &'a mut [PairSlot],
+    count: usize,
+}
+
+/// The read-only inputs of the pair search.
+struct Search<'a> {
+    grid: &'a Grid,
+    cells: &'a [u32],
+    bodies: &'a [Body],
+    images: &'a [Vec3; 27],
+    skin: Real,
+}
+
+impl Search<'_> {
+    /// Every pair `(i, j)`, `i < j`, with `i` in the given cells and closer than
+    /// Rᵢ+Rⱼ+skin, sorted by `(i, j)`, into `out`; returns how many there are (writing only
+    /// those that fit).
+    fn run(&self, cell_range: core::ops::Range<usize>, out: &mut [PairSlot]) -> usize {
+        let (grid, cells, bodies, images, skin) = (self.grid, self.cells, self.bodies, self.images, self.skin);
+        let cap = out.len();
+        let mut count = 0usize;
+        let (nx, ny) = (grid.dims[0], grid.dims[1]);
+        for cell in cell_range {
+            let first = cells[cell] as usize;
+            let end = cells[cell + 1] as usize;
+            if first == end {
+                continue;
+            }
+            let (cx, cy, cz) = (cell % nx, (cell / nx) % ny, cell / (nx * ny));
+            // The slot ranges of the 27 neighbour cells that can hold a partner j > first.
+            let mut ranges = [(0usize, 0usize, 0u8); 27];
+            let mut k = 0;
+            for d in STENCIL {
+                let Some((nc, image)) = neighbour_cell(grid, [cx, cy, cz], d) else {
+                    continue;
+                };
+                let hi = cells[nc + 1] as usize;
+                if hi > first + 1 {
+                    ranges[k] = (cells[nc] as usize, hi, image);
+                    k += 1;
+                }
+            }
+            let ranges = &ranges[..k];
+            for i in first..end {
+                let bi = &bodies[i];
+                let xi = bi.x;
+                let start = count;
+                for &(lo, hi, image) in ranges {
+                    let lo = if lo > i { lo } else { i + 1 };
+                    if lo >= hi {
+                        continue;
+                    }
+                    let shift = images[image as usize];
+                    for (j, bj) in bodies[lo..hi].iter().enumerate() {
+                        let cut = bi.radius + bj.radius + skin;
+                        if (xi - (bj.x + shift)).length_squared() < cut * cut
+                            && (bi.inv_mass != 0.0 || bj.inv_mass != 0.0)
+                        {
+                            if count < cap {
+                                out[count] = PairSlot {
+                                    i: i as u32,
+                                    j: (lo + j) as u32,
+                                    image,
+                                    meff: effective_mass(bi, bj),
+                                    shear: Vec3::ZERO,
+                                };
+                            }
+                            count += 1;
+                        }
+                    }
+                }
+                if count <= cap {
+                    sort_by_j(&mut out[start..count]);
+                }
+            }
+        }
+        count
+    }
+}
+
+/// Cell boundaries cutting the cells into `k` ranges of about equal particle counts.
+fn balanced_cell_bounds(cells: &[u32], n: usize, k: usize) -> heapless::Vec<usize, { MAX_CHUNKS + 1 }> {
+    let n_cells = cells.len() - 1;
+    let mut out = heapless::Vec::new();
+    for t in 0..=k {
+        let target = (n * t / k) as u32;
+        // First cell whose start is at or past the target (cells[] is non-decreasing).
+        let c = cells[..n_cells].partition_point(|&s| s < target);
+        let _ = out.push(if t == k { n_cells } else { c });
+    }
+    out
+}
+
+/// The 27 stencil offsets (each component shifted by one: 0, 1, 2 = −1, 0, +1).
+const STENCIL: [[usize; 3]; 27] = {
+    let mut out = [[0usize; 3]; 27];
+    let mut k = 0;
+    while k < 27 {
+        out[k] = [k % 3, (k / 3) % 3, k / 9];
+        k += 1;
+    }
+    out
+};
 
 /// Insertion sort of one particle's pairs by partner (short runs, already nearly sorted).
 fn sort_by_j(pairs: &mut [PairSlot]) {
@@ -311,12 +542,18 @@ fn carry_wall_history(old: &[WallSlot], new: &mut [WallSlot]) {
 /// Per-particle ranges of the pair table, and the transpose index grouped by `j`
 /// (ascending pair number, hence ascending `i`, within each group).
 fn index_pairs(pairs: &[PairSlot], aux: &mut [Aux], by_j: &mut [u32]) {
-    for (k, p) in pairs.iter().enumerate() {
-        let a = &mut aux[p.i as usize];
-        if a.pairs.1 == 0 {
-            a.pairs.0 = k as u32;
+    // Rows: every particle gets its range, empty ones at the position where theirs would
+    // be, so that a particle range maps to one contiguous pair range.
+    let mut k = 0usize;
+    for (p, a) in aux.iter_mut().enumerate() {
+        let start = k;
+        while k < pairs.len() && pairs[k].i as usize == p {
+            k += 1;
         }
-        a.pairs.1 = k as u32 + 1;
+        a.pairs = (start as u32, k as u32);
+        a.pairs_as_j = (0, 0);
+    }
+    for p in pairs {
         aux[p.j as usize].pairs_as_j.1 += 1;
     }
     let mut start = 0u32;
@@ -324,9 +561,6 @@ fn index_pairs(pairs: &[PairSlot], aux: &mut [Aux], by_j: &mut [u32]) {
         let len = a.pairs_as_j.1;
         a.pairs_as_j = (start, start);
         start += len;
-        if a.pairs.1 == 0 {
-            a.pairs = (0, 0);
-        }
     }
     for (k, p) in pairs.iter().enumerate() {
         let a = &mut aux[p.j as usize];

@@ -54,7 +54,8 @@ pub struct Aux {
     pub(crate) torque: Vec3,
     /// Position at the last neighbour-list build, m.
     pub(crate) x_ref: Vec3,
-    /// This particle's pairs (as `i`) in the active pair table: `pairs.0 .. pairs.1`.
+    /// This particle's pairs (as `i`) in the active pair table: `pairs.0 .. pairs.1`
+    /// (during a rebuild: scratch counts).
     pub(crate) pairs: (u32, u32),
     /// Positions in the transpose index of the pairs where this particle is `j`.
     pub(crate) pairs_as_j: (u32, u32),
@@ -86,6 +87,8 @@ pub struct PairSlot {
     pub(crate) j: u32,
     /// Periodic image of `j` seen from `i` (index into the 27 image shifts; 13 = none).
     pub(crate) image: u8,
+    /// Effective mass m_c of the pair, kg (set at the list build; masses never change).
+    pub(crate) meff: Real,
     /// Tangential spring displacement (shear history), m.
     pub(crate) shear: Vec3,
 }
@@ -96,6 +99,7 @@ impl PairSlot {
         i: 0,
         j: 0,
         image: 0,
+        meff: 0.0,
         shear: Vec3::ZERO,
     };
 }
@@ -141,7 +145,7 @@ impl WallSlot {
 ///
 /// | slice | length |
 /// |---|---|
-/// | `bodies`, `aux`, `sorted` | particle capacity N |
+/// | `bodies`, `aux`, `sorted`, `index` | particle capacity N |
 /// | `pairs` | 2 × pair capacity P (active table and rebuild target) |
 /// | `pair_out`, `pairs_by_j` | P |
 /// | `walls` | 2 × wall-contact capacity W |
@@ -161,8 +165,11 @@ pub struct Storage<'a> {
     pub walls: &'a mut [WallSlot],
     /// Cell start offsets of the neighbour grid.
     pub cells: &'a mut [u32],
-    /// Particle indices sorted by cell.
+    /// Scratch of the rebuild: particle indices sorted by cell.
     pub sorted: &'a mut [u32],
+    /// Storage slot of each stable particle id (particles are renumbered in cell order at
+    /// every neighbour-list rebuild, so that neighbours are neighbours in memory).
+    pub index: &'a mut [u32],
 }
 
 /// Storage capacities, for sizing the slices of [`Storage`].
@@ -211,6 +218,7 @@ pub struct InlineStorage<
     walls: [WallSlot; W2],
     cells: [u32; C1],
     sorted: [u32; N],
+    index: [u32; N],
 }
 
 impl<const N: usize, const P2: usize, const P: usize, const W2: usize, const C1: usize>
@@ -227,6 +235,7 @@ impl<const N: usize, const P2: usize, const P: usize, const W2: usize, const C1:
             walls: [WallSlot::ZERO; W2],
             cells: [0; C1],
             sorted: [0; N],
+            index: [0; N],
         }
     }
 
@@ -241,6 +250,7 @@ impl<const N: usize, const P2: usize, const P: usize, const W2: usize, const C1:
             walls: &mut self.walls,
             cells: &mut self.cells,
             sorted: &mut self.sorted,
+            index: &mut self.index,
         }
     }
 }

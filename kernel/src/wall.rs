@@ -70,7 +70,7 @@ pub(crate) fn wall_contact(
     let del = wall.normal * d_eff;
     let touch = Touch {
         del,
-        rsq: d_eff * d_eff,
+        r: d_eff,
         radsum: body.radius,
         vrel: body.v - wall.velocity,
         spin: body.w * body.radius,

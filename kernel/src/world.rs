@@ -1,10 +1,10 @@
 //! The world: particle state in caller-owned storage, and `step`, which reads as the table
 //! of contents of a time step.
 
-use crate::contact::{self, Law, PairJob, PairStats};
+use crate::assemble::{self, AssembleJob, AssembleStats, CrossJob, Shared};
+use crate::contact::{Law, PairStats};
 use crate::error::{Cause, Error};
 use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
-use crate::gather::{self, GatherInput, GatherJob, GatherStats};
 use crate::integrate::{self, DriftJob};
 use crate::math::{self, Real, Vec3};
 use crate::neighbor::{self, Lists, Tables};
@@ -89,6 +89,7 @@ pub struct World<'a> {
     walls: &'a mut [WallSlot],
     cells: &'a mut [u32],
     sorted: &'a mut [u32],
+    index: &'a mut [u32],
     len: usize,
     step: u64,
     time: f64,
@@ -124,6 +125,7 @@ impl<'a> World<'a> {
         };
         check("aux", storage.aux.len(), n)?;
         check("sorted", storage.sorted.len(), n)?;
+        check("index", storage.index.len(), n)?;
         check("pairs", storage.pairs.len(), 2 * p)?;
         check("pairs_by_j", storage.pairs_by_j.len(), p)?;
         check("cells", storage.cells.len(), 2)?;
@@ -143,6 +145,7 @@ impl<'a> World<'a> {
             walls: storage.walls,
             cells: storage.cells,
             sorted: storage.sorted,
+            index: storage.index,
             len: 0,
             step: 0,
             time: 0.0,
@@ -225,6 +228,7 @@ impl<'a> World<'a> {
             id: particle as u32,
             ..Aux::ZERO
         };
+        self.index[particle] = particle as u32;
         self.len += 1;
         self.generation += 1;
         self.primed = false;
@@ -283,32 +287,47 @@ impl<'a> World<'a> {
 
     /// Contact force on particle `id` at the end of the last step (gravity excluded), N.
     pub fn force(&self, id: usize) -> Option<[Real; 3]> {
-        (id < self.len).then(|| math::array(self.aux[id].force))
+        self.slot(id).map(|k| math::array(self.aux[k].force))
     }
 
     /// Torque on particle `id` at the end of the last step, N·m.
     pub fn torque(&self, id: usize) -> Option<[Real; 3]> {
-        (id < self.len).then(|| math::array(self.aux[id].torque))
+        self.slot(id).map(|k| math::array(self.aux[k].torque))
     }
 
     /// Set the velocity of a movable particle, m/s (ignored for fixed or unknown ones).
     pub fn set_velocity(&mut self, id: usize, v: [Real; 3]) {
-        if id < self.len && self.bodies[id].inv_mass != 0.0 {
-            self.bodies[id].v = math::vec3(v);
-            self.primed = false;
+        if let Some(k) = self.slot(id) {
+            if self.bodies[k].inv_mass != 0.0 {
+                self.bodies[k].v = math::vec3(v);
+                self.primed = false;
+            }
         }
     }
 
     /// Set the angular velocity of a movable particle, rad/s.
     pub fn set_omega(&mut self, id: usize, w: [Real; 3]) {
-        if id < self.len && self.bodies[id].inv_mass != 0.0 {
-            self.bodies[id].w = math::vec3(w);
-            self.primed = false;
+        if let Some(k) = self.slot(id) {
+            if self.bodies[k].inv_mass != 0.0 {
+                self.bodies[k].w = math::vec3(w);
+                self.primed = false;
+            }
         }
     }
 
+    /// Storage slot of particle `id`.
+    #[inline]
+    pub(crate) fn slot(&self, id: usize) -> Option<usize> {
+        (id < self.len).then(|| self.index[id] as usize)
+    }
+
     fn body(&self, id: usize) -> Option<&Body> {
-        self.bodies[..self.len].get(id)
+        self.slot(id).map(|k| &self.bodies[k])
+    }
+
+    /// Particle records in id order.
+    pub(crate) fn bodies_by_id(&self) -> impl Iterator<Item = &Body> + '_ {
+        self.index[..self.len].iter().map(|&k| &self.bodies[k as usize])
     }
 
     pub(crate) fn live_bodies(&self) -> &[Body] {
@@ -371,7 +390,7 @@ impl<'a> World<'a> {
     /// step anyway; call it to read forces or contacts before stepping).
     pub fn prime<E: Executor>(&mut self, params: &Params, exec: &E) -> Result<StepStats, Error> {
         self.check(params)?;
-        self.refresh_lists(params, true)?;
+        self.refresh_lists(params, exec, true)?;
         let mut stats = self.evaluate(params, exec, false)?;
         stats.rebuilt = true;
         self.primed = true;
@@ -380,9 +399,9 @@ impl<'a> World<'a> {
     }
 
     /// Phase API (benches, diagnostics): rebuild the neighbour lists now.
-    pub fn rebuild_neighbours(&mut self, params: &Params) -> Result<(), Error> {
+    pub fn rebuild_neighbours<E: Executor>(&mut self, params: &Params, exec: &E) -> Result<(), Error> {
         self.check(params)?;
-        self.refresh_lists(params, true).map(|_| ())
+        self.refresh_lists(params, exec, true).map(|_| ())
     }
 
     /// Phase API: the contact forces and the gather at the current state, without moving
@@ -394,7 +413,7 @@ impl<'a> World<'a> {
     ) -> Result<StepStats, Error> {
         self.check(params)?;
         if self.list_key.is_none() {
-            self.refresh_lists(params, true)?;
+            self.refresh_lists(params, exec, true)?;
         }
         self.evaluate(params, exec, false)
     }
@@ -417,7 +436,7 @@ impl<'a> World<'a> {
         if !self.primed {
             self.prime(params, exec)?;
         }
-        let rebuilt = self.refresh_lists(params, false)?;
+        let rebuilt = self.refresh_lists(params, exec, false)?;
 
         let gravity = math::vec3(params.gravity);
         self.run_drift(exec, gravity, params.dt);
@@ -443,7 +462,12 @@ impl World<'_> {
     /// Rebuild the neighbour lists when they are missing, were built for other parameters,
     /// or the next drift may carry a particle (or wall) past the skin. Returns whether it
     /// rebuilt. Refuses a step whose single drift would use up half the skin.
-    fn refresh_lists(&mut self, params: &Params, force: bool) -> Result<bool, Error> {
+    fn refresh_lists<E: Executor>(
+        &mut self,
+        params: &Params,
+        exec: &E,
+        force: bool,
+    ) -> Result<bool, Error> {
         let key = ListKey {
             domain: params.domain,
             skin: params.skin,
@@ -482,6 +506,7 @@ impl World<'_> {
             .map(|w| WallNow::at(w, self.time))
             .collect();
         neighbor::rebuild(
+            exec,
             Tables {
                 bodies: self.bodies,
                 aux: self.aux,
@@ -490,6 +515,7 @@ impl World<'_> {
                 walls: self.walls,
                 cells: self.cells,
                 sorted: self.sorted,
+                index: self.index,
             },
             &mut self.lists,
             self.len,
@@ -530,8 +556,8 @@ impl World<'_> {
         exec.run(&mut jobs, &|job| integrate::kick_drift(job, gravity, dt));
     }
 
-    /// Loads at the current positions: pair forces, then the gather (with the closing kick
-    /// when `kick`; without it, and without advancing the shear history, when priming).
+    /// Loads at the current positions (see [`crate::assemble`]), with the closing kick
+    /// when `kick`; without it, and without advancing the shear histories, when priming.
     fn evaluate<E: Executor>(
         &mut self,
         params: &Params,
@@ -539,131 +565,123 @@ impl World<'_> {
         kick: bool,
     ) -> Result<StepStats, Error> {
         let law = Law::new(params.contact);
-        let dt = params.dt;
-        let history_dt = if kick { dt } else { 0.0 };
         let images = neighbor::image_shifts(&params.domain);
         let walls_now: heapless::Vec<WallNow, MAX_WALLS> = params
             .walls
             .iter()
             .map(|w| WallNow::at(w, self.time))
             .collect();
-        let chunks = exec.chunks().clamp(1, MAX_CHUNKS);
-        let n = self.len;
-
-        // Pair phase.
-        let count = self.lists.pair_count;
-        let base = self.lists.pair_half * (self.pairs.len() / 2);
-        let bounds = even_bounds(count, chunks);
-        let slots = split_at_bounds(&mut self.pairs[base..base + count], &bounds);
-        let outs = split_at_bounds(&mut self.pair_out[..count], &bounds);
-        let mut jobs: heapless::Vec<PairJob<'_>, MAX_CHUNKS> = slots
-            .into_iter()
-            .zip(outs)
-            .map(|(slots, out)| PairJob {
-                slots,
-                out,
-                stats: PairStats::default(),
-            })
-            .collect();
-        let bodies: &[Body] = &self.bodies[..n];
-        exec.run(&mut jobs, &|job| {
-            contact::pair_forces(job, bodies, &images, &law, history_dt)
-        });
-        let mut pair = PairStats::default();
-        for job in &jobs {
-            let s = job.stats;
-            pair.contacts += s.contacts;
-            if s.max_overlap_ratio > pair.max_overlap_ratio {
-                pair.max_overlap_ratio = s.max_overlap_ratio;
-                pair.worst_particle = s.worst_particle;
-            }
-            if pair.non_finite == 0 {
-                pair.non_finite = s.non_finite;
-            }
-        }
-        drop(jobs);
-
-        // Gather phase.
-        let pbounds = even_bounds(n, chunks);
-        let wall_count = self.lists.wall_count;
-        let wall_base = self.lists.wall_half * (self.walls.len() / 2);
-        let wbounds: heapless::Vec<usize, { MAX_CHUNKS + 1 }> = pbounds
-            .iter()
-            .map(|&b| {
-                if b >= n {
-                    wall_count
-                } else {
-                    self.aux[b].walls.0 as usize
-                }
-            })
-            .collect();
-        let firsts = pbounds.clone();
-        let bodies = split_at_bounds(&mut self.bodies[..n], &pbounds);
-        let aux = split_at_bounds(&mut self.aux[..n], &pbounds);
-        let walls = split_at_bounds(&mut self.walls[wall_base..wall_base + wall_count], &wbounds);
-        let mut jobs: heapless::Vec<GatherJob<'_>, MAX_CHUNKS> = bodies
-            .into_iter()
-            .zip(aux)
-            .zip(walls)
-            .enumerate()
-            .map(|(t, ((bodies, aux), walls))| GatherJob {
-                first: firsts[t],
-                bodies,
-                aux,
-                walls,
-                wall_base: wbounds[t] as u32,
-                stats: GatherStats::default(),
-            })
-            .collect();
-        let input = GatherInput {
-            pair_out: &self.pair_out[..count],
-            pairs_by_j: &self.pairs_by_j[..count],
+        let shared = Shared {
+            images: &images,
             walls_now: &walls_now,
             law: &law,
             gravity: math::vec3(params.gravity),
-            dt,
-            history_dt,
+            dt: params.dt,
+            history_dt: if kick { params.dt } else { 0.0 },
             kick,
         };
-        exec.run(&mut jobs, &|job| gather::gather(job, &input));
-        let mut g = GatherStats::default();
+        let n = self.len;
+        let pair_count = self.lists.pair_count;
+        let pair_base = self.lists.pair_half * (self.pairs.len() / 2);
+        let wall_count = self.lists.wall_count;
+        let wall_base = self.lists.wall_half * (self.walls.len() / 2);
+
+        // Ranges of particles, and the pair rows and wall slots they own.
+        let bounds = even_bounds(n, exec.chunks());
+        let row_bounds: heapless::Vec<usize, { MAX_CHUNKS + 1 }> = bounds
+            .iter()
+            .map(|&b| if b >= n { pair_count } else { self.aux[b].pairs.0 as usize })
+            .collect();
+        let wall_bounds: heapless::Vec<usize, { MAX_CHUNKS + 1 }> = bounds
+            .iter()
+            .map(|&b| if b >= n { wall_count } else { self.aux[b].walls.0 as usize })
+            .collect();
+        let ranges = bounds.len() - 1;
+        let mut pair_stats = PairStats::default();
+
+        // 1. Cross pairs (none with a single range).
+        if ranges > 1 {
+            let slots = split_at_bounds(&mut self.pairs[pair_base..pair_base + pair_count], &row_bounds);
+            let outs = split_at_bounds(&mut self.pair_out[..pair_count], &row_bounds);
+            let mut jobs: heapless::Vec<CrossJob<'_>, MAX_CHUNKS> = slots
+                .into_iter()
+                .zip(outs)
+                .enumerate()
+                .map(|(t, (slots, out))| CrossJob {
+                    end: bounds[t + 1] as u32,
+                    slots,
+                    out,
+                    stats: PairStats::default(),
+                })
+                .collect();
+            let bodies: &[Body] = &self.bodies[..n];
+            exec.run(&mut jobs, &|job| assemble::cross_pairs(job, bodies, &shared));
+            for job in &jobs {
+                pair_stats.merge(&job.stats);
+            }
+        }
+
+        // 2. Rows, walls, closing kick.
+        let bodies = split_at_bounds(&mut self.bodies[..n], &bounds);
+        let aux = split_at_bounds(&mut self.aux[..n], &bounds);
+        let slots = split_at_bounds(&mut self.pairs[pair_base..pair_base + pair_count], &row_bounds);
+        let walls = split_at_bounds(&mut self.walls[wall_base..wall_base + wall_count], &wall_bounds);
+        let mut jobs: heapless::Vec<AssembleJob<'_>, MAX_CHUNKS> = bodies
+            .into_iter()
+            .zip(aux)
+            .zip(slots)
+            .zip(walls)
+            .enumerate()
+            .map(|(t, (((bodies, aux), slots), walls))| AssembleJob {
+                start: bounds[t] as u32,
+                pair_base: row_bounds[t] as u32,
+                wall_base: wall_bounds[t] as u32,
+                bodies,
+                aux,
+                slots,
+                walls,
+                stats: AssembleStats::default(),
+            })
+            .collect();
+        let cross_out: &[PairOut] = &self.pair_out[..pair_count];
+        let by_j: &[u32] = &self.pairs_by_j[..pair_count];
+        exec.run(&mut jobs, &|job| assemble::assemble(job, cross_out, by_j, &shared));
+
+        let mut g = AssembleStats::default();
         for job in &jobs {
-            let s = job.stats;
+            let s = &job.stats;
+            pair_stats.merge(&s.pairs);
             g.wall_contacts += s.wall_contacts;
             if s.max_wall_overlap_ratio > g.max_wall_overlap_ratio {
                 g.max_wall_overlap_ratio = s.max_wall_overlap_ratio;
-                g.worst_particle = s.worst_particle;
+                g.worst_wall_particle = s.worst_wall_particle;
             }
-            g.max_next_displacement = g.max_next_displacement.max(s.max_next_displacement);
-            g.max_next_step = g.max_next_step.max(s.max_next_step);
+            g.max_moved2 = g.max_moved2.max(s.max_moved2);
+            g.max_step2 = g.max_step2.max(s.max_step2);
             if g.non_finite == 0 {
                 g.non_finite = s.non_finite;
             }
         }
         drop(jobs);
 
-        self.next_displacement = g.max_next_displacement;
-        self.next_step = g.max_next_step;
-        let (max_overlap_ratio, worst) = if g.max_wall_overlap_ratio > pair.max_overlap_ratio {
-            (g.max_wall_overlap_ratio, g.worst_particle)
+        // Bounds of the next drift: |x − x_ref| + |Δx| ≤ max|x − x_ref| + max|Δx|.
+        self.next_step = math::sqrt(g.max_step2);
+        self.next_displacement = math::sqrt(g.max_moved2) + self.next_step;
+        let (max_overlap_ratio, worst) = if g.max_wall_overlap_ratio > pair_stats.max_overlap_ratio {
+            (g.max_wall_overlap_ratio, g.worst_wall_particle)
         } else {
-            (pair.max_overlap_ratio, pair.worst_particle)
+            (pair_stats.max_overlap_ratio, pair_stats.worst_particle)
         };
         self.worst_overlap = worst;
-        let bad = if pair.non_finite != 0 {
-            pair.non_finite
-        } else {
-            g.non_finite
-        };
-        if bad != 0 {
+        if g.non_finite != 0 {
             return Err(Error::Unstable {
                 step: self.step + u64::from(kick),
-                particle: self.aux[bad as usize - 1].id,
+                particle: self.aux[g.non_finite as usize - 1].id,
                 cause: Cause::NonFinite,
             });
         }
         Ok(StepStats {
-            contacts: pair.contacts,
+            contacts: pair_stats.contacts,
             wall_contacts: g.wall_contacts,
             max_overlap_ratio,
             rebuilt: false,

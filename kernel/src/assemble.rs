@@ -1,0 +1,204 @@
+//! The assembly phase: contact forces of every listed pair summed per particle, wall
+//! contacts, and the closing half kick — in parallel over particle ranges, with the same
+//! bits for any number of ranges.
+//!
+//! Particles are numbered in cell order and pairs are sorted by `i < j`, so the pairs of a
+//! range of particles ("rows") are contiguous, and a particle receives its contributions
+//! in pair order: first the pairs where it is `j` (their `i` is smaller), then its own row.
+//! A serial sweep over the pair table adding each force to both partners therefore fixes
+//! one summation order per particle. The parallel version keeps it:
+//!
+//! 1. **cross pairs** — pairs whose `j` lies in a later range than `i` — are evaluated
+//!    first, each by the range owning its `i`, into the pair outputs;
+//! 2. each range then (a) starts every particle's sum with its cross contributions as `j`
+//!    (they come from earlier ranges, i.e. earlier in pair order), (b) sweeps its rows,
+//!    evaluating internal pairs and adding them to both partners and adding its cross pairs
+//!    to their `i`, and (c) closes each particle as soon as its row is done (no later row
+//!    involves it): walls, closing kick, guards.
+//!
+//! With one range there are no cross pairs and this is exactly the serial sweep.
+
+use crate::contact::{self, Law, PairStats};
+use crate::integrate;
+use crate::math::{Real, Vec3};
+use crate::storage::{Aux, Body, PairOut, PairSlot, WallSlot};
+use crate::wall::{self, WallNow};
+
+/// What one range found besides the forces.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct AssembleStats {
+    /// Pair statistics.
+    pub pairs: PairStats,
+    /// Largest squared distance of a particle from its list-build position, m².
+    pub max_moved2: Real,
+    /// Largest squared displacement of the next drift alone, m².
+    pub max_step2: Real,
+    /// Touching particle–wall pairs.
+    pub wall_contacts: u32,
+    /// Largest wall overlap as a fraction of the radius.
+    pub max_wall_overlap_ratio: Real,
+    /// Storage index of that particle.
+    pub worst_wall_particle: u32,
+    /// First particle with a non-finite state (storage index + 1; 0 = none).
+    pub non_finite: u32,
+}
+
+/// Read-only inputs shared by every range.
+pub(crate) struct Shared<'a> {
+    pub images: &'a [Vec3; 27],
+    pub walls_now: &'a [WallNow],
+    pub law: &'a Law,
+    pub gravity: Vec3,
+    /// Time step, s.
+    pub dt: Real,
+    /// Time by which shear histories advance (0 when priming), s.
+    pub history_dt: Real,
+    /// Whether to take the closing half kick.
+    pub kick: bool,
+}
+
+/// One range for the cross-pair pass: its rows, and every particle (read-only).
+pub(crate) struct CrossJob<'a> {
+    /// End (exclusive) of the range's particles; pairs with `j >= end` are cross pairs.
+    pub end: u32,
+    pub slots: &'a mut [PairSlot],
+    pub out: &'a mut [PairOut],
+    pub stats: PairStats,
+}
+
+/// Evaluate the range's cross pairs into their outputs.
+pub(crate) fn cross_pairs(job: &mut CrossJob<'_>, bodies: &[Body], shared: &Shared<'_>) {
+    let mut stats = PairStats::default();
+    for (slot, out) in job.slots.iter_mut().zip(job.out.iter_mut()) {
+        if slot.j < job.end {
+            continue;
+        }
+        let (a, b) = (&bodies[slot.i as usize], &bodies[slot.j as usize]);
+        let shift = shared.images[slot.image as usize];
+        *out = match contact::pair_contact(slot, a, b, shift, shared.law, shared.history_dt, &mut stats) {
+            Some((force, lever)) => PairOut { force, lever },
+            None => PairOut::ZERO,
+        };
+    }
+    job.stats = stats;
+}
+
+/// One range for the assembly: its particles, rows and wall slots.
+pub(crate) struct AssembleJob<'a> {
+    /// First particle (storage index).
+    pub start: u32,
+    /// First pair of the range's rows.
+    pub pair_base: u32,
+    /// First wall slot of the range.
+    pub wall_base: u32,
+    pub bodies: &'a mut [Body],
+    pub aux: &'a mut [Aux],
+    pub slots: &'a mut [PairSlot],
+    pub walls: &'a mut [WallSlot],
+    pub stats: AssembleStats,
+}
+
+/// Sum, close and kick every particle of the range.
+pub(crate) fn assemble(
+    job: &mut AssembleJob<'_>,
+    cross_out: &[PairOut],
+    pairs_by_j: &[u32],
+    shared: &Shared<'_>,
+) {
+    let mut stats = AssembleStats::default();
+    let start = job.start as usize;
+    let end = (job.start as usize + job.bodies.len()) as u32;
+    let pair_base = job.pair_base as usize;
+
+    // (a) Sums start with the cross contributions as j, in pair order.
+    for a in job.aux.iter_mut() {
+        let mut force = Vec3::ZERO;
+        let mut lever = Vec3::ZERO;
+        for &q in &pairs_by_j[a.pairs_as_j.0 as usize..a.pairs_as_j.1 as usize] {
+            if (q as usize) >= pair_base {
+                break;
+            }
+            let out = &cross_out[q as usize];
+            force -= out.force;
+            lever += out.lever;
+        }
+        a.force = force;
+        a.torque = lever;
+    }
+
+    // (b) Rows in order; (c) each particle closed right after its own row.
+    for p in 0..job.bodies.len() {
+        let (lo, hi) = job.aux[p].pairs;
+        for k in lo as usize..hi as usize {
+            let slot = &mut job.slots[k - pair_base];
+            if slot.j >= end {
+                let out = &cross_out[k];
+                job.aux[p].force += out.force;
+                job.aux[p].torque += out.lever;
+                continue;
+            }
+            let j = slot.j as usize - start;
+            let shift = shared.images[slot.image as usize];
+            let (a, b) = (&job.bodies[p], &job.bodies[j]);
+            if let Some((force, lever)) =
+                contact::pair_contact(slot, a, b, shift, shared.law, shared.history_dt, &mut stats.pairs)
+            {
+                let ai = &mut job.aux[p];
+                ai.force += force;
+                ai.torque += lever;
+                let aj = &mut job.aux[j];
+                aj.force -= force;
+                aj.torque += lever;
+            }
+        }
+        close(job, p, shared, &mut stats);
+    }
+    job.stats = stats;
+}
+
+/// Finish particle `p` of the range: torque from the lever sum, wall contacts, closing
+/// kick, guards.
+#[inline(always)]
+fn close(job: &mut AssembleJob<'_>, p: usize, shared: &Shared<'_>, stats: &mut AssembleStats) {
+    let b = &mut job.bodies[p];
+    let a = &mut job.aux[p];
+    let mut force = a.force;
+    let mut torque = a.torque * -b.radius;
+    let lo = (a.walls.0 - job.wall_base) as usize;
+    let hi = (a.walls.1 - job.wall_base) as usize;
+    for slot in &mut job.walls[lo..hi] {
+        let w = &shared.walls_now[slot.wall as usize];
+        if let Some(hit) = wall::wall_contact(b, w, shared.law, shared.history_dt, &mut slot.shear) {
+            force += hit.force;
+            torque += hit.torque;
+            stats.wall_contacts += 1;
+            if hit.overlap_ratio > stats.max_wall_overlap_ratio {
+                stats.max_wall_overlap_ratio = hit.overlap_ratio;
+                stats.worst_wall_particle = job.start + p as u32;
+            }
+        }
+    }
+    a.force = force;
+    a.torque = torque;
+    let dt = shared.dt;
+    if shared.kick {
+        integrate::closing_kick(b, force, torque, shared.gravity, dt);
+    }
+    if !(b.x.is_finite() && b.v.is_finite() && b.w.is_finite() && force.is_finite()) {
+        if stats.non_finite == 0 {
+            stats.non_finite = job.start + p as u32 + 1;
+        }
+        return;
+    }
+    if b.inv_mass != 0.0 {
+        let next = b.v + (force * b.inv_mass + shared.gravity) * (0.5 * dt);
+        let step2 = next.length_squared() * dt * dt;
+        let moved2 = (b.x - a.x_ref).length_squared();
+        if moved2 > stats.max_moved2 {
+            stats.max_moved2 = moved2;
+        }
+        if step2 > stats.max_step2 {
+            stats.max_step2 = step2;
+        }
+    }
+}
