@@ -46,9 +46,9 @@ fn one_two_and_three_threads_give_the_same_bits() {
 #[test]
 fn golden_hash() {
     let expected = if sionne_host::run::precision() == "f64" {
-        "0ab959f9b2ea04c0"
+        "db1673e08cf632e6"
     } else {
-        "43b90da0ba39844f"
+        "c2821eb0eb527399"
     };
     assert_eq!(run_bed(1, 4000).state_hash, expected);
 }

@@ -3,7 +3,7 @@
 //! never NaN after an `Ok` step.
 
 use sionne_host::arena::Arena;
-use sionne_kernel::{Capacity, Cause, Error, Real, Serial, Sphere, Wall};
+use sionne_kernel::{Capacity, Cause, Error, Real, Serial, Wall};
 use sionne_tests::{hooke, params, with_wall};
 
 /// Three layers of spheres (r 35–40 mm) just above the floor of a periodic 0.6 m box.

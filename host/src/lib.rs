@@ -1,5 +1,8 @@
 //! The sionne host: scenes, the run loop and its threads, traces and summaries.
 
+// `f64::from(x)` widens the kernel's `Real` in the default f32 build and is the identity with `f64`.
+#![cfg_attr(feature = "f64", allow(clippy::useless_conversion))]
+
 pub mod arena;
 pub mod build;
 pub mod cli;

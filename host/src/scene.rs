@@ -1,8 +1,5 @@
 //! Scene files: the TOML description of a run, resolved to plain data.
 //!
-//! OWNED BY THE SCENE HELPER: parsing, validation, presets and their tests live here.
-//! The kernel conversion lives in `build.rs`.
-//!
 //! # Format
 //!
 //! ```toml

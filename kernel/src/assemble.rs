@@ -75,7 +75,15 @@ pub(crate) fn cross_pairs(job: &mut CrossJob<'_>, bodies: &[Body], shared: &Shar
         }
         let (a, b) = (&bodies[slot.i as usize], &bodies[slot.j as usize]);
         let shift = shared.images[slot.image as usize];
-        *out = match contact::pair_contact(slot, a, b, shift, shared.law, shared.history_dt, &mut stats) {
+        *out = match contact::pair_contact(
+            slot,
+            a,
+            b,
+            shift,
+            shared.law,
+            shared.history_dt,
+            &mut stats,
+        ) {
             Some((force, lever)) => PairOut { force, lever },
             None => PairOut::ZERO,
         };
@@ -140,9 +148,15 @@ pub(crate) fn assemble(
             let j = slot.j as usize - start;
             let shift = shared.images[slot.image as usize];
             let (a, b) = (&job.bodies[p], &job.bodies[j]);
-            if let Some((force, lever)) =
-                contact::pair_contact(slot, a, b, shift, shared.law, shared.history_dt, &mut stats.pairs)
-            {
+            if let Some((force, lever)) = contact::pair_contact(
+                slot,
+                a,
+                b,
+                shift,
+                shared.law,
+                shared.history_dt,
+                &mut stats.pairs,
+            ) {
                 let ai = &mut job.aux[p];
                 ai.force += force;
                 ai.torque += lever;
@@ -168,7 +182,8 @@ fn close(job: &mut AssembleJob<'_>, p: usize, shared: &Shared<'_>, stats: &mut A
     let hi = (a.walls.1 - job.wall_base) as usize;
     for slot in &mut job.walls[lo..hi] {
         let w = &shared.walls_now[slot.wall as usize];
-        if let Some(hit) = wall::wall_contact(b, w, shared.law, shared.history_dt, &mut slot.shear) {
+        if let Some(hit) = wall::wall_contact(b, w, shared.law, shared.history_dt, &mut slot.shear)
+        {
             force += hit.force;
             torque += hit.torque;
             stats.wall_contacts += 1;

@@ -22,7 +22,7 @@ pub(crate) struct Coefficients {
 /// The law with its per-step constants resolved.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Law {
-    law: ContactLaw,
+    spec: ContactLaw,
     /// Friction coefficient.
     pub mu: Real,
     /// Whether the total normal force is clamped at zero (no pull).
@@ -35,7 +35,7 @@ impl Law {
     pub(crate) fn new(law: ContactLaw) -> Law {
         let linear = matches!(law, ContactLaw::Linear { .. });
         Law {
-            law,
+            spec: law,
             mu: law.mu(),
             no_tension: linear,
             rotate_history: linear,
@@ -46,7 +46,7 @@ impl Law {
     /// mass `meff`, kg.
     #[inline(always)]
     pub(crate) fn coefficients(&self, ri: Real, rj: Real, meff: Real) -> Coefficients {
-        match self.law {
+        match self.spec {
             ContactLaw::Hooke {
                 kn,
                 kt,
@@ -225,7 +225,11 @@ pub(crate) fn pair_contact(
 
     // Non-finite forces surface in the assembled sums; here only the overlap statistic.
     stats.contacts += 1;
-    let rmin = if a.radius < b.radius { a.radius } else { b.radius };
+    let rmin = if a.radius < b.radius {
+        a.radius
+    } else {
+        b.radius
+    };
     let overlap = radsum - r;
     if overlap > stats.max_overlap_ratio * rmin {
         stats.max_overlap_ratio = overlap / rmin;

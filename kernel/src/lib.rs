@@ -1,5 +1,7 @@
 #![no_std]
 #![doc = include_str!("../README.md")]
+// `f64::from(x)` widens `Real` in the default f32 build and is the identity with `f64`.
+#![cfg_attr(feature = "f64", allow(clippy::useless_conversion))]
 
 mod assemble;
 mod contact;

@@ -109,7 +109,8 @@ pub(crate) fn rebuild<E: Executor>(
         let x = wrap(domain, b.x);
         let p = [x.x, x.y, x.z];
         for a in 0..3 {
-            if !domain.periodic[a] && !(p[a] >= domain.lo[a] && p[a] <= domain.hi[a]) {
+            let inside = p[a] >= domain.lo[a] && p[a] <= domain.hi[a];
+            if !(domain.periodic[a] || inside) {
                 return Err(Error::LeftDomain {
                     step,
                     particle: t.aux[i].id,
@@ -126,7 +127,11 @@ pub(crate) fn rebuild<E: Executor>(
     }
     let cutoff = 2.0 * r_max + skin;
     let grid = Grid::new(domain, min, max, cutoff, t.cells.len())?;
-    grid.bin(t.bodies[..n].iter().map(|b| wrap(domain, b.x)), t.cells, t.sorted);
+    grid.bin(
+        t.bodies[..n].iter().map(|b| wrap(domain, b.x)),
+        t.cells,
+        t.sorted,
+    );
 
     // Renumber: slot of each id in cell order; old tables to the new numbering.
     let sorted = &mut t.sorted[..n];
@@ -166,12 +171,24 @@ pub(crate) fn rebuild<E: Executor>(
             core::mem::swap(&mut slot.i, &mut slot.j);
             slot.shear = -slot.shear;
         }
-        slot.image = nearest_image(&t.bodies[slot.i as usize], &t.bodies[slot.j as usize], domain);
+        slot.image = nearest_image(
+            &t.bodies[slot.i as usize],
+            &t.bodies[slot.j as usize],
+            domain,
+        );
     }
     let old_pair_count = lists.pair_count;
     let old_wall_count = lists.wall_count;
-    sort_pairs(old_pairs, &mut spare_pairs[..old_pair_count], &mut t.aux[..n]);
-    sort_walls(old_walls, &mut spare_walls[..old_wall_count], &mut t.aux[..n]);
+    sort_pairs(
+        old_pairs,
+        &mut spare_pairs[..old_pair_count],
+        &mut t.aux[..n],
+    );
+    sort_walls(
+        old_walls,
+        &mut spare_walls[..old_wall_count],
+        &mut t.aux[..n],
+    );
     // The sorted old tables now live in the spare halves: make them the active ones until
     // the new tables are complete.
     lists.pair_half ^= 1;
@@ -197,8 +214,16 @@ pub(crate) fn rebuild<E: Executor>(
             count: 0,
         })
         .collect();
-    let search = Search { grid: &grid, cells, bodies, images: &images, skin };
-    exec.run(&mut jobs, &|job| job.count = search.run(job.cells.clone(), job.out));
+    let search = Search {
+        grid: &grid,
+        cells,
+        bodies,
+        images: &images,
+        skin,
+    };
+    exec.run(&mut jobs, &|job| {
+        job.count = search.run(job.cells.clone(), job.out);
+    });
     let fits = jobs.iter().all(|j| j.count <= j.out.len());
     let total: usize = jobs.iter().map(|j| j.count).sum();
     let counts: heapless::Vec<usize, MAX_CHUNKS> = jobs.iter().map(|j| j.count).collect();
@@ -240,7 +265,10 @@ pub(crate) fn rebuild<E: Executor>(
         // Keep the renumbered old tables active; they still describe the state.
         lists.pair_count = old_pair_count;
         lists.wall_count = old_wall_count;
-        let (old_pairs, old_walls) = (&spare_pairs[..old_pair_count], &spare_walls[..old_wall_count]);
+        let (old_pairs, old_walls) = (
+            &spare_pairs[..old_pair_count],
+            &spare_walls[..old_wall_count],
+        );
         index_pairs(old_pairs, &mut t.aux[..n], t.pairs_by_j);
         index_walls(old_walls, &mut t.aux[..n]);
         return Err(if new_pair_count > pair_cap {
@@ -257,8 +285,14 @@ pub(crate) fn rebuild<E: Executor>(
     }
 
     // Commit: histories carried over, indices rebuilt, new tables active.
-    carry_pair_history(&spare_pairs[..old_pair_count], &mut new_pairs[..new_pair_count]);
-    carry_wall_history(&spare_walls[..old_wall_count], &mut new_walls[..new_wall_count]);
+    carry_pair_history(
+        &spare_pairs[..old_pair_count],
+        &mut new_pairs[..new_pair_count],
+    );
+    carry_wall_history(
+        &spare_walls[..old_wall_count],
+        &mut new_walls[..new_wall_count],
+    );
     index_pairs(&new_pairs[..new_pair_count], &mut t.aux[..n], t.pairs_by_j);
     index_walls(&new_walls[..new_wall_count], &mut t.aux[..n]);
     lists.pair_half ^= 1;
@@ -414,7 +448,8 @@ impl Search<'_> {
     /// Rᵢ+Rⱼ+skin, sorted by `(i, j)`, into `out`; returns how many there are (writing only
     /// those that fit).
     fn run(&self, cell_range: core::ops::Range<usize>, out: &mut [PairSlot]) -> usize {
-        let (grid, cells, bodies, images, skin) = (self.grid, self.cells, self.bodies, self.images, self.skin);
+        let (grid, cells, bodies, images, skin) =
+            (self.grid, self.cells, self.bodies, self.images, self.skin);
         let cap = out.len();
         let mut count = 0usize;
         let (nx, ny) = (grid.dims[0], grid.dims[1]);
@@ -477,7 +512,11 @@ impl Search<'_> {
 }
 
 /// Cell boundaries cutting the cells into `k` ranges of about equal particle counts.
-fn balanced_cell_bounds(cells: &[u32], n: usize, k: usize) -> heapless::Vec<usize, { MAX_CHUNKS + 1 }> {
+fn balanced_cell_bounds(
+    cells: &[u32],
+    n: usize,
+    k: usize,
+) -> heapless::Vec<usize, { MAX_CHUNKS + 1 }> {
     let n_cells = cells.len() - 1;
     let mut out = heapless::Vec::new();
     for t in 0..=k {

@@ -327,7 +327,9 @@ impl<'a> World<'a> {
 
     /// Particle records in id order.
     pub(crate) fn bodies_by_id(&self) -> impl Iterator<Item = &Body> + '_ {
-        self.index[..self.len].iter().map(|&k| &self.bodies[k as usize])
+        self.index[..self.len]
+            .iter()
+            .map(|&k| &self.bodies[k as usize])
     }
 
     pub(crate) fn live_bodies(&self) -> &[Body] {
@@ -399,7 +401,11 @@ impl<'a> World<'a> {
     }
 
     /// Phase API (benches, diagnostics): rebuild the neighbour lists now.
-    pub fn rebuild_neighbours<E: Executor>(&mut self, params: &Params, exec: &E) -> Result<(), Error> {
+    pub fn rebuild_neighbours<E: Executor>(
+        &mut self,
+        params: &Params,
+        exec: &E,
+    ) -> Result<(), Error> {
         self.check(params)?;
         self.refresh_lists(params, exec, true).map(|_| ())
     }
@@ -590,18 +596,33 @@ impl World<'_> {
         let bounds = even_bounds(n, exec.chunks());
         let row_bounds: heapless::Vec<usize, { MAX_CHUNKS + 1 }> = bounds
             .iter()
-            .map(|&b| if b >= n { pair_count } else { self.aux[b].pairs.0 as usize })
+            .map(|&b| {
+                if b >= n {
+                    pair_count
+                } else {
+                    self.aux[b].pairs.0 as usize
+                }
+            })
             .collect();
         let wall_bounds: heapless::Vec<usize, { MAX_CHUNKS + 1 }> = bounds
             .iter()
-            .map(|&b| if b >= n { wall_count } else { self.aux[b].walls.0 as usize })
+            .map(|&b| {
+                if b >= n {
+                    wall_count
+                } else {
+                    self.aux[b].walls.0 as usize
+                }
+            })
             .collect();
         let ranges = bounds.len() - 1;
         let mut pair_stats = PairStats::default();
 
         // 1. Cross pairs (none with a single range).
         if ranges > 1 {
-            let slots = split_at_bounds(&mut self.pairs[pair_base..pair_base + pair_count], &row_bounds);
+            let slots = split_at_bounds(
+                &mut self.pairs[pair_base..pair_base + pair_count],
+                &row_bounds,
+            );
             let outs = split_at_bounds(&mut self.pair_out[..pair_count], &row_bounds);
             let mut jobs: heapless::Vec<CrossJob<'_>, MAX_CHUNKS> = slots
                 .into_iter()
@@ -615,7 +636,9 @@ impl World<'_> {
                 })
                 .collect();
             let bodies: &[Body] = &self.bodies[..n];
-            exec.run(&mut jobs, &|job| assemble::cross_pairs(job, bodies, &shared));
+            exec.run(&mut jobs, &|job| {
+                assemble::cross_pairs(job, bodies, &shared);
+            });
             for job in &jobs {
                 pair_stats.merge(&job.stats);
             }
@@ -624,8 +647,14 @@ impl World<'_> {
         // 2. Rows, walls, closing kick.
         let bodies = split_at_bounds(&mut self.bodies[..n], &bounds);
         let aux = split_at_bounds(&mut self.aux[..n], &bounds);
-        let slots = split_at_bounds(&mut self.pairs[pair_base..pair_base + pair_count], &row_bounds);
-        let walls = split_at_bounds(&mut self.walls[wall_base..wall_base + wall_count], &wall_bounds);
+        let slots = split_at_bounds(
+            &mut self.pairs[pair_base..pair_base + pair_count],
+            &row_bounds,
+        );
+        let walls = split_at_bounds(
+            &mut self.walls[wall_base..wall_base + wall_count],
+            &wall_bounds,
+        );
         let mut jobs: heapless::Vec<AssembleJob<'_>, MAX_CHUNKS> = bodies
             .into_iter()
             .zip(aux)
@@ -645,7 +674,9 @@ impl World<'_> {
             .collect();
         let cross_out: &[PairOut] = &self.pair_out[..pair_count];
         let by_j: &[u32] = &self.pairs_by_j[..pair_count];
-        exec.run(&mut jobs, &|job| assemble::assemble(job, cross_out, by_j, &shared));
+        exec.run(&mut jobs, &|job| {
+            assemble::assemble(job, cross_out, by_j, &shared);
+        });
 
         let mut g = AssembleStats::default();
         for job in &jobs {
@@ -667,7 +698,8 @@ impl World<'_> {
         // Bounds of the next drift: |x − x_ref| + |Δx| ≤ max|x − x_ref| + max|Δx|.
         self.next_step = math::sqrt(g.max_step2);
         self.next_displacement = math::sqrt(g.max_moved2) + self.next_step;
-        let (max_overlap_ratio, worst) = if g.max_wall_overlap_ratio > pair_stats.max_overlap_ratio {
+        let (max_overlap_ratio, worst) = if g.max_wall_overlap_ratio > pair_stats.max_overlap_ratio
+        {
             (g.max_wall_overlap_ratio, g.worst_wall_particle)
         } else {
             (pair_stats.max_overlap_ratio, pair_stats.worst_particle)

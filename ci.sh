@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# The whole test suite, as CI runs it on a fresh machine (see README "Set-up").
+# Installs what it needs (a bare-metal Rust target for the no_std proof), then:
+# format, lints, tests (f32 and f64 builds), docs, the no_std build with and without
+# defmt, a dependency-graph check that nothing turns std on in the kernel, and that the
+# benches build.
+set -euo pipefail
+cd "$(dirname "$0")"
+
+step() { printf '\n== %s\n' "$*"; }
+
+step "format"
+cargo fmt --all -- --check
+
+step "lints (clippy pedantic, reasoned allow-list in Cargo.toml)"
+cargo clippy --workspace --all-targets -- -D warnings
+
+step "tests (default f32 build, release)"
+cargo test --workspace --release
+
+step "tests (f64 build)"
+cargo test --release -p sionne-tests --features sionne-host/f64
+
+step "docs"
+RUSTDOCFLAGS="-D warnings" cargo doc --no-deps -p sionne-kernel -p sionne-host
+
+step "no_std: the kernel for a bare-metal target"
+target=thumbv7em-none-eabihf
+if ! rustup target list --installed 2>/dev/null | grep -qx "$target"; then
+    rustup target add "$target"
+fi
+cargo build -p sionne-kernel --target "$target"
+cargo build -p sionne-kernel --target "$target" --features defmt
+cargo build -p sionne-kernel --target "$target" --features f64
+
+step "no_std: no std feature anywhere in the kernel's dependency graph"
+graph=$(cargo tree -p sionne-kernel --target "$target" -e features,normal,no-proc-macro --features defmt)
+if grep -E 'feature "std"|feature "alloc"' <<<"$graph"; then
+    echo "the kernel's dependency graph enables std or alloc (above)" >&2
+    exit 1
+fi
+echo "ok: $(grep -c . <<<"$graph") lines, no std/alloc feature"
+
+step "benches build"
+cargo bench -p sionne-benches --no-run
+
+echo
+echo "ci.sh: all checks passed"
