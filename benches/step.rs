@@ -4,23 +4,37 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use sionne_benches::dense_bed;
 use sionne_host::arena::Arena;
 use sionne_host::threads::Threads;
+use sionne_kernel::{Params, Sphere, World};
+
+const SIZES: [usize; 3] = [4_000, 22_000, 100_000];
+
+/// The spheres spawned into the arena's world and stepped 200 times, so that the bed is in
+/// contact and the lists have settled.
+fn settled<'a>(
+    arena: &'a mut Arena,
+    spheres: &[Sphere],
+    params: &Params,
+    exec: &Threads,
+) -> World<'a> {
+    let mut world = arena.world().unwrap();
+    for s in spheres {
+        world.spawn(*s).unwrap();
+    }
+    for _ in 0..200 {
+        world.step(params, exec).unwrap();
+    }
+    world
+}
 
 fn step(c: &mut Criterion) {
     let mut group = c.benchmark_group("step");
     group.sample_size(10);
-    for n in [4_000usize, 22_000, 100_000] {
+    for n in SIZES {
         let (spheres, params, cap) = dense_bed(n);
         for threads in [1usize, 2] {
             let exec = Threads::new(threads).unwrap();
             let mut arena = Arena::new(cap);
-            let mut world = arena.world().unwrap();
-            for s in &spheres {
-                world.spawn(*s).unwrap();
-            }
-            // Let it come into contact and the lists settle.
-            for _ in 0..200 {
-                world.step(&params, &exec).unwrap();
-            }
+            let mut world = settled(&mut arena, &spheres, &params, &exec);
             group.throughput(Throughput::Elements(spheres.len() as u64));
             group.bench_with_input(
                 BenchmarkId::new(format!("{threads}t"), spheres.len()),
@@ -37,17 +51,11 @@ fn step(c: &mut Criterion) {
 fn phases(c: &mut Criterion) {
     let mut group = c.benchmark_group("phase");
     group.sample_size(10);
-    for n in [4_000usize, 22_000, 100_000] {
+    for n in SIZES {
         let (spheres, params, cap) = dense_bed(n);
         let exec = Threads::new(1).unwrap();
         let mut arena = Arena::new(cap);
-        let mut world = arena.world().unwrap();
-        for s in &spheres {
-            world.spawn(*s).unwrap();
-        }
-        for _ in 0..200 {
-            world.step(&params, &exec).unwrap();
-        }
+        let mut world = settled(&mut arena, &spheres, &params, &exec);
         group.throughput(Throughput::Elements(spheres.len() as u64));
         group.bench_with_input(
             BenchmarkId::new("neighbour_rebuild", spheres.len()),
@@ -57,12 +65,13 @@ fn phases(c: &mut Criterion) {
             },
         );
         group.bench_with_input(
-            BenchmarkId::new("forces_and_gather", spheres.len()),
+            BenchmarkId::new("forces_and_assembly", spheres.len()),
             &(),
             |b, ()| {
                 b.iter(|| world.compute_forces(&params, &exec).unwrap());
             },
         );
+        // Last: the drift alone moves the bed without forces.
         group.bench_with_input(
             BenchmarkId::new("kick_drift", spheres.len()),
             &(),

@@ -94,3 +94,50 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// The cell grid and Verlet list find exactly the touching pairs a brute-force search
+    /// over all pairs (minimum image in the periodic box) finds.
+    #[test]
+    fn neighbour_list_finds_every_contact(
+        pts in prop::collection::vec((prop::array::uniform3(0.0f64..0.6), 0.02f64..0.05), 2..120),
+        periodic in prop::array::uniform3(any::<bool>()),
+    ) {
+        let size = 0.6f64;
+        let mut p = params(hooke(6283.0, 2513.0, 0.0, 0.0, 0.5), 1e-5, size as Real);
+        p.domain.periodic = periodic;
+        p.max_overlap_ratio = 1.0;
+        let mut arena = Arena::new(Capacity::for_particles(pts.len(), 0));
+        let mut world = arena.world().unwrap();
+        for (x, r) in &pts {
+            world.spawn(Sphere::at_rest(x.map(|c| c as Real), *r as Real, 500.0)).unwrap();
+        }
+        let stats = world.prime(&p, &Serial).unwrap();
+        let mut expected = 0u32;
+        for a in 0..pts.len() {
+            for b in a + 1..pts.len() {
+                let (xa, ra) = pts[a];
+                let (xb, rb) = pts[b];
+                let mut d2 = 0.0;
+                for k in 0..3 {
+                    let mut d = f64::from(xa[k] as Real) - f64::from(xb[k] as Real);
+                    if periodic[k] {
+                        d -= size * (d / size).round();
+                    }
+                    d2 += d * d;
+                }
+                let cut = f64::from(ra as Real) + f64::from(rb as Real);
+                // Skip pairs within rounding of touching: f32 and f64 may disagree there.
+                if (d2.sqrt() - cut).abs() < 1e-5 {
+                    return Ok(());
+                }
+                if d2 < cut * cut {
+                    expected += 1;
+                }
+            }
+        }
+        prop_assert_eq!(stats.contacts, expected);
+    }
+}

@@ -72,6 +72,9 @@ fn run_command(args: &RunArgs) -> Result<(), String> {
             ));
         }
     }
+    if args.threads == 0 {
+        return Err("--threads must be at least 1".into());
+    }
     if args.trace_every == 0 {
         return Err("--trace-every must be at least 1".into());
     }

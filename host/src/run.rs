@@ -34,7 +34,7 @@ pub struct RunOptions {
     pub progress: bool,
 }
 
-/// The result of a run (the `--summary` JSON).
+/// The result of a run (the `--summary` JSON; see the README for the fields).
 #[derive(Clone, Debug, Serialize)]
 pub struct Summary {
     /// Where the scene came from.
@@ -88,7 +88,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, String> {
     for (k, s) in spheres.into_iter().enumerate() {
         world
             .spawn(s)
-            .map_err(|e| format!("{}: particle {}: {e}", scene.origin, k + 1))?;
+            .map_err(|e| format!("{}: particle id {k}: {e}", scene.origin))?;
     }
     let dt = f64::from(params.dt);
     let steps = match opts.length.or(scene_length(scene)) {
@@ -102,17 +102,22 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, String> {
         }
     };
     let mut trace = opts.trace.as_deref().map(Trace::create).transpose()?;
-    let mut stats = world
-        .prime(&params, &threads)
-        .map_err(|e| format!("{}: {e}", scene.origin))?;
+    let mut error = None;
+    let mut stats = match world.prime(&params, &threads) {
+        Ok(s) => s,
+        Err(e) => {
+            error = Some(format!("{}: {e}", scene.origin));
+            sionne_kernel::StepStats::default()
+        }
+    };
     if let Some(t) = trace.as_mut() {
         t.row(&world, &stats)?;
     }
+    let steps = if error.is_some() { 0 } else { steps };
 
     let every = opts.trace_every.max(1);
     let mut progress = Progress::new(steps, opts.progress);
     let mut rebuilds = 1u64;
-    let mut error = None;
     let start = Instant::now();
     for _ in 0..steps {
         match world.step(&params, &threads) {

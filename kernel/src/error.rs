@@ -128,7 +128,7 @@ impl fmt::Display for Error {
                 "storage slice `{what}` has length {len}, needs {required}"
             ),
             Error::InvalidParticle { particle, field } => {
-                write!(f, "particle {particle}: invalid `{field}` (must be finite and positive)")
+                write!(f, "particle id {particle}: invalid `{field}` (must be finite and positive)")
             }
             Error::InvalidParameter { field } => write!(f, "invalid parameter `{field}`"),
             Error::TooManyWalls { capacity } => {
@@ -136,8 +136,8 @@ impl fmt::Display for Error {
             }
             Error::TimeStepTooLarge { dt, max_dt, dt_crit } => write!(
                 f,
-                "dt = {dt:e} s exceeds the stability bound {max_dt:e} s \
-                 (dt_safety x critical step {dt_crit:e} s): lower `dt`"
+                "dt = {dt:.4e} s exceeds the stability bound {max_dt:.4e} s \
+                 (dt_safety x critical step {dt_crit:.4e} s): lower `dt`"
             ),
             Error::PairTableFull { needed, capacity } => write!(
                 f,
@@ -158,12 +158,12 @@ impl fmt::Display for Error {
             ),
             Error::LeftDomain { step, particle } => write!(
                 f,
-                "step {step}: particle {particle} left the domain through a non-periodic side: \
+                "step {step}: particle id {particle} left the domain through a non-periodic side: \
                  add a wall or enlarge the domain"
             ),
             Error::Unstable { step, particle, cause } => write!(
                 f,
-                "unstable at step {step}, particle {particle}: {cause}: lower `dt`, stiffen the contact or slow the flow"
+                "unstable at step {step}, particle id {particle}: {cause}: lower `dt`, stiffen the contact or slow the flow"
             ),
         }
     }

@@ -62,21 +62,17 @@ pub(crate) fn image_shifts(domain: &Domain) -> [Vec3; 27] {
     out
 }
 
-/// A position brought into the periodic box (particles never travel a box length between
-/// rebuilds; the step guards that).
+/// A position brought into the periodic box `[lo, hi)` on the periodic axes.
 #[inline(always)]
 pub(crate) fn wrap(domain: &Domain, x: Vec3) -> Vec3 {
     let mut p = [x.x, x.y, x.z];
     for a in 0..3 {
-        if domain.periodic[a] {
+        if domain.periodic[a] && !(p[a] >= domain.lo[a] && p[a] < domain.hi[a]) {
             let len = domain.hi[a] - domain.lo[a];
-            if p[a] < domain.lo[a] {
-                p[a] += len;
-                if p[a] >= domain.hi[a] {
-                    p[a] = domain.lo[a];
-                }
-            } else if p[a] >= domain.hi[a] {
-                p[a] -= len;
+            p[a] -= len * crate::math::floor((p[a] - domain.lo[a]) / len);
+            // Rounding can land exactly on hi (or a hair below lo): fold those in.
+            if p[a] >= domain.hi[a] || p[a] < domain.lo[a] {
+                p[a] = domain.lo[a];
             }
         }
     }
@@ -353,23 +349,7 @@ fn nearest_image(a: &Body, b: &Body, domain: &Domain) -> u8 {
 /// Counting sort of pairs by `i` (stable), then by `j` within each `i`, from `src` to
 /// `dst`; `aux[..].pairs` is used as scratch for the counts.
 fn sort_pairs(src: &[PairSlot], dst: &mut [PairSlot], aux: &mut [Aux]) {
-    for a in aux.iter_mut() {
-        a.pairs = (0, 0);
-    }
-    for p in src {
-        aux[p.i as usize].pairs.1 += 1;
-    }
-    let mut start = 0u32;
-    for a in aux.iter_mut() {
-        let len = a.pairs.1;
-        a.pairs = (start, start);
-        start += len;
-    }
-    for p in src {
-        let a = &mut aux[p.i as usize];
-        dst[a.pairs.1 as usize] = *p;
-        a.pairs.1 += 1;
-    }
+    counting_sort(src, dst, aux, |p| p.i as usize, |a| &mut a.pairs);
     for a in aux.iter() {
         sort_by_j(&mut dst[a.pairs.0 as usize..a.pairs.1 as usize]);
     }
@@ -378,22 +358,35 @@ fn sort_pairs(src: &[PairSlot], dst: &mut [PairSlot], aux: &mut [Aux]) {
 /// Counting sort of wall contacts by particle (stable, so walls stay ascending), from `src`
 /// to `dst`; `aux[..].walls` is used as scratch.
 fn sort_walls(src: &[WallSlot], dst: &mut [WallSlot], aux: &mut [Aux]) {
+    counting_sort(src, dst, aux, |w| w.particle as usize, |a| &mut a.walls);
+}
+
+/// Stable counting sort of `src` into `dst` by a particle index; leaves in `range(aux[p])`
+/// the range of particle p's entries in `dst`.
+fn counting_sort<T: Copy>(
+    src: &[T],
+    dst: &mut [T],
+    aux: &mut [Aux],
+    particle: impl Fn(&T) -> usize,
+    range: impl Fn(&mut Aux) -> &mut (u32, u32),
+) {
     for a in aux.iter_mut() {
-        a.walls = (0, 0);
+        *range(a) = (0, 0);
     }
-    for w in src {
-        aux[w.particle as usize].walls.1 += 1;
+    for e in src {
+        range(&mut aux[particle(e)]).1 += 1;
     }
     let mut start = 0u32;
     for a in aux.iter_mut() {
-        let len = a.walls.1;
-        a.walls = (start, start);
+        let r = range(a);
+        let len = r.1;
+        *r = (start, start);
         start += len;
     }
-    for w in src {
-        let a = &mut aux[w.particle as usize];
-        dst[a.walls.1 as usize] = *w;
-        a.walls.1 += 1;
+    for e in src {
+        let r = range(&mut aux[particle(e)]);
+        dst[r.1 as usize] = *e;
+        r.1 += 1;
     }
 }
 
