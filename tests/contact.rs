@@ -120,16 +120,65 @@ fn resting_sphere_overlap_is_mg_over_k() {
 }
 
 #[test]
-#[ignore = "exploration"]
-fn restitution_convergence() {
-    for g in [20.0, 100.0, 300.0] {
-        for s in [25.0, 50.0, 100.0, 200.0] {
-            let (em, e, tm, tc) = head_on(6283.0, g, s);
-            println!(
-                "gamma {g} steps/tc {s}: e {em:.6} vs {e:.6} ({:+.3e}), tc {:+.3e}",
-                (em - e) / e,
-                (tm - tc) / tc
-            );
-        }
+fn linear_law_resting_overlap_uses_the_wall_stiffness_from_the_modulus() {
+    // PFC-style: a wall contact has kn = E*·π·R²/R = E*·π·R.
+    let modulus: Real = 1e5;
+    let law = sionne_kernel::ContactLaw::Linear {
+        modulus,
+        stiffness_ratio: 2.5,
+        damping_normal: 0.3,
+        damping_shear: 0.3,
+        mu: 0.5,
+    };
+    let mut arena = small_arena(1);
+    let mut world = arena.world().unwrap();
+    world.spawn(Sphere::at_rest([0.5, 0.5, R], R, RHO)).unwrap();
+    let mut p = with_wall(params(law, 1e-4, 1.0), Wall::floor(0.0));
+    p.gravity = [0.0, 0.0, -9.81];
+    for _ in 0..20_000 {
+        world.step(&p, &Serial).unwrap();
     }
+    let overlap = f64::from(R) - f64::from(world.position(0).unwrap()[2]);
+    let kn = f64::from(modulus) * std::f64::consts::PI * f64::from(R);
+    let expected = mass(R) * 9.81 / kn;
+    assert!(
+        ((overlap - expected) / expected).abs() < 1e-3,
+        "overlap {overlap}, mg/k {expected}"
+    );
+}
+
+#[test]
+fn fixed_particles_take_part_in_contacts_but_never_move() {
+    let mut arena = small_arena(2);
+    let mut world = arena.world().unwrap();
+    let anchor = Sphere {
+        fixed: true,
+        velocity: [5.0, 0.0, 0.0],
+        ..Sphere::at_rest([0.5, 0.5, 0.5], R, RHO)
+    };
+    world.spawn(anchor).unwrap();
+    world
+        .spawn(Sphere {
+            velocity: [-0.2, 0.0, 0.0],
+            ..Sphere::at_rest([0.5 + 2.0 * R + 1e-3, 0.5, 0.5], R, RHO)
+        })
+        .unwrap();
+    let mut p = params(hooke(6283.0, 2513.0, 0.0, 0.0, 0.5), 1e-5, 1.0);
+    p.gravity = [0.0, 0.0, -9.81];
+    for _ in 0..20_000 {
+        world.step(&p, &Serial).unwrap();
+    }
+    assert_eq!(
+        world.position(0).unwrap(),
+        [0.5, 0.5, 0.5],
+        "the fixed sphere moved"
+    );
+    assert_eq!(
+        world.velocity(0).unwrap(),
+        [0.0; 3],
+        "a fixed sphere has no velocity"
+    );
+    // The moving sphere bounced off elastically (no damping): +0.2 m/s in x.
+    let v = world.velocity(1).unwrap()[0];
+    assert!((v - 0.2).abs() < 2e-3, "rebound {v}");
 }

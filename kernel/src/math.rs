@@ -105,7 +105,7 @@ pub fn sqrt64(x: f64) -> f64 {
 /// only; never used by a default code path.
 #[inline]
 pub fn sqrt_approx(x: f32) -> f32 {
-    micromath::F32(x).sqrt().0
+    micromath::F32::sqrt(micromath::F32(x)).0
 }
 
 /// Vector from a plain array.

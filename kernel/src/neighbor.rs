@@ -281,11 +281,11 @@ pub(crate) fn rebuild<E: Executor>(
     }
 
     // Commit: histories carried over, indices rebuilt, new tables active.
-    carry_pair_history(
+    carry_history(
         &spare_pairs[..old_pair_count],
         &mut new_pairs[..new_pair_count],
     );
-    carry_wall_history(
+    carry_history(
         &spare_walls[..old_wall_count],
         &mut new_walls[..new_wall_count],
     );
@@ -543,30 +543,43 @@ fn sort_by_j(pairs: &mut [PairSlot]) {
     }
 }
 
-/// Copy the shear history of pairs present in both tables (both sorted by `(i, j)`).
-fn carry_pair_history(old: &[PairSlot], new: &mut [PairSlot]) {
-    let mut k = 0;
-    for slot in new.iter_mut() {
-        let key = (slot.i, slot.j);
-        while k < old.len() && (old[k].i, old[k].j) < key {
-            k += 1;
-        }
-        if k < old.len() && (old[k].i, old[k].j) == key {
-            slot.shear = old[k].shear;
-        }
+/// A table entry with persistent contact history, keyed for merging.
+trait History {
+    /// Sort key (`(i, j)` or `(particle, wall)`).
+    fn key(&self) -> (u32, u32);
+    /// The tangential spring displacement, m.
+    fn shear(&mut self) -> &mut Vec3;
+}
+
+impl History for PairSlot {
+    fn key(&self) -> (u32, u32) {
+        (self.i, self.j)
+    }
+    fn shear(&mut self) -> &mut Vec3 {
+        &mut self.shear
     }
 }
 
-/// Copy the shear history of wall contacts present in both tables.
-fn carry_wall_history(old: &[WallSlot], new: &mut [WallSlot]) {
+impl History for WallSlot {
+    fn key(&self) -> (u32, u32) {
+        (self.particle, u32::from(self.wall))
+    }
+    fn shear(&mut self) -> &mut Vec3 {
+        &mut self.shear
+    }
+}
+
+/// Merge two tables sorted by key: entries of `new` whose key is in `old` take its shear.
+fn carry_history<T: History + Copy>(old: &[T], new: &mut [T]) {
     let mut k = 0;
     for slot in new.iter_mut() {
-        let key = (slot.particle, slot.wall);
-        while k < old.len() && (old[k].particle, old[k].wall) < key {
+        let want = slot.key();
+        while k < old.len() && old[k].key() < want {
             k += 1;
         }
-        if k < old.len() && (old[k].particle, old[k].wall) == key {
-            slot.shear = old[k].shear;
+        if k < old.len() && old[k].key() == want {
+            let mut from = old[k];
+            *slot.shear() = *from.shear();
         }
     }
 }
@@ -574,15 +587,8 @@ fn carry_wall_history(old: &[WallSlot], new: &mut [WallSlot]) {
 /// Per-particle ranges of the pair table, and the transpose index grouped by `j`
 /// (ascending pair number, hence ascending `i`, within each group).
 fn index_pairs(pairs: &[PairSlot], aux: &mut [Aux], by_j: &mut [u32]) {
-    // Rows: every particle gets its range, empty ones at the position where theirs would
-    // be, so that a particle range maps to one contiguous pair range.
-    let mut k = 0usize;
-    for (p, a) in aux.iter_mut().enumerate() {
-        let start = k;
-        while k < pairs.len() && pairs[k].i as usize == p {
-            k += 1;
-        }
-        a.pairs = (start as u32, k as u32);
+    rows(pairs, aux, |p| p.i as usize, |a| &mut a.pairs);
+    for a in aux.iter_mut() {
         a.pairs_as_j = (0, 0);
     }
     for p in pairs {
@@ -601,15 +607,26 @@ fn index_pairs(pairs: &[PairSlot], aux: &mut [Aux], by_j: &mut [u32]) {
     }
 }
 
-/// Per-particle ranges of the wall table; particles without wall contacts get an empty
-/// range at the position where theirs would be, so chunk boundaries stay monotone.
+/// Per-particle ranges of the wall table.
 fn index_walls(walls: &[WallSlot], aux: &mut [Aux]) {
+    rows(walls, aux, |w| w.particle as usize, |a| &mut a.walls);
+}
+
+/// Per-particle ranges of a table sorted by particle: every particle gets its range, empty
+/// ones at the position where theirs would be, so that a range of particles maps to one
+/// contiguous range of entries (the chunk boundaries of the parallel phases).
+fn rows<T>(
+    entries: &[T],
+    aux: &mut [Aux],
+    particle: impl Fn(&T) -> usize,
+    range: impl Fn(&mut Aux) -> &mut (u32, u32),
+) {
     let mut k = 0usize;
     for (p, a) in aux.iter_mut().enumerate() {
         let start = k;
-        while k < walls.len() && walls[k].particle as usize == p {
+        while k < entries.len() && particle(&entries[k]) == p {
             k += 1;
         }
-        a.walls = (start as u32, k as u32);
+        *range(a) = (start as u32, k as u32);
     }
 }

@@ -262,3 +262,44 @@ impl<const N: usize, const P2: usize, const P: usize, const W2: usize, const C1:
         Self::new()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{ContactLaw, Domain, Params, Serial, Sphere, World};
+
+    #[test]
+    fn inline_storage_runs_a_world_without_a_heap() {
+        let mut storage: InlineStorage<8, 64, 32, 32, 513> = InlineStorage::new();
+        let mut world = World::new(storage.view()).unwrap();
+        assert_eq!(world.capacity().particles, 8);
+        for k in 0..8u8 {
+            let x = 0.1 + 0.079 * f32::from(k) as Real;
+            world
+                .spawn(Sphere::at_rest([x, 0.5, 0.5], 0.04, 500.0))
+                .unwrap();
+        }
+        let params = Params {
+            dt: 1e-4,
+            gravity: [0.0; 3],
+            contact: ContactLaw::Hooke {
+                kn: 6283.0,
+                kt: 2513.0,
+                gamma_n: 0.0,
+                gamma_t: 0.0,
+                mu: 0.5,
+            },
+            domain: Domain {
+                lo: [0.0; 3],
+                hi: [1.0; 3],
+                periodic: [false; 3],
+            },
+            walls: heapless::Vec::new(),
+            skin: 0.01,
+            dt_safety: 0.2,
+            max_overlap_ratio: 0.5,
+        };
+        let stats = world.step(&params, &Serial).unwrap();
+        assert_eq!(stats.contacts, 7, "a touching chain of 8 spheres");
+    }
+}
