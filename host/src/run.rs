@@ -90,7 +90,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, String> {
             .spawn(s)
             .map_err(|e| format!("{}: particle id {k}: {e}", scene.origin))?;
     }
-    let dt = f64::from(params.dt);
+    let dt = scene.run.dt;
     let steps = match opts.length.or(scene_length(scene)) {
         Some(Length::Steps(n)) => n,
         Some(Length::Duration(t)) => (t / dt).round() as u64,
@@ -111,7 +111,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, String> {
         }
     };
     if let Some(t) = trace.as_mut() {
-        t.row(&world, &stats)?;
+        t.row(&world, &stats, scene.run.dt)?;
     }
     let steps = if error.is_some() { 0 } else { steps };
 
@@ -133,7 +133,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, String> {
         let step = world.step_count();
         if step % every == 0 {
             if let Some(t) = trace.as_mut() {
-                t.row(&world, &stats)?;
+                t.row(&world, &stats, scene.run.dt)?;
             }
         }
         progress.set(step);
@@ -151,7 +151,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, String> {
         steps: done,
         dt_s: dt,
         dt_crit_s: world.critical_step(&params),
-        time_s: world.time(),
+        time_s: done as f64 * scene.run.dt,
         threads: threads.threads(),
         precision: precision(),
         wall_s,

@@ -28,14 +28,15 @@ impl Trace {
         Ok(t)
     }
 
-    /// Append the row of the world's current state.
-    pub fn row(&mut self, world: &World<'_>, stats: &StepStats) -> Result<(), String> {
+    /// Append the row of the world's current state; `dt` is the scene's time step (s), so
+    /// that the time column is `step · dt` in double precision whatever the kernel's.
+    pub fn row(&mut self, world: &World<'_>, stats: &StepStats, dt: f64) -> Result<(), String> {
         let (kt, kr) = world.kinetic_energy();
         writeln!(
             self.out,
             "{},{},{},{},{},{},{}",
             world.step_count(),
-            world.time(),
+            world.step_count() as f64 * dt,
             kt,
             kr,
             stats.contacts + stats.wall_contacts,

@@ -592,8 +592,10 @@ impl World<'_> {
         let wall_count = self.lists.wall_count;
         let wall_base = self.lists.wall_half * (self.walls.len() / 2);
 
-        // Ranges of particles, and the pair rows and wall slots they own.
-        let bounds = even_bounds(n, exec.chunks());
+        // Ranges of particles with about equal numbers of pair rows (the work is in the
+        // pairs, and they are denser at the bottom of a bed), and the rows and wall slots
+        // they own.
+        let bounds = balanced_bounds(&self.aux[..n], pair_count, exec.chunks());
         let row_bounds: heapless::Vec<usize, { MAX_CHUNKS + 1 }> = bounds
             .iter()
             .map(|&b| {
@@ -719,4 +721,38 @@ impl World<'_> {
             rebuilt: false,
         })
     }
+}
+
+/// Particle boundaries cutting `aux` into `k` ranges that own about equal numbers of pair
+/// rows plus particles (each particle also costs its closing work).
+fn balanced_bounds(
+    aux: &[Aux],
+    pairs: usize,
+    k: usize,
+) -> heapless::Vec<usize, { MAX_CHUNKS + 1 }> {
+    let k = k.clamp(1, MAX_CHUNKS);
+    let n = aux.len();
+    let total = pairs + n;
+    let mut out = heapless::Vec::new();
+    for t in 0..=k {
+        let b = if t == k {
+            n
+        } else {
+            let target = total * t / k;
+            // First particle whose (pairs before it + its index) reaches the target; the
+            // row starts are non-decreasing, so the sum is too.
+            let (mut lo, mut hi) = (0usize, n);
+            while lo < hi {
+                let mid = usize::midpoint(lo, hi);
+                if aux[mid].pairs.0 as usize + mid < target {
+                    lo = mid + 1;
+                } else {
+                    hi = mid;
+                }
+            }
+            lo
+        };
+        let _ = out.push(b);
+    }
+    out
 }
