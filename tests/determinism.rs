@@ -46,9 +46,9 @@ fn one_two_and_three_threads_give_the_same_bits() {
 #[test]
 fn golden_hash() {
     let expected = if sionne_host::run::precision() == "f64" {
-        "db1673e08cf632e6"
+        "96f1c9ea8e205b7d"
     } else {
-        "c2821eb0eb527399"
+        "1ca87d568f313899"
     };
     assert_eq!(run_bed(1, 4000).state_hash, expected);
 }

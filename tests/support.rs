@@ -29,6 +29,7 @@ pub fn params(contact: ContactLaw, dt: Real, size: Real) -> Params {
         skin: 0.01,
         dt_safety: 0.5,
         max_overlap_ratio: 0.5,
+        bond: None,
     }
 }
 

@@ -1,12 +1,15 @@
 //! Heap storage for a kernel world, sized at run time from the scene.
 
-use sionne_kernel::{Aux, Body, Capacity, Error, PairOut, PairSlot, Storage, WallSlot, World};
+use sionne_kernel::{
+    Aux, Body, BondSlot, Capacity, Error, PairOut, PairSlot, Storage, WallSlot, World,
+};
 
 /// Owns every array a [`World`] works in (allocated once, zeroed).
 pub struct Arena {
     bodies: Vec<Body>,
     aux: Vec<Aux>,
     pairs: Vec<PairSlot>,
+    bonds: Vec<BondSlot>,
     pair_out: Vec<PairOut>,
     pairs_by_j: Vec<u32>,
     walls: Vec<WallSlot>,
@@ -22,6 +25,7 @@ impl Arena {
             bodies: vec![Body::ZERO; cap.particles],
             aux: vec![Aux::ZERO; cap.particles],
             pairs: vec![PairSlot::ZERO; 2 * cap.pairs],
+            bonds: vec![BondSlot::ZERO; if cap.bonds { 2 * cap.pairs } else { 0 }],
             pair_out: vec![PairOut::ZERO; cap.pairs],
             pairs_by_j: vec![0; cap.pairs],
             walls: vec![WallSlot::ZERO; 2 * cap.wall_contacts],
@@ -37,6 +41,7 @@ impl Arena {
             bodies: &mut self.bodies,
             aux: &mut self.aux,
             pairs: &mut self.pairs,
+            bonds: &mut self.bonds,
             pair_out: &mut self.pair_out,
             pairs_by_j: &mut self.pairs_by_j,
             walls: &mut self.walls,

@@ -1,7 +1,9 @@
 //! From a resolved scene to the kernel's parameters and particles.
 
-use crate::scene::{ContactSpec, ParticleInit, Scene};
-use sionne_kernel::{heapless, Capacity, ContactLaw, Domain, Params, Real, Sphere, Wall};
+use crate::scene::{BondReform, ContactSpec, ParticleInit, Scene};
+use sionne_kernel::{
+    heapless, Bond, Capacity, ContactLaw, Domain, Params, Real, Reform, Sphere, Wall,
+};
 
 /// What the kernel needs to run a scene.
 pub struct Built {
@@ -84,6 +86,19 @@ pub fn build(scene: &Scene, particles: &[ParticleInit]) -> Result<Built, String>
         dt_safety: scene.run.dt_safety as Real,
         max_overlap_ratio: scene.run.max_overlap_ratio as Real,
         walls,
+        bond: scene.bond.as_ref().map(|b| Bond {
+            modulus: b.modulus.map(|e| e as Real),
+            stiffness_ratio: b.stiffness_ratio.map(|k| k as Real),
+            radius_multiplier: b.radius_multiplier as Real,
+            moment_factor: b.moment_factor as Real,
+            tensile_strength: b.tensile_strength as Real,
+            cohesion: b.cohesion as Real,
+            friction_angle: b.friction_angle_deg.to_radians() as Real,
+            reform: match b.reform {
+                BondReform::AfterSeparation => Reform::AfterSeparation,
+                BondReform::Never => Reform::Never,
+            },
+        }),
     };
     let spheres = particles
         .iter()
@@ -97,6 +112,11 @@ pub fn build(scene: &Scene, particles: &[ParticleInit]) -> Result<Built, String>
         })
         .collect();
     let mut capacity = Capacity::for_particles(particles.len(), params.walls.len());
+    capacity.bonds = params.bond.is_some();
+    if capacity.bonds {
+        // Bonded pairs stay listed up to the bond's breaking stretch: more pairs in reach.
+        capacity.pairs = particles.len() * 16 + 64;
+    }
     // The grid spans the domain's periodic axes and at most the domain on the others.
     let r_max = particles.iter().map(|p| p.radius).fold(0.0, f64::max);
     let cutoff = 2.0 * r_max + f64::from(params.skin);

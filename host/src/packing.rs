@@ -959,6 +959,7 @@ mod tests {
                 max_overlap_ratio: 0.5,
             },
             walls,
+            bond: None,
             source_text: String::new(),
         }
     }

@@ -67,6 +67,12 @@ pub struct Summary {
     pub contacts: u32,
     /// Largest overlap ratio at the end.
     pub max_overlap_ratio: f64,
+    /// Live parallel bonds at the end.
+    pub bonds: u32,
+    /// Bonds broken during the run (including the priming evaluation).
+    pub bonds_broken: u64,
+    /// Bonds formed during the run (the initial contacts of a cohesive packing included).
+    pub bonds_formed: u64,
     /// FNV-1a over the bits of every position and velocity, in id order (hex).
     pub state_hash: String,
     /// Why the run stopped early, if it did.
@@ -165,6 +171,9 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, String> {
         ke_rotational_j: ke_r,
         contacts: stats.contacts + stats.wall_contacts,
         max_overlap_ratio: f64::from(stats.max_overlap_ratio),
+        bonds: stats.bonds,
+        bonds_broken: world.bond_totals().0,
+        bonds_formed: world.bond_totals().1,
         state_hash: format!("{:016x}", world.state_hash()),
         error,
     })

@@ -71,6 +71,8 @@ pub struct Scene {
     pub run: RunSpec,
     /// Extra planar walls (the floor is `domain.floor`).
     pub walls: Vec<WallSpec>,
+    /// The parallel bond (cohesion), if `sigma_coh > 0`.
+    pub bond: Option<BondSpec>,
     /// The original text of the scene (for recording as an attachment later).
     pub source_text: String,
 }
@@ -159,6 +161,36 @@ pub enum ContactSpec {
         /// Coulomb friction coefficient, dimensionless.
         mu: f64,
     },
+}
+
+/// When a broken bond may form again.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BondReform {
+    /// After the pair has separated and touched again (default).
+    AfterSeparation,
+    /// Never.
+    Never,
+}
+
+/// The parallel bond of a cohesive scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BondSpec {
+    /// Bond modulus, Pa (None: from the contact law).
+    pub modulus: Option<f64>,
+    /// Bond normal-to-shear stiffness ratio (None: the contact's).
+    pub stiffness_ratio: Option<f64>,
+    /// Bond radius multiplier λ̄ (default 1).
+    pub radius_multiplier: f64,
+    /// Moment-contribution factor β̄ (default 1).
+    pub moment_factor: f64,
+    /// Tensile strength σc, Pa (default `sigma_coh`).
+    pub tensile_strength: f64,
+    /// Cohesion c, Pa (default `sigma_coh`).
+    pub cohesion: f64,
+    /// Friction angle, degrees (default 0).
+    pub friction_angle_deg: f64,
+    /// Re-forming rule.
+    pub reform: BondReform,
 }
 
 /// Integration settings.
@@ -313,12 +345,14 @@ pub fn parse(text: &str, origin: &str, base: &Path) -> Result<Scene, SceneError>
         &domain,
         base,
     )?;
-    let contact = parse_contact(&Section::new(
+    let contact_section = Section::new(
         origin,
         "[contact]".to_owned(),
         top.table_req("contact")?,
         CONTACT_KEYS,
-    )?)?;
+    )?;
+    let contact = parse_contact(&contact_section)?;
+    let bond = parse_bond(&contact_section)?;
     let run = parse_run(&Section::new(
         origin,
         "[run]".to_owned(),
@@ -342,6 +376,7 @@ pub fn parse(text: &str, origin: &str, base: &Path) -> Result<Scene, SceneError>
         contact,
         run,
         walls,
+        bond,
         source_text: text.to_owned(),
     })
 }
@@ -774,6 +809,15 @@ const CONTACT_KEYS: &[&str] = &[
     "damping_normal",
     "damping_shear",
     "mu",
+    "sigma_coh",
+    "bond_modulus",
+    "bond_stiffness_ratio",
+    "bond_radius_multiplier",
+    "bond_moment_factor",
+    "bond_tensile_strength",
+    "bond_cohesion",
+    "bond_friction_angle",
+    "bond_reform",
 ];
 const HOOKE_KEYS: &[&str] = &["kn", "kt", "gamma_n", "gamma_t", "mu"];
 const LINEAR_KEYS: &[&str] = &[
@@ -837,6 +881,65 @@ fn parse_contact(s: &Section) -> Result<ContactSpec, SceneError> {
             mu,
         })
     }
+}
+
+/// The parallel bond from `[contact]`: `sigma_coh` (Pa) switches it on and sets tensile
+/// strength = cohesion = `sigma_coh`; the `bond_*` keys override each value.
+fn parse_bond(s: &Section) -> Result<Option<BondSpec>, SceneError> {
+    let sigma = s.f64_opt("sigma_coh")?.unwrap_or(0.0);
+    let sigma = s.non_negative("sigma_coh", sigma)?;
+    let overrides = [
+        "bond_modulus",
+        "bond_stiffness_ratio",
+        "bond_radius_multiplier",
+        "bond_moment_factor",
+        "bond_tensile_strength",
+        "bond_cohesion",
+        "bond_friction_angle",
+        "bond_reform",
+    ];
+    if sigma == 0.0 {
+        if let Some(key) = overrides.iter().find(|k| s.has(k)) {
+            return Err(s.err(key, "needs cohesion: set sigma_coh > 0"));
+        }
+        return Ok(None);
+    }
+    let opt_positive = |key: &str| -> Result<Option<f64>, SceneError> {
+        s.f64_opt(key)?.map(|x| s.positive(key, x)).transpose()
+    };
+    let reform = match s.str_opt("bond_reform")?.unwrap_or("after-separation") {
+        "after-separation" => BondReform::AfterSeparation,
+        "never" => BondReform::Never,
+        other => {
+            return Err(s.err(
+                "bond_reform",
+                format!("unknown rule \"{other}\" (expected \"after-separation\" or \"never\")"),
+            ))
+        }
+    };
+    let friction_deg = s.non_negative(
+        "bond_friction_angle",
+        s.f64_opt("bond_friction_angle")?.unwrap_or(0.0),
+    )?;
+    if friction_deg >= 90.0 {
+        return Err(s.err(
+            "bond_friction_angle",
+            format!("must be below 90 degrees, found {friction_deg}"),
+        ));
+    }
+    Ok(Some(BondSpec {
+        modulus: opt_positive("bond_modulus")?,
+        stiffness_ratio: opt_positive("bond_stiffness_ratio")?,
+        radius_multiplier: opt_positive("bond_radius_multiplier")?.unwrap_or(1.0),
+        moment_factor: s.non_negative(
+            "bond_moment_factor",
+            s.f64_opt("bond_moment_factor")?.unwrap_or(1.0),
+        )?,
+        tensile_strength: opt_positive("bond_tensile_strength")?.unwrap_or(sigma),
+        cohesion: opt_positive("bond_cohesion")?.unwrap_or(sigma),
+        friction_angle_deg: friction_deg,
+        reform,
+    }))
 }
 
 fn parse_run(s: &Section) -> Result<RunSpec, SceneError> {

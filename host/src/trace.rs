@@ -7,8 +7,7 @@ use std::io::{BufWriter, Write};
 use std::path::Path;
 
 /// Column names, in order.
-pub const COLUMNS: &str =
-    "step,time_s,ke_translational_j,ke_rotational_j,contacts,wall_contacts,max_overlap_ratio";
+pub const COLUMNS: &str = "step,time_s,ke_translational_j,ke_rotational_j,contacts,wall_contacts,max_overlap_ratio,bonds,bonds_broken,bonds_formed";
 
 /// A CSV trace writer.
 pub struct Trace {
@@ -34,14 +33,17 @@ impl Trace {
         let (kt, kr) = world.kinetic_energy();
         writeln!(
             self.out,
-            "{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{}",
             world.step_count(),
             world.step_count() as f64 * dt,
             kt,
             kr,
             stats.contacts + stats.wall_contacts,
             stats.wall_contacts,
-            stats.max_overlap_ratio
+            stats.max_overlap_ratio,
+            stats.bonds,
+            world.bond_totals().0,
+            world.bond_totals().1
         )
         .map_err(|e| self.io(&e))
     }

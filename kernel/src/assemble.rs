@@ -18,10 +18,11 @@
 //!
 //! With one range there are no cross pairs and this is exactly the serial sweep.
 
+use crate::bond::{self, BondEvents, BondLaw};
 use crate::contact::{self, Law, PairStats};
 use crate::integrate;
 use crate::math::{Real, Vec3};
-use crate::storage::{Aux, Body, PairOut, PairSlot, WallSlot};
+use crate::storage::{Aux, Body, BondSlot, PairOut, PairSlot, WallSlot};
 use crate::wall::{self, WallNow};
 
 /// What one range found besides the forces.
@@ -29,6 +30,8 @@ use crate::wall::{self, WallNow};
 pub(crate) struct AssembleStats {
     /// Pair statistics.
     pub pairs: PairStats,
+    /// Bond counts.
+    pub bonds: BondEvents,
     /// Largest squared distance of a particle from its list-build position, m².
     pub max_moved2: Real,
     /// Largest squared displacement of the next drift alone, m².
@@ -55,6 +58,8 @@ pub(crate) struct Shared<'a> {
     pub history_dt: Real,
     /// Whether to take the closing half kick.
     pub kick: bool,
+    /// The bond law, when the run has cohesion.
+    pub bond: Option<BondLaw>,
 }
 
 /// One range for the cross-pair pass: its rows, and every particle (read-only).
@@ -62,33 +67,74 @@ pub(crate) struct CrossJob<'a> {
     /// End (exclusive) of the range's particles; pairs with `j >= end` are cross pairs.
     pub end: u32,
     pub slots: &'a mut [PairSlot],
+    /// The rows' bonds (empty without cohesion).
+    pub bonds: &'a mut [BondSlot],
     pub out: &'a mut [PairOut],
     pub stats: PairStats,
+    pub events: BondEvents,
+}
+
+/// Contact plus bond of one pair: force on `i`, torque lever, bond moment on `i`.
+#[inline(always)]
+fn pair_total(
+    slot: &mut PairSlot,
+    bond: Option<&mut BondSlot>,
+    a: &Body,
+    b: &Body,
+    shared: &Shared<'_>,
+    stats: &mut PairStats,
+    events: &mut BondEvents,
+) -> Option<(Vec3, Vec3, Vec3)> {
+    let shift = shared.images[slot.image as usize];
+    let contact = contact::pair_contact(slot, a, b, shift, shared.law, shared.history_dt, stats);
+    let (Some(bond), Some(law)) = (bond, shared.bond.as_ref()) else {
+        return contact.map(|(f, l)| (f, l, Vec3::ZERO));
+    };
+    let del = a.x - (b.x + shift);
+    let bonded = bond::update(
+        bond,
+        a,
+        b,
+        del,
+        contact.is_some(),
+        law,
+        shared.history_dt,
+        events,
+    );
+    match (contact, bonded) {
+        (None, None) => None,
+        (Some((f, l)), None) => Some((f, l, Vec3::ZERO)),
+        (None, Some(bonded)) => Some(bonded),
+        (Some((f, l)), Some((bf, bl, bm))) => Some((f + bf, l + bl, bm)),
+    }
 }
 
 /// Evaluate the range's cross pairs into their outputs.
 pub(crate) fn cross_pairs(job: &mut CrossJob<'_>, bodies: &[Body], shared: &Shared<'_>) {
     let mut stats = PairStats::default();
-    for (slot, out) in job.slots.iter_mut().zip(job.out.iter_mut()) {
+    let mut events = BondEvents::default();
+    let with_bonds = !job.bonds.is_empty();
+    for (k, (slot, out)) in job.slots.iter_mut().zip(job.out.iter_mut()).enumerate() {
         if slot.j < job.end {
             continue;
         }
         let (a, b) = (&bodies[slot.i as usize], &bodies[slot.j as usize]);
-        let shift = shared.images[slot.image as usize];
-        *out = match contact::pair_contact(
-            slot,
-            a,
-            b,
-            shift,
-            shared.law,
-            shared.history_dt,
-            &mut stats,
-        ) {
-            Some((force, lever)) => PairOut { force, lever },
+        let bond = if with_bonds {
+            Some(&mut job.bonds[k])
+        } else {
+            None
+        };
+        *out = match pair_total(slot, bond, a, b, shared, &mut stats, &mut events) {
+            Some((force, lever, moment)) => PairOut {
+                force,
+                lever,
+                moment,
+            },
             None => PairOut::ZERO,
         };
     }
     job.stats = stats;
+    job.events = events;
 }
 
 /// One range for the assembly: its particles, rows and wall slots.
@@ -102,6 +148,8 @@ pub(crate) struct AssembleJob<'a> {
     pub bodies: &'a mut [Body],
     pub aux: &'a mut [Aux],
     pub slots: &'a mut [PairSlot],
+    /// The rows' bonds (empty without cohesion).
+    pub bonds: &'a mut [BondSlot],
     pub walls: &'a mut [WallSlot],
     pub stats: AssembleStats,
 }
@@ -122,6 +170,7 @@ pub(crate) fn assemble(
     for a in job.aux.iter_mut() {
         let mut force = Vec3::ZERO;
         let mut lever = Vec3::ZERO;
+        let mut moment = Vec3::ZERO;
         for &q in &pairs_by_j[a.pairs_as_j.0 as usize..a.pairs_as_j.1 as usize] {
             if (q as usize) >= pair_base {
                 break;
@@ -129,10 +178,13 @@ pub(crate) fn assemble(
             let out = &cross_out[q as usize];
             force -= out.force;
             lever += out.lever;
+            moment -= out.moment;
         }
         a.force = force;
         a.torque = lever;
+        a.moment = moment;
     }
+    let with_bonds = !job.bonds.is_empty();
 
     // (b) Rows in order; (c) each particle closed right after its own row.
     for p in 0..job.bodies.len() {
@@ -141,28 +193,30 @@ pub(crate) fn assemble(
             let slot = &mut job.slots[k - pair_base];
             if slot.j >= end {
                 let out = &cross_out[k];
-                job.aux[p].force += out.force;
-                job.aux[p].torque += out.lever;
+                let ai = &mut job.aux[p];
+                ai.force += out.force;
+                ai.torque += out.lever;
+                ai.moment += out.moment;
                 continue;
             }
             let j = slot.j as usize - start;
-            let shift = shared.images[slot.image as usize];
             let (a, b) = (&job.bodies[p], &job.bodies[j]);
-            if let Some((force, lever)) = contact::pair_contact(
-                slot,
-                a,
-                b,
-                shift,
-                shared.law,
-                shared.history_dt,
-                &mut stats.pairs,
-            ) {
+            let bond = if with_bonds {
+                Some(&mut job.bonds[k - pair_base])
+            } else {
+                None
+            };
+            if let Some((force, lever, moment)) =
+                pair_total(slot, bond, a, b, shared, &mut stats.pairs, &mut stats.bonds)
+            {
                 let ai = &mut job.aux[p];
                 ai.force += force;
                 ai.torque += lever;
+                ai.moment += moment;
                 let aj = &mut job.aux[j];
                 aj.force -= force;
                 aj.torque += lever;
+                aj.moment -= moment;
             }
         }
         close(job, p, shared, &mut stats);
@@ -177,7 +231,7 @@ fn close(job: &mut AssembleJob<'_>, p: usize, shared: &Shared<'_>, stats: &mut A
     let b = &mut job.bodies[p];
     let a = &mut job.aux[p];
     let mut force = a.force;
-    let mut torque = a.torque * -b.radius;
+    let mut torque = a.torque * -b.radius + a.moment;
     let lo = (a.walls.0 - job.wall_base) as usize;
     let hi = (a.walls.1 - job.wall_base) as usize;
     for slot in &mut job.walls[lo..hi] {

@@ -4,6 +4,7 @@
 #![cfg_attr(feature = "f64", allow(clippy::useless_conversion))]
 
 mod assemble;
+mod bond;
 mod contact;
 mod diagnostics;
 mod error;
@@ -15,6 +16,7 @@ mod neighbor;
 mod params;
 mod stability;
 mod storage;
+mod stress;
 mod wall;
 mod world;
 
@@ -24,6 +26,11 @@ pub use diagnostics::Fnv1a;
 pub use error::{Cause, Error};
 pub use exec::{Executor, Serial, MAX_CHUNKS};
 pub use math::Real;
-pub use params::{ContactLaw, Domain, Params, Wall, MAX_WALLS};
-pub use storage::{Aux, Body, Capacity, InlineStorage, PairOut, PairSlot, Storage, WallSlot};
+pub use params::{Bond, ContactLaw, Domain, Params, Reform, Wall, MAX_WALLS};
+pub use storage::{
+    Aux, Body, BondSlot, Capacity, InlineStorage, PairOut, PairSlot, Storage, WallSlot,
+};
 pub use world::{Sphere, StepStats, World};
+
+// Temporary (stress helper): the lead moves this next to the other re-exports.
+pub use crate::stress::{ForceSlab, Region};

@@ -66,6 +66,32 @@ pub fn exp(x: Real) -> Real {
     libm::exp(x)
 }
 
+/// Sine.
+#[inline]
+#[cfg(not(feature = "f64"))]
+pub fn sin(x: Real) -> Real {
+    libm::sinf(x)
+}
+/// Sine.
+#[inline]
+#[cfg(feature = "f64")]
+pub fn sin(x: Real) -> Real {
+    libm::sin(x)
+}
+
+/// Cosine.
+#[inline]
+#[cfg(not(feature = "f64"))]
+pub fn cos(x: Real) -> Real {
+    libm::cosf(x)
+}
+/// Cosine.
+#[inline]
+#[cfg(feature = "f64")]
+pub fn cos(x: Real) -> Real {
+    libm::cos(x)
+}
+
 /// Natural logarithm.
 #[inline]
 #[cfg(not(feature = "f64"))]

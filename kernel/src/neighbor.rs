@@ -15,7 +15,7 @@ use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
 use crate::grid::Grid;
 use crate::math::{Real, Vec3};
 use crate::params::Domain;
-use crate::storage::{Aux, Body, PairSlot, WallSlot};
+use crate::storage::{Aux, Body, BondSlot, PairSlot, WallSlot};
 use crate::wall::WallNow;
 
 /// Which halves of the double-buffered tables are active, and how full they are.
@@ -36,6 +36,7 @@ pub(crate) struct Tables<'w> {
     pub bodies: &'w mut [Body],
     pub aux: &'w mut [Aux],
     pub pairs: &'w mut [PairSlot],
+    pub bonds: &'w mut [BondSlot],
     pub pairs_by_j: &'w mut [u32],
     pub walls: &'w mut [WallSlot],
     pub cells: &'w mut [u32],
@@ -95,6 +96,7 @@ pub(crate) fn rebuild<E: Executor>(
     domain: &Domain,
     walls_now: &[WallNow],
     skin: Real,
+    bond_reach: Real,
     step: u64,
 ) -> Result<(), Error> {
     // Plan: the domain check, bounding box, largest radius, grid.
@@ -121,7 +123,9 @@ pub(crate) fn rebuild<E: Executor>(
         min = domain.lo;
         max = domain.lo;
     }
-    let cutoff = 2.0 * r_max + skin;
+    // Bonded pairs can be apart by up to `bond_reach` (they break beyond it): list them too.
+    let pair_skin = skin + bond_reach;
+    let cutoff = 2.0 * r_max + pair_skin;
     let grid = Grid::new(domain, min, max, cutoff, t.cells.len())?;
     grid.bin(
         t.bodies[..n].iter().map(|b| wrap(domain, b.x)),
@@ -148,6 +152,17 @@ pub(crate) fn rebuild<E: Executor>(
     } else {
         (walls_b, walls_a)
     };
+    let bonded = t.bonds.len() >= 2 * pair_cap && pair_cap > 0;
+    let (bonds_a, bonds_b) = if bonded {
+        t.bonds.split_at_mut(pair_cap)
+    } else {
+        (&mut [][..], &mut [][..])
+    };
+    let (active_bonds, spare_bonds) = if lists.pair_half == 0 {
+        (bonds_a, bonds_b)
+    } else {
+        (bonds_b, bonds_a)
+    };
     let old_pairs = &mut active_pairs[..lists.pair_count];
     for slot in old_pairs.iter_mut() {
         slot.i = t.index[t.aux[slot.i as usize].id as usize];
@@ -162,10 +177,13 @@ pub(crate) fn rebuild<E: Executor>(
         b.x = wrap(domain, b.x);
         a.x_ref = b.x;
     }
-    for slot in old_pairs.iter_mut() {
+    for (k, slot) in old_pairs.iter_mut().enumerate() {
         if slot.i > slot.j {
             core::mem::swap(&mut slot.i, &mut slot.j);
             slot.shear = -slot.shear;
+            if bonded {
+                active_bonds[k] = active_bonds[k].flipped();
+            }
         }
         slot.image = nearest_image(
             &t.bodies[slot.i as usize],
@@ -175,9 +193,11 @@ pub(crate) fn rebuild<E: Executor>(
     }
     let old_pair_count = lists.pair_count;
     let old_wall_count = lists.wall_count;
+    let bond_count = if bonded { old_pair_count } else { 0 };
     sort_pairs(
         old_pairs,
         &mut spare_pairs[..old_pair_count],
+        (&active_bonds[..bond_count], &mut spare_bonds[..bond_count]),
         &mut t.aux[..n],
     );
     sort_walls(
@@ -191,6 +211,7 @@ pub(crate) fn rebuild<E: Executor>(
     lists.wall_half ^= 1;
     let new_pairs = active_pairs;
     let new_walls = active_walls;
+    let new_bonds = active_bonds;
 
     // Search, in parallel over ranges of cells, each into its own slab of the new table;
     // then the slabs are closed up. The result does not depend on the ranges.
@@ -215,7 +236,7 @@ pub(crate) fn rebuild<E: Executor>(
         cells,
         bodies,
         images: &images,
-        skin,
+        skin: pair_skin,
     };
     exec.run(&mut jobs, &|job| {
         job.count = search.run(job.cells.clone(), job.out);
@@ -281,10 +302,22 @@ pub(crate) fn rebuild<E: Executor>(
     }
 
     // Commit: histories carried over, indices rebuilt, new tables active.
-    carry_history(
-        &spare_pairs[..old_pair_count],
-        &mut new_pairs[..new_pair_count],
-    );
+    if bonded {
+        // Bonds of pairs found again carry over; new pairs start unbonded.
+        new_bonds[..new_pair_count].fill(BondSlot::ZERO);
+        carry_history_with(
+            &spare_pairs[..old_pair_count],
+            &mut new_pairs[..new_pair_count],
+            |k, d| {
+                new_bonds[d] = spare_bonds[k];
+            },
+        );
+    } else {
+        carry_history(
+            &spare_pairs[..old_pair_count],
+            &mut new_pairs[..new_pair_count],
+        );
+    }
     carry_history(
         &spare_walls[..old_wall_count],
         &mut new_walls[..new_wall_count],
@@ -346,46 +379,77 @@ fn nearest_image(a: &Body, b: &Body, domain: &Domain) -> u8 {
     code
 }
 
-/// Counting sort of pairs by `i` (stable), then by `j` within each `i`, from `src` to
-/// `dst`; `aux[..].pairs` is used as scratch for the counts.
-fn sort_pairs(src: &[PairSlot], dst: &mut [PairSlot], aux: &mut [Aux]) {
-    counting_sort(src, dst, aux, |p| p.i as usize, |a| &mut a.pairs);
+/// Counting sort of pairs (and their bonds, when `bonds` hold any) by `i` (stable), then
+/// by `j` within each `i`, from `src` to `dst`; `aux[..].pairs` is used as scratch.
+fn sort_pairs(
+    src: &[PairSlot],
+    dst: &mut [PairSlot],
+    bonds: (&[BondSlot], &mut [BondSlot]),
+    aux: &mut [Aux],
+) {
+    let (bond_src, bond_dst) = bonds;
+    let with_bonds = !bond_src.is_empty();
+    counting_sort(
+        src.len(),
+        aux,
+        |k| src[k].i as usize,
+        |a| &mut a.pairs,
+        |k, d| {
+            dst[d] = src[k];
+            if with_bonds {
+                bond_dst[d] = bond_src[k];
+            }
+        },
+    );
     for a in aux.iter() {
-        sort_by_j(&mut dst[a.pairs.0 as usize..a.pairs.1 as usize]);
+        let row = a.pairs.0 as usize..a.pairs.1 as usize;
+        if with_bonds {
+            sort_by_j(&mut dst[row.clone()], &mut bond_dst[row]);
+        } else {
+            sort_by_j(&mut dst[row], &mut []);
+        }
     }
 }
 
 /// Counting sort of wall contacts by particle (stable, so walls stay ascending), from `src`
 /// to `dst`; `aux[..].walls` is used as scratch.
 fn sort_walls(src: &[WallSlot], dst: &mut [WallSlot], aux: &mut [Aux]) {
-    counting_sort(src, dst, aux, |w| w.particle as usize, |a| &mut a.walls);
+    counting_sort(
+        src.len(),
+        aux,
+        |k| src[k].particle as usize,
+        |a| &mut a.walls,
+        |k, d| {
+            dst[d] = src[k];
+        },
+    );
 }
 
-/// Stable counting sort of `src` into `dst` by a particle index; leaves in `range(aux[p])`
-/// the range of particle p's entries in `dst`.
-fn counting_sort<T: Copy>(
-    src: &[T],
-    dst: &mut [T],
+/// Stable counting sort of `len` entries by a particle index: `place(k, d)` moves entry k
+/// to position d; leaves in `range(aux[p])` the range of particle p's entries.
+fn counting_sort(
+    len: usize,
     aux: &mut [Aux],
-    particle: impl Fn(&T) -> usize,
+    particle: impl Fn(usize) -> usize,
     range: impl Fn(&mut Aux) -> &mut (u32, u32),
+    mut place: impl FnMut(usize, usize),
 ) {
     for a in aux.iter_mut() {
         *range(a) = (0, 0);
     }
-    for e in src {
-        range(&mut aux[particle(e)]).1 += 1;
+    for k in 0..len {
+        range(&mut aux[particle(k)]).1 += 1;
     }
     let mut start = 0u32;
     for a in aux.iter_mut() {
         let r = range(a);
-        let len = r.1;
+        let count = r.1;
         *r = (start, start);
-        start += len;
+        start += count;
     }
-    for e in src {
-        let r = range(&mut aux[particle(e)]);
-        dst[r.1 as usize] = *e;
+    for k in 0..len {
+        let r = range(&mut aux[particle(k)]);
+        place(k, r.1 as usize);
         r.1 += 1;
     }
 }
@@ -496,7 +560,7 @@ impl Search<'_> {
                     }
                 }
                 if count <= cap {
-                    sort_by_j(&mut out[start..count]);
+                    sort_by_j(&mut out[start..count], &mut []);
                 }
             }
         }
@@ -533,11 +597,14 @@ const STENCIL: [[usize; 3]; 27] = {
 };
 
 /// Insertion sort of one particle's pairs by partner (short runs, already nearly sorted).
-fn sort_by_j(pairs: &mut [PairSlot]) {
+fn sort_by_j(pairs: &mut [PairSlot], bonds: &mut [BondSlot]) {
     for k in 1..pairs.len() {
         let mut m = k;
         while m > 0 && pairs[m - 1].j > pairs[m].j {
             pairs.swap(m - 1, m);
+            if !bonds.is_empty() {
+                bonds.swap(m - 1, m);
+            }
             m -= 1;
         }
     }
@@ -571,8 +638,17 @@ impl History for WallSlot {
 
 /// Merge two tables sorted by key: entries of `new` whose key is in `old` take its shear.
 fn carry_history<T: History + Copy>(old: &[T], new: &mut [T]) {
+    carry_history_with(old, new, |_, _| {});
+}
+
+/// [`carry_history`], calling `matched(old_k, new_k)` for every entry found in both.
+fn carry_history_with<T: History + Copy>(
+    old: &[T],
+    new: &mut [T],
+    mut matched: impl FnMut(usize, usize),
+) {
     let mut k = 0;
-    for slot in new.iter_mut() {
+    for (d, slot) in new.iter_mut().enumerate() {
         let want = slot.key();
         while k < old.len() && old[k].key() < want {
             k += 1;
@@ -580,6 +656,7 @@ fn carry_history<T: History + Copy>(old: &[T], new: &mut [T]) {
         if k < old.len() && old[k].key() == want {
             let mut from = old[k];
             *slot.shear() = *from.shear();
+            matched(k, d);
         }
     }
 }

@@ -150,6 +150,90 @@ impl Wall {
     }
 }
 
+/// When a broken bond may form again.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Reform {
+    /// After the pair has separated and touched again (default).
+    AfterSeparation,
+    /// Never: a pair bonds at most once.
+    Never,
+}
+
+/// The parallel bond (Potyondy & Cundall 2004; PFC's linear parallel bond), in parallel with
+/// the contact, modelling sintered snow. Bond radius R̄ = λ̄·min(R₁,R₂), A = πR̄²,
+/// I = πR̄⁴/4, J = πR̄⁴/2, k̄ₙ = Ē/L (L = R₁+R₂), k̄ₛ = k̄ₙ/κ̄. Per step, with Δδₙ the increase
+/// of overlap, Δuₛ the tangential and Δθ the relative rotation increments:
+/// F̄ₙ += k̄ₙAΔδₙ, F̄ₛ −= k̄ₛAΔuₛ, M̄ₜ −= k̄ₛJΔθₜ, M̄_b −= k̄ₙIΔθ_b (all carried with the contact
+/// frame). It breaks when σ̄ = −F̄ₙ/A + β̄|M̄_b|R̄/I ≥ σc or
+/// τ̄ = |F̄ₛ|/A + β̄|M̄ₜ|R̄/J ≥ c + (F̄ₙ/A)·tan φ̄; a new contact between unbonded particles
+/// forms a stress-free bond.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Bond {
+    /// Bond modulus Ē, Pa (`None`: the contact's E* for the linear law; for the hooke law
+    /// the modulus equivalent to kₙ, Ē = kₙ·L/(π·min(R)²), so that k̄ₙ·A = kₙ at λ̄ = 1).
+    pub modulus: Option<Real>,
+    /// Normal-to-shear stiffness ratio κ̄ (`None`: the contact's, κ or kₙ/k_t).
+    pub stiffness_ratio: Option<Real>,
+    /// Bond radius multiplier λ̄ (default 1).
+    pub radius_multiplier: Real,
+    /// Moment-contribution factor β̄ (default 1).
+    pub moment_factor: Real,
+    /// Tensile strength σc, Pa.
+    pub tensile_strength: Real,
+    /// Cohesion c, Pa.
+    pub cohesion: Real,
+    /// Friction angle φ̄, rad (default 0).
+    pub friction_angle: Real,
+    /// When broken bonds may form again.
+    pub reform: Reform,
+}
+
+impl Bond {
+    /// The bond of a scene with cohesion `sigma_coh` (Pa): σc = c = σ_coh, φ̄ = 0, the
+    /// contact's modulus and stiffness ratio, λ̄ = β̄ = 1.
+    pub const fn from_cohesion(sigma_coh: Real) -> Bond {
+        Bond {
+            modulus: None,
+            stiffness_ratio: None,
+            radius_multiplier: 1.0,
+            moment_factor: 1.0,
+            tensile_strength: sigma_coh,
+            cohesion: sigma_coh,
+            friction_angle: 0.0,
+            reform: Reform::AfterSeparation,
+        }
+    }
+
+    fn validate(&self) -> Result<(), Error> {
+        let bad = |field| Err(Error::InvalidParameter { field });
+        let positive = |x: Real| x.is_finite() && x > 0.0;
+        if self.modulus.is_some_and(|e| !positive(e)) {
+            return bad("contact.bond_modulus");
+        }
+        if self.stiffness_ratio.is_some_and(|k| !positive(k)) {
+            return bad("contact.bond_stiffness_ratio");
+        }
+        if !positive(self.radius_multiplier) {
+            return bad("contact.bond_radius_multiplier");
+        }
+        if !(self.moment_factor.is_finite() && self.moment_factor >= 0.0) {
+            return bad("contact.bond_moment_factor");
+        }
+        if !positive(self.tensile_strength) {
+            return bad("contact.bond_tensile_strength");
+        }
+        if !positive(self.cohesion) {
+            return bad("contact.bond_cohesion");
+        }
+        if !(self.friction_angle >= 0.0 && self.friction_angle < 0.5 * crate::math::PI) {
+            return bad("contact.bond_friction_angle");
+        }
+        Ok(())
+    }
+}
+
 /// Everything a step needs besides the state.
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
@@ -171,6 +255,8 @@ pub struct Params {
     pub dt_safety: Real,
     /// Stop when an overlap exceeds this fraction of the smaller radius (default 0.5).
     pub max_overlap_ratio: Real,
+    /// The parallel bond, or `None` for a cohesionless run (no bond state is touched).
+    pub bond: Option<Bond>,
 }
 
 impl Params {
@@ -213,6 +299,9 @@ impl Params {
         }
         if !(self.max_overlap_ratio > 0.0 && self.max_overlap_ratio <= 1.0) {
             return bad("run.max_overlap_ratio");
+        }
+        if let Some(bond) = &self.bond {
+            bond.validate()?;
         }
         Ok(())
     }

@@ -9,22 +9,39 @@
 //! highest mode is a few times stiffer than one contact, so runs keep `dt` below
 //! `dt_safety · dt_crit` (default 0.2).
 
+use crate::bond::BondLaw;
 use crate::contact::linear_normal_stiffness;
 use crate::math::sqrt64;
 use crate::params::ContactLaw;
 use crate::storage::Body;
 
 /// `dt_crit` in seconds over the movable particles (infinite if there are none).
-pub(crate) fn critical_step(bodies: &[Body], law: &ContactLaw, has_walls: bool) -> f64 {
+///
+/// With a parallel bond, its stiffnesses add: kₙ + k̄ₙA for translation, and
+/// (k_t + k̄ₛA)·R² + k̄ₙI against the moment of inertia for rotation (a bond to an equal
+/// sphere, the stiffest).
+pub(crate) fn critical_step(
+    bodies: &[Body],
+    law: &ContactLaw,
+    bond: Option<&BondLaw>,
+    has_walls: bool,
+) -> f64 {
     let mut dt = f64::INFINITY;
     let mut m_max: f64 = 0.0;
     for b in bodies.iter().filter(|b| b.inv_mass != 0.0) {
         let m = f64::from(b.mass);
         let r = f64::from(b.radius);
-        let (kn, kt) = stiffest(law, r, has_walls);
+        let (mut kn, kt) = stiffest(law, r, has_walls);
+        let mut k_rot = kt * r * r;
+        if let Some(bond) = bond {
+            let g = bond.geometry(b.radius, b.radius);
+            let (area, inertia) = (f64::from(g.area), f64::from(g.inertia));
+            kn += f64::from(g.kn) * area;
+            k_rot += f64::from(g.ks) * area * r * r + f64::from(g.kn) * inertia;
+        }
         let translation = sqrt64(m / kn);
-        let rotation = if kt > 0.0 {
-            sqrt64(0.4 * m / kt)
+        let rotation = if k_rot > 0.0 {
+            sqrt64(0.4 * m * r * r / k_rot)
         } else {
             f64::INFINITY
         };

@@ -50,10 +50,14 @@ impl Body {
 pub struct Aux {
     /// Force of the last step, N.
     pub(crate) force: Vec3,
-    /// Torque of the last step, N·m.
+    /// Torque of the last step, N·m (during the assembly: the lever sum).
     pub(crate) torque: Vec3,
+    /// Bond moments summed during the assembly, N·m.
+    pub(crate) moment: Vec3,
     /// Position at the last neighbour-list build, m.
     pub(crate) x_ref: Vec3,
+    /// Rounding error carried by the compensated drift (position = x − x_err), m.
+    pub(crate) x_err: Vec3,
     /// This particle's pairs (as `i`) in the active pair table: `pairs.0 .. pairs.1`
     /// (during a rebuild: scratch counts).
     pub(crate) pairs: (u32, u32),
@@ -70,7 +74,9 @@ impl Aux {
     pub const ZERO: Aux = Aux {
         force: Vec3::ZERO,
         torque: Vec3::ZERO,
+        moment: Vec3::ZERO,
         x_ref: Vec3::ZERO,
+        x_err: Vec3::ZERO,
         pairs: (0, 0),
         pairs_as_j: (0, 0),
         walls: (0, 0),
@@ -107,10 +113,12 @@ impl PairSlot {
 /// What the pair kernel wrote for one pair this step; the gather reads it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PairOut {
-    /// Contact force on `i` (on `j` it is the opposite), N.
+    /// Force on `i` (on `j` it is the opposite), N.
     pub(crate) force: Vec3,
     /// Torque per unit radius: particle `k` of the pair receives `-radius_k · lever`, N.
     pub(crate) lever: Vec3,
+    /// Bond moment on `i` (on `j` it is the opposite), N·m.
+    pub(crate) moment: Vec3,
 }
 
 impl PairOut {
@@ -118,6 +126,33 @@ impl PairOut {
     pub const ZERO: PairOut = PairOut {
         force: Vec3::ZERO,
         lever: Vec3::ZERO,
+        moment: Vec3::ZERO,
+    };
+}
+
+/// Parallel-bond state of one listed pair (kept beside its [`PairSlot`], same index).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BondSlot {
+    /// [`crate::bond`] state: none, bonded, or broken (waiting for the pair to separate).
+    pub(crate) state: u8,
+    /// Normal bond force F̄ₙ, N (compression positive).
+    pub(crate) normal: Real,
+    /// Shear bond force F̄ₛ on `i`, N.
+    pub(crate) shear: Vec3,
+    /// Twisting moment M̄ₜ on `i` (along the normal), N·m.
+    pub(crate) twist: Vec3,
+    /// Bending moment M̄_b on `i` (in the contact plane), N·m.
+    pub(crate) bend: Vec3,
+}
+
+impl BondSlot {
+    /// No bond.
+    pub const ZERO: BondSlot = BondSlot {
+        state: 0,
+        normal: 0.0,
+        shear: Vec3::ZERO,
+        twist: Vec3::ZERO,
+        bend: Vec3::ZERO,
     };
 }
 
@@ -147,6 +182,7 @@ impl WallSlot {
 /// |---|---|
 /// | `bodies`, `aux`, `sorted`, `index` | particle capacity N |
 /// | `pairs` | 2 × pair capacity P (active table and rebuild target) |
+/// | `bonds` | 2 × P with cohesion (beside `pairs`), or 0 without |
 /// | `pair_out`, `pairs_by_j` | P |
 /// | `walls` | 2 × wall-contact capacity W |
 /// | `cells` | cell capacity C + 1 |
@@ -157,6 +193,8 @@ pub struct Storage<'a> {
     pub aux: &'a mut [Aux],
     /// Pair tables (two halves).
     pub pairs: &'a mut [PairSlot],
+    /// Bond states beside the pair tables (two halves), or empty when no run has cohesion.
+    pub bonds: &'a mut [BondSlot],
     /// Per-step pair results.
     pub pair_out: &'a mut [PairOut],
     /// Transpose index: pair numbers grouped by their `j` particle.
@@ -184,6 +222,8 @@ pub struct Capacity {
     pub wall_contacts: usize,
     /// Neighbour-grid cells.
     pub cells: usize,
+    /// Whether to hold parallel-bond state (one per pair slot).
+    pub bonds: bool,
 }
 
 impl Capacity {
@@ -197,6 +237,7 @@ impl Capacity {
             pairs: particles * 8 + 64,
             wall_contacts: particles * if walls < 3 { walls } else { 3 } + 64,
             cells: particles * 2 + 1024,
+            bonds: false,
         }
     }
 }
@@ -213,6 +254,7 @@ pub struct InlineStorage<
     bodies: [Body; N],
     aux: [Aux; N],
     pairs: [PairSlot; P2],
+    bonds: [BondSlot; P2],
     pair_out: [PairOut; P],
     pairs_by_j: [u32; P],
     walls: [WallSlot; W2],
@@ -230,6 +272,7 @@ impl<const N: usize, const P2: usize, const P: usize, const W2: usize, const C1:
             bodies: [Body::ZERO; N],
             aux: [Aux::ZERO; N],
             pairs: [PairSlot::ZERO; P2],
+            bonds: [BondSlot::ZERO; P2],
             pair_out: [PairOut::ZERO; P],
             pairs_by_j: [0; P],
             walls: [WallSlot::ZERO; W2],
@@ -245,6 +288,7 @@ impl<const N: usize, const P2: usize, const P: usize, const W2: usize, const C1:
             bodies: &mut self.bodies,
             aux: &mut self.aux,
             pairs: &mut self.pairs,
+            bonds: &mut self.bonds,
             pair_out: &mut self.pair_out,
             pairs_by_j: &mut self.pairs_by_j,
             walls: &mut self.walls,
@@ -298,6 +342,7 @@ mod tests {
             skin: 0.01,
             dt_safety: 0.2,
             max_overlap_ratio: 0.5,
+            bond: None,
         };
         let stats = world.step(&params, &Serial).unwrap();
         assert_eq!(stats.contacts, 7, "a touching chain of 8 spheres");

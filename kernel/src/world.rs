@@ -2,6 +2,7 @@
 //! of contents of a time step.
 
 use crate::assemble::{self, AssembleJob, AssembleStats, CrossJob, Shared};
+use crate::bond::{BondEvents, BondLaw};
 use crate::contact::{Law, PairStats};
 use crate::error::{Cause, Error};
 use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
@@ -10,7 +11,7 @@ use crate::math::{self, Real, Vec3};
 use crate::neighbor::{self, Lists, Tables};
 use crate::params::{Domain, Params, MAX_WALLS};
 use crate::stability;
-use crate::storage::{Aux, Body, Capacity, PairOut, PairSlot, Storage, WallSlot};
+use crate::storage::{Aux, Body, BondSlot, Capacity, PairOut, PairSlot, Storage, WallSlot};
 use crate::wall::WallNow;
 
 /// A sphere to add to the world.
@@ -57,12 +58,19 @@ pub struct StepStats {
     pub max_overlap_ratio: Real,
     /// Whether the neighbour lists were rebuilt this step.
     pub rebuilt: bool,
+    /// Live parallel bonds after the step.
+    pub bonds: u32,
+    /// Bonds that broke this step.
+    pub bonds_broken: u32,
+    /// Bonds that formed this step.
+    pub bonds_formed: u32,
 }
 
 /// The parameters the last validation was done for (re-validated when they change).
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Checked {
     contact: crate::params::ContactLaw,
+    bond: Option<crate::params::Bond>,
     dt: Real,
     dt_safety: Real,
     has_walls: bool,
@@ -73,6 +81,7 @@ struct Checked {
 #[derive(Clone, Debug, PartialEq)]
 struct ListKey {
     domain: Domain,
+    bond: Option<crate::params::Bond>,
     skin: Real,
     walls: heapless::Vec<crate::params::Wall, MAX_WALLS>,
     dt: Real,
@@ -84,6 +93,7 @@ pub struct World<'a> {
     bodies: &'a mut [Body],
     aux: &'a mut [Aux],
     pairs: &'a mut [PairSlot],
+    bonds: &'a mut [BondSlot],
     pair_out: &'a mut [PairOut],
     pairs_by_j: &'a mut [u32],
     walls: &'a mut [WallSlot],
@@ -104,6 +114,8 @@ pub struct World<'a> {
     next_step: Real,
     worst_overlap: u32,
     last: StepStats,
+    bonds_broken: u64,
+    bonds_formed: u64,
 }
 
 impl<'a> World<'a> {
@@ -128,6 +140,9 @@ impl<'a> World<'a> {
         check("index", storage.index.len(), n)?;
         check("pairs", storage.pairs.len(), 2 * p)?;
         check("pairs_by_j", storage.pairs_by_j.len(), p)?;
+        if !storage.bonds.is_empty() {
+            check("bonds", storage.bonds.len(), 2 * p)?;
+        }
         check("cells", storage.cells.len(), 2)?;
         if n > u32::MAX as usize / 2 || p > u32::MAX as usize / 2 {
             return Err(Error::StorageMismatch {
@@ -140,6 +155,7 @@ impl<'a> World<'a> {
             bodies: storage.bodies,
             aux: storage.aux,
             pairs: storage.pairs,
+            bonds: storage.bonds,
             pair_out: storage.pair_out,
             pairs_by_j: storage.pairs_by_j,
             walls: storage.walls,
@@ -160,6 +176,8 @@ impl<'a> World<'a> {
             next_step: 0.0,
             worst_overlap: 0,
             last: StepStats::default(),
+            bonds_broken: 0,
+            bonds_formed: 0,
         })
     }
 
@@ -170,6 +188,7 @@ impl<'a> World<'a> {
             pairs: self.pair_out.len(),
             wall_contacts: self.walls.len() / 2,
             cells: self.cells.len().saturating_sub(1),
+            bonds: !self.bonds.is_empty(),
         }
     }
 
@@ -253,6 +272,11 @@ impl<'a> World<'a> {
     /// Simulated time, s.
     pub fn time(&self) -> f64 {
         self.time
+    }
+
+    /// Bonds broken and formed since the world was created.
+    pub fn bond_totals(&self) -> (u64, u64) {
+        (self.bonds_broken, self.bonds_formed)
     }
 
     /// Statistics of the last step.
@@ -354,9 +378,11 @@ impl<'a> World<'a> {
 
     /// The critical time step for these parameters and the current particles, s.
     pub fn critical_step(&self, params: &Params) -> f64 {
+        let bond = params.bond.map(|b| BondLaw::new(b, &params.contact));
         stability::critical_step(
             self.live_bodies(),
             &params.contact,
+            bond.as_ref(),
             !params.walls.is_empty(),
         )
     }
@@ -366,6 +392,7 @@ impl<'a> World<'a> {
     fn check(&mut self, params: &Params) -> Result<(), Error> {
         let key = Checked {
             contact: params.contact,
+            bond: params.bond,
             dt: params.dt,
             dt_safety: params.dt_safety,
             has_walls: !params.walls.is_empty(),
@@ -375,6 +402,13 @@ impl<'a> World<'a> {
             return Ok(());
         }
         params.validate()?;
+        if params.bond.is_some() && self.bonds.len() < 2 * self.pair_out.len() {
+            return Err(Error::StorageMismatch {
+                what: "bonds (the run has cohesion)",
+                len: self.bonds.len(),
+                required: 2 * self.pair_out.len(),
+            });
+        }
         self.dt_crit = self.critical_step(params);
         let max_dt = f64::from(params.dt_safety) * self.dt_crit;
         if f64::from(params.dt) > max_dt {
@@ -476,6 +510,7 @@ impl World<'_> {
     ) -> Result<bool, Error> {
         let key = ListKey {
             domain: params.domain,
+            bond: params.bond,
             skin: params.skin,
             walls: params.walls.clone(),
             dt: params.dt,
@@ -511,12 +546,14 @@ impl World<'_> {
             .iter()
             .map(|w| WallNow::at(w, self.time))
             .collect();
+        let bond_reach = self.bond_reach(params);
         neighbor::rebuild(
             exec,
             Tables {
                 bodies: self.bodies,
                 aux: self.aux,
                 pairs: self.pairs,
+                bonds: self.bonds,
                 pairs_by_j: self.pairs_by_j,
                 walls: self.walls,
                 cells: self.cells,
@@ -528,6 +565,7 @@ impl World<'_> {
             &params.domain,
             &walls_now,
             skin,
+            bond_reach,
             self.step,
         )?;
         self.list_key = Some(key);
@@ -585,7 +623,9 @@ impl World<'_> {
             dt: params.dt,
             history_dt: if kick { params.dt } else { 0.0 },
             kick,
+            bond: params.bond.map(|b| BondLaw::new(b, &params.contact)),
         };
+        let with_bonds = shared.bond.is_some();
         let n = self.len;
         let pair_count = self.lists.pair_count;
         let pair_base = self.lists.pair_half * (self.pairs.len() / 2);
@@ -618,6 +658,7 @@ impl World<'_> {
             .collect();
         let ranges = bounds.len() - 1;
         let mut pair_stats = PairStats::default();
+        let mut bond_events = BondEvents::default();
 
         // 1. Cross pairs (none with a single range).
         if ranges > 1 {
@@ -626,15 +667,19 @@ impl World<'_> {
                 &row_bounds,
             );
             let outs = split_at_bounds(&mut self.pair_out[..pair_count], &row_bounds);
+            let bonds = bond_chunks(self.bonds, with_bonds, pair_base, &row_bounds);
             let mut jobs: heapless::Vec<CrossJob<'_>, MAX_CHUNKS> = slots
                 .into_iter()
                 .zip(outs)
+                .zip(bonds)
                 .enumerate()
-                .map(|(t, (slots, out))| CrossJob {
+                .map(|(t, ((slots, out), bonds))| CrossJob {
                     end: bounds[t + 1] as u32,
                     slots,
+                    bonds,
                     out,
                     stats: PairStats::default(),
+                    events: BondEvents::default(),
                 })
                 .collect();
             let bodies: &[Body] = &self.bodies[..n];
@@ -643,6 +688,7 @@ impl World<'_> {
             });
             for job in &jobs {
                 pair_stats.merge(&job.stats);
+                bond_events.merge(&job.events);
             }
         }
 
@@ -657,22 +703,27 @@ impl World<'_> {
             &mut self.walls[wall_base..wall_base + wall_count],
             &wall_bounds,
         );
+        let bonds = bond_chunks(self.bonds, with_bonds, pair_base, &row_bounds);
         let mut jobs: heapless::Vec<AssembleJob<'_>, MAX_CHUNKS> = bodies
             .into_iter()
             .zip(aux)
             .zip(slots)
             .zip(walls)
+            .zip(bonds)
             .enumerate()
-            .map(|(t, (((bodies, aux), slots), walls))| AssembleJob {
-                start: bounds[t] as u32,
-                pair_base: row_bounds[t] as u32,
-                wall_base: wall_bounds[t] as u32,
-                bodies,
-                aux,
-                slots,
-                walls,
-                stats: AssembleStats::default(),
-            })
+            .map(
+                |(t, ((((bodies, aux), slots), walls), bonds))| AssembleJob {
+                    start: bounds[t] as u32,
+                    pair_base: row_bounds[t] as u32,
+                    wall_base: wall_bounds[t] as u32,
+                    bodies,
+                    aux,
+                    slots,
+                    bonds,
+                    walls,
+                    stats: AssembleStats::default(),
+                },
+            )
             .collect();
         let cross_out: &[PairOut] = &self.pair_out[..pair_count];
         let by_j: &[u32] = &self.pairs_by_j[..pair_count];
@@ -684,6 +735,7 @@ impl World<'_> {
         for job in &jobs {
             let s = &job.stats;
             pair_stats.merge(&s.pairs);
+            bond_events.merge(&s.bonds);
             g.wall_contacts += s.wall_contacts;
             if s.max_wall_overlap_ratio > g.max_wall_overlap_ratio {
                 g.max_wall_overlap_ratio = s.max_wall_overlap_ratio;
@@ -714,7 +766,12 @@ impl World<'_> {
                 cause: Cause::NonFinite,
             });
         }
+        self.bonds_broken += u64::from(bond_events.broken);
+        self.bonds_formed += u64::from(bond_events.formed);
         Ok(StepStats {
+            bonds: bond_events.bonds,
+            bonds_broken: bond_events.broken,
+            bonds_formed: bond_events.formed,
             contacts: pair_stats.contacts,
             wall_contacts: g.wall_contacts,
             max_overlap_ratio,
@@ -755,4 +812,41 @@ fn balanced_bounds(
         let _ = out.push(b);
     }
     out
+}
+
+/// The bond slices of the ranges' rows, or empty slices without cohesion.
+fn bond_chunks<'b>(
+    bonds: &'b mut [BondSlot],
+    with_bonds: bool,
+    pair_base: usize,
+    row_bounds: &[usize],
+) -> heapless::Vec<&'b mut [BondSlot], MAX_CHUNKS> {
+    if with_bonds {
+        let count = row_bounds.last().copied().unwrap_or(0);
+        split_at_bounds(&mut bonds[pair_base..pair_base + count], row_bounds)
+    } else {
+        let mut out = heapless::Vec::new();
+        for _ in 1..row_bounds.len() {
+            let _ = out.push(&mut [][..]);
+        }
+        out
+    }
+}
+
+impl World<'_> {
+    /// How far apart (m) two bonded particles can get before their bond must break: the
+    /// largest stretch σc/k̄ₙ over the radii present. Pairs that close are kept listed.
+    fn bond_reach(&self, params: &Params) -> Real {
+        let Some(bond) = params.bond else { return 0.0 };
+        let law = BondLaw::new(bond, &params.contact);
+        let r_max = self
+            .live_bodies()
+            .iter()
+            .fold(0.0, |m: Real, b| if b.radius > m { b.radius } else { m });
+        if r_max == 0.0 {
+            return 0.0;
+        }
+        let g = law.geometry(r_max, r_max);
+        bond.tensile_strength / g.kn
+    }
 }

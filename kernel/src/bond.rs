@@ -1,0 +1,215 @@
+//! The parallel bond: sintered snow between two particles, in parallel with the contact
+//! (see [`crate::Bond`] for the law). Only touched when the run has cohesion.
+
+use crate::math::{self, Real, Vec3};
+use crate::params::{Bond, ContactLaw, Reform};
+use crate::storage::{Body, BondSlot};
+
+/// No bond.
+pub(crate) const NONE: u8 = 0;
+/// A live bond.
+pub(crate) const BONDED: u8 = 1;
+/// A broken bond: the pair must separate before it can bond again.
+pub(crate) const BROKEN: u8 = 2;
+
+/// Bond counts of one range.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct BondEvents {
+    /// Live bonds after the step.
+    pub bonds: u32,
+    /// Bonds that broke this step.
+    pub broken: u32,
+    /// Bonds that formed this step.
+    pub formed: u32,
+}
+
+impl BondEvents {
+    pub(crate) fn merge(&mut self, o: &BondEvents) {
+        self.bonds += o.bonds;
+        self.broken += o.broken;
+        self.formed += o.formed;
+    }
+}
+
+/// The bond law with its per-run constants resolved.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct BondLaw {
+    bond: Bond,
+    /// κ̄.
+    kappa: Real,
+    /// The contact kₙ (hooke) from which the default modulus derives, N/m.
+    contact_kn: Option<Real>,
+    /// The contact modulus E* (linear), Pa.
+    contact_modulus: Option<Real>,
+    /// tan φ̄.
+    tan_phi: Real,
+}
+
+/// Bond geometry and stiffness for a pair of radii.
+pub(crate) struct BondGeometry {
+    /// Bond radius R̄, m.
+    pub radius: Real,
+    /// Area A, m².
+    pub area: Real,
+    /// Second moment I, m⁴ (J = 2I).
+    pub inertia: Real,
+    /// k̄ₙ, Pa/m.
+    pub kn: Real,
+    /// k̄ₛ, Pa/m.
+    pub ks: Real,
+}
+
+impl BondLaw {
+    pub(crate) fn new(bond: Bond, contact: &ContactLaw) -> BondLaw {
+        let (kappa, contact_kn, contact_modulus) = match *contact {
+            ContactLaw::Hooke { kn, kt, .. } => {
+                (if kt > 0.0 { kn / kt } else { 2.5 }, Some(kn), None)
+            }
+            ContactLaw::Linear {
+                modulus,
+                stiffness_ratio,
+                ..
+            } => (stiffness_ratio, None, Some(modulus)),
+        };
+        let phi = bond.friction_angle;
+        BondLaw {
+            bond,
+            kappa: bond.stiffness_ratio.unwrap_or(kappa),
+            contact_kn,
+            contact_modulus,
+            tan_phi: math::sin(phi) / math::cos(phi),
+        }
+    }
+
+    /// Geometry and stiffness of a bond between radii `ri`, `rj` (m).
+    #[inline]
+    pub(crate) fn geometry(&self, ri: Real, rj: Real) -> BondGeometry {
+        let rmin = if ri < rj { ri } else { rj };
+        let length = ri + rj;
+        let modulus = match (self.bond.modulus, self.contact_modulus, self.contact_kn) {
+            (Some(e), _, _) | (None, Some(e), _) => e,
+            (None, None, Some(kn)) => kn * length / (math::PI * rmin * rmin),
+            (None, None, None) => 0.0,
+        };
+        let radius = self.bond.radius_multiplier * rmin;
+        let area = math::PI * radius * radius;
+        let kn = modulus / length;
+        BondGeometry {
+            radius,
+            area,
+            inertia: 0.25 * math::PI * radius * radius * radius * radius,
+            kn,
+            ks: kn / self.kappa,
+        }
+    }
+}
+
+/// One bonded pair's step. `del` = xᵢ − xⱼ (image-shifted), `touching` whether the spheres
+/// overlap. Returns the bond's force on `i`, torque lever (particle k gets −R_k·lever) and
+/// moment on `i`, when the bond is live after the step.
+#[inline]
+pub(crate) fn update(
+    slot: &mut BondSlot,
+    a: &Body,
+    b: &Body,
+    del: Vec3,
+    touching: bool,
+    law: &BondLaw,
+    dt: Real,
+    events: &mut BondEvents,
+) -> Option<(Vec3, Vec3, Vec3)> {
+    match slot.state {
+        BROKEN => {
+            if !touching && law.bond.reform == Reform::AfterSeparation {
+                slot.state = NONE;
+            }
+            return None;
+        }
+        NONE => {
+            if touching {
+                *slot = BondSlot {
+                    state: BONDED,
+                    ..BondSlot::ZERO
+                };
+                events.formed += 1;
+                events.bonds += 1;
+            }
+            // A new bond is stress-free: it carries load from the next step on.
+            return None;
+        }
+        _ => {}
+    }
+
+    let g = law.geometry(a.radius, b.radius);
+    let r = math::length(del);
+    let n = del * (1.0 / r);
+
+    // Carry the vector quantities into the current contact frame (magnitudes kept).
+    slot.shear = onto_plane(slot.shear, n);
+    slot.bend = onto_plane(slot.bend, n);
+    let twist = slot.twist.dot(n);
+    slot.twist = n * if twist < 0.0 {
+        -math::length(slot.twist)
+    } else {
+        math::length(slot.twist)
+    };
+
+    // Increments: overlap, tangential displacement at the contact, relative rotation.
+    let vrel = a.v - b.v;
+    let vn = vrel.dot(n);
+    let vt = vrel - n * vn;
+    let vtr = vt + n.cross(a.w * a.radius + b.w * b.radius);
+    let dtheta = (a.w - b.w) * dt;
+    let dtwist = n * dtheta.dot(n);
+    let dbend = dtheta - dtwist;
+    let j = 2.0 * g.inertia;
+    slot.normal -= g.kn * g.area * vn * dt;
+    slot.shear -= vtr * (g.ks * g.area * dt);
+    slot.twist -= dtwist * (g.ks * j);
+    slot.bend -= dbend * (g.kn * g.inertia);
+
+    // Edge stresses and brittle failure.
+    let beta = law.bond.moment_factor;
+    let sigma = -slot.normal / g.area + beta * math::length(slot.bend) * g.radius / g.inertia;
+    let tau = math::length(slot.shear) / g.area + beta * math::length(slot.twist) * g.radius / j;
+    let shear_strength = law.bond.cohesion + slot.normal / g.area * law.tan_phi;
+    if sigma >= law.bond.tensile_strength || tau >= shear_strength {
+        *slot = BondSlot {
+            state: BROKEN,
+            ..BondSlot::ZERO
+        };
+        events.broken += 1;
+        return None;
+    }
+    events.bonds += 1;
+    let force = n * slot.normal + slot.shear;
+    Some((force, n.cross(slot.shear), slot.twist + slot.bend))
+}
+
+/// `v` projected onto the plane normal to `n`, with its magnitude restored.
+#[inline]
+fn onto_plane(v: Vec3, n: Vec3) -> Vec3 {
+    let len2 = v.length_squared();
+    if len2 == 0.0 {
+        return v;
+    }
+    let p = v - n * v.dot(n);
+    let p2 = p.length_squared();
+    if p2 > 0.0 {
+        p * math::sqrt(len2 / p2)
+    } else {
+        p
+    }
+}
+
+impl BondSlot {
+    /// The same bond seen with `i` and `j` exchanged.
+    pub(crate) fn flipped(self) -> BondSlot {
+        BondSlot {
+            shear: -self.shear,
+            twist: -self.twist,
+            bend: -self.bend,
+            ..self
+        }
+    }
+}

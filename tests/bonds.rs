@@ -1,0 +1,225 @@
+//! The parallel bond against closed forms: failure in tension at F = σc·A, in bending at
+//! M = σc·I/(β̄·R̄), in twisting at M = c·J/(β̄·R̄); the axial vibration frequency
+//! √(k̄ₙA/m_c); sintering (bond on touch, break, re-bond after separation).
+
+use sionne_host::arena::Arena;
+use sionne_kernel::{Bond, Capacity, Params, Real, Serial, Sphere, World};
+use sionne_tests::{hooke, params};
+use std::f64::consts::PI;
+
+const R: Real = 0.04;
+const RHO: Real = 500.0;
+
+fn mass() -> f64 {
+    f64::from(RHO) * 4.0 / 3.0 * PI * f64::from(R).powi(3)
+}
+
+fn bonded_arena() -> Arena {
+    Arena::new(Capacity {
+        bonds: true,
+        ..Capacity::for_particles(2, 0)
+    })
+}
+
+/// Two spheres touching along x (0 fixed unless `free`), with the bond of `bond`.
+fn pair<'a>(arena: &'a mut Arena, free: bool, v1: [Real; 3], w1: [Real; 3]) -> World<'a> {
+    let mut world = arena.world().unwrap();
+    world
+        .spawn(Sphere {
+            fixed: !free,
+            ..Sphere::at_rest([0.5, 0.5, 0.5], R, RHO)
+        })
+        .unwrap();
+    // A hair of overlap so that the pair touches (and bonds) at the start.
+    world
+        .spawn(Sphere {
+            velocity: v1,
+            omega: w1,
+            ..Sphere::at_rest([0.5 + 2.0 * R - 1e-7, 0.5, 0.5], R, RHO)
+        })
+        .unwrap();
+    world
+}
+
+fn bond_params(bond: Bond, dt: Real) -> Params {
+    let mut p = params(hooke(6283.0, 2513.0, 0.0, 0.0, 0.5), dt, 1.0);
+    p.bond = Some(bond);
+    p
+}
+
+/// k̄ₙ·A for equal spheres with the default modulus: the contact kₙ.
+const KN: f64 = 6283.0;
+
+#[test]
+fn tension_breaks_at_sigma_c_times_area() {
+    let sigma_c: Real = 1e3;
+    let p = bond_params(Bond::from_cohesion(sigma_c), 2e-6);
+    let mut arena = bonded_arena();
+    let mut world = pair(&mut arena, false, [0.5, 0.0, 0.0], [0.0; 3]);
+    let s = world.prime(&p, &Serial).unwrap();
+    assert_eq!(s.bonds_formed, 1, "the touching pair bonds at the start");
+    let mut f_max: f64 = 0.0;
+    loop {
+        let s = world.step(&p, &Serial).unwrap();
+        if s.bonds == 0 {
+            assert_eq!(s.bonds_broken, 1);
+            break;
+        }
+        f_max = f_max.max(f64::from(-world.force(1).unwrap()[0]));
+        assert!(world.step_count() < 100_000, "the bond never broke");
+    }
+    let area = PI * f64::from(R).powi(2);
+    let expected = f64::from(sigma_c) * area;
+    // The force grows by k̄ₙA·v·dt = 0.006 N per step, 0.13 % of the strength.
+    assert!(
+        (f_max - expected).abs() / expected < 0.005,
+        "broke at {f_max} N, σc·A = {expected} N"
+    );
+}
+
+/// Relative rotation of sphere 1 (spinning about `axis`) accumulated until its bond breaks.
+fn rotation_to_failure(bond: Bond, axis: usize) -> f64 {
+    let mut w = [0.0; 3];
+    // Enough spin energy to reach the failure rotation (k̄·θ²/2 < I·ω²/2).
+    w[axis] = 20.0;
+    let dt = 2e-6;
+    let p = bond_params(bond, dt);
+    let mut arena = bonded_arena();
+    let mut world = pair(&mut arena, false, [0.0; 3], w);
+    world.prime(&p, &Serial).unwrap();
+    let mut theta = 0.0;
+    loop {
+        let before = f64::from(world.omega(1).unwrap()[axis]);
+        let s = world.step(&p, &Serial).unwrap();
+        if s.bonds == 0 {
+            return theta;
+        }
+        theta += 0.5 * (before + f64::from(world.omega(1).unwrap()[axis])) * f64::from(dt);
+        assert!(world.step_count() < 200_000, "the bond never broke");
+    }
+}
+
+#[test]
+fn bending_breaks_at_sigma_c_i_over_beta_r() {
+    // Shear strength high so that the edge tension from bending decides.
+    let sigma_c = 1e3;
+    let bond = Bond {
+        cohesion: 1e6,
+        ..Bond::from_cohesion(sigma_c)
+    };
+    let theta = rotation_to_failure(bond, 1);
+    // M = k̄ₙ·I·θ reaches σc·I/(β̄·R̄): θ = σc/(β̄·R̄·k̄ₙ), k̄ₙ = kₙ/(πR²).
+    let kbar = KN / (PI * f64::from(R).powi(2));
+    let expected = f64::from(sigma_c) / (f64::from(R) * kbar);
+    assert!(
+        (theta - expected).abs() / expected < 0.01,
+        "broke at θ = {theta}, closed form {expected}"
+    );
+}
+
+#[test]
+fn twisting_breaks_at_c_j_over_beta_r() {
+    let c = 1e3;
+    let bond = Bond {
+        tensile_strength: 1e6,
+        ..Bond::from_cohesion(c)
+    };
+    let theta = rotation_to_failure(bond, 0);
+    // M_t = k̄ₛ·J·θ reaches c·J/(β̄·R̄): θ = c/(β̄·R̄·k̄ₛ), k̄ₛ = k̄ₙ/κ̄, κ̄ = kₙ/k_t = 2.5.
+    let kbar_s = KN / (PI * f64::from(R).powi(2)) / 2.5;
+    let expected = f64::from(c) / (f64::from(R) * kbar_s);
+    assert!(
+        (theta - expected).abs() / expected < 0.01,
+        "broke at θ = {theta}, closed form {expected}"
+    );
+}
+
+#[test]
+fn axial_vibration_frequency_is_sqrt_kbar_a_over_mc() {
+    // A nearly rigid-free contact (kₙ tiny) and an explicit bond modulus: in tension only
+    // the bond acts. Both spheres free: m_c = m/2.
+    let modulus: Real = 1e5;
+    let bond = Bond {
+        modulus: Some(modulus),
+        stiffness_ratio: Some(2.5),
+        ..Bond::from_cohesion(1e6)
+    };
+    let mut p = params(hooke(1e-3, 0.0, 0.0, 0.0, 0.5), 1e-5, 1.0);
+    p.bond = Some(bond);
+    let mut arena = bonded_arena();
+    let mut world = pair(&mut arena, true, [0.01, 0.0, 0.0], [0.0; 3]);
+    world.prime(&p, &Serial).unwrap();
+    // Track the stretch velocity's sign changes over a few cycles (tension half-cycles
+    // only: the initial push separates the pair, the bond pulls it back to touching).
+    let mut crossings = Vec::new();
+    let mut last = f64::from(world.velocity(1).unwrap()[0] - world.velocity(0).unwrap()[0]);
+    for _ in 0..200_000 {
+        world.step(&p, &Serial).unwrap();
+        let v = f64::from(world.velocity(1).unwrap()[0] - world.velocity(0).unwrap()[0]);
+        if last > 0.0 && v <= 0.0 {
+            crossings.push(world.time());
+        }
+        last = v;
+        if crossings.len() == 1 {
+            break;
+        }
+    }
+    // Separating at v0 from zero stretch, the bond stops the pair a quarter period later.
+    let kbar_a = f64::from(modulus) / (2.0 * f64::from(R)) * PI * f64::from(R).powi(2);
+    let omega = (kbar_a / (mass() / 2.0)).sqrt();
+    let quarter = 0.25 * 2.0 * PI / omega;
+    let measured = crossings[0];
+    assert!(
+        (measured - quarter).abs() / quarter < 0.01,
+        "quarter period {measured} s, closed form {quarter} s"
+    );
+}
+
+#[test]
+fn sintering_bonds_on_touch_breaks_and_rebonds_after_separation() {
+    let p = bond_params(Bond::from_cohesion(1e3), 1e-5);
+    let mut arena = bonded_arena();
+    let mut world = arena.world().unwrap();
+    world
+        .spawn(Sphere {
+            fixed: true,
+            ..Sphere::at_rest([0.5, 0.5, 0.5], R, RHO)
+        })
+        .unwrap();
+    world
+        .spawn(Sphere {
+            velocity: [-0.05, 0.0, 0.0],
+            ..Sphere::at_rest([0.5 + 2.0 * R + 1e-3, 0.5, 0.5], R, RHO)
+        })
+        .unwrap();
+    let run = |world: &mut World<'_>, steps: usize| {
+        for _ in 0..steps {
+            world.step(&p, &Serial).unwrap();
+        }
+        world.last_stats().bonds
+    };
+    assert_eq!(
+        run(&mut world, 3000),
+        1,
+        "approaching spheres bond on touch"
+    );
+    assert_eq!(world.bond_totals(), (0, 1));
+    // Pull hard: the bond breaks, the spheres fly apart.
+    world.set_velocity(1, [2.0, 0.0, 0.0]);
+    assert_eq!(
+        run(&mut world, 3000),
+        0,
+        "pulled beyond its strength the bond breaks"
+    );
+    assert_eq!(world.bond_totals(), (1, 1));
+    // Bring them back together: a new bond forms.
+    world.set_velocity(1, [-0.05, 0.0, 0.0]);
+    let x = world.position(1).unwrap()[0];
+    let steps = ((f64::from(x) - 0.5 - 2.0 * f64::from(R)) / 0.05 / 1e-5) as usize + 500;
+    assert_eq!(
+        run(&mut world, steps),
+        1,
+        "after separating, touching again re-bonds"
+    );
+    assert_eq!(world.bond_totals(), (1, 2));
+}
