@@ -223,3 +223,141 @@ fn sintering_bonds_on_touch_breaks_and_rebonds_after_separation() {
     );
     assert_eq!(world.bond_totals(), (1, 2));
 }
+
+#[test]
+fn a_bonded_chain_bends_like_the_discrete_beam_and_like_yade() {
+    // Ten spheres in a row along x, sphere 0 clamped (fixed: no translation, no rotation),
+    // a 2 mN force along +y on sphere 9. Bonds: Ē = 1e5 Pa, κ̄ = 2.5 (k̄ₙA = 6283 N/m,
+    // k̄ₛA = 2513 N/m, k̄ₙI = 2.513 N·m/rad); the contact has no tangential spring, so the
+    // bond alone carries shear and bending. Exact static solution of the discrete chain
+    // (N = 9 bonds, each with moment F·(2N−2k+1)·R and shear F):
+    //   δ = N·F/(k̄ₛA) + F·R²·N·(4N²−1)/(3·k̄ₙI) = 1.240931e-3 m,
+    // the number YADE gives for the same stiffnesses (benches/peers/yade, pfc_cantilever:
+    // 1.240927e-3 m). Euler–Bernoulli with EI = k̄ₙI·2R alone: 1.2376e-3 m (shear
+    // compliance is the 0.3 % difference).
+    let n_spheres = 10usize;
+    let force: Real = 2e-3;
+    let bond = Bond {
+        modulus: Some(1e5),
+        stiffness_ratio: Some(2.5),
+        ..Bond::from_cohesion(1e6)
+    };
+    let mut p = params(hooke(6283.0, 0.0, 30.0, 30.0, 0.5), 5e-4, 1.0);
+    p.bond = Some(bond);
+    let mut arena = Arena::new(Capacity {
+        bonds: true,
+        ..Capacity::for_particles(n_spheres, 0)
+    });
+    let mut world = arena.world().unwrap();
+    for k in 0..n_spheres {
+        let x = 0.1 + (2.0 * R - 1e-7) * k as Real;
+        world
+            .spawn(Sphere {
+                fixed: k == 0,
+                ..Sphere::at_rest([x, 0.5, 0.5], R, RHO)
+            })
+            .unwrap();
+    }
+    let s = world.prime(&p, &Serial).unwrap();
+    assert_eq!(s.bonds_formed as usize, n_spheres - 1);
+    world.set_load(n_spheres - 1, [0.0, force, 0.0]);
+    // Kinetic damping (dynamic relaxation): whenever the kinetic energy passes a peak, all
+    // velocities are zeroed; the chain creeps into its static shape.
+    let y0 = f64::from(world.position(n_spheres - 1).unwrap()[1]);
+    let mut last_ke = 0.0;
+    let mut peaks = 0;
+    for _ in 0..400_000 {
+        world.step(&p, &Serial).unwrap();
+        let (kt, kr) = world.kinetic_energy();
+        let ke = kt + kr;
+        if ke < last_ke {
+            for id in 1..n_spheres {
+                world.set_velocity(id, [0.0; 3]);
+                world.set_omega(id, [0.0; 3]);
+            }
+            peaks += 1;
+            last_ke = 0.0;
+        } else {
+            last_ke = ke;
+        }
+    }
+    assert!(peaks > 10, "relaxation never engaged");
+    let (kt, kr) = world.kinetic_energy();
+    assert!(kt + kr < 1e-12, "not at rest: {} J", kt + kr);
+    let tip = f64::from(world.position(n_spheres - 1).unwrap()[1]) - y0;
+    let nb = (n_spheres - 1) as f64;
+    let (f, r) = (f64::from(force), f64::from(R));
+    let ks_a = 1e5 / (2.0 * r) * PI * r * r / 2.5;
+    let kn_i = 1e5 / (2.0 * r) * 0.25 * PI * r.powi(4);
+    let exact = nb * f / ks_a + f * r * r * nb * (4.0 * nb * nb - 1.0) / (3.0 * kn_i);
+    assert!((exact - 1.240931e-3).abs() < 1e-8, "closed form {exact}");
+    // f64 meets the discrete beam to 3e-6 (as YADE does); in f32 the bond's shear stretch
+    // is F/(k̄ₛA) = 8e-7 m, about 13 ulps of a position near x = 0.5 m, and the measured
+    // deflection is 0.7 % off: 1 % is the f32 tolerance.
+    let tolerance = if std::mem::size_of::<Real>() == 8 {
+        1e-4
+    } else {
+        1e-2
+    };
+    assert!(
+        (tip - exact).abs() / exact < tolerance,
+        "tip deflection {tip} m, discrete beam {exact} m"
+    );
+}
+
+#[test]
+fn an_undamped_bonded_cluster_conserves_energy() {
+    // A 3 x 3 x 3 block of touching spheres, all bonded at the start, no damping, set
+    // spinning and shaking: kinetic + contact + bond energy stays constant (velocity
+    // Verlet: bounded error, no drift). The contact has no tangential spring here: its
+    // neighbours touch by 1e-6 m and open and close as the block vibrates, and an opening
+    // contact discards its shear spring's energy (the incremental model's known loss —
+    // with k_t = 2513 N/m the block loses 25 % in 0.04 s), which is not the bond's doing.
+    let bond = Bond {
+        modulus: Some(1e5),
+        stiffness_ratio: Some(2.5),
+        ..Bond::from_cohesion(1e7)
+    };
+    let mut p = params(hooke(6283.0, 0.0, 0.0, 0.0, 0.5), 1e-5, 1.0);
+    p.bond = Some(bond);
+    // Strong bonds stay listed up to their breaking stretch σc·L/Ē: here every pair.
+    let mut arena = Arena::new(Capacity {
+        bonds: true,
+        pairs: 27 * 26 / 2,
+        ..Capacity::for_particles(27, 0)
+    });
+    let mut world = arena.world().unwrap();
+    let mut rng = sionne_tests::Rng(3);
+    for k in 0..27usize {
+        let x = [k % 3, (k / 3) % 3, k / 9].map(|c| 0.4 + (2.0 * R - 1e-6) * c as Real);
+        let mut v = [0.0 as Real; 3];
+        let mut w = [0.0 as Real; 3];
+        for c in 0..3 {
+            v[c] = rng.uniform(-0.02, 0.02) as Real;
+            w[c] = rng.uniform(-0.5, 0.5) as Real;
+        }
+        world
+            .spawn(Sphere {
+                velocity: v,
+                omega: w,
+                ..Sphere::at_rest(x, R, RHO)
+            })
+            .unwrap();
+    }
+    let s = world.prime(&p, &Serial).unwrap();
+    assert_eq!(s.bonds_formed, 54, "3·3·2·3 lattice neighbours bond");
+    let energy = |w: &World<'_>| {
+        let (t, r) = w.kinetic_energy();
+        t + r + w.elastic_energy(&p)
+    };
+    let e0 = energy(&world);
+    let mut worst: f64 = 0.0;
+    for _ in 0..20_000 {
+        let s = world.step(&p, &Serial).unwrap();
+        assert_eq!(s.bonds, 54, "no bond may break");
+        worst = worst.max((energy(&world) - e0).abs() / e0);
+    }
+    // The stiffest mode of the block is a few times √((kₙ+k̄ₙA)/m): ω·dt ≈ 0.005, and the
+    // Verlet energy error is O((ω·dt)²); f32 rounding of the spring states adds ~1e-6.
+    assert!(worst < 1e-3, "energy error {worst:e}");
+}

@@ -5,7 +5,10 @@ use sionne_host::run::{run, Length, RunOptions, Summary};
 use sionne_host::scene;
 
 fn run_bed(threads: usize, steps: u64) -> Summary {
-    let scene = scene::load("bed-small").expect("preset");
+    run_scene(scene::load("bed-small").expect("preset"), threads, steps)
+}
+
+fn run_scene(scene: scene::Scene, threads: usize, steps: u64) -> Summary {
     let opts = RunOptions {
         length: Some(Length::Steps(steps)),
         threads,
@@ -51,4 +54,30 @@ fn golden_hash() {
         "1ca87d568f313899"
     };
     assert_eq!(run_bed(1, 4000).state_hash, expected);
+}
+
+#[test]
+fn bonds_keep_the_same_bits_for_one_two_and_three_threads() {
+    let mut scene = scene::load("bed-small").expect("preset");
+    scene.bond = Some(scene::BondSpec {
+        modulus: None,
+        stiffness_ratio: None,
+        radius_multiplier: 1.0,
+        moment_factor: 1.0,
+        tensile_strength: 2e3,
+        cohesion: 2e3,
+        friction_angle_deg: 0.0,
+        reform: scene::BondReform::AfterSeparation,
+    });
+    let one = run_scene(scene.clone(), 1, 4000);
+    assert!(one.bonds > 100, "the bed must bond ({} bonds)", one.bonds);
+    assert!(one.bonds_broken > 0, "some bonds must break on impact");
+    for threads in [2, 3] {
+        let many = run_scene(scene.clone(), threads, 4000);
+        assert_eq!(one.state_hash, many.state_hash, "{threads} threads");
+        assert_eq!(
+            (one.bonds, one.bonds_broken, one.bonds_formed),
+            (many.bonds, many.bonds_broken, many.bonds_formed)
+        );
+    }
 }

@@ -230,7 +230,7 @@ pub(crate) fn assemble(
 fn close(job: &mut AssembleJob<'_>, p: usize, shared: &Shared<'_>, stats: &mut AssembleStats) {
     let b = &mut job.bodies[p];
     let a = &mut job.aux[p];
-    let mut force = a.force;
+    let mut force = a.force + a.load;
     let mut torque = a.torque * -b.radius + a.moment;
     let lo = (a.walls.0 - job.wall_base) as usize;
     let hi = (a.walls.1 - job.wall_base) as usize;

@@ -1,6 +1,7 @@
 //! Whole-world diagnostics: energies, momentum, the state hash. Computed serially in id
 //! order (f64 accumulation), so they are identical for any thread count.
 
+use crate::bond::BondLaw;
 use crate::contact::Law;
 use crate::math::{self, Real};
 use crate::params::Params;
@@ -77,7 +78,8 @@ impl World<'_> {
     }
 
     /// Elastic energy stored in the contact springs, J: Σ ½kₙδ² + ½k_t|s|² over touching
-    /// pairs and wall contacts (s the shear displacement), with the coefficients of `params`.
+    /// pairs and wall contacts (s the shear displacement), with the coefficients of `params`,
+    /// plus the bonds' ½F̄ₙ²/(k̄ₙA) + ½|F̄ₛ|²/(k̄ₛA) + ½|M̄ₜ|²/(k̄ₛJ) + ½|M̄_b|²/(k̄ₙI).
     pub fn elastic_energy(&self, params: &Params) -> f64 {
         let law = Law::new(params.contact);
         let images = crate::neighbor::image_shifts(&params.domain);
@@ -90,6 +92,25 @@ impl World<'_> {
             if overlap > 0.0 {
                 let c = law.coefficients(a.radius, b.radius, slot.meff);
                 e += spring_energy(c.kn, overlap, c.kt, slot.shear.length_squared());
+            }
+        }
+        if let Some(bond) = params.bond {
+            let law = BondLaw::new(bond, &params.contact);
+            for (slot, b) in self.active_pairs().iter().zip(self.active_bonds()) {
+                if b.state != crate::bond::BONDED {
+                    continue;
+                }
+                let (ri, rj) = (
+                    bodies[slot.i as usize].radius,
+                    bodies[slot.j as usize].radius,
+                );
+                let g = law.geometry(ri, rj);
+                let (a, i) = (f64::from(g.area), f64::from(g.inertia));
+                let (kn, ks) = (f64::from(g.kn), f64::from(g.ks));
+                e += 0.5 * f64::from(b.normal) * f64::from(b.normal) / (kn * a)
+                    + 0.5 * f64::from(b.shear.length_squared()) / (ks * a)
+                    + 0.5 * f64::from(b.twist.length_squared()) / (ks * 2.0 * i)
+                    + 0.5 * f64::from(b.bend.length_squared()) / (kn * i);
             }
         }
         for slot in self.active_walls() {

@@ -58,6 +58,8 @@ pub struct Aux {
     pub(crate) x_ref: Vec3,
     /// Rounding error carried by the compensated drift (position = x − x_err), m.
     pub(crate) x_err: Vec3,
+    /// External load applied every step (besides gravity and contacts), N.
+    pub(crate) load: Vec3,
     /// This particle's pairs (as `i`) in the active pair table: `pairs.0 .. pairs.1`
     /// (during a rebuild: scratch counts).
     pub(crate) pairs: (u32, u32),
@@ -77,6 +79,7 @@ impl Aux {
         moment: Vec3::ZERO,
         x_ref: Vec3::ZERO,
         x_err: Vec3::ZERO,
+        load: Vec3::ZERO,
         pairs: (0, 0),
         pairs_as_j: (0, 0),
         walls: (0, 0),

@@ -339,6 +339,14 @@ impl<'a> World<'a> {
         }
     }
 
+    /// Apply a constant external force to particle `id` from the next step on, N (it is
+    /// part of the force the particle reports).
+    pub fn set_load(&mut self, id: usize, force: [Real; 3]) {
+        if let Some(k) = self.slot(id) {
+            self.aux[k].load = math::vec3(force);
+        }
+    }
+
     /// Storage slot of particle `id`.
     #[inline]
     pub(crate) fn slot(&self, id: usize) -> Option<usize> {
@@ -368,6 +376,15 @@ impl<'a> World<'a> {
     pub(crate) fn active_pairs(&self) -> &[PairSlot] {
         let base = self.lists.pair_half * (self.pairs.len() / 2);
         &self.pairs[base..base + self.lists.pair_count]
+    }
+
+    /// The bond states beside the active pair table (empty without bond storage).
+    pub(crate) fn active_bonds(&self) -> &[BondSlot] {
+        if self.bonds.is_empty() {
+            return &[];
+        }
+        let base = self.lists.pair_half * (self.pairs.len() / 2);
+        &self.bonds[base..base + self.lists.pair_count]
     }
 
     /// The active wall-contact table.
