@@ -21,8 +21,8 @@ fn bonded_arena() -> Arena {
     })
 }
 
-/// Two spheres touching along x (0 fixed unless `free`), with the bond of `bond`.
-fn pair<'a>(arena: &'a mut Arena, free: bool, v1: [Real; 3], w1: [Real; 3]) -> World<'a> {
+/// Two spheres touching along x (sphere 0 fixed unless `free`), sphere 1 moving.
+fn pair(arena: &mut Arena, free: bool, v1: [Real; 3], w1: [Real; 3]) -> World<'_> {
     let mut world = arena.world().unwrap();
     world
         .spawn(Sphere {
@@ -290,7 +290,7 @@ fn a_bonded_chain_bends_like_the_discrete_beam_and_like_yade() {
     let ks_a = 1e5 / (2.0 * r) * PI * r * r / 2.5;
     let kn_i = 1e5 / (2.0 * r) * 0.25 * PI * r.powi(4);
     let exact = nb * f / ks_a + f * r * r * nb * (4.0 * nb * nb - 1.0) / (3.0 * kn_i);
-    assert!((exact - 1.240931e-3).abs() < 1e-8, "closed form {exact}");
+    assert!((exact - 1.240_931e-3).abs() < 1e-8, "closed form {exact}");
     // f64 meets the discrete beam to 3e-6 (as YADE does); in f32 the bond's shear stretch
     // is F/(k̄ₛA) = 8e-7 m, about 13 ulps of a position near x = 0.5 m, and the measured
     // deflection is 0.7 % off: 1 % is the f32 tolerance.
@@ -360,4 +360,78 @@ fn an_undamped_bonded_cluster_conserves_energy() {
     // The stiffest mode of the block is a few times √((kₙ+k̄ₙA)/m): ω·dt ≈ 0.005, and the
     // Verlet energy error is O((ω·dt)²); f32 rounding of the spring states adds ~1e-6.
     assert!(worst < 1e-3, "energy error {worst:e}");
+}
+
+/// Height of a column of spheres after it collapses on a frictional floor.
+fn collapsed_height(bond: Option<Bond>) -> (f64, f64) {
+    let mut p = sionne_tests::with_wall(
+        params(hooke(6283.0, 2513.0, 40.0, 20.0, 0.5), 1e-4, 1.0),
+        sionne_kernel::Wall::floor(0.0),
+    );
+    p.gravity = [0.0, 0.0, -9.81];
+    p.domain.lo = [-1.0, -1.0, 0.0];
+    p.domain.hi = [1.3, 1.3, 2.0];
+    // A 1.5 m square box around the column keeps the rolling spheres.
+    for (point, normal) in [
+        ([-0.6, 0.0, 0.0], [1.0, 0.0, 0.0]),
+        ([0.9, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+        ([0.0, -0.6, 0.0], [0.0, 1.0, 0.0]),
+        ([0.0, 0.9, 0.0], [0.0, -1.0, 0.0]),
+    ] {
+        p.walls
+            .push(sionne_kernel::Wall {
+                point,
+                normal,
+                velocity: [0.0; 3],
+            })
+            .unwrap();
+    }
+    p.bond = bond;
+    let mut arena = Arena::new(Capacity {
+        bonds: bond.is_some(),
+        cells: 40_000,
+        ..Capacity::for_particles(500, 5)
+    });
+    let mut world = arena.world().unwrap();
+    let mut rng = sionne_tests::Rng(11);
+    // A 4 x 4 x 20 column of touching spheres on the floor.
+    for k in 0..320usize {
+        let c = [k % 4, (k / 4) % 4, k / 16];
+        let mut x = [0.0 as Real; 3];
+        for a in 0..3 {
+            x[a] = (f64::from(R)
+                + f64::from(2.0 * R - 1e-5) * c[a] as f64
+                + rng.uniform(-1e-4, 1e-4)) as Real;
+        }
+        world.spawn(Sphere::at_rest(x, R, RHO)).unwrap();
+    }
+    for _ in 0..20_000 {
+        world.step(&p, &sionne_kernel::Serial).unwrap();
+    }
+    let top = (0..world.len())
+        .map(|i| f64::from(world.position(i).unwrap()[2]))
+        .fold(0.0, f64::max);
+    // Mean horizontal distance from the column's axis.
+    let spread = (0..world.len())
+        .map(|i| {
+            let x = world.position(i).unwrap();
+            f64::from(x[0] - 0.16).hypot(f64::from(x[1] - 0.16))
+        })
+        .sum::<f64>()
+        / world.len() as f64;
+    (top, spread)
+}
+
+#[test]
+fn a_cohesive_column_stands_steeper_than_a_cohesionless_one() {
+    let (h0, r0) = collapsed_height(None);
+    let (h1, r1) = collapsed_height(Some(Bond::from_cohesion(5e3)));
+    eprintln!("cohesionless: top {h0:.3} m, mean radius {r0:.3} m; cohesive: top {h1:.3} m, mean radius {r1:.3} m");
+    // The cohesionless column slumps into a low heap; the sintered one stands taller and
+    // spreads less.
+    assert!(
+        h1 > 1.5 * h0,
+        "heights: cohesive {h1} m, cohesionless {h0} m"
+    );
+    assert!(r1 < r0, "spread: cohesive {r1} m, cohesionless {r0} m");
 }

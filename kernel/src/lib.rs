@@ -30,7 +30,5 @@ pub use params::{Bond, ContactLaw, Domain, Params, Reform, Wall, MAX_WALLS};
 pub use storage::{
     Aux, Body, BondSlot, Capacity, InlineStorage, PairOut, PairSlot, Storage, WallSlot,
 };
+pub use stress::{ForceSlab, Region};
 pub use world::{Sphere, StepStats, World};
-
-// Temporary (stress helper): the lead moves this next to the other re-exports.
-pub use crate::stress::{ForceSlab, Region};

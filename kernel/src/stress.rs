@@ -17,18 +17,25 @@
 //! velocities. The spring parts are therefore exactly those of the last force evaluation;
 //! the dashpot parts use the end-of-step velocities where the step used the mid-step ones
 //! (the difference is ½·dt·a, negligible in a settled packing, of first order in a flow).
+//! In a run with cohesion ([`Params::bond`]) a live bond adds its force to its pair's —
+//! the bond's own state as the last step left it (F̄ₙ along the normal plus F̄ₛ), so with
+//! no recomputation — and a bonded pair is a contact of the stress and the force profile
+//! even when its spheres do not overlap (a bond in tension). Bond moments do not enter
+//! the (force-only) Love sum.
 //!
 //! **Contacts and periodic images.** A contact belongs to a region when its contact point
-//! does; on periodic axes every periodic image of the point (shifts of −1, 0, +1 periods)
-//! is tested and each image inside counts. A box region covering exactly one period along
-//! a periodic axis (`hi − lo` = the period) therefore counts every contact exactly once;
-//! a region longer than the period would count some twice (and its volume would too).
+//! does; on periodic axes the point is brought into the periodic box and each of its
+//! periodic images (shifts of −1, 0, +1 periods) is tested, each image inside counting.
+//! A box region covering exactly one period along a periodic axis (`hi − lo` = the
+//! period) therefore counts every contact exactly once; a region longer than the period
+//! would count some twice (and its volume would too).
 //!
 //! **Contact points.** For a particle pair, the middle of the overlap on the line of
 //! centres: c = xᵢ − n·(Rᵢ − δ/2), n = (xᵢ − xⱼ)/|xᵢ − xⱼ| (with the periodic image of j),
 //! δ = Rᵢ + Rⱼ − |xᵢ − xⱼ|. For a particle–wall contact, the foot point of the centre on
 //! the wall plane.
 
+use crate::bond;
 use crate::contact::{self, Law, Touch};
 use crate::error::Error;
 use crate::math::{self, Real, Vec3};
@@ -144,18 +151,26 @@ struct Sample {
     density: f64,
 }
 
-/// The periodic shifts of a domain (m): −1, 0, +1 periods on each periodic axis, 0 on the
-/// others; `len` of the 27 entries are used.
-struct Shifts {
+/// The periodic images of a domain: shifts (m) of −1, 0, +1 periods on each periodic
+/// axis, 0 on the others (`len` of the 27 entries are used).
+struct Images {
     shifts: [[f64; 3]; 27],
     len: usize,
+    /// Lower corner of the domain, m.
+    lo: [f64; 3],
+    /// Upper corner of the domain, m.
+    hi: [f64; 3],
+    periodic: [bool; 3],
 }
 
-impl Shifts {
-    fn new(domain: &Domain) -> Shifts {
-        let mut out = Shifts {
+impl Images {
+    fn new(domain: &Domain) -> Images {
+        let mut out = Images {
             shifts: [[0.0; 3]; 27],
             len: 0,
+            lo: widen(domain.lo),
+            hi: widen(domain.hi),
+            periodic: domain.periodic,
         };
         for code in 0..27usize {
             let s = [code % 3, (code / 3) % 3, code / 9];
@@ -164,8 +179,7 @@ impl Shifts {
             }
             let mut shift = [0.0; 3];
             for a in 0..3 {
-                let period = f64::from(domain.hi[a]) - f64::from(domain.lo[a]);
-                shift[a] = (s[a] as f64 - 1.0) * period;
+                shift[a] = (s[a] as f64 - 1.0) * (out.hi[a] - out.lo[a]);
             }
             out.shifts[out.len] = shift;
             out.len += 1;
@@ -173,13 +187,38 @@ impl Shifts {
         out
     }
 
+    /// The shifts (for distances, which are continuous in them).
     fn iter(&self) -> impl Iterator<Item = &[f64; 3]> + '_ {
         self.shifts[..self.len].iter()
     }
 
+    /// The images of a point (for membership tests): the point first brought into the
+    /// periodic box `[lo, hi)` on the periodic axes, with a value that rounds onto `hi`
+    /// folded to `lo` — so that a contact point on a periodic side belongs to exactly one
+    /// of the boxes tiling the period (a shifted image of it could round onto a face).
+    fn images(&self, p: [f64; 3]) -> impl Iterator<Item = [f64; 3]> + '_ {
+        let mut q = p;
+        for a in 0..3 {
+            if !self.periodic[a] {
+                continue;
+            }
+            let len = self.hi[a] - self.lo[a];
+            // Contact points lie within a radius plus a skin of the box.
+            if q[a] < self.lo[a] {
+                q[a] += len;
+            } else if q[a] >= self.hi[a] {
+                q[a] -= len;
+            }
+            if !(q[a] >= self.lo[a] && q[a] < self.hi[a]) {
+                q[a] = self.lo[a];
+            }
+        }
+        self.iter().map(move |s| add(q, *s))
+    }
+
     /// How many periodic images of `p` lie in `region`.
     fn count_in(&self, region: &Region, p: [f64; 3]) -> u32 {
-        self.iter().filter(|s| region.contains(add(p, **s))).count() as u32
+        self.images(p).filter(|q| region.contains(*q)).count() as u32
     }
 }
 
@@ -189,21 +228,21 @@ impl World<'_> {
     ///
     /// σᵢⱼ = (1/V) · Σ_c lᵢ · fⱼ
     ///
-    /// over the touching contacts c whose contact point lies in the region (see the module
-    /// docs for contact points and periodic images), V the region's volume. For a particle
-    /// pair l = xᵢ − xⱼ (branch vector, with the periodic image of j) and f the contact
-    /// force on i; for a particle–wall contact l = x − x_foot, from the foot point of the
-    /// centre on the wall to the centre, and f the force on the particle — the particle's
-    /// half of a branch whose other end (the wall) carries no particle. A repulsive contact
+    /// over the touching contacts and live bonds c whose contact point lies in the region
+    /// (see the module docs for contact points, bonds and periodic images), V the region's
+    /// volume. For a particle pair l = xᵢ − xⱼ (branch vector, with the periodic image of
+    /// j) and f the contact (plus bond) force on i; for a particle–wall contact
+    /// l = x − x_foot, from the foot point of the centre on the wall to the centre, and f
+    /// the force on the particle — the particle's half of a branch whose other end (the
+    /// wall) carries no particle. A repulsive contact
     /// has f along l, so compression gives positive normal stresses (a settled column has
     /// σ_zz > 0). The tensor is returned as computed: it is symmetric only up to the
     /// rotational imbalance of the particles in the region (exactly so in equilibrium in the
     /// limit of large regions).
     ///
-    /// With this convention, for a static packing resting on walls and a region holding
-    /// every contact, V·σᵢⱼ = −Σ_p m_p·(x_p − x₀)ᵢ·gⱼ with x₀ any point of a wall plane
-    /// normal to j (the virial theorem): V·σ_zz is the weight times the height of the centre
-    /// of mass above the floor.
+    /// With this convention, for a static packing on a floor at height z₀ under gravity
+    /// −g·ẑ and a region holding every contact, V·σ_zz = Σ_p m_p·g·(z_p − z₀) (the virial
+    /// theorem): the weight times the height of the centre of mass above the floor.
     ///
     /// Forces are recomputed at the current state (module docs: the dashpot parts use the
     /// end-of-step velocities). An empty, inverted or non-finite region gives all zeros.
@@ -213,7 +252,7 @@ impl World<'_> {
         if volume <= 0.0 {
             return sigma;
         }
-        let shifts = Shifts::new(&params.domain);
+        let shifts = Images::new(&params.domain);
         self.for_each_contact(params, |c| {
             let images = shifts.count_in(&region, c.point);
             if images == 0 {
@@ -239,9 +278,9 @@ impl World<'_> {
     /// φ = (Σ_p V(R_p, ρ, d_p) − Σ_c V(Rᵢ, Rⱼ, rᵢⱼ)·[c in sphere]) / (4/3·π·ρ³)
     ///
     /// with V(a, b, d) the exact intersection volume of two spheres of radii a, b whose
-    /// centres are d apart (the lens formula). The first sum takes
-    /// every particle and, on periodic axes, its periodic images (so a control sphere near
-    /// a periodic side sees the particles across it). The second removes the doubly
+    /// centres are d apart (the lens formula). The first sum takes every particle and, on
+    /// periodic axes, its periodic images (so a control sphere near a periodic side sees
+    /// the particles across it). The second removes the doubly
     /// counted lens of each touching pair — approximately: the whole lens when the contact
     /// point is inside the control sphere, none otherwise, where the exact weight would be
     /// the fraction of the lens inside (the error is confined to the lenses cut by the
@@ -264,8 +303,9 @@ impl World<'_> {
         self.control_sphere(params, center, radius, true)
     }
 
-    /// Coordination number Z = 2·C/N: C the touching particle pairs (δ > 0; walls are not
-    /// counted), N all particles (fixed ones included). 0 for an empty world.
+    /// Coordination number Z = 2·C/N: C the touching particle pairs (δ > 0; walls, and
+    /// bonded pairs that do not overlap, are not counted), N all particles (fixed ones
+    /// included). 0 for an empty world.
     pub fn coordination_number(&self, params: &Params) -> f64 {
         let n = self.len();
         if n == 0 {
@@ -303,22 +343,18 @@ impl World<'_> {
                 .iter()
                 .filter(|s| touching(s, bodies, &images).is_some())
                 .count();
-            // As j. Interim: a search of every earlier row (rows are sorted by j), O(N²)
-            // over the world. With the transpose index (`pairs_by_j`, the pair numbers
-            // grouped by j, which the gather uses) this becomes a walk of
-            // `pairs_by_j[aux[p].pairs_as_j.0 .. .1]`, O(contacts).
-            let mut as_j = 0usize;
-            for a in &aux[..p] {
-                let row = pairs
-                    .get(a.pairs.0 as usize..a.pairs.1 as usize)
-                    .unwrap_or(&[]);
-                let k = row.partition_point(|s| (s.j as usize) < p);
-                as_j += row[k..]
-                    .iter()
-                    .take_while(|s| s.j as usize == p)
-                    .filter(|s| touching(s, bodies, &images).is_some())
-                    .count();
-            }
+            // As j: the transpose index lists the pairs where p is j.
+            let as_j = self
+                .pairs_by_j()
+                .get(aux[p].pairs_as_j.0 as usize..aux[p].pairs_as_j.1 as usize)
+                .unwrap_or(&[])
+                .iter()
+                .filter(|&&q| {
+                    pairs
+                        .get(q as usize)
+                        .is_some_and(|s| touching(s, bodies, &images).is_some())
+                })
+                .count();
             let count = own + as_j;
             if count >= 2 {
                 sum += count as u64;
@@ -334,10 +370,10 @@ impl World<'_> {
 
     /// Profile of the normal contact force along `axis` (0 = x, 1 = y, 2 = z): the box
     /// `region_lo ≤ x < region_hi` is cut into `out.len()` equal slabs along the axis, and
-    /// each slab gets the number of contacts whose contact point lies in it (particle pairs
-    /// and particle–wall contacts, periodic images as in the module docs) and the mean,
-    /// median and largest normal force magnitude |F·n| of those contacts, N (forces
-    /// recomputed as in the module docs).
+    /// each slab gets the number of contacts whose contact point lies in it (particle pairs,
+    /// live bonds and particle–wall contacts, periodic images as in the module docs) and
+    /// the mean, median and largest normal force magnitude |F·n| of those contacts, N
+    /// (forces recomputed as in the module docs; a bonded pair's F includes the bond's).
     ///
     /// `scratch` receives one force per counted contact (grouped by slab, each group sorted
     /// in place by a heap sort); returns the number of counted contacts, i.e. the length of
@@ -385,12 +421,11 @@ impl World<'_> {
         // The cast truncates (the floor for the non-negative offsets of points in the
         // region) and saturates; the clamp catches rounding at the top.
         let slab_of = |p: f64| (((p - lo) / width) as usize).min(slabs - 1);
-        let shifts = Shifts::new(&params.domain);
+        let shifts = Images::new(&params.domain);
 
         // 1. Count per slab.
         self.for_each_contact(params, |c| {
-            for s in shifts.iter() {
-                let p = add(c.point, *s);
+            for p in shifts.images(c.point) {
                 if region.contains(p) {
                     out[slab_of(p[axis])].contacts += 1;
                 }
@@ -414,8 +449,7 @@ impl World<'_> {
             slab.contacts = end;
         }
         self.for_each_contact(params, |c| {
-            for s in shifts.iter() {
-                let p = add(c.point, *s);
+            for p in shifts.images(c.point) {
                 if region.contains(p) {
                     let slab = &mut out[slab_of(p[axis])];
                     slab.contacts -= 1;
@@ -450,28 +484,52 @@ impl World<'_> {
 }
 
 impl World<'_> {
-    /// Visit every touching contact (pair table order, then wall table order) with its
-    /// force recomputed at the current state.
+    /// Visit every touching contact and every live bond (pair table order, then wall
+    /// table order) with its force recomputed at the current state.
     fn for_each_contact(&self, params: &Params, mut visit: impl FnMut(&Sample)) {
         let law = Law::new(params.contact);
         let images = neighbor::image_shifts(&params.domain);
         let bodies = self.live_bodies();
-        for slot in self.active_pairs() {
-            let Some((del, r)) = touching(slot, bodies, &images) else {
+        let bonds = if params.bond.is_some() {
+            self.active_bonds()
+        } else {
+            &[]
+        };
+        for (k, slot) in self.active_pairs().iter().enumerate() {
+            let bonded = bonds.get(k).filter(|b| b.state == bond::BONDED);
+            let (Some(a), Some(b), Some(&shift)) = (
+                bodies.get(slot.i as usize),
+                bodies.get(slot.j as usize),
+                images.get(slot.image as usize),
+            ) else {
                 continue;
             };
-            let (a, b) = (&bodies[slot.i as usize], &bodies[slot.j as usize]);
+            let del = a.x - (b.x + shift);
+            let rsq = del.length_squared();
             let radsum = a.radius + b.radius;
-            let touch = Touch {
-                del,
-                r,
-                radsum,
-                vrel: a.v - b.v,
-                spin: a.w * a.radius + b.w * b.radius,
-            };
-            let c = law.coefficients(a.radius, b.radius, slot.meff);
-            let mut shear = slot.shear;
-            let (force, _) = contact::force(&touch, &c, &law, 0.0, &mut shear);
+            let touching = rsq < radsum * radsum;
+            if !(touching || bonded.is_some()) || rsq == 0.0 || rsq.is_nan() {
+                continue;
+            }
+            let r = math::sqrt(rsq);
+            let mut force = Vec3::ZERO;
+            if touching {
+                let touch = Touch {
+                    del,
+                    r,
+                    radsum,
+                    vrel: a.v - b.v,
+                    spin: a.w * a.radius + b.w * b.radius,
+                };
+                let c = law.coefficients(a.radius, b.radius, slot.meff);
+                let mut shear = slot.shear;
+                force = contact::force(&touch, &c, &law, 0.0, &mut shear).0;
+            }
+            if let Some(bond) = bonded {
+                // The bond's forces are its state (updated by the last step): F̄ₙ along
+                // n (compression positive) plus F̄ₛ, on i.
+                force += del * (bond.normal / r) + bond.shear;
+            }
             let (l, rr) = (widen_v(del), f64::from(r));
             let inward = f64::from(a.radius) - 0.5 * (f64::from(radsum) - rr);
             let xi = widen_v(a.x);
@@ -481,13 +539,19 @@ impl World<'_> {
                 branch: l,
                 force: f,
                 normal: abs64(dot(f, l) / rr),
-                lens: lens_volume(f64::from(a.radius), f64::from(b.radius), rr),
+                lens: if touching {
+                    lens_volume(f64::from(a.radius), f64::from(b.radius), rr)
+                } else {
+                    0.0
+                },
                 density: 0.5 * (density(a) + density(b)),
             });
         }
         for slot in self.active_walls() {
-            let b = &bodies[slot.particle as usize];
-            let Some(w) = params.walls.get(slot.wall as usize) else {
+            let (Some(b), Some(w)) = (
+                bodies.get(slot.particle as usize),
+                params.walls.get(slot.wall as usize),
+            ) else {
                 continue;
             };
             let now = WallNow::at(w, self.time());
@@ -524,7 +588,7 @@ impl World<'_> {
         }
         let rho = f64::from(radius);
         let c = widen(center);
-        let shifts = Shifts::new(&params.domain);
+        let shifts = Images::new(&params.domain);
         let mut solid = 0.0f64;
         for b in self.bodies_by_id() {
             let x = widen_v(b.x);

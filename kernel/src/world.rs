@@ -387,6 +387,11 @@ impl<'a> World<'a> {
         &self.bonds[base..base + self.lists.pair_count]
     }
 
+    /// The transpose index of the active pair table (pair numbers grouped by `j`).
+    pub(crate) fn pairs_by_j(&self) -> &[u32] {
+        &self.pairs_by_j[..self.lists.pair_count]
+    }
+
     /// The active wall-contact table.
     pub(crate) fn active_walls(&self) -> &[WallSlot] {
         let base = self.lists.wall_half * (self.walls.len() / 2);
