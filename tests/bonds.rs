@@ -63,8 +63,20 @@ fn tension_breaks_at_sigma_c_times_area() {
         let s = world.step(&p, &Serial).unwrap();
         if s.bonds == 0 {
             assert_eq!(s.bonds_broken, 1);
+            // The breakage is reported with its step, the pair and the bond's centre.
+            let breaks = world.bond_breaks();
+            assert_eq!(breaks.len(), 1);
+            assert_eq!(breaks[0].particles, [0, 1]);
+            assert_eq!(breaks[0].step, world.step_count());
+            let centre = 0.5 * (world.position(0).unwrap()[0] + world.position(1).unwrap()[0]);
+            assert!(
+                (breaks[0].position[0] - centre).abs() < 1e-6,
+                "{:?}",
+                breaks[0]
+            );
             break;
         }
+        assert!(world.bond_breaks().is_empty());
         f_max = f_max.max(f64::from(-world.force(1).unwrap()[0]));
         assert!(world.step_count() < 100_000, "the bond never broke");
     }
@@ -434,4 +446,31 @@ fn a_cohesive_column_stands_steeper_than_a_cohesionless_one() {
         "heights: cohesive {h1} m, cohesionless {h0} m"
     );
     assert!(r1 < r0, "spread: cohesive {r1} m, cohesionless {r0} m");
+}
+
+#[test]
+fn the_critical_step_accounts_for_the_bond_stiffness() {
+    let mut arena = bonded_arena();
+    let world = pair(&mut arena, true, [0.0; 3], [0.0; 3]);
+    let plain = bond_params(Bond::from_cohesion(1e3), 1e-5);
+    let mut cohesionless = plain.clone();
+    cohesionless.bond = None;
+    let (with, without) = (
+        world.critical_step(&plain),
+        world.critical_step(&cohesionless),
+    );
+    // Without the bond: √(m/kₙ) (rotation √(0.4m/k_t) is the same here). The default bond
+    // adds k̄ₙA = kₙ for translation, √(m/2kₙ), and k̄ₛA·R² + k̄ₙI for rotation, which
+    // then decides: √(0.4·m·R²/((k_t + k̄ₛA)·R² + k̄ₙI)), with k̄ₛA = k_t, k̄ₙI = kₙR²/4.
+    let (m, r, kt) = (mass(), f64::from(R), 2513.0);
+    assert!(
+        (without - (m / KN).sqrt()).abs() / without < 1e-6,
+        "{without}"
+    );
+    let rotation = (0.4 * m * r * r / (2.0 * kt * r * r + KN * r * r / 4.0)).sqrt();
+    assert!(rotation < (m / (2.0 * KN)).sqrt());
+    assert!(
+        (with - rotation).abs() / with < 1e-5,
+        "{with} vs {rotation}"
+    );
 }

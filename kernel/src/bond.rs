@@ -11,6 +11,23 @@ pub(crate) const NONE: u8 = 0;
 pub(crate) const BONDED: u8 = 1;
 /// A broken bond: the pair must separate before it can bond again.
 pub(crate) const BROKEN: u8 = 2;
+/// A bond that broke in the current step (becomes [`BROKEN`] once the step has listed it).
+pub(crate) const JUST_BROKEN: u8 = 3;
+
+/// Most bond breakages kept per step (the counts are always complete).
+pub const MAX_BREAKS: usize = 256;
+
+/// One bond breakage, for the host to record.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct BondBreak {
+    /// Step at which it broke.
+    pub step: u64,
+    /// Stable ids of the two particles, ascending.
+    pub particles: [u32; 2],
+    /// Contact point (the bond's centre), m.
+    pub position: [Real; 3],
+}
 
 /// Bond counts of one range.
 #[derive(Clone, Copy, Debug, Default)]
@@ -119,7 +136,7 @@ pub(crate) fn update(
     events: &mut BondEvents,
 ) -> Option<(Vec3, Vec3, Vec3)> {
     match slot.state {
-        BROKEN => {
+        BROKEN | JUST_BROKEN => {
             if !touching && law.bond.reform == Reform::AfterSeparation {
                 slot.state = NONE;
             }
@@ -175,7 +192,7 @@ pub(crate) fn update(
     let shear_strength = law.bond.cohesion + slot.normal / g.area * law.tan_phi;
     if sigma >= law.bond.tensile_strength || tau >= shear_strength {
         *slot = BondSlot {
-            state: BROKEN,
+            state: JUST_BROKEN,
             ..BondSlot::ZERO
         };
         events.broken += 1;

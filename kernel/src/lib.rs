@@ -22,6 +22,7 @@ mod world;
 
 pub use heapless;
 
+pub use bond::{BondBreak, MAX_BREAKS};
 pub use diagnostics::Fnv1a;
 pub use error::{Cause, Error};
 pub use exec::{Executor, Serial, MAX_CHUNKS};

@@ -2,7 +2,7 @@
 //! of contents of a time step.
 
 use crate::assemble::{self, AssembleJob, AssembleStats, CrossJob, Shared};
-use crate::bond::{BondEvents, BondLaw};
+use crate::bond::{BondBreak, BondEvents, BondLaw, MAX_BREAKS};
 use crate::contact::{Law, PairStats};
 use crate::error::{Cause, Error};
 use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
@@ -114,6 +114,8 @@ pub struct World<'a> {
     next_step: Real,
     worst_overlap: u32,
     last: StepStats,
+    breaks: heapless::Vec<BondBreak, MAX_BREAKS>,
+    breaks_dropped: u32,
     bonds_broken: u64,
     bonds_formed: u64,
 }
@@ -176,6 +178,8 @@ impl<'a> World<'a> {
             next_step: 0.0,
             worst_overlap: 0,
             last: StepStats::default(),
+            breaks: heapless::Vec::new(),
+            breaks_dropped: 0,
             bonds_broken: 0,
             bonds_formed: 0,
         })
@@ -277,6 +281,17 @@ impl<'a> World<'a> {
     /// Bonds broken and formed since the world was created.
     pub fn bond_totals(&self) -> (u64, u64) {
         (self.bonds_broken, self.bonds_formed)
+    }
+
+    /// Where bonds broke in the last step, in pair-table order — the same for any thread
+    /// count (at most [`MAX_BREAKS`]; see [`World::bond_breaks_dropped`]).
+    pub fn bond_breaks(&self) -> &[BondBreak] {
+        &self.breaks
+    }
+
+    /// Breakages of the last step beyond those kept by [`World::bond_breaks`].
+    pub fn bond_breaks_dropped(&self) -> u32 {
+        self.breaks_dropped
     }
 
     /// Statistics of the last step.
@@ -788,6 +803,7 @@ impl World<'_> {
                 cause: Cause::NonFinite,
             });
         }
+        self.record_breaks(params, bond_events.broken, kick);
         self.bonds_broken += u64::from(bond_events.broken);
         self.bonds_formed += u64::from(bond_events.formed);
         Ok(StepStats {
@@ -870,5 +886,42 @@ impl World<'_> {
         }
         let g = law.geometry(r_max, r_max);
         bond.tensile_strength / g.kn
+    }
+}
+
+impl World<'_> {
+    /// List the bonds that broke this step: a serial pass over the pair table in pair order
+    /// (the same for any thread count), only when some broke; at most `MAX_BREAKS` kept.
+    fn record_breaks(&mut self, params: &Params, broken: u32, kick: bool) {
+        self.breaks.clear();
+        self.breaks_dropped = 0;
+        if broken == 0 || self.bonds.is_empty() {
+            return;
+        }
+        let step = self.step + u64::from(kick);
+        let images = neighbor::image_shifts(&params.domain);
+        let base = self.lists.pair_half * (self.pairs.len() / 2);
+        let count = self.lists.pair_count;
+        for (slot, bond) in self.pairs[base..base + count]
+            .iter()
+            .zip(self.bonds[base..base + count].iter_mut())
+        {
+            if bond.state != crate::bond::JUST_BROKEN {
+                continue;
+            }
+            bond.state = crate::bond::BROKEN;
+            let (a, b) = (&self.bodies[slot.i as usize], &self.bodies[slot.j as usize]);
+            let del = a.x - (b.x + images[slot.image as usize]);
+            let at = a.x - del * (a.radius / (a.radius + b.radius));
+            let (ia, ib) = (self.aux[slot.i as usize].id, self.aux[slot.j as usize].id);
+            let record = BondBreak {
+                step,
+                particles: if ia < ib { [ia, ib] } else { [ib, ia] },
+                position: math::array(at),
+            };
+            if self.breaks.push(record).is_err() {
+                self.breaks_dropped += 1;
+            }
+        }
     }
 }
