@@ -474,3 +474,50 @@ fn the_critical_step_accounts_for_the_bond_stiffness() {
         "{with} vs {rotation}"
     );
 }
+
+#[test]
+fn a_wall_bond_breaks_at_sigma_c_times_area_and_only_when_asked_for() {
+    let sigma_c: Real = 1e3;
+    for walls in [false, true] {
+        let bond = Bond {
+            walls,
+            ..Bond::from_cohesion(sigma_c)
+        };
+        let mut p =
+            sionne_tests::with_wall(bond_params(bond, 2e-6), sionne_kernel::Wall::floor(0.0));
+        p.domain.hi = [1.0, 1.0, 1.0];
+        let mut arena = Arena::new(Capacity {
+            bonds: true,
+            ..Capacity::for_particles(1, 1)
+        });
+        let mut world = arena.world().unwrap();
+        world
+            .spawn(Sphere {
+                velocity: [0.0, 0.0, 0.5],
+                ..Sphere::at_rest([0.5, 0.5, R - 1e-7], R, RHO)
+            })
+            .unwrap();
+        let s = world.prime(&p, &Serial).unwrap();
+        assert_eq!(s.bonds_formed, u32::from(walls), "walls = {walls}");
+        if !walls {
+            continue;
+        }
+        let mut f_max: f64 = 0.0;
+        loop {
+            let s = world.step(&p, &Serial).unwrap();
+            if s.bonds == 0 {
+                let b = world.bond_breaks();
+                assert_eq!((b.len(), b[0].wall), (1, Some(0)));
+                break;
+            }
+            f_max = f_max.max(f64::from(-world.force(0).unwrap()[2]));
+            assert!(world.step_count() < 100_000, "the wall bond never broke");
+        }
+        // Wall bond: A = πR², and the same strength as between particles.
+        let expected = f64::from(sigma_c) * PI * f64::from(R).powi(2);
+        assert!(
+            (f_max - expected).abs() / expected < 0.005,
+            "broke at {f_max} N, σc·A = {expected} N"
+        );
+    }
+}

@@ -68,6 +68,7 @@ fn bonds_keep_the_same_bits_for_one_two_and_three_threads() {
         cohesion: 2e3,
         friction_angle_deg: 0.0,
         reform: scene::BondReform::AfterSeparation,
+        walls: true,
     });
     let one = run_scene(scene.clone(), 1, 4000);
     assert!(one.bonds > 100, "the bed must bond ({} bonds)", one.bonds);

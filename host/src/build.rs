@@ -98,6 +98,7 @@ pub fn build(scene: &Scene, particles: &[ParticleInit]) -> Result<Built, String>
                 BondReform::AfterSeparation => Reform::AfterSeparation,
                 BondReform::Never => Reform::Never,
             },
+            walls: b.walls,
         }),
     };
     let spheres = particles

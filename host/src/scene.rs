@@ -191,6 +191,8 @@ pub struct BondSpec {
     pub friction_angle_deg: f64,
     /// Re-forming rule.
     pub reform: BondReform,
+    /// Whether particles bond to walls too (default false).
+    pub walls: bool,
 }
 
 /// Integration settings.
@@ -818,6 +820,7 @@ const CONTACT_KEYS: &[&str] = &[
     "bond_cohesion",
     "bond_friction_angle",
     "bond_reform",
+    "bond_walls",
 ];
 const HOOKE_KEYS: &[&str] = &["kn", "kt", "gamma_n", "gamma_t", "mu"];
 const LINEAR_KEYS: &[&str] = &[
@@ -897,6 +900,7 @@ fn parse_bond(s: &Section) -> Result<Option<BondSpec>, SceneError> {
         "bond_cohesion",
         "bond_friction_angle",
         "bond_reform",
+        "bond_walls",
     ];
     if sigma == 0.0 {
         if let Some(key) = overrides.iter().find(|k| s.has(k)) {
@@ -939,6 +943,7 @@ fn parse_bond(s: &Section) -> Result<Option<BondSpec>, SceneError> {
         cohesion: opt_positive("bond_cohesion")?.unwrap_or(sigma),
         friction_angle_deg: friction_deg,
         reform,
+        walls: s.bool_opt("bond_walls")?.unwrap_or(false),
     }))
 }
 

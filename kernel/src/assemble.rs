@@ -234,16 +234,42 @@ fn close(job: &mut AssembleJob<'_>, p: usize, shared: &Shared<'_>, stats: &mut A
     let mut torque = a.torque * -b.radius + a.moment;
     let lo = (a.walls.0 - job.wall_base) as usize;
     let hi = (a.walls.1 - job.wall_base) as usize;
+    let wall_bonds = shared.bond.as_ref().filter(|l| l.bond.walls);
     for slot in &mut job.walls[lo..hi] {
         let w = &shared.walls_now[slot.wall as usize];
-        if let Some(hit) = wall::wall_contact(b, w, shared.law, shared.history_dt, &mut slot.shear)
-        {
+        let hit = wall::wall_contact(b, w, shared.law, shared.history_dt, &mut slot.shear);
+        if let Some(hit) = &hit {
             force += hit.force;
             torque += hit.torque;
             stats.wall_contacts += 1;
             if hit.overlap_ratio > stats.max_wall_overlap_ratio {
                 stats.max_wall_overlap_ratio = hit.overlap_ratio;
                 stats.worst_wall_particle = job.start + p as u32;
+            }
+        }
+        if let Some(law) = wall_bonds {
+            // The wall as a partner: its foot point, its velocity, no spin, radius 0.
+            let del = w.normal * w.distance(b.x);
+            let foot = Body {
+                x: b.x - del,
+                v: w.velocity,
+                w: Vec3::ZERO,
+                radius: 0.0,
+                ..*b
+            };
+            let bonded = bond::update(
+                &mut slot.bond,
+                b,
+                &foot,
+                del,
+                hit.is_some(),
+                law,
+                shared.history_dt,
+                &mut stats.bonds,
+            );
+            if let Some((f, lever, moment)) = bonded {
+                force += f;
+                torque += lever * -b.radius + moment;
             }
         }
     }

@@ -23,8 +23,10 @@ pub const MAX_BREAKS: usize = 256;
 pub struct BondBreak {
     /// Step at which it broke.
     pub step: u64,
-    /// Stable ids of the two particles, ascending.
+    /// Stable ids of the two particles, ascending (for a wall bond: the particle twice).
     pub particles: [u32; 2],
+    /// The wall (index in [`crate::Params::walls`]) of a wall bond.
+    pub wall: Option<u8>,
     /// Contact point (the bond's centre), m.
     pub position: [Real; 3],
 }
@@ -51,7 +53,7 @@ impl BondEvents {
 /// The bond law with its per-run constants resolved.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct BondLaw {
-    bond: Bond,
+    pub bond: Bond,
     /// κ̄.
     kappa: Real,
     /// The contact kₙ (hooke) from which the default modulus derives, N/m.
@@ -98,10 +100,11 @@ impl BondLaw {
         }
     }
 
-    /// Geometry and stiffness of a bond between radii `ri`, `rj` (m).
+    /// Geometry and stiffness of a bond between radii `ri`, `rj` (m); `rj = 0` is a wall
+    /// (R̄ = λ̄·Rᵢ, L = Rᵢ).
     #[inline]
     pub(crate) fn geometry(&self, ri: Real, rj: Real) -> BondGeometry {
-        let rmin = if ri < rj { ri } else { rj };
+        let rmin = if rj > 0.0 && rj < ri { rj } else { ri };
         let length = ri + rj;
         let modulus = match (self.bond.modulus, self.contact_modulus, self.contact_kn) {
             (Some(e), _, _) | (None, Some(e), _) => e,

@@ -265,12 +265,12 @@ pub(crate) fn rebuild<E: Executor>(
             continue;
         }
         for (w, wall) in walls_now.iter().enumerate() {
-            if wall.distance(b.x) < b.radius + skin {
+            if wall.distance(b.x) < b.radius + pair_skin {
                 if count < wall_cap {
                     new_walls[count] = WallSlot {
                         particle: p as u32,
                         wall: w as u8,
-                        shear: Vec3::ZERO,
+                        ..WallSlot::ZERO
                     };
                 }
                 count += 1;
@@ -616,6 +616,10 @@ trait History {
     fn key(&self) -> (u32, u32);
     /// The tangential spring displacement, m.
     fn shear(&mut self) -> &mut Vec3;
+    /// Take over the persistent state of the same entry in the old table.
+    fn carry_from(&mut self, old: &mut Self) {
+        *self.shear() = *old.shear();
+    }
 }
 
 impl History for PairSlot {
@@ -633,6 +637,10 @@ impl History for WallSlot {
     }
     fn shear(&mut self) -> &mut Vec3 {
         &mut self.shear
+    }
+    fn carry_from(&mut self, old: &mut Self) {
+        self.shear = old.shear;
+        self.bond = old.bond;
     }
 }
 
@@ -655,7 +663,7 @@ fn carry_history_with<T: History + Copy>(
         }
         if k < old.len() && old[k].key() == want {
             let mut from = old[k];
-            *slot.shear() = *from.shear();
+            slot.carry_from(&mut from);
             matched(k, d);
         }
     }

@@ -188,6 +188,9 @@ pub struct Bond {
     pub friction_angle: Real,
     /// When broken bonds may form again.
     pub reform: Reform,
+    /// Whether particles also bond to the walls they touch (default not). A wall bond
+    /// uses A = π(λ̄R)², L = R.
+    pub walls: bool,
 }
 
 impl Bond {
@@ -203,6 +206,7 @@ impl Bond {
             cohesion: sigma_coh,
             friction_angle: 0.0,
             reform: Reform::AfterSeparation,
+            walls: false,
         }
     }
 

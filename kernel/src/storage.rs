@@ -168,6 +168,8 @@ pub struct WallSlot {
     pub(crate) wall: u8,
     /// Tangential spring displacement, m.
     pub(crate) shear: Vec3,
+    /// Bond to the wall (only used when the run bonds walls).
+    pub(crate) bond: BondSlot,
 }
 
 impl WallSlot {
@@ -176,6 +178,7 @@ impl WallSlot {
         particle: 0,
         wall: 0,
         shear: Vec3::ZERO,
+        bond: BondSlot::ZERO,
     };
 }
 

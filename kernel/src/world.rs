@@ -917,7 +917,34 @@ impl World<'_> {
             let record = BondBreak {
                 step,
                 particles: if ia < ib { [ia, ib] } else { [ib, ia] },
+                wall: None,
                 position: math::array(at),
+            };
+            if self.breaks.push(record).is_err() {
+                self.breaks_dropped += 1;
+            }
+        }
+        let wall_base = self.lists.wall_half * (self.walls.len() / 2);
+        let walls_now: heapless::Vec<WallNow, MAX_WALLS> = params
+            .walls
+            .iter()
+            .map(|w| WallNow::at(w, self.time))
+            .collect();
+        for slot in &mut self.walls[wall_base..wall_base + self.lists.wall_count] {
+            if slot.bond.state != crate::bond::JUST_BROKEN {
+                continue;
+            }
+            slot.bond.state = crate::bond::BROKEN;
+            let b = &self.bodies[slot.particle as usize];
+            let Some(w) = walls_now.get(slot.wall as usize) else {
+                continue;
+            };
+            let id = self.aux[slot.particle as usize].id;
+            let record = BondBreak {
+                step,
+                particles: [id, id],
+                wall: Some(slot.wall),
+                position: math::array(b.x - w.normal * w.distance(b.x)),
             };
             if self.breaks.push(record).is_err() {
                 self.breaks_dropped += 1;
