@@ -347,11 +347,12 @@ pub fn parse(text: &str, origin: &str, base: &Path) -> Result<Scene, SceneError>
         &domain,
         base,
     )?;
+    let contact_keys: Vec<&str> = CONTACT_KEYS.iter().chain(BOND_KEYS).copied().collect();
     let contact_section = Section::new(
         origin,
         "[contact]".to_owned(),
         top.table_req("contact")?,
-        CONTACT_KEYS,
+        &contact_keys,
     )?;
     let contact = parse_contact(&contact_section)?;
     let bond = parse_bond(&contact_section)?;
@@ -812,6 +813,9 @@ const CONTACT_KEYS: &[&str] = &[
     "damping_shear",
     "mu",
     "sigma_coh",
+];
+/// The bond overrides of `[contact]` (valid only with `sigma_coh > 0`).
+const BOND_KEYS: &[&str] = &[
     "bond_modulus",
     "bond_stiffness_ratio",
     "bond_radius_multiplier",
@@ -891,19 +895,8 @@ fn parse_contact(s: &Section) -> Result<ContactSpec, SceneError> {
 fn parse_bond(s: &Section) -> Result<Option<BondSpec>, SceneError> {
     let sigma = s.f64_opt("sigma_coh")?.unwrap_or(0.0);
     let sigma = s.non_negative("sigma_coh", sigma)?;
-    let overrides = [
-        "bond_modulus",
-        "bond_stiffness_ratio",
-        "bond_radius_multiplier",
-        "bond_moment_factor",
-        "bond_tensile_strength",
-        "bond_cohesion",
-        "bond_friction_angle",
-        "bond_reform",
-        "bond_walls",
-    ];
     if sigma == 0.0 {
-        if let Some(key) = overrides.iter().find(|k| s.has(k)) {
+        if let Some(key) = BOND_KEYS.iter().find(|k| s.has(k)) {
             return Err(s.err(key, "needs cohesion: set sigma_coh > 0"));
         }
         return Ok(None);

@@ -36,7 +36,7 @@
 //! the wall plane.
 
 use crate::bond;
-use crate::contact::{self, Law, Touch};
+use crate::contact::{self, Law};
 use crate::error::Error;
 use crate::math::{self, Real, Vec3};
 use crate::neighbor;
@@ -512,19 +512,11 @@ impl World<'_> {
                 continue;
             }
             let r = math::sqrt(rsq);
-            let mut force = Vec3::ZERO;
-            if touching {
-                let touch = Touch {
-                    del,
-                    r,
-                    radsum,
-                    vrel: a.v - b.v,
-                    spin: a.w * a.radius + b.w * b.radius,
-                };
-                let c = law.coefficients(a.radius, b.radius, slot.meff);
-                let mut shear = slot.shear;
-                force = contact::force(&touch, &c, &law, 0.0, &mut shear).0;
-            }
+            // The step's own contact law, on a copy of the slot, with no history advance.
+            let mut copy = *slot;
+            let mut unused = contact::PairStats::default();
+            let mut force = contact::pair_contact(&mut copy, a, b, shift, &law, 0.0, &mut unused)
+                .map_or(Vec3::ZERO, |(f, _)| f);
             if let Some(bond) = bonded {
                 // The bond's forces are its state (updated by the last step): F̄ₙ along
                 // n (compression positive) plus F̄ₛ, on i.
