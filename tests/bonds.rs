@@ -83,6 +83,7 @@ fn tension_breaks_at_sigma_c_times_area() {
     let area = PI * f64::from(R).powi(2);
     let expected = f64::from(sigma_c) * area;
     // The force grows by k̄ₙA·v·dt = 0.006 N per step, 0.13 % of the strength.
+    eprintln!("tension: broke at {f_max} N, σc·A = {expected} N");
     assert!(
         (f_max - expected).abs() / expected < 0.005,
         "broke at {f_max} N, σc·A = {expected} N"
@@ -123,6 +124,7 @@ fn bending_breaks_at_sigma_c_i_over_beta_r() {
     // M = k̄ₙ·I·θ reaches σc·I/(β̄·R̄): θ = σc/(β̄·R̄·k̄ₙ), k̄ₙ = kₙ/(πR²).
     let kbar = KN / (PI * f64::from(R).powi(2));
     let expected = f64::from(sigma_c) / (f64::from(R) * kbar);
+    eprintln!("bending: broke at θ = {theta}, closed form {expected}");
     assert!(
         (theta - expected).abs() / expected < 0.01,
         "broke at θ = {theta}, closed form {expected}"
@@ -140,6 +142,7 @@ fn twisting_breaks_at_c_j_over_beta_r() {
     // M_t = k̄ₛ·J·θ reaches c·J/(β̄·R̄): θ = c/(β̄·R̄·k̄ₛ), k̄ₛ = k̄ₙ/κ̄, κ̄ = kₙ/k_t = 2.5.
     let kbar_s = KN / (PI * f64::from(R).powi(2)) / 2.5;
     let expected = f64::from(c) / (f64::from(R) * kbar_s);
+    eprintln!("twisting: broke at θ = {theta}, closed form {expected}");
     assert!(
         (theta - expected).abs() / expected < 0.01,
         "broke at θ = {theta}, closed form {expected}"
@@ -181,6 +184,7 @@ fn axial_vibration_frequency_is_sqrt_kbar_a_over_mc() {
     let omega = (kbar_a / (mass() / 2.0)).sqrt();
     let quarter = 0.25 * 2.0 * PI / omega;
     let measured = crossings[0];
+    eprintln!("vibration: quarter period {measured} s, closed form {quarter} s");
     assert!(
         (measured - quarter).abs() / quarter < 0.01,
         "quarter period {measured} s, closed form {quarter} s"
@@ -311,6 +315,7 @@ fn a_bonded_chain_bends_like_the_discrete_beam_and_like_yade() {
     } else {
         1e-2
     };
+    eprintln!("cantilever: tip {tip} m, discrete beam {exact} m");
     assert!(
         (tip - exact).abs() / exact < tolerance,
         "tip deflection {tip} m, discrete beam {exact} m"
@@ -371,6 +376,7 @@ fn an_undamped_bonded_cluster_conserves_energy() {
     }
     // The stiffest mode of the block is a few times √((kₙ+k̄ₙA)/m): ω·dt ≈ 0.005, and the
     // Verlet energy error is O((ω·dt)²); f32 rounding of the spring states adds ~1e-6.
+    eprintln!("bonded cluster: energy error {worst:e}");
     assert!(worst < 1e-3, "energy error {worst:e}");
 }
 
@@ -515,6 +521,7 @@ fn a_wall_bond_breaks_at_sigma_c_times_area_and_only_when_asked_for() {
         }
         // Wall bond: A = πR², and the same strength as between particles.
         let expected = f64::from(sigma_c) * PI * f64::from(R).powi(2);
+        eprintln!("wall bond: broke at {f_max} N, σc·A = {expected} N");
         assert!(
             (f_max - expected).abs() / expected < 0.005,
             "broke at {f_max} N, σc·A = {expected} N"
