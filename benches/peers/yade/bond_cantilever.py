@@ -13,7 +13,12 @@
 # the env var YADE_BENCH_JSON if set.
 import json, math, os
 
-P = dict(
+import inspect, sys
+# This folder, found from the code's own file name (yade -x runs the script via exec).
+sys.path.insert(0, os.path.dirname(os.path.abspath(inspect.getsourcefile(lambda: 0))))
+from common import cohesive_material, load_params  # noqa: E402
+
+P = load_params(dict(
     R=0.04, density=500.0, young=1e5, poisson=0.25, frictionAngle=0.0,
     normalCohesion=1e6, shearCohesion=1e6,   # strong enough never to break here
     alphaKr=2.0, alphaKtw=2.0,
@@ -24,8 +29,7 @@ P = dict(
     useIncrementalForm=True, # Law2 moment formulation (False: total form from relative orientation)
     max_time=60.0,           # simulated-time cap [s]
     tol=1e-7,                # stop when unbalancedForce() < tol and the tip speed is tiny
-)
-P.update(json.loads(os.environ.get("YADE_BENCH_PARAMS", "{}")))
+))
 
 from yade import *  # noqa: E402,F401,F403
 from yade import utils  # noqa: E402
@@ -33,10 +37,7 @@ from yade import utils  # noqa: E402
 R = P["R"]
 n = int(P["n_spheres"])
 N = n - 1
-mat = O.materials.append(CohFrictMat(
-    young=P["young"], poisson=P["poisson"], density=P["density"], frictionAngle=P["frictionAngle"],
-    normalCohesion=P["normalCohesion"], shearCohesion=P["shearCohesion"], isCohesive=True,
-    fragile=True, momentRotationLaw=True, alphaKr=P["alphaKr"], alphaKtw=P["alphaKtw"]))
+mat = cohesive_material(P, moment_rotation_law=True)
 ids = [O.bodies.append(sphere((2 * R * i, 0, 0), R, material=mat)) for i in range(n)]
 O.bodies[ids[0]].state.blockedDOFs = "xyzXYZ"
 O.engines = [

@@ -5,7 +5,12 @@
 # the env var YADE_BENCH_JSON if set.
 import json, math, os
 
-P = dict(
+import inspect, sys
+# This folder, found from the code's own file name (yade -x runs the script via exec).
+sys.path.insert(0, os.path.dirname(os.path.abspath(inspect.getsourcefile(lambda: 0))))
+from common import cohesive_material, load_params  # noqa: E402
+
+P = load_params(dict(
     R=0.04, density=500.0, young=1e5, poisson=0.25,
     frictionAngle=0.0,      # [rad]; YADE's shear strength is a_s + Fn*tan(phi) (Fn compression > 0)
     normalCohesion=1e3,     # [Pa]; a_n = Cn*min(R)^2
@@ -17,16 +22,12 @@ P = dict(
                             # kept, no normal force); False: straight line along y (the centre
                             # distance grows as sqrt(4R^2+u^2): a small tension appears)
     max_time=20.0,
-)
-P.update(json.loads(os.environ.get("YADE_BENCH_PARAMS", "{}")))
+))
 
 from yade import *  # noqa: E402,F401,F403
 
 R = P["R"]
-mat = O.materials.append(CohFrictMat(
-    young=P["young"], poisson=P["poisson"], density=P["density"], frictionAngle=P["frictionAngle"],
-    normalCohesion=P["normalCohesion"], shearCohesion=P["shearCohesion"], isCohesive=True,
-    fragile=True, momentRotationLaw=P["momentRotationLaw"], alphaKr=P["alphaKr"], alphaKtw=P["alphaKtw"]))
+mat = cohesive_material(P)
 b1 = O.bodies.append(sphere((0, 0, 0), R, material=mat, fixed=True))
 b2 = O.bodies.append(sphere((2 * R, 0, 0), R, material=mat, fixed=True))  # kinematic
 O.bodies[b2].state.vel = Vector3(0, P["v_shear"], 0)

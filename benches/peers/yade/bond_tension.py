@@ -5,7 +5,12 @@
 # stdout, and the same JSON written to the file named by the env var YADE_BENCH_JSON if set.
 import json, math, os
 
-P = dict(
+import inspect, sys
+# This folder, found from the code's own file name (yade -x runs the script via exec).
+sys.path.insert(0, os.path.dirname(os.path.abspath(inspect.getsourcefile(lambda: 0))))
+from common import cohesive_material, load_params  # noqa: E402
+
+P = load_params(dict(
     R=0.04,                 # sphere radius [m] (both spheres)
     density=500.0,          # [kg/m3]
     young=1e5,              # CohFrictMat.young [Pa]
@@ -23,16 +28,12 @@ P = dict(
                             #          then the velocity is reversed
     gap0=1e-5,              # initial gap for bond="touch" [m]
     max_time=10.0,          # give up after this simulated time [s]
-)
-P.update(json.loads(os.environ.get("YADE_BENCH_PARAMS", "{}")))
+))
 
 from yade import *  # noqa: E402,F401,F403  (yade -x already provides these)
 
 R = P["R"]
-mat = O.materials.append(CohFrictMat(
-    young=P["young"], poisson=P["poisson"], density=P["density"], frictionAngle=P["frictionAngle"],
-    normalCohesion=P["normalCohesion"], shearCohesion=P["shearCohesion"], isCohesive=True,
-    fragile=True, momentRotationLaw=P["momentRotationLaw"], alphaKr=P["alphaKr"], alphaKtw=P["alphaKtw"]))
+mat = cohesive_material(P)
 x2 = 2 * R + (P["gap0"] if P["bond"] == "touch" else 0.0)
 b1 = O.bodies.append(sphere((0, 0, 0), R, material=mat, fixed=True))
 b2 = O.bodies.append(sphere((x2, 0, 0), R, material=mat, fixed=True))  # kinematic: velocity imposed

@@ -7,23 +7,24 @@
 # the env var YADE_BENCH_JSON if set.
 import json, math, os
 
-P = dict(
+import inspect, sys
+# This folder, found from the code's own file name (yade -x runs the script via exec).
+sys.path.insert(0, os.path.dirname(os.path.abspath(inspect.getsourcefile(lambda: 0))))
+from common import cohesive_material, load_params  # noqa: E402
+
+P = load_params(dict(
     R=0.04, density=500.0, young=1e5, poisson=0.25, frictionAngle=0.0,
     normalCohesion=1e3, shearCohesion=1e3,   # a_n = 1.6 N here; the stretch force kn*s0 must stay below it
     momentRotationLaw=True, alphaKr=2.0, alphaKtw=2.0,
     s0=1e-4,                # initial stretch (gap) [m], split symmetrically between the two spheres
     dt=1e-5,
     periods=20,             # simulated length, in theoretical periods
-)
-P.update(json.loads(os.environ.get("YADE_BENCH_PARAMS", "{}")))
+))
 
 from yade import *  # noqa: E402,F401,F403
 
 R = P["R"]
-mat = O.materials.append(CohFrictMat(
-    young=P["young"], poisson=P["poisson"], density=P["density"], frictionAngle=P["frictionAngle"],
-    normalCohesion=P["normalCohesion"], shearCohesion=P["shearCohesion"], isCohesive=True,
-    fragile=True, momentRotationLaw=P["momentRotationLaw"], alphaKr=P["alphaKr"], alphaKtw=P["alphaKtw"]))
+mat = cohesive_material(P)
 b1 = O.bodies.append(sphere((0, 0, 0), R, material=mat))
 b2 = O.bodies.append(sphere((2 * R, 0, 0), R, material=mat))
 O.engines = [
