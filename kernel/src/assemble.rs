@@ -85,12 +85,11 @@ fn pair_total(
     stats: &mut PairStats,
     events: &mut BondEvents,
 ) -> Option<(Vec3, Vec3, Vec3)> {
-    let shift = shared.images[slot.image as usize];
-    let contact = contact::pair_contact(slot, a, b, shift, shared.law, shared.history_dt, stats);
+    let del = a.x - (b.x + shared.images[slot.image as usize]);
+    let contact = contact::pair_contact(slot, a, b, del, shared.law, shared.history_dt, stats);
     let (Some(bond), Some(law)) = (bond, shared.bond.as_ref()) else {
         return contact.map(|(f, l)| (f, l, Vec3::ZERO));
     };
-    let del = a.x - (b.x + shift);
     let bonded = bond::update(
         bond,
         a,

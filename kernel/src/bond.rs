@@ -167,11 +167,11 @@ pub(crate) fn update(
     // Carry the vector quantities into the current contact frame (magnitudes kept).
     slot.shear = onto_plane(slot.shear, n);
     slot.bend = onto_plane(slot.bend, n);
-    let twist = slot.twist.dot(n);
-    slot.twist = n * if twist < 0.0 {
-        -math::length(slot.twist)
+    let twist = math::length(slot.twist);
+    slot.twist = n * if slot.twist.dot(n) < 0.0 {
+        -twist
     } else {
-        math::length(slot.twist)
+        twist
     };
 
     // Increments: overlap, tangential displacement at the contact, relative rotation.

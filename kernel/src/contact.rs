@@ -192,20 +192,19 @@ pub(crate) struct PairStats {
     pub worst_particle: u32,
 }
 
-/// The contact of one listed pair (`a` = particle `i`, `b` = particle `j`, `shift` the
-/// periodic image of `j`): force on `i` and torque lever, or `None` (history reset) when
-/// the spheres do not touch.
+/// The contact of one listed pair (`a` = particle `i`, `b` = particle `j`, `del` the branch
+/// vector xᵢ − xⱼ with `j`'s periodic image): force on `i` and torque lever, or `None`
+/// (history reset) when the spheres do not touch.
 #[inline(always)]
 pub(crate) fn pair_contact(
     slot: &mut PairSlot,
     a: &Body,
     b: &Body,
-    shift: Vec3,
+    del: Vec3,
     law: &Law,
     dt: Real,
     stats: &mut PairStats,
 ) -> Option<(Vec3, Vec3)> {
-    let del = a.x - (b.x + shift);
     let rsq = del.length_squared();
     let radsum = a.radius + b.radius;
     if rsq >= radsum * radsum {

@@ -515,7 +515,7 @@ impl World<'_> {
             // The step's own contact law, on a copy of the slot, with no history advance.
             let mut copy = *slot;
             let mut unused = contact::PairStats::default();
-            let mut force = contact::pair_contact(&mut copy, a, b, shift, &law, 0.0, &mut unused)
+            let mut force = contact::pair_contact(&mut copy, a, b, del, &law, 0.0, &mut unused)
                 .map_or(Vec3::ZERO, |(f, _)| f);
             if let Some(bond) = bonded {
                 // The bond's forces are its state (updated by the last step): F̄ₙ along
