@@ -397,11 +397,7 @@ fn collapsed_height(bond: Option<Bond>) -> (f64, f64) {
         ([0.0, 0.9, 0.0], [0.0, -1.0, 0.0]),
     ] {
         p.walls
-            .push(sionne_kernel::Wall {
-                point,
-                normal,
-                velocity: [0.0; 3],
-            })
+            .push(sionne_kernel::Wall::plane(point, normal))
             .unwrap();
     }
     p.bond = bond;

@@ -70,10 +70,7 @@ fn sphere_on_a_moving_belt_ends_rolling_at_two_sevenths_of_the_belt() {
     let u = 0.7;
     let mut arena = small_arena(1);
     let mut world = settled(&mut arena, &floor_params(Wall::floor(0.0)));
-    let belt = floor_params(Wall {
-        velocity: [u as Real, 0.0, 0.0],
-        ..Wall::floor(0.0)
-    });
+    let belt = floor_params(Wall::floor(0.0).moving([u as Real, 0.0, 0.0]));
     let t_star = 2.0 * u / (7.0 * MU * G);
     let t0 = world.time();
     while world.time() - t0 < 3.0 * t_star {

@@ -30,6 +30,8 @@ pub fn params(contact: ContactLaw, dt: Real, size: Real) -> Params {
         dt_safety: 0.5,
         max_overlap_ratio: 0.5,
         bond: None,
+        forcing: None,
+        ramp_time: 0.0,
     }
 }
 

@@ -56,6 +56,8 @@ pub fn dense_bed(n: usize) -> (Vec<Sphere>, Params, Capacity) {
         dt_safety: 0.2,
         max_overlap_ratio: 0.5,
         bond: None,
+        forcing: None,
+        ramp_time: 0.0,
     };
     let capacity = Capacity::for_particles(spheres.len(), 1);
     (spheres, params, capacity)

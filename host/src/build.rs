@@ -61,11 +61,7 @@ pub fn build(scene: &Scene, particles: &[ParticleInit]) -> Result<Built, String>
     }
     for w in &scene.walls {
         walls
-            .push(Wall {
-                point: r3(w.point),
-                normal: r3(w.normal),
-                velocity: r3(w.velocity),
-            })
+            .push(Wall::plane(r3(w.point), r3(w.normal)).moving(r3(w.velocity)))
             .map_err(|_| too_many())?;
     }
     let mean_radius = if particles.is_empty() {
@@ -86,6 +82,8 @@ pub fn build(scene: &Scene, particles: &[ParticleInit]) -> Result<Built, String>
         dt_safety: scene.run.dt_safety as Real,
         max_overlap_ratio: scene.run.max_overlap_ratio as Real,
         walls,
+        forcing: None,
+        ramp_time: 0.0,
         bond: scene.bond.as_ref().map(|b| Bond {
             modulus: b.modulus.map(|e| e as Real),
             stiffness_ratio: b.stiffness_ratio.map(|k| k as Real),

@@ -96,6 +96,9 @@ fn run_command(args: &RunArgs) -> Result<(), String> {
             .map_err(|e| format!("--summary {}: {e}", path.display()))?;
     }
     if !args.quiet {
+        if let Some(report) = &summary.pylon {
+            print!("{}", crate::pylon::flow::format_report(report));
+        }
         println!(
             "{}: {} particles, {} steps ({:.4} s simulated) in {:.2} s wall, {:.3e} particle-steps/s, {} thread(s), state {}",
             summary.scene,

@@ -8,6 +8,7 @@ pub mod build;
 pub mod cli;
 pub mod packing;
 pub mod progress;
+pub mod pylon;
 pub mod run;
 pub mod scene;
 pub mod threads;

@@ -187,6 +187,16 @@ fn check_particles(
 
 // ---- files ---------------------------------------------------------------------------
 
+/// Read a packing file (CSV `x,y,z,r` when the extension is `.csv`, LAMMPS data
+/// otherwise) without checking it against a scene.
+///
+/// # Errors
+///
+/// A one-line [`SceneError`] naming the file and line.
+pub fn read_packing_file(path: &Path) -> Result<Vec<ParticleInit>, SceneError> {
+    read_packing(path).map(|(p, _)| p)
+}
+
 /// Read a packing file, CSV when the extension is `.csv`, LAMMPS data otherwise.
 fn read_packing(path: &Path) -> Result<(Vec<ParticleInit>, Labels), SceneError> {
     let name = path.display().to_string();
@@ -961,6 +971,7 @@ mod tests {
             walls,
             bond: None,
             source_text: String::new(),
+            pylon: None,
         }
     }
 

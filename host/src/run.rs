@@ -77,11 +77,17 @@ pub struct Summary {
     pub state_hash: String,
     /// Why the run stopped early, if it did.
     pub error: Option<String>,
+    /// The pylon scene's results (sensors, Fr, Bo, …), for a pylon scene.
+    #[serde(flatten)]
+    pub pylon: Option<crate::pylon::flow::PylonReport>,
 }
 
 /// Run a scene. On a kernel error the summary is still returned (with `error` set) so that
 /// the caller can write it; the trace keeps every row written before.
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, String> {
+    if let Some(ps) = &scene.pylon {
+        return crate::pylon::flow::run(scene, ps, opts);
+    }
     let particles = crate::packing::load_particles(scene).map_err(|e| e.to_string())?;
     let Built {
         params,
@@ -176,6 +182,7 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, String> {
         bonds_formed: world.bond_totals().1,
         state_hash: format!("{:016x}", world.state_hash()),
         error,
+        pylon: None,
     })
 }
 

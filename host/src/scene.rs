@@ -75,6 +75,8 @@ pub struct Scene {
     pub bond: Option<BondSpec>,
     /// The original text of the scene (for recording as an attachment later).
     pub source_text: String,
+    /// The pylon scene's flow, obstacle and instruments, when the scene has `[flow]`.
+    pub pylon: Option<crate::pylon::PylonScene>,
 }
 
 /// Simulation box.
@@ -269,6 +271,28 @@ const PRESETS: &[(&str, &str, &str)] = &[
         include_str!("../scenes/bed-small.toml"),
     ),
     (
+        "vdls-plug",
+        "warm wet avalanche at the VdlS pylon: plug flow, h = 4 m, U = 10 m/s, \
+         sigma_coh = 15.6 kPa, 10 x 7 m, walls mode (~600k particles; long)",
+        include_str!("../scenes/vdls-plug.toml"),
+    ),
+    (
+        "vdls-shear",
+        "cold fast avalanche at the VdlS pylon: shear flow, h = 2.5 m, U = 20 m/s at \
+         the surface, sigma_coh = 1.25 kPa, 10 x 7 m, walls mode (~380k particles; long)",
+        include_str!("../scenes/vdls-shear.toml"),
+    ),
+    (
+        "mini-plug",
+        "vdls-plug physics in a 3 x 1.8 m box, h = 1.5 m, U = 4 m/s (~12k particles, a minute)",
+        include_str!("../scenes/mini-plug.toml"),
+    ),
+    (
+        "mini-shear",
+        "vdls-shear physics in a 3 x 1.8 m box, h = 1.2 m, U = 15 m/s (~10k particles, a minute)",
+        include_str!("../scenes/mini-shear.toml"),
+    ),
+    (
         "walls-small",
         "bed-small between two walls at x = 0 and x = 0.8 m (periodic y only), \
          linear law from E = 1e5 Pa",
@@ -321,9 +345,30 @@ pub fn presets() -> Vec<(&'static str, &'static str)> {
 /// unknown keys, wrong types, non-finite or out-of-range values, inconsistent
 /// geometry (walls, floor, generator region) or a missing packing file.
 pub fn parse(text: &str, origin: &str, base: &Path) -> Result<Scene, SceneError> {
-    let root: Table = text
+    let mut root: Table = text
         .parse()
         .map_err(|e: toml::de::Error| syntax_error(origin, text, &e))?;
+    if let Some(name) = root.remove("base") {
+        let Value::String(name) = name else {
+            return Err(SceneError(format!(
+                "{origin}: base: expected the name of a preset, found {}",
+                describe(&name)
+            )));
+        };
+        let Some((_, _, preset)) = PRESETS.iter().find(|p| p.0 == name) else {
+            return Err(SceneError(format!(
+                "{origin}: base: unknown preset '{name}' (sionne scenes lists them)"
+            )));
+        };
+        let mut merged: Table = preset
+            .parse()
+            .map_err(|e: toml::de::Error| syntax_error(&format!("preset:{name}"), preset, &e))?;
+        merge(&mut merged, root);
+        root = merged;
+    }
+    if root.contains_key("flow") {
+        return crate::pylon::parse::parse(&root, origin, text, base);
+    }
     let top = Section::new(
         origin,
         String::new(),
@@ -381,7 +426,20 @@ pub fn parse(text: &str, origin: &str, base: &Path) -> Result<Scene, SceneError>
         walls,
         bond,
         source_text: text.to_owned(),
+        pylon: None,
     })
+}
+
+/// Overlay `over` on `base`: tables merge key by key, any other value replaces.
+fn merge(base: &mut Table, over: Table) {
+    for (key, value) in over {
+        match (base.get_mut(&key), value) {
+            (Some(Value::Table(b)), Value::Table(o)) => merge(b, o),
+            (_, value) => {
+                base.insert(key, value);
+            }
+        }
+    }
 }
 
 /// One-line message for a TOML syntax error, with line and column.
@@ -402,15 +460,15 @@ fn syntax_error(origin: &str, text: &str, e: &toml::de::Error) -> SceneError {
 }
 
 /// A table being read, with its label for messages (`[contact]`, `[[wall]] #2`).
-struct Section<'a> {
-    origin: &'a str,
-    label: String,
-    table: &'a Table,
+pub(crate) struct Section<'a> {
+    pub(crate) origin: &'a str,
+    pub(crate) label: String,
+    pub(crate) table: &'a Table,
 }
 
 impl<'a> Section<'a> {
     /// Wrap a table, rejecting any key not in `known`.
-    fn new(
+    pub(crate) fn new(
         origin: &'a str,
         label: String,
         table: &'a Table,
@@ -434,7 +492,7 @@ impl<'a> Section<'a> {
         })
     }
 
-    fn err(&self, key: &str, msg: impl Display) -> SceneError {
+    pub(crate) fn err(&self, key: &str, msg: impl Display) -> SceneError {
         if self.label.is_empty() {
             SceneError(format!("{}: {key}: {msg}", self.origin))
         } else {
@@ -442,22 +500,22 @@ impl<'a> Section<'a> {
         }
     }
 
-    fn missing(&self, key: &str) -> SceneError {
+    pub(crate) fn missing(&self, key: &str) -> SceneError {
         self.err(key, "missing (required)")
     }
 
-    fn wrong_type(&self, key: &str, expected: &str, found: &Value) -> SceneError {
+    pub(crate) fn wrong_type(&self, key: &str, expected: &str, found: &Value) -> SceneError {
         self.err(
             key,
             format!("expected {expected}, found {}", describe(found)),
         )
     }
 
-    fn has(&self, key: &str) -> bool {
+    pub(crate) fn has(&self, key: &str) -> bool {
         self.table.contains_key(key)
     }
 
-    fn table_opt(&self, key: &str) -> Result<Option<&'a Table>, SceneError> {
+    pub(crate) fn table_opt(&self, key: &str) -> Result<Option<&'a Table>, SceneError> {
         match self.table.get(key) {
             None => Ok(None),
             Some(Value::Table(t)) => Ok(Some(t)),
@@ -465,12 +523,12 @@ impl<'a> Section<'a> {
         }
     }
 
-    fn table_req(&self, key: &str) -> Result<&'a Table, SceneError> {
+    pub(crate) fn table_req(&self, key: &str) -> Result<&'a Table, SceneError> {
         self.table_opt(key)?
             .ok_or_else(|| SceneError(format!("{}: missing table [{key}] (required)", self.origin)))
     }
 
-    fn f64_opt(&self, key: &str) -> Result<Option<f64>, SceneError> {
+    pub(crate) fn f64_opt(&self, key: &str) -> Result<Option<f64>, SceneError> {
         match self.table.get(key) {
             None => Ok(None),
             Some(v) => {
@@ -484,11 +542,11 @@ impl<'a> Section<'a> {
         }
     }
 
-    fn f64_req(&self, key: &str) -> Result<f64, SceneError> {
+    pub(crate) fn f64_req(&self, key: &str) -> Result<f64, SceneError> {
         self.f64_opt(key)?.ok_or_else(|| self.missing(key))
     }
 
-    fn vec3_opt(&self, key: &str) -> Result<Option<[f64; 3]>, SceneError> {
+    pub(crate) fn vec3_opt(&self, key: &str) -> Result<Option<[f64; 3]>, SceneError> {
         const EXPECTED: &str = "an array of 3 numbers";
         let Some(v) = self.table.get(key) else {
             return Ok(None);
@@ -518,11 +576,11 @@ impl<'a> Section<'a> {
         Ok(Some(out))
     }
 
-    fn vec3_req(&self, key: &str) -> Result<[f64; 3], SceneError> {
+    pub(crate) fn vec3_req(&self, key: &str) -> Result<[f64; 3], SceneError> {
         self.vec3_opt(key)?.ok_or_else(|| self.missing(key))
     }
 
-    fn bool_opt(&self, key: &str) -> Result<Option<bool>, SceneError> {
+    pub(crate) fn bool_opt(&self, key: &str) -> Result<Option<bool>, SceneError> {
         match self.table.get(key) {
             None => Ok(None),
             Some(Value::Boolean(b)) => Ok(Some(*b)),
@@ -530,7 +588,7 @@ impl<'a> Section<'a> {
         }
     }
 
-    fn bool3_opt(&self, key: &str) -> Result<Option<[bool; 3]>, SceneError> {
+    pub(crate) fn bool3_opt(&self, key: &str) -> Result<Option<[bool; 3]>, SceneError> {
         const EXPECTED: &str = "an array of 3 booleans";
         let Some(v) = self.table.get(key) else {
             return Ok(None);
@@ -557,7 +615,7 @@ impl<'a> Section<'a> {
         Ok(Some(out))
     }
 
-    fn str_opt(&self, key: &str) -> Result<Option<&'a str>, SceneError> {
+    pub(crate) fn str_opt(&self, key: &str) -> Result<Option<&'a str>, SceneError> {
         match self.table.get(key) {
             None => Ok(None),
             Some(Value::String(s)) => Ok(Some(s.as_str())),
@@ -566,7 +624,7 @@ impl<'a> Section<'a> {
     }
 
     /// An integer in `min..=max`.
-    fn int_opt(&self, key: &str, min: i64, max: u64) -> Result<Option<u64>, SceneError> {
+    pub(crate) fn int_opt(&self, key: &str, min: i64, max: u64) -> Result<Option<u64>, SceneError> {
         match self.table.get(key) {
             None => Ok(None),
             Some(Value::Integer(i)) => match u64::try_from(*i) {
@@ -582,7 +640,7 @@ impl<'a> Section<'a> {
 
     // ---- value constraints -------------------------------------------------------
 
-    fn positive(&self, key: &str, x: f64) -> Result<f64, SceneError> {
+    pub(crate) fn positive(&self, key: &str, x: f64) -> Result<f64, SceneError> {
         if x > 0.0 {
             Ok(x)
         } else {
@@ -590,7 +648,7 @@ impl<'a> Section<'a> {
         }
     }
 
-    fn non_negative(&self, key: &str, x: f64) -> Result<f64, SceneError> {
+    pub(crate) fn non_negative(&self, key: &str, x: f64) -> Result<f64, SceneError> {
         if x >= 0.0 {
             Ok(x)
         } else {
@@ -601,7 +659,7 @@ impl<'a> Section<'a> {
 
 /// A TOML number (integer or float) as f64 (integers beyond 2^53 round).
 #[allow(clippy::cast_precision_loss)]
-fn number(v: &Value) -> Option<f64> {
+pub(crate) fn number(v: &Value) -> Option<f64> {
     match v {
         Value::Integer(i) => Some(*i as f64),
         Value::Float(f) => Some(*f),
@@ -610,7 +668,7 @@ fn number(v: &Value) -> Option<f64> {
 }
 
 /// "a string ("abc")" etc., for wrong-type messages.
-fn describe(v: &Value) -> String {
+pub(crate) fn describe(v: &Value) -> String {
     match v {
         Value::String(s) => format!("a string (\"{s}\")"),
         Value::Integer(i) => format!("an integer ({i})"),
@@ -801,7 +859,7 @@ fn parse_generate(s: &Section, domain: &DomainSpec) -> Result<GenerateSpec, Scen
     })
 }
 
-const CONTACT_KEYS: &[&str] = &[
+pub(crate) const CONTACT_KEYS: &[&str] = &[
     "law",
     "kn",
     "kt",
@@ -815,7 +873,7 @@ const CONTACT_KEYS: &[&str] = &[
     "sigma_coh",
 ];
 /// The bond overrides of `[contact]` (valid only with `sigma_coh > 0`).
-const BOND_KEYS: &[&str] = &[
+pub(crate) const BOND_KEYS: &[&str] = &[
     "bond_modulus",
     "bond_stiffness_ratio",
     "bond_radius_multiplier",
@@ -835,7 +893,7 @@ const LINEAR_KEYS: &[&str] = &[
     "mu",
 ];
 
-fn parse_contact(s: &Section) -> Result<ContactSpec, SceneError> {
+pub(crate) fn parse_contact(s: &Section) -> Result<ContactSpec, SceneError> {
     let law = s
         .str_opt("law")?
         .ok_or_else(|| s.err("law", "missing (required): \"hooke\" or \"linear\""))?;
@@ -892,7 +950,7 @@ fn parse_contact(s: &Section) -> Result<ContactSpec, SceneError> {
 
 /// The parallel bond from `[contact]`: `sigma_coh` (Pa) switches it on and sets tensile
 /// strength = cohesion = `sigma_coh`; the `bond_*` keys override each value.
-fn parse_bond(s: &Section) -> Result<Option<BondSpec>, SceneError> {
+pub(crate) fn parse_bond(s: &Section) -> Result<Option<BondSpec>, SceneError> {
     let sigma = s.f64_opt("sigma_coh")?.unwrap_or(0.0);
     let sigma = s.non_negative("sigma_coh", sigma)?;
     if sigma == 0.0 {
@@ -940,7 +998,7 @@ fn parse_bond(s: &Section) -> Result<Option<BondSpec>, SceneError> {
     }))
 }
 
-fn parse_run(s: &Section) -> Result<RunSpec, SceneError> {
+pub(crate) fn parse_run(s: &Section) -> Result<RunSpec, SceneError> {
     let dt = s.positive("dt", s.f64_req("dt")?)?;
     let gravity = s.vec3_opt("gravity")?.unwrap_or([0.0, 0.0, -9.81]);
     let steps = s.int_opt("steps", 1, u64::MAX)?;

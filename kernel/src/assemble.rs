@@ -21,7 +21,8 @@
 use crate::bond::{self, BondEvents, BondLaw};
 use crate::contact::{self, Law, PairStats};
 use crate::integrate;
-use crate::math::{Real, Vec3};
+use crate::math::{self, Real, Vec3};
+use crate::params::Forcing;
 use crate::storage::{Aux, Body, BondSlot, PairOut, PairSlot, WallSlot};
 use crate::wall::{self, WallNow};
 
@@ -60,6 +61,8 @@ pub(crate) struct Shared<'a> {
     pub kick: bool,
     /// The bond law, when the run has cohesion.
     pub bond: Option<BondLaw>,
+    /// The forcing band, when the flow is driven by one.
+    pub forcing: Option<Forcing>,
 }
 
 /// One range for the cross-pair pass: its rows, and every particle (read-only).
@@ -246,9 +249,10 @@ fn close(job: &mut AssembleJob<'_>, p: usize, shared: &Shared<'_>, stats: &mut A
                 stats.worst_wall_particle = job.start + p as u32;
             }
         }
-        if let Some(law) = wall_bonds {
+        let closest = hit.as_ref().map(|h| h.closest).or_else(|| w.closest(b.x));
+        if let (Some(law), Some(closest)) = (wall_bonds, closest) {
             // The wall as a partner: its foot point, its velocity, no spin, radius 0.
-            let del = w.normal * w.distance(b.x);
+            let del = closest.normal * closest.distance;
             let foot = Body {
                 x: b.x - del,
                 v: w.velocity,
@@ -270,6 +274,14 @@ fn close(job: &mut AssembleJob<'_>, p: usize, shared: &Shared<'_>, stats: &mut A
                 force += f;
                 torque += lever * -b.radius + moment;
             }
+        }
+    }
+    if let Some(band) = &shared.forcing {
+        if b.inv_mass != 0.0 && b.x.x >= band.x_range[0] && b.x.x < band.x_range[1] {
+            let u = band.profile.at(b.x.z);
+            let vz = if band.vertical { -b.v.z } else { 0.0 };
+            let dv = math::vec3([u - b.v.x, -b.v.y, vz]);
+            force += dv * (b.mass / band.relaxation_time);
         }
     }
     a.force = force;

@@ -118,7 +118,11 @@ impl World<'_> {
             let Some(wall) = params.walls.get(slot.wall as usize) else {
                 continue;
             };
-            let overlap = b.radius - WallNow::at(wall, self.time()).distance(b.x);
+            let Some(closest) = WallNow::at(wall, self.time(), params.ramp_time).closest(b.x)
+            else {
+                continue;
+            };
+            let overlap = b.radius - closest.distance;
             if overlap > 0.0 {
                 let c = law.coefficients(b.radius, 0.0, b.mass);
                 e += spring_energy(c.kn, overlap, c.kt, slot.shear.length_squared());

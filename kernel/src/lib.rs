@@ -14,6 +14,7 @@ mod integrate;
 pub mod math;
 mod neighbor;
 mod params;
+mod sensor;
 mod stability;
 mod storage;
 mod stress;
@@ -27,7 +28,11 @@ pub use diagnostics::Fnv1a;
 pub use error::{Cause, Error};
 pub use exec::{Executor, Serial, MAX_CHUNKS};
 pub use math::Real;
-pub use params::{Bond, ContactLaw, Domain, Params, Reform, Wall, MAX_WALLS};
+pub use params::{
+    Bond, ContactLaw, Domain, Forcing, Params, Profile, Reform, Shape, Wall, MAX_PRISM_VERTICES,
+    MAX_WALLS,
+};
+pub use sensor::{PressureCell, ProbeReading, VelocityProbe, MAX_PROBES};
 pub use storage::{
     Aux, Body, BondSlot, Capacity, InlineStorage, PairOut, PairSlot, Storage, WallSlot,
 };

@@ -265,7 +265,7 @@ pub(crate) fn rebuild<E: Executor>(
             continue;
         }
         for (w, wall) in walls_now.iter().enumerate() {
-            if wall.distance(b.x) < b.radius + pair_skin {
+            if wall.within(b.x, b.radius + pair_skin, pair_skin) {
                 if count < wall_cap {
                     new_walls[count] = WallSlot {
                         particle: p as u32,

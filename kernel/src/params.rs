@@ -3,8 +3,11 @@
 use crate::error::Error;
 use crate::math::Real;
 
-/// Largest number of planar walls.
-pub const MAX_WALLS: usize = 16;
+/// Largest number of walls (planes, plane segments and prisms together).
+pub const MAX_WALLS: usize = 64;
+
+/// Largest number of vertices of a prism's cross-section.
+pub const MAX_PRISM_VERTICES: usize = 8;
 
 /// The linear spring–dashpot contact with Coulomb friction, in one of two conventions.
 ///
@@ -127,14 +130,46 @@ pub struct Domain {
     pub periodic: [bool; 3],
 }
 
-/// A planar wall: particles live on the side its normal points to.
+/// The geometry of a wall at time 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Shape {
+    /// An infinite plane; particles live on the side its normal points to.
+    Plane {
+        /// A point of the plane at time 0, m.
+        point: [Real; 3],
+        /// Unit normal pointing into the particles' side.
+        normal: [Real; 3],
+    },
+    /// A horizontal segment of a plane: it acts only on particles whose centre height lies
+    /// in `z_range` (`[lo, hi)`). A stack of segments with their own velocities imposes a
+    /// velocity profile; each particle meets at most one segment of a stack.
+    Segment {
+        /// A point of the plane at time 0, m.
+        point: [Real; 3],
+        /// Unit normal pointing into the particles' side.
+        normal: [Real; 3],
+        /// Heights of the particle centres it acts on, `[lo, hi)`, m.
+        z_range: [Real; 2],
+    },
+    /// A vertical prism (an obstacle standing through the whole height): the convex
+    /// polygon `vertices[..count]` in the x–y plane, counter-clockwise, extruded along z.
+    /// Particles live outside it.
+    Prism {
+        /// Cross-section corners at time 0, counter-clockwise, m.
+        vertices: [[Real; 2]; MAX_PRISM_VERTICES],
+        /// Corners in use (3..=MAX_PRISM_VERTICES).
+        count: u8,
+    },
+}
+
+/// A wall: a shape that may translate. Contacts with it follow the contact law with the
+/// wall as a partner of infinite mass and zero radius.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Wall {
-    /// A point of the plane at time 0, m.
-    pub point: [Real; 3],
-    /// Unit normal pointing into the particles' side.
-    pub normal: [Real; 3],
+    /// Geometry at time 0.
+    pub shape: Shape,
     /// Velocity of the wall (translation), m/s; the contact sees it as the surface velocity.
     pub velocity: [Real; 3],
 }
@@ -142,12 +177,183 @@ pub struct Wall {
 impl Wall {
     /// A fixed floor at height `z`, facing up.
     pub const fn floor(z: Real) -> Wall {
+        Wall::plane([0.0, 0.0, z], [0.0, 0.0, 1.0])
+    }
+
+    /// A fixed infinite plane through `point` (m) with unit `normal` into the particles.
+    pub const fn plane(point: [Real; 3], normal: [Real; 3]) -> Wall {
         Wall {
-            point: [0.0, 0.0, z],
-            normal: [0.0, 0.0, 1.0],
+            shape: Shape::Plane { point, normal },
             velocity: [0.0; 3],
         }
     }
+
+    /// A fixed plane segment acting on particle centres with height in `z_range` (m).
+    pub const fn segment(point: [Real; 3], normal: [Real; 3], z_range: [Real; 2]) -> Wall {
+        Wall {
+            shape: Shape::Segment {
+                point,
+                normal,
+                z_range,
+            },
+            velocity: [0.0; 3],
+        }
+    }
+
+    /// A fixed vertical prism over the convex counter-clockwise polygon `corners` (m, x–y).
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidParameter`] when there are fewer than 3 or more than
+    /// [`MAX_PRISM_VERTICES`] corners, or the polygon is not strictly convex and
+    /// counter-clockwise.
+    pub fn prism(corners: &[[Real; 2]]) -> Result<Wall, Error> {
+        let count = corners.len();
+        if !(3..=MAX_PRISM_VERTICES).contains(&count) {
+            return Err(Error::InvalidParameter {
+                field: "wall.prism corners",
+            });
+        }
+        let mut vertices = [[0.0; 2]; MAX_PRISM_VERTICES];
+        vertices[..count].copy_from_slice(corners);
+        let wall = Wall {
+            shape: Shape::Prism {
+                vertices,
+                count: count as u8,
+            },
+            velocity: [0.0; 3],
+        };
+        wall.validate()?;
+        Ok(wall)
+    }
+
+    /// The same wall translating with `velocity` (m/s).
+    #[must_use]
+    pub const fn moving(mut self, velocity: [Real; 3]) -> Wall {
+        self.velocity = velocity;
+        self
+    }
+
+    fn validate(&self) -> Result<(), Error> {
+        let bad = |field| Err(Error::InvalidParameter { field });
+        if !self.velocity.iter().all(|c| c.is_finite()) {
+            return bad("wall.velocity");
+        }
+        match self.shape {
+            Shape::Plane { point, normal } | Shape::Segment { point, normal, .. } => {
+                let len2 = normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2];
+                if !(len2.is_finite() && crate::math::abs(len2 - 1.0) < 1e-4) {
+                    return bad("wall.normal");
+                }
+                if !point.iter().all(|c| c.is_finite()) {
+                    return bad("wall.point");
+                }
+                if let Shape::Segment { z_range, .. } = self.shape {
+                    if z_range[0].is_nan() || z_range[0] >= z_range[1] {
+                        return bad("wall.z_range");
+                    }
+                }
+            }
+            Shape::Prism { vertices, count } => {
+                let n = count as usize;
+                if !(3..=MAX_PRISM_VERTICES).contains(&n)
+                    || !vertices[..n].iter().flatten().all(|c| c.is_finite())
+                {
+                    return bad("wall.prism corners");
+                }
+                // Strictly convex and counter-clockwise: every turn is to the left.
+                for k in 0..n {
+                    let (a, b, c) = (vertices[k], vertices[(k + 1) % n], vertices[(k + 2) % n]);
+                    let cross = (b[0] - a[0]) * (c[1] - b[1]) - (b[1] - a[1]) * (c[0] - b[0]);
+                    if cross.is_nan() || cross <= 0.0 {
+                        return bad("wall.prism corners (not convex counter-clockwise)");
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A velocity profile u(z) along x: the imposed avalanche flow.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Profile {
+    /// u(z) = U everywhere (plug flow).
+    Plug {
+        /// U, m/s.
+        velocity: Real,
+    },
+    /// u(z) = U·z/h for 0 ≤ z ≤ h, 0 below and U above (simple shear over the floor).
+    Shear {
+        /// U, the velocity at the surface, m/s.
+        surface_velocity: Real,
+        /// h, the flow height, m.
+        height: Real,
+    },
+}
+
+impl Profile {
+    /// u at height `z` (m), m/s.
+    #[inline]
+    #[must_use]
+    pub fn at(&self, z: Real) -> Real {
+        match *self {
+            Profile::Plug { velocity } => velocity,
+            Profile::Shear {
+                surface_velocity,
+                height,
+            } => {
+                let s = z / height;
+                surface_velocity * s.clamp(0.0, 1.0)
+            }
+        }
+    }
+
+    /// The profile with every velocity multiplied by `k`.
+    #[must_use]
+    pub fn scaled(&self, k: Real) -> Profile {
+        match *self {
+            Profile::Plug { velocity } => Profile::Plug {
+                velocity: velocity * k,
+            },
+            Profile::Shear {
+                surface_velocity,
+                height,
+            } => Profile::Shear {
+                surface_velocity: surface_velocity * k,
+                height,
+            },
+        }
+    }
+
+    /// The largest |u|, m/s.
+    #[must_use]
+    pub fn max_speed(&self) -> Real {
+        match *self {
+            Profile::Plug { velocity } => crate::math::abs(velocity),
+            Profile::Shear {
+                surface_velocity, ..
+            } => crate::math::abs(surface_velocity),
+        }
+    }
+}
+
+/// A forcing band (the recirculating flow's drive): particles whose centre lies in
+/// `x_range` feel the acceleration ((u(z) − vₓ)/τ, −v_y/τ, 0), which relaxes their
+/// horizontal velocity to the profile in about τ; with `vertical` also −v_z/τ (a drag
+/// that lets a packing settle at the terminal velocity g·τ).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Forcing {
+    /// Streamwise extent of the band, `[lo, hi)`, m.
+    pub x_range: [Real; 2],
+    /// The velocity profile imposed.
+    pub profile: Profile,
+    /// Relaxation time τ, s (at least the time step).
+    pub relaxation_time: Real,
+    /// Whether the vertical velocity is relaxed to zero too.
+    pub vertical: bool,
 }
 
 /// When a broken bond may form again.
@@ -261,6 +467,11 @@ pub struct Params {
     pub max_overlap_ratio: Real,
     /// The parallel bond, or `None` for a cohesionless run (no bond state is touched).
     pub bond: Option<Bond>,
+    /// A forcing band relaxing velocities to a profile, or `None`.
+    pub forcing: Option<Forcing>,
+    /// Time over which the drive — wall velocities and the forcing band's profile —
+    /// rises linearly from rest to its full value, s (0: full from the start).
+    pub ramp_time: Real,
 }
 
 impl Params {
@@ -281,18 +492,27 @@ impl Params {
             }
         }
         for wall in &self.walls {
-            let n = wall.normal;
-            let len2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
-            if !(len2.is_finite() && crate::math::abs(len2 - 1.0) < 1e-4) {
-                return bad("wall.normal");
+            wall.validate()?;
+        }
+        if !(self.ramp_time.is_finite() && self.ramp_time >= 0.0) {
+            return bad("flow.ramp_time");
+        }
+        if let Some(f) = &self.forcing {
+            let profile_ok = match f.profile {
+                Profile::Plug { velocity } => velocity.is_finite(),
+                Profile::Shear {
+                    surface_velocity,
+                    height,
+                } => surface_velocity.is_finite() && height.is_finite() && height > 0.0,
+            };
+            if !profile_ok {
+                return bad("flow.velocity/height");
             }
-            if !wall
-                .point
-                .iter()
-                .chain(&wall.velocity)
-                .all(|c| c.is_finite())
-            {
-                return bad("wall.point/velocity");
+            if f.x_range.iter().any(|x| x.is_nan()) || f.x_range[0] >= f.x_range[1] {
+                return bad("flow.forcing x range");
+            }
+            if !(f.relaxation_time.is_finite() && f.relaxation_time >= self.dt) {
+                return bad("flow.forcing_time (must be at least dt)");
             }
         }
         if !(self.skin.is_finite() && self.skin > 0.0) {

@@ -349,6 +349,8 @@ mod tests {
             dt_safety: 0.2,
             max_overlap_ratio: 0.5,
             bond: None,
+            forcing: None,
+            ramp_time: 0.0,
         };
         let stats = world.step(&params, &Serial).unwrap();
         assert_eq!(stats.contacts, 7, "a touching chain of 8 spheres");

@@ -546,19 +546,19 @@ impl World<'_> {
             ) else {
                 continue;
             };
-            let now = WallNow::at(w, self.time());
+            let now = WallNow::at(w, self.time(), params.ramp_time);
             let mut shear = slot.shear;
             let Some(hit) = wall::wall_contact(b, &now, &law, 0.0, &mut shear) else {
                 continue;
             };
-            let l = widen_v(now.normal * now.distance(b.x));
+            let l = widen_v(hit.closest.normal * hit.closest.distance);
             let x = widen_v(b.x);
             let f = widen_v(hit.force);
             visit(&Sample {
                 point: [0, 1, 2].map(|k| x[k] - l[k]),
                 branch: l,
                 force: f,
-                normal: abs64(dot(f, widen_v(now.normal))),
+                normal: abs64(dot(f, widen_v(hit.closest.normal))),
                 lens: 0.0,
                 density: density(b),
             });

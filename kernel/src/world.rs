@@ -9,7 +9,7 @@ use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
 use crate::integrate::{self, DriftJob};
 use crate::math::{self, Real, Vec3};
 use crate::neighbor::{self, Lists, Tables};
-use crate::params::{Domain, Params, MAX_WALLS};
+use crate::params::{Domain, Forcing, Params, MAX_WALLS};
 use crate::stability;
 use crate::storage::{Aux, Body, BondSlot, Capacity, PairOut, PairSlot, Storage, WallSlot};
 use crate::wall::WallNow;
@@ -581,7 +581,7 @@ impl World<'_> {
         let walls_now: heapless::Vec<WallNow, MAX_WALLS> = params
             .walls
             .iter()
-            .map(|w| WallNow::at(w, self.time))
+            .map(|w| WallNow::at(w, self.time, params.ramp_time))
             .collect();
         let bond_reach = self.bond_reach(params);
         neighbor::rebuild(
@@ -650,7 +650,7 @@ impl World<'_> {
         let walls_now: heapless::Vec<WallNow, MAX_WALLS> = params
             .walls
             .iter()
-            .map(|w| WallNow::at(w, self.time))
+            .map(|w| WallNow::at(w, self.time, params.ramp_time))
             .collect();
         let shared = Shared {
             images: &images,
@@ -661,6 +661,12 @@ impl World<'_> {
             history_dt: if kick { params.dt } else { 0.0 },
             kick,
             bond: params.bond.map(|b| BondLaw::new(b, &params.contact)),
+            forcing: params.forcing.map(|f| Forcing {
+                profile: f
+                    .profile
+                    .scaled(crate::wall::ramp_motion(self.time, params.ramp_time).1),
+                ..f
+            }),
         };
         let with_bonds = shared.bond.is_some();
         let n = self.len;
@@ -928,7 +934,7 @@ impl World<'_> {
         let walls_now: heapless::Vec<WallNow, MAX_WALLS> = params
             .walls
             .iter()
-            .map(|w| WallNow::at(w, self.time))
+            .map(|w| WallNow::at(w, self.time, params.ramp_time))
             .collect();
         for slot in &mut self.walls[wall_base..wall_base + self.lists.wall_count] {
             if slot.bond.state != crate::bond::JUST_BROKEN {
@@ -936,7 +942,11 @@ impl World<'_> {
             }
             slot.bond.state = crate::bond::BROKEN;
             let b = &self.bodies[slot.particle as usize];
-            let Some(w) = walls_now.get(slot.wall as usize) else {
+            let Some(foot) = walls_now
+                .get(slot.wall as usize)
+                .and_then(|w| w.closest(b.x))
+                .map(|c| c.foot(b.x))
+            else {
                 continue;
             };
             let id = self.aux[slot.particle as usize].id;
@@ -944,7 +954,7 @@ impl World<'_> {
                 step,
                 particles: [id, id],
                 wall: Some(slot.wall),
-                position: math::array(b.x - w.normal * w.distance(b.x)),
+                position: math::array(foot),
             };
             if self.breaks.push(record).is_err() {
                 self.breaks_dropped += 1;

@@ -1,0 +1,467 @@
+//! The flow phase of a pylon scene, and its report.
+//!
+//! 1. the time step: `run.dt`, or `run.dt_ratio` × the critical step (of the settling
+//!    parameters for the settling, of the flow parameters — bond included — for the flow);
+//! 2. the settled packing ([`super::settle`]);
+//! 3. every particle starts with u(z) and the drive — the end walls moving with the
+//!    profile (walls mode) or the forcing band (recirculating) — is on from the start, so
+//!    the packing moves as a whole and only the pylon meets the flow, as a front would;
+//!    with `flow.ramp_time` > 0 the packing starts at rest instead and the drive rises
+//!    linearly to full over that time (a piston accelerating the snow);
+//! 4. the instruments are read at the sampling rate; the statistics start at
+//!    `sensors.start`;
+//! 5. a kernel stop is explained by [`super::limits`].
+
+use super::instruments::Instruments;
+use super::limits;
+use super::{geometry, settle, Mode, ProfileKind, PylonScene};
+use crate::arena::Arena;
+use crate::build::{self, Built};
+use crate::progress::Progress;
+use crate::run::{precision, Length, RunOptions, Summary};
+use crate::scene::{ParticleInit, Scene};
+use crate::threads::Threads;
+use crate::trace::Trace;
+use serde::Serialize;
+use sionne_kernel::{Domain, Params, Real, Sphere, StepStats};
+use std::fmt::Write as _;
+use std::time::Instant;
+
+/// Time step of the settling over the critical step (just under the default bound 0.2).
+const SETTLE_DT_RATIO: f64 = 0.19;
+
+/// One sensor height's statistics over the window.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct SensorReport {
+    /// Height of the cell and probe above the floor, m.
+    pub height_m: f64,
+    /// Mean cell pressure, Pa.
+    pub pressure_mean_pa: f64,
+    /// Standard deviation of the cell pressure over the samples, Pa.
+    pub pressure_std_pa: f64,
+    /// Mean streamwise velocity in the probe, m/s.
+    pub velocity_mean_mps: f64,
+    /// Its standard deviation, m/s.
+    pub velocity_std_mps: f64,
+    /// Samples in the window.
+    pub samples: u64,
+    /// Samples in which the probe held no particle.
+    pub empty_probe_samples: u64,
+}
+
+/// The pylon scene's part of the summary.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct PylonReport {
+    /// Driving mode.
+    pub mode: &'static str,
+    /// Velocity profile.
+    pub profile: &'static str,
+    /// Imposed velocity U (at the surface for shear), m/s.
+    pub imposed_velocity_mps: f64,
+    /// Flow height, m.
+    pub flow_height_m: f64,
+    /// Cohesion, Pa.
+    pub sigma_coh_pa: f64,
+    /// Fr = U/√(g·h).
+    pub froude: f64,
+    /// Bo = σ_coh/σzz (None without a σzz reading).
+    pub bond_number: Option<f64>,
+    /// Mean bulk density at mid-depth in the reference region, kg/m³.
+    pub bulk_density_kg_m3: Option<f64>,
+    /// Mean σzz at mid-depth in the reference region, Pa.
+    pub sigma_zz_pa: Option<f64>,
+    /// Per sensor height, bottom up.
+    pub sensors: Vec<SensorReport>,
+    /// Simulated flow time, s.
+    pub flow_time_s: f64,
+    /// Time step over the critical step.
+    pub dt_ratio: f64,
+    /// Steps between instrument samples.
+    pub sample_every_steps: u64,
+    /// Estimated impact overlap at U over the mean radius (see `limits`).
+    pub impact_overlap_ratio: f64,
+    /// Largest overlap ratio seen during the flow.
+    pub max_overlap_ratio_seen: f64,
+    /// Particles generated before settling.
+    pub particles_generated: usize,
+    /// Whether the settled packing came from the cache.
+    pub packing_from_cache: bool,
+    /// Wall-clock time of the settling, s.
+    pub settle_wall_s: f64,
+    /// Mean particle speed at the end of the settling, m/s (how close to rest it got).
+    pub settle_mean_speed_mps: f64,
+    /// Wall-clock time per simulated second of flow, s/s.
+    pub wall_s_per_simulated_s: f64,
+}
+
+/// A hook called at each instrument sample (the telemetry attaches here).
+pub type SampleHook<'h> =
+    dyn FnMut(&super::instruments::Reading, &[f64]) -> Result<(), String> + 'h;
+
+/// Run a pylon scene.
+///
+/// # Errors
+///
+/// A one-line message for a configuration that cannot run (before any step). A kernel
+/// stop during the flow returns `Ok` with the summary's `error` set.
+pub fn run(scene: &Scene, ps: &PylonScene, opts: &RunOptions) -> Result<Summary, String> {
+    run_with(scene, ps, opts, &mut |_, _| Ok(()))
+}
+
+/// [`run`] with a hook at each instrument sample.
+///
+/// # Errors
+///
+/// As [`run`], and the hook's errors.
+#[allow(clippy::too_many_lines)]
+pub fn run_with(
+    scene: &Scene,
+    ps: &PylonScene,
+    opts: &RunOptions,
+    hook: &mut SampleHook<'_>,
+) -> Result<Summary, String> {
+    let o = &scene.origin;
+    let threads = Threads::new(opts.threads)?;
+    let length = opts
+        .length
+        .or(scene.run.steps.map(Length::Steps))
+        .or(scene.run.duration.map(Length::Duration))
+        .ok_or_else(|| {
+            format!("{o}: no run length: give --steps or --duration, or set run.duration")
+        })?;
+
+    if let Length::Duration(t) = length {
+        check_wall_travel(scene, ps, t)?;
+    }
+    // Settling: cohesionless, walls at rest.
+    let generated = crate::packing::load_particles(scene).map_err(|e| e.to_string())?;
+    let mut settle_params = flow_params(scene, ps, &generated, false)?;
+    settle_params.walls.clear();
+    settle_params
+        .walls
+        .push(sionne_kernel::Wall::floor(0.0))
+        .map_err(|_| "wall table".to_owned())?;
+    settle_params.bond = None;
+    settle_params.forcing = Some(geometry::settle_drag(ps));
+    let settle_box = geometry::settle_domain(ps, &geometry::fill_region(ps));
+    settle_params.domain = domain(&settle_box);
+    // The settling only needs to end at rest: it steps at close to the stability bound.
+    let settle_dt = SETTLE_DT_RATIO * critical_step(&settle_params, &generated, ps.grains.density)?;
+    settle_params.dt = settle_dt as Real;
+    let settled = settle::settled_packing(scene, ps, &settle_params, &threads, opts.progress)?;
+
+    // The flow.
+    let mut params = flow_params(scene, ps, &settled.particles, true)?;
+    let (dt, ratio) = time_step(scene, ps, &params, &settled.particles)?;
+    params.dt = dt as Real;
+    let steps = match length {
+        Length::Steps(n) => n,
+        Length::Duration(t) => (t / dt).round() as u64,
+    };
+    let duration = steps as f64 * dt;
+    check_wall_travel(scene, ps, duration)?;
+    let flow_box = geometry::flow_domain(ps, duration);
+    params.domain = domain(&flow_box);
+    let Built { mut capacity, .. } = build::build(scene, &settled.particles)?;
+    capacity.wall_contacts = settled.particles.len() * 3 + 64;
+    capacity.cells = capacity
+        .cells
+        .max(settle::cell_count(&params, ps.grains.radius_max));
+    let mut arena = Arena::new(capacity);
+    let mut world = arena.world().map_err(|e| e.to_string())?;
+    params.ramp_time = ps.flow.ramp_time as Real;
+    let start_fraction = if ps.flow.ramp_time > 0.0 { 0.0 } else { 1.0 };
+    for (k, p) in settled.particles.iter().enumerate() {
+        let u = start_fraction * geometry::velocity_at(ps, p.position[2]);
+        world
+            .spawn(Sphere {
+                position: p.position.map(|c| c as Real),
+                velocity: [u as Real, 0.0, 0.0],
+                omega: [0.0; 3],
+                radius: p.radius as Real,
+                density: p.density.unwrap_or(ps.grains.density) as Real,
+                fixed: false,
+            })
+            .map_err(|e| format!("{o}: particle id {k}: {e}"))?;
+    }
+    let pylon_wall = params.walls.len() - 1;
+    let mut instruments = Instruments::new(ps, pylon_wall, dt);
+    let mut trace = opts.trace.as_deref().map(Trace::create).transpose()?;
+    let mut error = None;
+    let mut max_overlap: f64 = 0.0;
+    let mut stats = match world.prime(&params, &threads) {
+        Ok(s) => s,
+        Err(e) => {
+            error = Some(limits::explain(&e, &world, scene, ps, &params, 0.0));
+            StepStats::default()
+        }
+    };
+    if let Some(t) = trace.as_mut() {
+        t.row(&world, &stats, dt)?;
+    }
+    let steps = if error.is_some() { 0 } else { steps };
+    let every = opts.trace_every.max(1);
+    let mut progress = Progress::new(steps, opts.progress);
+    let mut rebuilds = 1u64;
+    let start = Instant::now();
+    for _ in 0..steps {
+        match world.step(&params, &threads) {
+            Ok(s) => {
+                stats = s;
+                rebuilds += u64::from(s.rebuilt);
+                max_overlap = max_overlap.max(f64::from(s.max_overlap_ratio));
+            }
+            Err(e) => {
+                let t = world.step_count() as f64 * dt;
+                error = Some(limits::explain(&e, &world, scene, ps, &params, t));
+                break;
+            }
+        }
+        let step = world.step_count();
+        let time = step as f64 * dt;
+        if let Some(reading) = instruments.after_step(&world, &params, ps, step, time)? {
+            hook(&reading, &instruments.heights)?;
+        }
+        if step % every == 0 {
+            if let Some(t) = trace.as_mut() {
+                t.row(&world, &stats, dt)?;
+            }
+        }
+        progress.set(step);
+    }
+    let wall_s = start.elapsed().as_secs_f64();
+    progress.finish();
+    if let Some(t) = trace.as_mut() {
+        t.flush()?;
+    }
+    let done = world.step_count();
+    let (ke_t, ke_r) = world.kinetic_energy();
+    let flow_time = done as f64 * dt;
+    let report = report(
+        scene,
+        ps,
+        &instruments,
+        &settled,
+        flow_time,
+        ratio,
+        max_overlap,
+        wall_s,
+    );
+    Ok(Summary {
+        scene: scene.origin.clone(),
+        particles: world.len(),
+        steps: done,
+        dt_s: dt,
+        dt_crit_s: world.critical_step(&params),
+        time_s: flow_time,
+        threads: threads.threads(),
+        precision: precision(),
+        wall_s,
+        particle_steps_per_s: if wall_s > 0.0 {
+            world.len() as f64 * done as f64 / wall_s
+        } else {
+            0.0
+        },
+        rebuilds,
+        ke_translational_j: ke_t,
+        ke_rotational_j: ke_r,
+        contacts: stats.contacts + stats.wall_contacts,
+        max_overlap_ratio: f64::from(stats.max_overlap_ratio),
+        bonds: stats.bonds,
+        bonds_broken: world.bond_totals().0,
+        bonds_formed: world.bond_totals().1,
+        state_hash: format!("{:016x}", world.state_hash()),
+        error,
+        pylon: Some(report),
+    })
+}
+
+/// The flow's step parameters: the scene's contact, bond and run settings with the
+/// scene's walls (moving when `moving`), forcing band and flow domain for `particles`.
+fn flow_params(
+    scene: &Scene,
+    ps: &PylonScene,
+    particles: &[ParticleInit],
+    moving: bool,
+) -> Result<Params, String> {
+    let Built { mut params, .. } = build::build(scene, particles)?;
+    let (walls, _) = geometry::walls(ps, moving)?;
+    params.walls.clear();
+    for w in walls {
+        params
+            .walls
+            .push(w)
+            .map_err(|_| format!("{}: too many walls", scene.origin))?;
+    }
+    params.forcing = geometry::forcing(ps);
+    params.domain = domain(&geometry::flow_domain(ps, 0.0));
+    Ok(params)
+}
+
+fn domain(b: &geometry::Box3) -> Domain {
+    Domain {
+        lo: b.lo.map(|c| c as Real),
+        hi: b.hi.map(|c| c as Real),
+        periodic: b.periodic,
+    }
+}
+
+/// The time step (s) and its ratio to the critical step of `params` for `particles`:
+/// `run.dt` when the scene gives it, else `run.dt_ratio` × the critical step.
+fn time_step(
+    scene: &Scene,
+    ps: &PylonScene,
+    params: &Params,
+    particles: &[ParticleInit],
+) -> Result<(f64, f64), String> {
+    let dt_crit = critical_step(params, particles, ps.grains.density)?;
+    match ps.dt_ratio {
+        Some(r) => Ok((r * dt_crit, r)),
+        None => Ok((scene.run.dt, scene.run.dt / dt_crit)),
+    }
+}
+
+/// The critical step of `params` for `particles` (it depends only on the lightest and
+/// the heaviest particle, so a world of those two is enough).
+fn critical_step(params: &Params, particles: &[ParticleInit], density: f64) -> Result<f64, String> {
+    let by_radius = |a: &&ParticleInit, b: &&ParticleInit| a.radius.total_cmp(&b.radius);
+    let (Some(small), Some(large)) = (
+        particles.iter().min_by(by_radius),
+        particles.iter().max_by(by_radius),
+    ) else {
+        return Err("no particles".into());
+    };
+    let mut arena = Arena::new(sionne_kernel::Capacity::for_particles(2, 1));
+    let mut world = arena.world().map_err(|e| e.to_string())?;
+    for (k, p) in [small, large].iter().enumerate() {
+        world
+            .spawn(Sphere {
+                position: [k as Real, 0.0, 0.0],
+                velocity: [0.0; 3],
+                omega: [0.0; 3],
+                radius: p.radius as Real,
+                density: p.density.unwrap_or(density) as Real,
+                fixed: false,
+            })
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(world.critical_step(params))
+}
+
+/// Walls mode: the upstream wall (its fastest segment) must stay `wall_clearance` away
+/// from the pylon's leading edge for the whole run.
+fn check_wall_travel(scene: &Scene, ps: &PylonScene, duration: f64) -> Result<(), String> {
+    if ps.flow.mode != Mode::Walls || ps.flow.velocity <= 0.0 {
+        return Ok(());
+    }
+    let room = ps.pylon.x - ps.flow.wall_clearance;
+    let travel = ps.flow.velocity * geometry::drive_travel(ps, duration);
+    if travel > room * (1.0 + 1e-9) {
+        return Err(format!(
+            "{}: walls mode: in {duration:.3} s the upstream wall travels {travel:.2} m at {} m/s and would come \
+             within {} m ([flow] wall_clearance) of the pylon at x = {} m: run at most {:.3} s, \
+             lengthen the flow ([flow] length, [pylon] x) or use mode = \"recirculating\"",
+            scene.origin,
+            ps.flow.velocity,
+            ps.flow.wall_clearance,
+            ps.pylon.x,
+            room / ps.flow.velocity
+        ));
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn report(
+    scene: &Scene,
+    ps: &PylonScene,
+    inst: &Instruments,
+    settled: &settle::Settled,
+    flow_time: f64,
+    ratio: f64,
+    max_overlap: f64,
+    wall_s: f64,
+) -> PylonReport {
+    let g = {
+        let g = scene.run.gravity;
+        (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt()
+    };
+    let sigma_zz = (inst.sigma_zz.n > 0).then(|| inst.sigma_zz.mean());
+    let sensors = inst
+        .heights
+        .iter()
+        .enumerate()
+        .map(|(k, &z)| SensorReport {
+            height_m: z,
+            pressure_mean_pa: inst.pressure[k].mean(),
+            pressure_std_pa: inst.pressure[k].std(),
+            velocity_mean_mps: inst.velocity[k].mean(),
+            velocity_std_mps: inst.velocity[k].std(),
+            samples: inst.pressure[k].n,
+            empty_probe_samples: inst.empty_probe[k],
+        })
+        .collect();
+    PylonReport {
+        mode: ps.flow.mode.name(),
+        profile: match ps.flow.profile {
+            ProfileKind::Plug => "plug",
+            ProfileKind::Shear => "shear",
+        },
+        imposed_velocity_mps: ps.flow.velocity,
+        flow_height_m: ps.flow.height,
+        sigma_coh_pa: ps.sigma_coh,
+        froude: ps.flow.velocity / (g * ps.flow.height).sqrt(),
+        bond_number: sigma_zz.filter(|s| *s > 0.0).map(|s| ps.sigma_coh / s),
+        bulk_density_kg_m3: (inst.bulk_density.n > 0).then(|| inst.bulk_density.mean()),
+        sigma_zz_pa: sigma_zz,
+        sensors,
+        flow_time_s: flow_time,
+        dt_ratio: ratio,
+        sample_every_steps: inst.sample_every,
+        impact_overlap_ratio: limits::impact_overlap_ratio(scene, ps),
+        max_overlap_ratio_seen: max_overlap,
+        particles_generated: settled.generated,
+        packing_from_cache: settled.from_cache,
+        settle_wall_s: settled.wall_s,
+        settle_mean_speed_mps: settled.mean_speed,
+        wall_s_per_simulated_s: if flow_time > 0.0 {
+            wall_s / flow_time
+        } else {
+            0.0
+        },
+    }
+}
+
+/// The end-of-run table: per sensor height, pressure mean and std (kPa) and velocity
+/// mean (m/s); then Fr, bulk density, σzz at mid-depth and Bo.
+#[must_use]
+pub fn format_report(r: &PylonReport) -> String {
+    let mut s = format!(
+        "{} {} flow, U = {} m/s, h = {} m, sigma_coh = {} Pa, {:.3} s of flow\n",
+        r.mode, r.profile, r.imposed_velocity_mps, r.flow_height_m, r.sigma_coh_pa, r.flow_time_s
+    );
+    s.push_str("  height_m  p_mean_kPa  p_std_kPa  u_mean_m/s  samples\n");
+    for c in r.sensors.iter().rev() {
+        let _ = writeln!(
+            s,
+            "  {:>8.2}  {:>10.3}  {:>9.3}  {:>10.3}  {:>7}",
+            c.height_m,
+            c.pressure_mean_pa / 1e3,
+            c.pressure_std_pa / 1e3,
+            c.velocity_mean_mps,
+            c.samples
+        );
+    }
+    let opt = |x: Option<f64>, scale: f64, digits: usize| {
+        x.map_or_else(|| "n/a".to_owned(), |v| format!("{:.*}", digits, v * scale))
+    };
+    let _ = writeln!(
+        s,
+        "  Fr = {:.3}, bulk density = {} kg/m3, sigma_zz(h/2) = {} kPa, Bo = {}",
+        r.froude,
+        opt(r.bulk_density_kg_m3, 1.0, 1),
+        opt(r.sigma_zz_pa, 1e-3, 3),
+        opt(r.bond_number, 1.0, 3)
+    );
+    s
+}

@@ -1,0 +1,380 @@
+//! Geometry of the pylon scene: the prism, the walls of each mode, the domains, the
+//! generator's fill region, the cells and the probes. Coordinates: x streamwise, y across
+//! (periodic, the pylon in the middle), z up from the floor.
+
+use super::{Mode, ProfileKind, PylonScene};
+use sionne_kernel::{Forcing, PressureCell, Profile, Real, VelocityProbe, Wall, MAX_WALLS};
+
+/// Packing fraction assumed when sizing the generated packing (a random packing of
+/// frictional spheres settles at 0.55–0.64; the excess above the flow height is cut).
+const ASSUMED_FRACTION: f64 = 0.60;
+/// Over-fill factor on top of it, so that the cut surface lies inside the packing.
+const OVERFILL: f64 = 1.15;
+/// The generator's lattice pitch over the largest radius (see `packing`).
+const PITCH_OVER_RMAX: f64 = 2.1;
+
+/// A box, with periodic axes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Box3 {
+    /// Lower corner, m.
+    pub lo: [f64; 3],
+    /// Upper corner, m.
+    pub hi: [f64; 3],
+    /// Periodic axes.
+    pub periodic: [bool; 3],
+}
+
+/// Where the generator puts the particles before settling.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FillRegion {
+    /// Lower corner, m.
+    pub lo: [f64; 3],
+    /// Upper corner, m.
+    pub hi: [f64; 3],
+    /// Number of particles to generate (bottom layers first).
+    pub count: usize,
+}
+
+/// Centre line of the width, m.
+#[must_use]
+pub fn center_y(s: &PylonScene) -> f64 {
+    0.5 * s.flow.width
+}
+
+/// Target side of a settling tile, m.
+const TILE_SIDE: f64 = 2.0;
+
+/// The packing settles in a periodic tile that the flow's footprint is a whole number of
+/// times, then is repeated: `n[a]` tiles of `size[a]` m along x and y.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tile {
+    /// Tiles along x and y.
+    pub n: [usize; 2],
+    /// Tile size along x and y, m.
+    pub size: [f64; 2],
+}
+
+/// The settling tile of the scene: about 2 m a side, dividing the length and the width.
+#[must_use]
+pub fn tile(s: &PylonScene) -> Tile {
+    let n = [s.flow.length, s.flow.width].map(|l| ((l / TILE_SIDE).round() as usize).max(1));
+    Tile {
+        n,
+        size: [s.flow.length / n[0] as f64, s.flow.width / n[1] as f64],
+    }
+}
+
+/// The generator's region (one tile) and particle count for the flow height.
+#[must_use]
+pub fn fill_region(s: &PylonScene) -> FillRegion {
+    let g = &s.grains;
+    let t = tile(s);
+    let (mu, sd) = (g.radius_mean, g.radius_std);
+    let mean_volume = 4.0 / 3.0 * std::f64::consts::PI * (mu * mu * mu + 3.0 * mu * sd * sd);
+    let volume = t.size[0] * t.size[1] * s.flow.height;
+    let count = (OVERFILL * ASSUMED_FRACTION * volume / mean_volume).ceil() as usize;
+    let pitch = PITCH_OVER_RMAX * g.radius_max;
+    let per_layer = (t.size[0] / pitch).floor().max(1.0) * (t.size[1] / pitch).floor().max(1.0);
+    let layers = (count as f64 / per_layer).ceil() + 1.0;
+    FillRegion {
+        lo: [0.0, 0.0, 0.0],
+        hi: [t.size[0], t.size[1], layers * pitch],
+        count,
+    }
+}
+
+/// The box a tile settles in: periodic in x and y, a floor, open above.
+#[must_use]
+pub fn settle_domain(s: &PylonScene, fill: &FillRegion) -> Box3 {
+    let t = tile(s);
+    Box3 {
+        lo: [0.0, 0.0, 0.0],
+        hi: [t.size[0], t.size[1], fill.hi[2] + 1.0],
+        periodic: [true, true, false],
+    }
+}
+
+/// Signed distance of (x, y) from the pylon's cross-section, m (negative inside).
+#[must_use]
+pub fn distance_to_pylon(s: &PylonScene, p: [f64; 2]) -> f64 {
+    let c = pylon_corners(s);
+    let n = c.len();
+    let mut outside = f64::INFINITY;
+    let mut inside = f64::NEG_INFINITY;
+    let mut any_out = false;
+    for k in 0..n {
+        let (a, b) = (c[k], c[(k + 1) % n]);
+        let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+        let len = (ex * ex + ey * ey).sqrt();
+        let (rx, ry) = (p[0] - a[0], p[1] - a[1]);
+        let side = (rx * ey - ry * ex) / len; // > 0 outside (counter-clockwise polygon)
+        inside = inside.max(side);
+        if side > 0.0 {
+            any_out = true;
+            let t = ((rx * ex + ry * ey) / (len * len)).clamp(0.0, 1.0);
+            let (dx, dy) = (rx - t * ex, ry - t * ey);
+            outside = outside.min((dx * dx + dy * dy).sqrt());
+        }
+    }
+    if any_out {
+        outside
+    } else {
+        inside
+    }
+}
+
+/// The box of the flow phase lasting `duration` (s): in walls mode the snow travels
+/// downstream with the walls; above the flow there is room for the run-up at the pylon
+/// (twice u²/2g, at least a metre). The grid only spans where particles are, so empty
+/// room costs nothing.
+#[must_use]
+pub fn flow_domain(s: &PylonScene, duration: f64) -> Box3 {
+    let u = s.flow.velocity;
+    let headroom = (u * u / 9.81).max(1.0);
+    let z_hi = s.flow.height + headroom;
+    match s.flow.mode {
+        Mode::Walls => Box3 {
+            lo: [-0.5, 0.0, 0.0],
+            hi: [s.flow.length + u * duration + 2.0, s.flow.width, z_hi],
+            periodic: [false, true, false],
+        },
+        Mode::Recirculating => Box3 {
+            lo: [0.0, 0.0, 0.0],
+            hi: [s.flow.length, s.flow.width, z_hi],
+            periodic: [true, true, false],
+        },
+    }
+}
+
+/// The pylon's cross-section, counter-clockwise: the wedge tip (leading edge) at
+/// x = `pylon.x`, the wedge faces to the full width, then the straight body.
+#[must_use]
+pub fn pylon_corners(s: &PylonScene) -> Vec<[f64; 2]> {
+    let p = &s.pylon;
+    let (yc, half) = (center_y(s), 0.5 * p.width);
+    let depth = wedge_depth(s);
+    let back = p.x + depth + p.length;
+    if depth <= 1e-9 {
+        return vec![
+            [p.x, yc - half],
+            [back, yc - half],
+            [back, yc + half],
+            [p.x, yc + half],
+        ];
+    }
+    vec![
+        [p.x, yc],
+        [p.x + depth, yc - half],
+        [back, yc - half],
+        [back, yc + half],
+        [p.x + depth, yc + half],
+    ]
+}
+
+/// Streamwise depth of the wedge, m (0 for a flat face).
+#[must_use]
+pub fn wedge_depth(s: &PylonScene) -> f64 {
+    let a = s.pylon.wedge_half_angle_deg;
+    if a >= 89.999 {
+        0.0
+    } else {
+        0.5 * s.pylon.width / a.to_radians().tan()
+    }
+}
+
+/// The imposed profile for the kernel.
+#[must_use]
+pub fn profile(s: &PylonScene) -> Profile {
+    match s.flow.profile {
+        ProfileKind::Plug => Profile::Plug {
+            velocity: s.flow.velocity as Real,
+        },
+        ProfileKind::Shear => Profile::Shear {
+            surface_velocity: s.flow.velocity as Real,
+            height: s.flow.height as Real,
+        },
+    }
+}
+
+/// u(z) of the scene in f64, m/s.
+#[must_use]
+pub fn velocity_at(s: &PylonScene, z: f64) -> f64 {
+    match s.flow.profile {
+        ProfileKind::Plug => s.flow.velocity,
+        ProfileKind::Shear => s.flow.velocity * (z / s.flow.height).clamp(0.0, 1.0),
+    }
+}
+
+/// The walls and the index of the pylon among them. The floor is first, the pylon last;
+/// in walls mode the ends in between — moving with the profile when `moving`, at rest
+/// while the packing settles.
+///
+/// # Errors
+///
+/// When the segments do not fit in the kernel's wall table.
+pub fn walls(s: &PylonScene, moving: bool) -> Result<(Vec<Wall>, usize), String> {
+    let mut walls = vec![Wall::floor(0.0)];
+    if s.flow.mode == Mode::Walls {
+        let l = s.flow.length as Real;
+        let ends = [
+            ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0]),
+            ([l, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+        ];
+        match s.flow.profile {
+            ProfileKind::Plug => {
+                let u = if moving { s.flow.velocity as Real } else { 0.0 };
+                for (point, normal) in ends {
+                    walls.push(Wall::plane(point, normal).moving([u, 0.0, 0.0]));
+                }
+            }
+            ProfileKind::Shear => {
+                let n = (s.flow.height / s.flow.segment_height).ceil().max(1.0) as usize;
+                if 2 * n + 2 > MAX_WALLS {
+                    return Err(format!(
+                        "[flow] segment_height = {} m gives {} wall segments per end; at most {} fit: raise segment_height",
+                        s.flow.segment_height,
+                        n,
+                        (MAX_WALLS - 2) / 2
+                    ));
+                }
+                for (point, normal) in ends {
+                    for k in 0..n {
+                        let lo = k as f64 * s.flow.segment_height;
+                        let hi = if k + 1 == n {
+                            f64::INFINITY
+                        } else {
+                            lo + s.flow.segment_height
+                        };
+                        let mid = (lo + 0.5 * s.flow.segment_height).min(s.flow.height);
+                        let u = if moving {
+                            velocity_at(s, mid) as Real
+                        } else {
+                            0.0
+                        };
+                        walls.push(
+                            Wall::segment(point, normal, [lo as Real, hi as Real])
+                                .moving([u, 0.0, 0.0]),
+                        );
+                    }
+                }
+            }
+        }
+    }
+    let corners: Vec<[Real; 2]> = pylon_corners(s)
+        .iter()
+        .map(|c| [c[0] as Real, c[1] as Real])
+        .collect();
+    let pylon = Wall::prism(&corners).map_err(|e| format!("[pylon]: {e}"))?;
+    walls.push(pylon);
+    Ok((walls.clone(), walls.len() - 1))
+}
+
+/// The forcing band of the recirculating mode (none in walls mode).
+#[must_use]
+pub fn forcing(s: &PylonScene) -> Option<Forcing> {
+    (s.flow.mode == Mode::Recirculating).then(|| Forcing {
+        x_range: [0.0, s.flow.forcing_length as Real],
+        profile: profile(s),
+        relaxation_time: s.flow.forcing_time as Real,
+        vertical: false,
+    })
+}
+
+/// Distance per unit of full velocity travelled by the drive at `t` s after the flow
+/// start, s (the ramp of [`super::FlowSpec::ramp_time`]).
+#[must_use]
+pub fn drive_travel(s: &PylonScene, t: f64) -> f64 {
+    let r = s.flow.ramp_time;
+    if r <= 0.0 || t >= r {
+        t - 0.5 * r
+    } else {
+        0.5 * t * t / r
+    }
+}
+
+/// The drag of the settling phase: every velocity relaxed to zero in `settle_drag_time`.
+#[must_use]
+pub fn settle_drag(s: &PylonScene) -> Forcing {
+    Forcing {
+        x_range: [Real::NEG_INFINITY, Real::INFINITY],
+        profile: Profile::Plug { velocity: 0.0 },
+        relaxation_time: s.flow.settle_drag_time as Real,
+        vertical: true,
+    }
+}
+
+/// Heights of the cells, m.
+#[must_use]
+pub fn cell_heights(s: &PylonScene) -> Vec<f64> {
+    let sn = &s.sensors;
+    let fits = ((s.flow.height - sn.lowest) / sn.spacing).floor() as usize + 1;
+    let n = sn.count.unwrap_or(fits).min(sionne_kernel::MAX_PROBES);
+    (0..n).map(|k| sn.lowest + k as f64 * sn.spacing).collect()
+}
+
+/// Centre of the cell at height `z` on the pylon's upstream face, m.
+#[must_use]
+pub fn cell_center(s: &PylonScene, z: f64) -> [f64; 3] {
+    let off = s.sensors.cell_offset;
+    let depth = wedge_depth(s);
+    let x = if depth > 0.0 {
+        s.pylon.x + off.abs() * depth / (0.5 * s.pylon.width)
+    } else {
+        s.pylon.x
+    };
+    [x, center_y(s) + off, z]
+}
+
+/// Outward normal of the face under the cell centre (the wedge bisector, −x, on the edge).
+#[must_use]
+pub fn cell_normal(s: &PylonScene) -> [f64; 3] {
+    let off = s.sensors.cell_offset;
+    let a = s.pylon.wedge_half_angle_deg.to_radians();
+    if off == 0.0 || wedge_depth(s) == 0.0 {
+        return [-1.0, 0.0, 0.0];
+    }
+    [-a.sin(), off.signum() * a.cos(), 0.0]
+}
+
+/// The pressure cells, one per height, on wall `pylon`.
+#[must_use]
+pub fn cells(s: &PylonScene, pylon: usize) -> Vec<PressureCell> {
+    cell_heights(s)
+        .iter()
+        .map(|&z| PressureCell {
+            wall: pylon as u8,
+            center: cell_center(s, z).map(|c| c as Real),
+            area: s.sensors.cell_area as Real,
+        })
+        .collect()
+}
+
+/// The velocity probes, one per cell height, just upstream of the leading edge.
+#[must_use]
+pub fn probes(s: &PylonScene) -> Vec<VelocityProbe> {
+    let sn = &s.sensors;
+    let x_hi = s.pylon.x - sn.probe_gap;
+    let yc = center_y(s);
+    cell_heights(s)
+        .iter()
+        .map(|&z| VelocityProbe {
+            lo: [
+                x_hi - sn.probe_length,
+                yc - 0.5 * sn.probe_width,
+                z - 0.5 * sn.probe_height,
+            ]
+            .map(|c| c as Real),
+            hi: [x_hi, yc + 0.5 * sn.probe_width, z + 0.5 * sn.probe_height].map(|c| c as Real),
+        })
+        .collect()
+}
+
+/// Streamwise start of the undisturbed upstream flow at time `t` after the flow start,
+/// m: behind the upstream wall (walls mode) or the forcing band (recirculating).
+#[must_use]
+pub fn upstream_start(s: &PylonScene, t: f64) -> f64 {
+    match s.flow.mode {
+        Mode::Walls => velocity_at(s, 0.5 * s.flow.height) * drive_travel(s, t),
+        Mode::Recirculating => s.flow.forcing_length,
+    }
+}

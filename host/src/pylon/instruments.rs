@@ -1,0 +1,175 @@
+//! The pylon's instruments during the flow: pressure cells and velocity probes read at
+//! the sampling rate, their statistics over the window after the start time, and the
+//! reference diagnostics of the undisturbed flow (σzz at mid-depth, bulk density).
+
+use super::{geometry, PylonScene};
+use sionne_kernel::{Params, PressureCell, ProbeReading, Real, Region, VelocityProbe, World};
+
+/// Running mean and standard deviation (Welford).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Stats {
+    /// Samples.
+    pub n: u64,
+    mean: f64,
+    m2: f64,
+}
+
+impl Stats {
+    /// Add a sample.
+    pub fn add(&mut self, x: f64) {
+        self.n += 1;
+        let d = x - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d * (x - self.mean);
+    }
+
+    /// Mean (0 without samples).
+    #[must_use]
+    pub fn mean(&self) -> f64 {
+        self.mean
+    }
+
+    /// Population standard deviation (0 with fewer than two samples).
+    #[must_use]
+    pub fn std(&self) -> f64 {
+        if self.n < 2 {
+            0.0
+        } else {
+            (self.m2 / self.n as f64).sqrt()
+        }
+    }
+}
+
+/// One sampling instant's readings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reading {
+    /// Simulated time since the flow started, s.
+    pub time_s: f64,
+    /// Step of the flow phase.
+    pub step: u64,
+    /// Pressure of each cell, Pa.
+    pub pressure_pa: Vec<f64>,
+    /// Each probe's reading.
+    pub velocity: Vec<ProbeReading>,
+}
+
+/// The instruments and their statistics.
+pub struct Instruments {
+    /// Heights of the cells (and probes), m.
+    pub heights: Vec<f64>,
+    cells: Vec<PressureCell>,
+    probes: Vec<VelocityProbe>,
+    /// Steps between samples.
+    pub sample_every: u64,
+    diagnostics_every: u64,
+    start_s: f64,
+    /// Pressure statistics per cell, Pa.
+    pub pressure: Vec<Stats>,
+    /// Velocity statistics per probe over the samples in which it held particles, m/s.
+    pub velocity: Vec<Stats>,
+    /// Samples in which a probe was empty, per probe.
+    pub empty_probe: Vec<u64>,
+    /// σzz at mid-depth in the reference region, Pa.
+    pub sigma_zz: Stats,
+    /// Bulk density at mid-depth in the reference region, kg/m³.
+    pub bulk_density: Stats,
+    pressure_now: Vec<f64>,
+    velocity_now: Vec<ProbeReading>,
+}
+
+impl Instruments {
+    /// The scene's instruments on wall `pylon`, for time step `dt` (s).
+    #[must_use]
+    pub fn new(ps: &PylonScene, pylon: usize, dt: f64) -> Instruments {
+        let heights = geometry::cell_heights(ps);
+        let n = heights.len();
+        let every = |rate: f64| ((1.0 / (rate * dt)).round() as u64).max(1);
+        Instruments {
+            cells: geometry::cells(ps, pylon),
+            probes: geometry::probes(ps),
+            sample_every: every(ps.sensors.rate),
+            diagnostics_every: every(ps.sensors.diagnostics_rate),
+            start_s: ps.sensors.start,
+            pressure: vec![Stats::default(); n],
+            velocity: vec![Stats::default(); n],
+            empty_probe: vec![0; n],
+            sigma_zz: Stats::default(),
+            bulk_density: Stats::default(),
+            pressure_now: vec![0.0; n],
+            velocity_now: vec![ProbeReading::default(); n],
+            heights,
+        }
+    }
+
+    /// Read the instruments after flow step `step` (time `time_s` since the flow start)
+    /// when it is a sampling step; statistics only from the start time on.
+    ///
+    /// # Errors
+    ///
+    /// A kernel error reading the cells (a bad cell definition).
+    pub fn after_step(
+        &mut self,
+        world: &World<'_>,
+        params: &Params,
+        ps: &PylonScene,
+        step: u64,
+        time_s: f64,
+    ) -> Result<Option<Reading>, String> {
+        let counted = time_s >= self.start_s - 1e-12;
+        if counted && step % self.diagnostics_every == 0 {
+            self.diagnose(world, params, ps, time_s);
+        }
+        if step % self.sample_every != 0 {
+            return Ok(None);
+        }
+        world
+            .cell_pressures(params, &self.cells, &mut self.pressure_now)
+            .map_err(|e| e.to_string())?;
+        world.probe_velocities(&self.probes, &mut self.velocity_now);
+        if counted {
+            for (s, &p) in self.pressure.iter_mut().zip(&self.pressure_now) {
+                s.add(p);
+            }
+            for (k, r) in self.velocity_now.iter().enumerate() {
+                if r.count > 0 {
+                    self.velocity[k].add(r.velocity);
+                } else {
+                    self.empty_probe[k] += 1;
+                }
+            }
+        }
+        Ok(Some(Reading {
+            time_s,
+            step,
+            pressure_pa: self.pressure_now.clone(),
+            velocity: self.velocity_now.clone(),
+        }))
+    }
+
+    /// σzz and bulk density at mid-depth in the reference region: the half of the width
+    /// away from the pylon, downstream of the drive (wall or forcing band) and upstream
+    /// of the pylon by 0.2 m, within ±10 % of the flow height around h/2.
+    fn diagnose(&mut self, world: &World<'_>, params: &Params, ps: &PylonScene, time_s: f64) {
+        let (h, w) = (ps.flow.height, ps.flow.width);
+        let x0 = geometry::upstream_start(ps, time_s) + 0.2;
+        let x1 = ps.pylon.x - 0.2;
+        if x1 - x0 < 2.0 * ps.grains.radius_max {
+            return;
+        }
+        let region = Region::Box {
+            lo: [x0, 0.75 * w, 0.4 * h].map(|c| c as Real),
+            hi: [x1, 1.25 * w, 0.6 * h].map(|c| c as Real),
+        };
+        let sigma = world.stress(params, region);
+        self.sigma_zz.add(sigma[2][2]);
+        let radius = 5.0 * ps.grains.radius_mean;
+        let spheres = 3;
+        let mut rho = 0.0;
+        for k in 0..spheres {
+            let x = x0 + (x1 - x0) * (f64::from(k) + 0.5) / f64::from(spheres);
+            let center = [x, 0.0, 0.5 * h].map(|c| c as Real);
+            rho += world.bulk_density(params, center, radius as Real);
+        }
+        self.bulk_density.add(rho / f64::from(spheres));
+    }
+}

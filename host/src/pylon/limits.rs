@@ -1,0 +1,131 @@
+//! Where the method fails in this scene, said plainly: a kernel stop explained as the
+//! limit that was crossed, where, and what would fix it.
+//!
+//! The soft reference particles (E = 1e5 Pa) meet an obstacle at the flow velocity U with
+//! an impact overlap of about U·√(m/kₙ); against a wall kₙ = E·π·R and m = ρ·4/3·πR³, so
+//! δ/R ≈ U·√(4ρR/(3E)) — 0.16 at 10 m/s, 0.65 at 40 m/s for R = 40 mm, ρ = 500 kg/m³.
+//! The overlap guard (`run.max_overlap_ratio`) stops a run whose contacts go past it: the
+//! physics of such a contact is no longer that of two spheres touching. A smaller time
+//! step does not reduce it; a stiffer contact or a slower flow does.
+
+use super::{geometry, PylonScene};
+use crate::scene::{ContactSpec, Scene};
+use sionne_kernel::{Cause, Error, Params, World};
+
+/// The estimated impact overlap over the radius at the flow velocity for the mean
+/// particle against a wall (linear law; for hooke, with its kₙ).
+#[must_use]
+pub fn impact_overlap_ratio(scene: &Scene, ps: &PylonScene) -> f64 {
+    let r = ps.grains.radius_mean;
+    let m = ps.grains.density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+    let kn = match scene.contact {
+        ContactSpec::Linear { modulus, .. } => modulus * std::f64::consts::PI * r,
+        ContactSpec::Hooke { kn, .. } => kn,
+    };
+    ps.flow.velocity * (m / kn).sqrt() / r
+}
+
+/// A one-line explanation of a kernel stop during the flow phase.
+#[must_use]
+pub fn explain(
+    err: &Error,
+    world: &World<'_>,
+    scene: &Scene,
+    ps: &PylonScene,
+    params: &Params,
+    flow_time: f64,
+) -> String {
+    let at = |id: u32| -> String {
+        world.position(id as usize).map_or_else(String::new, |x| {
+            let place = if inside_pylon(ps, [f64::from(x[0]), f64::from(x[1])]) {
+                ", inside the pylon"
+            } else if near_pylon(ps, [f64::from(x[0]), f64::from(x[1])]) {
+                ", at the pylon"
+            } else {
+                ""
+            };
+            format!(" at ({:.3}, {:.3}, {:.3}) m{place}", x[0], x[1], x[2])
+        })
+    };
+    let when = format!("t = {flow_time:.4} s after the flow start");
+    let o = &scene.origin;
+    match *err {
+        Error::Unstable {
+            step,
+            particle,
+            cause: Cause::Overlap,
+        } => {
+            let through = world.position(particle as usize).is_some_and(|x| {
+                inside_pylon(ps, [f64::from(x[0]), f64::from(x[1])])
+            });
+            let what = if through {
+                "a particle went through the pylon's surface (contact through a wall)"
+            } else {
+                "a contact overlapped more than run.max_overlap_ratio"
+            };
+            format!(
+                "{o}: limit crossed: {what} = {} of the radius, {when} (step {step}), particle id {particle}{}; \
+                 the impact overlap at {} m/s is about {:.2} R for these particles: \
+                 fix with a stiffer contact (contact.modulus), a slower flow ([flow] velocity) \
+                 or, if the overlap is acceptable, a higher run.max_overlap_ratio",
+                params.max_overlap_ratio,
+                at(particle),
+                ps.flow.velocity,
+                impact_overlap_ratio(scene, ps)
+            )
+        }
+        Error::Unstable {
+            step,
+            particle,
+            cause: Cause::TooFast,
+        } => format!(
+            "{o}: limit crossed: a particle moved more than half the neighbour skin ({:.4} m) in one step, \
+             {when} (step {step}), particle id {particle}{}: \
+             fix with a smaller time step (run.dt_ratio, now dt = {:.3e} s), a larger run.skin_ratio \
+             or a slower flow ([flow] velocity)",
+            0.5 * f64::from(params.skin),
+            at(particle),
+            params.dt
+        ),
+        Error::Unstable {
+            step,
+            particle,
+            cause: Cause::NonFinite,
+        } => format!(
+            "{o}: limit crossed: the state became non-finite {when} (step {step}), particle id {particle}: \
+             the integration is unstable: fix with a smaller time step (run.dt_ratio, now dt = {:.3e} s)",
+            params.dt
+        ),
+        Error::LeftDomain { step, particle } => format!(
+            "{o}: limit crossed: particle id {particle} left the flow domain {when} (step {step}){}; \
+             the domain has u²/g = {:.2} m of headroom above the flow for the run-up at the pylon: \
+             a particle thrown higher or further means a violent impact: fix with a slower flow \
+             ([flow] velocity) or a stiffer, more dissipative contact",
+            at(particle),
+            (ps.flow.velocity * ps.flow.velocity / 9.81).max(1.0)
+        ),
+        ref other => format!("{o}: {when}: {other}"),
+    }
+}
+
+/// Whether the point (x, y) lies inside the pylon's cross-section.
+#[must_use]
+pub fn inside_pylon(ps: &PylonScene, p: [f64; 2]) -> bool {
+    let c = geometry::pylon_corners(ps);
+    let n = c.len();
+    (0..n).all(|k| {
+        let (a, b) = (c[k], c[(k + 1) % n]);
+        (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]) >= 0.0
+    })
+}
+
+/// Whether (x, y) is within a particle diameter of the pylon's bounding box.
+fn near_pylon(ps: &PylonScene, p: [f64; 2]) -> bool {
+    let c = geometry::pylon_corners(ps);
+    let margin = 2.0 * ps.grains.radius_max;
+    (0..2).all(|a| {
+        let lo = c.iter().map(|v| v[a]).fold(f64::INFINITY, f64::min) - margin;
+        let hi = c.iter().map(|v| v[a]).fold(f64::NEG_INFINITY, f64::max) + margin;
+        p[a] >= lo && p[a] <= hi
+    })
+}

@@ -1,0 +1,412 @@
+//! Parsing a pylon scene: a scene file with a `[flow]` table.
+//!
+//! ```toml
+//! base = "mini-plug"            # optional: start from a preset, override below
+//!
+//! [flow]
+//! mode = "walls"                # or "recirculating"
+//! profile = "plug"              # or "shear" (u = U·z/h)
+//! velocity = 4.0                # m/s, U (shear: at the surface)
+//! height = 1.5                  # m, flow height
+//! length = 3.0                  # m, streamwise
+//! width = 1.8                   # m, periodic
+//! segment_height = 0.1          # m, moving wall segments in shear flow
+//! forcing_length = 0.5          # m, forcing band (recirculating)
+//! forcing_time = 0.02           # s, its relaxation time
+//! settle_time = 1.0             # s, settling under gravity before the flow
+//! settle_drag_time = 0.3        # s, drag while settling (terminal velocity g·τ)
+//! ramp_time = 0.0               # s, > 0: start at rest, the drive ramps up to U
+//! wall_clearance = 0.6          # m, closest approach of the upstream wall to the pylon
+//!
+//! [pylon]
+//! x = 2.0                       # m, leading edge (default 0.6 × length)
+//! width = 0.60                  # m
+//! length = 0.6                  # m, straight body behind the wedge
+//! wedge_half_angle = 45.0       # degrees (90 = flat face)
+//!
+//! [sensors]
+//! lowest = 0.25                 # m, lowest cell
+//! spacing = 0.5                 # m (1.0 on the real pylon)
+//! count = 3                     # default: every height below the flow height
+//! cell_area = 0.008             # m²
+//! cell_offset = 0.0             # m, lateral offset from the leading edge
+//! rate = 1000.0                 # Hz
+//! start = 0.2                   # s after the flow start: readings before are ignored
+//! probe_length = 0.2            # m
+//! probe_width = 0.2             # m
+//! probe_height = 0.2            # m
+//! probe_gap = 0.0               # m, upstream of the leading edge
+//! diagnostics_rate = 50.0       # Hz, σzz and bulk density
+//!
+//! [particles]
+//! seed = 1
+//! radius_mean = 0.040           # m (and radius_std, radius_min, radius_max)
+//! density = 500.0               # kg/m³
+//! cache = "packings"            # folder for settled packings (optional)
+//!
+//! [contact]                     # as any scene; sigma_coh (Pa) adds the bond
+//!
+//! [run]
+//! dt_ratio = 0.1                # dt as a fraction of the critical step (or dt = …)
+//! duration = 0.6                # s of flow after settling (or steps)
+//! skin_ratio = 1.0              # the neighbour skin over the mean radius
+//! ```
+
+use super::{FlowSpec, GrainSpec, Mode, ProfileKind, PylonScene, PylonSpec, SensorSpec};
+use crate::scene::{
+    self, DomainSpec, GenerateSpec, ParticleSource, ParticleSpec, RunSpec, Scene, SceneError,
+    Section,
+};
+use std::path::Path;
+use toml::Table;
+
+/// Parse a pylon scene from its (base-merged) root table.
+///
+/// # Errors
+///
+/// A one-line [`SceneError`] naming the scene, the table and the key.
+pub fn parse(root: &Table, origin: &str, text: &str, base: &Path) -> Result<Scene, SceneError> {
+    let top = Section::new(
+        origin,
+        String::new(),
+        root,
+        &["flow", "pylon", "sensors", "particles", "contact", "run"],
+    )?;
+    let empty = Table::new();
+    let sub = |name: &str, known: &[&str]| -> Result<Section, SceneError> {
+        let t = top.table_opt(name)?.unwrap_or(&empty);
+        Section::new(origin, format!("[{name}]"), t, known)
+    };
+    let flow_s = sub(
+        "flow",
+        &[
+            "mode",
+            "profile",
+            "velocity",
+            "height",
+            "length",
+            "width",
+            "segment_height",
+            "forcing_length",
+            "forcing_time",
+            "settle_time",
+            "settle_drag_time",
+            "ramp_time",
+            "wall_clearance",
+        ],
+    )?;
+    let flow = parse_flow(&flow_s)?;
+    let pylon_s = sub("pylon", &["x", "width", "length", "wedge_half_angle"])?;
+    let pylon = parse_pylon(&pylon_s, &flow)?;
+    let sensors_s = sub(
+        "sensors",
+        &[
+            "lowest",
+            "spacing",
+            "count",
+            "cell_area",
+            "cell_offset",
+            "rate",
+            "start",
+            "probe_length",
+            "probe_width",
+            "probe_height",
+            "probe_gap",
+            "diagnostics_rate",
+        ],
+    )?;
+    let sensors = parse_sensors(&sensors_s, &flow, &pylon)?;
+    let particles_s = sub(
+        "particles",
+        &[
+            "seed",
+            "radius_mean",
+            "radius_std",
+            "radius_min",
+            "radius_max",
+            "density",
+            "cache",
+        ],
+    )?;
+    let grains = parse_grains(&particles_s, base)?;
+    let contact_keys: Vec<&str> = scene::CONTACT_KEYS
+        .iter()
+        .chain(scene::BOND_KEYS)
+        .copied()
+        .collect();
+    let contact_section = Section::new(
+        origin,
+        "[contact]".to_owned(),
+        top.table_req("contact")?,
+        &contact_keys,
+    )?;
+    let contact = scene::parse_contact(&contact_section)?;
+    let bond = scene::parse_bond(&contact_section)?;
+    let sigma_coh = contact_section.f64_opt("sigma_coh")?.unwrap_or(0.0);
+    let run_s = sub(
+        "run",
+        &[
+            "dt",
+            "dt_ratio",
+            "gravity",
+            "steps",
+            "duration",
+            "skin_ratio",
+            "dt_safety",
+            "max_overlap_ratio",
+        ],
+    )?;
+    let (run, dt_ratio) = parse_run(&run_s)?;
+
+    let pylon_scene = PylonScene {
+        flow,
+        pylon,
+        sensors,
+        grains,
+        dt_ratio,
+        sigma_coh,
+    };
+    let fill = super::geometry::fill_region(&pylon_scene);
+    let domain = super::geometry::settle_domain(&pylon_scene, &fill);
+    let g = &pylon_scene.grains;
+    let particles = ParticleSpec {
+        source: ParticleSource::Generate(GenerateSpec {
+            seed: g.seed,
+            lo: fill.lo,
+            hi: fill.hi,
+            radius_mean: g.radius_mean,
+            radius_std: g.radius_std,
+            radius_min: g.radius_min,
+            radius_max: g.radius_max,
+            count: Some(fill.count),
+        }),
+        density: g.density,
+        fixed_types: Vec::new(),
+    };
+    Ok(Scene {
+        origin: origin.to_owned(),
+        domain: DomainSpec {
+            lo: domain.lo,
+            hi: domain.hi,
+            periodic: domain.periodic,
+            floor: true,
+        },
+        particles,
+        contact,
+        run,
+        walls: Vec::new(),
+        bond,
+        source_text: text.to_owned(),
+        pylon: Some(pylon_scene),
+    })
+}
+
+fn parse_flow(s: &Section) -> Result<FlowSpec, SceneError> {
+    let mode = match s.str_opt("mode")?.unwrap_or("walls") {
+        "walls" => Mode::Walls,
+        "recirculating" => Mode::Recirculating,
+        other => {
+            return Err(s.err(
+                "mode",
+                format!("unknown mode \"{other}\" (expected \"walls\" or \"recirculating\")"),
+            ))
+        }
+    };
+    let profile = match s.str_opt("profile")?.unwrap_or("plug") {
+        "plug" => ProfileKind::Plug,
+        "shear" => ProfileKind::Shear,
+        other => {
+            return Err(s.err(
+                "profile",
+                format!("unknown profile \"{other}\" (expected \"plug\" or \"shear\")"),
+            ))
+        }
+    };
+    let positive = |key: &str, default: f64| -> Result<f64, SceneError> {
+        s.positive(key, s.f64_opt(key)?.unwrap_or(default))
+    };
+    let velocity = s.non_negative("velocity", s.f64_req("velocity")?)?;
+    let height = positive("height", 4.0)?;
+    let length = positive("length", 10.0)?;
+    let width = positive("width", 7.0)?;
+    Ok(FlowSpec {
+        mode,
+        profile,
+        velocity,
+        height,
+        length,
+        width,
+        segment_height: positive("segment_height", 0.1)?,
+        forcing_length: positive("forcing_length", 0.2 * length)?,
+        forcing_time: positive("forcing_time", 0.02)?,
+        settle_time: positive("settle_time", 1.0)?,
+        settle_drag_time: positive("settle_drag_time", 0.3)?,
+        ramp_time: s.non_negative("ramp_time", s.f64_opt("ramp_time")?.unwrap_or(0.0))?,
+        wall_clearance: positive("wall_clearance", 1.0)?,
+    })
+}
+
+fn parse_pylon(s: &Section, flow: &FlowSpec) -> Result<PylonSpec, SceneError> {
+    let x = s.f64_opt("x")?.unwrap_or(0.6 * flow.length);
+    if !(x > 0.0 && x < flow.length) {
+        return Err(s.err(
+            "x",
+            format!(
+                "the leading edge must lie inside the flow length (0, {}) m, found {x}",
+                flow.length
+            ),
+        ));
+    }
+    let width = s.positive("width", s.f64_opt("width")?.unwrap_or(0.60))?;
+    if width >= flow.width {
+        return Err(s.err(
+            "width",
+            format!(
+                "the pylon ({width} m) must be narrower than the flow ([flow] width = {} m)",
+                flow.width
+            ),
+        ));
+    }
+    let length = s.positive("length", s.f64_opt("length")?.unwrap_or(0.6))?;
+    let angle = s.f64_opt("wedge_half_angle")?.unwrap_or(45.0);
+    if !(angle > 5.0 && angle <= 90.0) {
+        return Err(s.err(
+            "wedge_half_angle",
+            format!("must be in (5, 90] degrees, found {angle}"),
+        ));
+    }
+    Ok(PylonSpec {
+        x,
+        width,
+        length,
+        wedge_half_angle_deg: angle,
+    })
+}
+
+fn parse_sensors(
+    s: &Section,
+    flow: &FlowSpec,
+    pylon: &PylonSpec,
+) -> Result<SensorSpec, SceneError> {
+    let positive = |key: &str, default: f64| -> Result<f64, SceneError> {
+        s.positive(key, s.f64_opt(key)?.unwrap_or(default))
+    };
+    let lowest = positive("lowest", 0.5)?;
+    if lowest >= flow.height {
+        return Err(s.err(
+            "lowest",
+            format!(
+                "the lowest cell ({lowest} m) must lie below the flow height ({} m)",
+                flow.height
+            ),
+        ));
+    }
+    let spacing = positive("spacing", 1.0)?;
+    let count = s
+        .int_opt("count", 1, sionne_kernel::MAX_PROBES as u64)?
+        .map(|c| c as usize);
+    let cell_offset = s.f64_opt("cell_offset")?.unwrap_or(0.0);
+    if cell_offset.abs() >= 0.5 * pylon.width {
+        return Err(s.err(
+            "cell_offset",
+            format!(
+                "must lie on the wedge, |offset| < half the pylon width ({} m), found {cell_offset}",
+                0.5 * pylon.width
+            ),
+        ));
+    }
+    let rate = positive("rate", 1000.0)?;
+    Ok(SensorSpec {
+        lowest,
+        spacing,
+        count,
+        cell_area: positive("cell_area", 0.008)?,
+        cell_offset,
+        rate,
+        start: s.non_negative("start", s.f64_opt("start")?.unwrap_or(0.2))?,
+        probe_length: positive("probe_length", 0.2)?,
+        probe_width: positive("probe_width", 0.2)?,
+        probe_height: positive("probe_height", 0.2)?,
+        probe_gap: s.non_negative("probe_gap", s.f64_opt("probe_gap")?.unwrap_or(0.0))?,
+        diagnostics_rate: positive("diagnostics_rate", 50.0)?,
+    })
+}
+
+fn parse_grains(s: &Section, base: &Path) -> Result<GrainSpec, SceneError> {
+    let positive = |key: &str, default: f64| -> Result<f64, SceneError> {
+        s.positive(key, s.f64_opt(key)?.unwrap_or(default))
+    };
+    let radius_mean = positive("radius_mean", 0.040)?;
+    let radius_std = s.non_negative("radius_std", s.f64_opt("radius_std")?.unwrap_or(0.004))?;
+    let radius_min = positive("radius_min", 0.032)?;
+    let radius_max = positive("radius_max", 0.048)?;
+    if !(radius_min <= radius_mean && radius_mean <= radius_max) {
+        return Err(s.err(
+            "radius_mean",
+            format!(
+                "need radius_min <= radius_mean <= radius_max, found {radius_min}, {radius_mean}, {radius_max}"
+            ),
+        ));
+    }
+    let cache = match s.str_opt("cache")? {
+        None => None,
+        Some(c) if c.trim().is_empty() => {
+            return Err(s.err("cache", "must name a folder, found an empty string"))
+        }
+        Some(c) => Some(
+            std::path::absolute(base.join(c))
+                .map_err(|e| s.err("cache", format!("cannot resolve {c}: {e}")))?,
+        ),
+    };
+    Ok(GrainSpec {
+        seed: s.int_opt("seed", 0, u64::MAX)?.unwrap_or(1),
+        radius_mean,
+        radius_std,
+        radius_min,
+        radius_max,
+        density: positive("density", 500.0)?,
+        cache,
+    })
+}
+
+fn parse_run(s: &Section) -> Result<(RunSpec, Option<f64>), SceneError> {
+    let dt = s.f64_opt("dt")?.map(|d| s.positive("dt", d)).transpose()?;
+    let ratio = s
+        .f64_opt("dt_ratio")?
+        .map(|r| s.positive("dt_ratio", r))
+        .transpose()?;
+    if dt.is_some() && ratio.is_some() {
+        return Err(s.err("dt_ratio", "give either dt or dt_ratio, not both"));
+    }
+    let steps = s.int_opt("steps", 1, u64::MAX)?;
+    let duration = s
+        .f64_opt("duration")?
+        .map(|d| s.positive("duration", d))
+        .transpose()?;
+    if steps.is_some() && duration.is_some() {
+        return Err(s.err("duration", "give either steps or duration, not both"));
+    }
+    let max_overlap_ratio = s.f64_opt("max_overlap_ratio")?.unwrap_or(1.0);
+    if !(max_overlap_ratio > 0.0 && max_overlap_ratio <= 1.0) {
+        return Err(s.err(
+            "max_overlap_ratio",
+            format!("must be in (0, 1], found {max_overlap_ratio}"),
+        ));
+    }
+    let run = RunSpec {
+        // Resolved from the critical step once the particles exist (see `flow`).
+        dt: dt.unwrap_or(0.0),
+        gravity: s.vec3_opt("gravity")?.unwrap_or([0.0, 0.0, -9.81]),
+        steps,
+        duration,
+        skin_ratio: s.positive("skin_ratio", s.f64_opt("skin_ratio")?.unwrap_or(1.0))?,
+        dt_safety: s.positive("dt_safety", s.f64_opt("dt_safety")?.unwrap_or(0.2))?,
+        max_overlap_ratio,
+    };
+    let ratio = if dt.is_none() {
+        Some(ratio.unwrap_or(0.1))
+    } else {
+        None
+    };
+    Ok((run, ratio))
+}

@@ -1,0 +1,257 @@
+//! The initial state: a polydisperse packing generated from a seed (jittered lattice,
+//! radii from the truncated normal), settled under gravity (with a drag, so that it
+//! arrives at rest rather than by impact) in a periodic tile of about 2 m a side,
+//! cohesionless, cut to the flow height, then repeated over the flow's footprint — the
+//! tile is periodic, so the copies join seamlessly — and cut around the pylon and, in
+//! walls mode, at the end walls (particles closer to them than their radius are
+//! removed). The settled tile depends on neither the flow velocity, the cohesion, the
+//! mode nor the pylon, so it is cached under a key of everything it does depend on and a
+//! sweep settles once per packing.
+
+use super::{geometry, PylonScene};
+use crate::arena::Arena;
+use crate::packing;
+use crate::progress::Progress;
+use crate::scene::{ParticleInit, Scene};
+use crate::threads::Threads;
+use sionne_kernel::{heapless, Fnv1a, Params, Real, Sphere};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// A settled packing and where it came from.
+pub struct Settled {
+    /// Particles at rest, cut to the flow height.
+    pub particles: Vec<ParticleInit>,
+    /// The cache file, when the scene has a cache folder.
+    pub cache_file: Option<PathBuf>,
+    /// Whether it was read from the cache.
+    pub from_cache: bool,
+    /// Particles generated before settling.
+    pub generated: usize,
+    /// Wall-clock time of the settling, s (0 from the cache).
+    pub wall_s: f64,
+    /// Mean particle speed at the end of the settling, m/s (0 from the cache, where
+    /// the velocities are not kept).
+    pub mean_speed: f64,
+}
+
+/// Generate and settle (or read from the cache) the packing of a pylon scene.
+/// `params` are the cohesionless step parameters of the settling (walls at rest).
+///
+/// # Errors
+///
+/// A one-line message: generator, kernel or cache-file errors.
+pub fn settled_packing(
+    scene: &Scene,
+    ps: &PylonScene,
+    params: &Params,
+    threads: &Threads,
+    progress: bool,
+) -> Result<Settled, String> {
+    let generated = generate(scene, ps)?;
+    let place = |tile: &[ParticleInit]| place(ps, tile);
+    let cache_file = ps
+        .grains
+        .cache
+        .as_ref()
+        .map(|dir| dir.join(format!("settled-{:016x}.data", cache_key(ps, params))));
+    if let Some(path) = cache_file.as_ref().filter(|p| p.is_file()) {
+        let tile = packing::read_packing_file(path).map_err(|e| e.to_string())?;
+        return Ok(Settled {
+            particles: place(&tile),
+            cache_file,
+            from_cache: true,
+            generated: generated.len(),
+            wall_s: 0.0,
+            mean_speed: 0.0,
+        });
+    }
+    let start = Instant::now();
+    let (settled, mean_speed) = settle(scene, ps, params, threads, progress, &generated)?;
+    let wall_s = start.elapsed().as_secs_f64();
+    if let Some(path) = &cache_file {
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| format!("[particles] cache {}: {e}", dir.display()))?;
+        }
+        // Write to a temporary name first: a sweep running cases in parallel never reads
+        // a half-written packing.
+        let tmp = path.with_extension(format!("tmp{}", std::process::id()));
+        let domain = crate::scene::DomainSpec {
+            periodic: [false; 3],
+            ..scene.domain.clone()
+        };
+        packing::write_lammps_data(&tmp, &domain, &settled)
+            .and_then(|()| std::fs::rename(&tmp, path))
+            .map_err(|e| format!("[particles] cache {}: {e}", path.display()))?;
+    }
+    Ok(Settled {
+        particles: place(&settled),
+        cache_file,
+        from_cache: false,
+        generated: generated.len(),
+        wall_s,
+        mean_speed,
+    })
+}
+
+/// The generator's particles for one tile.
+fn generate(scene: &Scene, ps: &PylonScene) -> Result<Vec<ParticleInit>, String> {
+    let mut particles = packing::load_particles(scene).map_err(|e| e.to_string())?;
+    for p in &mut particles {
+        p.density = Some(ps.grains.density);
+    }
+    Ok(particles)
+}
+
+/// The settled tile repeated over the flow's footprint, without the particles that
+/// would touch the pylon or (walls mode) the end walls.
+#[must_use]
+pub fn place(ps: &PylonScene, tile: &[ParticleInit]) -> Vec<ParticleInit> {
+    let t = geometry::tile(ps);
+    let walls = ps.flow.mode == super::Mode::Walls;
+    let mut out = Vec::with_capacity(tile.len() * t.n[0] * t.n[1]);
+    for i in 0..t.n[0] {
+        for j in 0..t.n[1] {
+            for p in tile {
+                let x = p.position[0].rem_euclid(t.size[0]) + i as f64 * t.size[0];
+                let y = p.position[1].rem_euclid(t.size[1]) + j as f64 * t.size[1];
+                let r = p.radius;
+                if walls && (x < r || x > ps.flow.length - r) {
+                    continue;
+                }
+                if geometry::distance_to_pylon(ps, [x, y]) < r {
+                    continue;
+                }
+                out.push(ParticleInit {
+                    position: [x, y, p.position[2]],
+                    ..*p
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Settle under gravity for the scene's settling time, then cut to the flow height:
+/// a particle stays when its centre lies at most one mean radius below the surface h,
+/// i.e. z ≤ h − r̄.
+fn settle(
+    scene: &Scene,
+    ps: &PylonScene,
+    params: &Params,
+    threads: &Threads,
+    progress: bool,
+    generated: &[ParticleInit],
+) -> Result<(Vec<ParticleInit>, f64), String> {
+    let mut capacity = sionne_kernel::Capacity::for_particles(generated.len(), params.walls.len());
+    capacity.cells = capacity.cells.max(cell_count(params, ps.grains.radius_max));
+    let mut arena = Arena::new(capacity);
+    let mut world = arena.world().map_err(|e| e.to_string())?;
+    for p in generated {
+        world
+            .spawn(Sphere {
+                position: p.position.map(|c| c as Real),
+                velocity: [0.0; 3],
+                omega: [0.0; 3],
+                radius: p.radius as Real,
+                density: ps.grains.density as Real,
+                fixed: false,
+            })
+            .map_err(|e| format!("{}: settling: {e}", scene.origin))?;
+    }
+    let steps = (ps.flow.settle_time / f64::from(params.dt)).ceil() as u64;
+    world
+        .prime(params, threads)
+        .map_err(|e| format!("{}: settling: {e}", scene.origin))?;
+    let mut bar = Progress::new(steps, progress);
+    for k in 0..steps {
+        world
+            .step(params, threads)
+            .map_err(|e| format!("{}: settling: {e}", scene.origin))?;
+        bar.set(k + 1);
+    }
+    bar.finish();
+    let speeds: f64 = (0..world.len())
+        .filter_map(|id| world.velocity(id))
+        .map(|v| {
+            let v = v.map(f64::from);
+            (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+        })
+        .sum();
+    let mean_speed = speeds / world.len().max(1) as f64;
+    let cut = ps.flow.height - ps.grains.radius_mean;
+    let mut out = Vec::with_capacity(generated.len());
+    for id in 0..world.len() {
+        let (Some(x), Some(r)) = (world.position(id), world.radius(id)) else {
+            continue;
+        };
+        let position = x.map(f64::from);
+        if position[2] <= cut {
+            out.push(ParticleInit {
+                position,
+                radius: f64::from(r),
+                density: Some(ps.grains.density),
+                kind: 1,
+                velocity: [0.0; 3],
+                omega: [0.0; 3],
+            });
+        }
+    }
+    let top = (0..world.len())
+        .filter_map(|id| world.position(id))
+        .map(|x| f64::from(x[2]))
+        .fold(0.0, f64::max);
+    if top < cut {
+        return Err(format!(
+            "{}: settling: the packing settled to {top:.3} m, below the flow height {} m: \
+             the generator made too few particles",
+            scene.origin, ps.flow.height
+        ));
+    }
+    Ok((out, mean_speed))
+}
+
+/// Cells of the neighbour grid over the domain of `params` (cutoff 2·r_max + skin).
+pub(crate) fn cell_count(params: &Params, r_max: f64) -> usize {
+    let cutoff = 2.0 * r_max + f64::from(params.skin);
+    let d = &params.domain;
+    (0..3)
+        .map(|a| (f64::from(d.hi[a] - d.lo[a]) / cutoff).floor() + 1.0)
+        .product::<f64>()
+        .min(1e9) as usize
+}
+
+/// A key of everything the settled packing depends on.
+fn cache_key(ps: &PylonScene, params: &Params) -> u64 {
+    let g = &ps.grains;
+    let walls: heapless::Vec<_, { sionne_kernel::MAX_WALLS }> = params.walls.clone();
+    let text = format!(
+        "v2 {} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?}",
+        crate::run::precision(),
+        (
+            g.seed,
+            g.radius_mean,
+            g.radius_std,
+            g.radius_min,
+            g.radius_max,
+            g.density
+        ),
+        geometry::tile(ps),
+        ps.flow.height,
+        (ps.flow.settle_time, ps.flow.settle_drag_time),
+        "tile",
+        params.dt,
+        params.gravity,
+        params.contact,
+        params.domain,
+        walls,
+        params.skin,
+        params.max_overlap_ratio,
+        env!("CARGO_PKG_VERSION"),
+        params.dt_safety,
+    );
+    let mut h = Fnv1a::new();
+    h.write(text.as_bytes());
+    h.finish()
+}

@@ -1,0 +1,255 @@
+//! The pylon scene end to end through the command line: the mini presets run inside
+//! their limits and give a plug-flow pressure profile that increases with depth; scenes
+//! pushed past the limits stop with a message naming the limit and the fix; bad pylon
+//! scenes are refused with one line; results are the same for any thread count and
+//! from the packing cache.
+//!
+//! The runs share one packing cache (in the target's temp folder) and take turns (each
+//! uses both cores), so the settling is done once per geometry.
+
+use clap::Parser;
+use serde_json::Value;
+use sionne_host::cli::{execute, Cli};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// One run at a time: each already uses both cores.
+static TURN: Mutex<()> = Mutex::new(());
+
+fn scratch() -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("pylon-tests");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A scene file: `base = PRESET`, the shared cache, then `extra` TOML.
+fn scene(name: &str, preset: &str, extra: &str) -> PathBuf {
+    let dir = scratch();
+    let cache = dir.join("cache");
+    let text = format!(
+        "base = \"{preset}\"\n{extra}\n[particles]\ncache = \"{}\"\n",
+        cache.display()
+    );
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// Run `sionne run SCENE ARGS --summary …`; the command's result and the summary.
+fn run(name: &str, scene: &Path, args: &[&str]) -> (Result<(), String>, Option<Value>) {
+    let _turn = TURN
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    let summary = scratch().join(format!("{name}.json"));
+    let _ = std::fs::remove_file(&summary);
+    let mut argv = vec![
+        "sionne".to_owned(),
+        "run".to_owned(),
+        scene.display().to_string(),
+        "--quiet".to_owned(),
+        "--summary".to_owned(),
+        summary.display().to_string(),
+    ];
+    if !args.contains(&"--threads") {
+        argv.extend(["--threads".to_owned(), "2".to_owned()]);
+    }
+    argv.extend(args.iter().map(|a| (*a).to_owned()));
+    let result = execute(Cli::parse_from(argv));
+    let json = std::fs::read_to_string(&summary)
+        .ok()
+        .map(|t| serde_json::from_str(&t).unwrap());
+    (result, json)
+}
+
+fn f(v: &Value, key: &str) -> f64 {
+    v[key]
+        .as_f64()
+        .unwrap_or_else(|| panic!("{key} missing in {v}"))
+}
+
+/// The cells' mean pressures, bottom up, Pa.
+fn pressures(s: &Value) -> Vec<f64> {
+    s["sensors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| f(c, "pressure_mean_pa"))
+        .collect()
+}
+
+#[test]
+fn cohesionless_plug_flow_pressure_rises_with_depth() {
+    let path = scene("plug-dry", "mini-plug", "[contact]\nsigma_coh = 0.0\n");
+    let (result, summary) = run("plug-dry", &path, &[]);
+    assert!(result.is_ok(), "{result:?}");
+    let s = summary.unwrap();
+    let p = pressures(&s);
+    eprintln!("mini-plug without cohesion: pressures {p:?} Pa");
+    assert_eq!(p.len(), 3);
+    assert!(
+        p[0] > p[1] && p[1] > p[2] && p[2] > 0.0,
+        "pressure must rise with depth: {p:?}"
+    );
+    assert!(s["bonds"].as_u64() == Some(0) && s["bond_number"].as_f64() == Some(0.0));
+}
+
+#[test]
+fn mini_plug_runs_inside_its_limits() {
+    let path = scene("mini-plug", "mini-plug", "");
+    let (result, summary) = run("mini-plug", &path, &[]);
+    let s = summary.expect("summary written");
+    assert!(result.is_ok(), "{result:?}");
+    assert!(s["error"].is_null());
+    let sensors = s["sensors"].as_array().unwrap();
+    assert_eq!(sensors.len(), 3, "cells at 0.25, 0.75, 1.25 m");
+    let p = pressures(&s);
+    eprintln!("mini-plug: pressures {p:?} Pa; {s}");
+    assert!(p.iter().all(|&x| x > 0.0));
+    for c in sensors {
+        assert!(f(c, "samples") > 100.0);
+        assert!(f(c, "pressure_std_pa") > 0.0);
+        assert!(f(c, "velocity_mean_mps").is_finite());
+    }
+    // Inside the limits, with room to spare.
+    assert!(f(&s, "max_overlap_ratio_seen") < 0.8);
+    // The reported numbers are the scene's and consistent with each other.
+    assert_eq!(s["mode"], "walls");
+    assert_eq!(f(&s, "imposed_velocity_mps"), 4.0);
+    assert_eq!(f(&s, "flow_height_m"), 1.5);
+    assert_eq!(f(&s, "sigma_coh_pa"), 15600.0);
+    assert!((f(&s, "froude") - 4.0 / (9.81f64 * 1.5).sqrt()).abs() < 1e-9);
+    let rho = f(&s, "bulk_density_kg_m3");
+    assert!(rho > 200.0 && rho < 400.0, "bulk density {rho}");
+    let szz = f(&s, "sigma_zz_pa");
+    // σzz at mid-depth is of the order of the overburden ρ_b·g·h/2.
+    let overburden = rho * 9.81 * 0.75;
+    assert!(
+        szz > 0.5 * overburden && szz < 2.0 * overburden,
+        "sigma_zz {szz}"
+    );
+    assert!((f(&s, "bond_number") - 15600.0 / szz).abs() < 1e-9 * f(&s, "bond_number"));
+}
+
+#[test]
+fn mini_shear_runs_inside_its_limits() {
+    let path = scene("mini-shear", "mini-shear", "");
+    let (result, summary) = run("mini-shear", &path, &[]);
+    let s = summary.expect("summary written");
+    assert!(result.is_ok(), "{result:?}");
+    eprintln!("mini-shear: {s}");
+    assert_eq!(s["mode"], "recirculating");
+    assert_eq!(s["profile"], "shear");
+    assert!(f(&s, "max_overlap_ratio_seen") < 0.8);
+    let sensors = s["sensors"].as_array().unwrap();
+    assert_eq!(sensors.len(), 2);
+    for c in sensors {
+        assert!(f(c, "pressure_mean_pa") > 0.0);
+        assert!(f(c, "samples") > 100.0);
+    }
+}
+
+#[test]
+fn the_reference_modulus_at_speed_stops_on_the_overlap_limit() {
+    // E = 1e5 Pa at 12 m/s: the impact overlap alone is about a radius.
+    let path = scene(
+        "soft",
+        "mini-plug",
+        "[flow]\nvelocity = 12.0\nlength = 4.0\n[pylon]\nx = 3.0\n[contact]\nmodulus = 1.0e5\n",
+    );
+    let (result, summary) = run("soft", &path, &["--duration", "0.15"]);
+    let err = result.expect_err("must stop");
+    eprintln!("{err}");
+    assert!(err.contains("limit crossed"), "{err}");
+    assert!(
+        err.contains("max_overlap_ratio") || err.contains("through the pylon"),
+        "{err}"
+    );
+    assert!(
+        err.contains("stiffer contact") && err.contains("slower flow"),
+        "{err}"
+    );
+    assert!(!err.contains('\n'));
+    let s = summary.expect("summary kept");
+    assert_eq!(s["error"].as_str(), Some(err.as_str()));
+    assert!(f(&s, "impact_overlap_ratio") > 0.9);
+}
+
+#[test]
+fn a_step_too_long_for_the_skin_stops_with_the_fix() {
+    let path = scene(
+        "fast",
+        "mini-shear",
+        "[run]\nskin_ratio = 0.02\ndt_ratio = 0.19\n",
+    );
+    let (result, _) = run("fast", &path, &["--duration", "0.02"]);
+    let err = result.expect_err("must stop");
+    eprintln!("{err}");
+    assert!(err.contains("half the neighbour skin"), "{err}");
+    assert!(
+        err.contains("smaller time step") && err.contains("skin_ratio"),
+        "{err}"
+    );
+}
+
+#[test]
+fn walls_mode_refuses_a_run_that_would_reach_the_pylon() {
+    let path = scene("long", "mini-plug", "");
+    let (result, summary) = run("long", &path, &["--duration", "2.0"]);
+    let err = result.expect_err("refused");
+    eprintln!("{err}");
+    assert!(
+        err.contains("walls mode") && err.contains("run at most 0.375 s"),
+        "{err}"
+    );
+    assert!(summary.is_none(), "refused before running");
+}
+
+#[test]
+fn bad_pylon_scenes_are_refused_with_one_line() {
+    for (extra, needle) in [
+        ("[flow]\nspeed = 3.0\n", "unknown key 'speed' in [flow]"),
+        ("[flow]\nmode = \"pipe\"\n", "unknown mode \"pipe\""),
+        ("[pylon]\nwidth = 2.0\n", "must be narrower than the flow"),
+        ("[sensors]\nlowest = 3.0\n", "below the flow height"),
+        ("[pylon]\nwedge_half_angle = 2.0\n", "wedge_half_angle"),
+        (
+            "[run]\ndt = 1e-4\ndt_ratio = 0.1\n",
+            "either dt or dt_ratio",
+        ),
+    ] {
+        let path = scene("bad", "mini-plug", extra);
+        let (result, _) = run("bad", &path, &["--duration", "0.01"]);
+        let err = result.expect_err(extra);
+        assert!(err.contains(needle), "{extra}: {err}");
+        assert!(!err.contains('\n'));
+    }
+    let path = scratch().join("nobase.toml");
+    std::fs::write(&path, "base = \"vdls-nothing\"\n").unwrap();
+    let (result, _) = run("nobase", &path, &[]);
+    assert!(result
+        .unwrap_err()
+        .contains("unknown preset 'vdls-nothing'"));
+}
+
+#[test]
+fn same_bits_for_any_thread_count_and_from_the_cache() {
+    let path = scene("det", "mini-plug", "[contact]\nsigma_coh = 2000.0\n");
+    let hash = |threads: &str| {
+        let (result, summary) = run("det", &path, &["--duration", "0.03", "--threads", threads]);
+        result.unwrap();
+        let s = summary.unwrap();
+        (
+            s["state_hash"].as_str().unwrap().to_owned(),
+            s["packing_from_cache"].as_bool().unwrap(),
+            s["sensors"].clone(),
+        )
+    };
+    let first = hash("2");
+    let (one, cached, sensors) = hash("1");
+    assert!(
+        cached,
+        "the second run reads the settled packing from the cache"
+    );
+    assert_eq!(first.0, one, "1 and 2 threads differ");
+    assert_eq!(first.2, sensors);
+}
