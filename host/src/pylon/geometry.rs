@@ -378,3 +378,68 @@ pub fn upstream_start(s: &PylonScene, t: f64) -> f64 {
         Mode::Recirculating => s.flow.forcing_length,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene;
+
+    fn mini() -> PylonScene {
+        scene::load("mini-plug").unwrap().pylon.unwrap()
+    }
+
+    #[test]
+    fn the_wedge_is_counter_clockwise_with_its_tip_at_x() {
+        let s = mini();
+        let c = pylon_corners(&s);
+        assert_eq!(c[0], [2.0, 0.9]);
+        let area2: f64 = (0..c.len())
+            .map(|k| {
+                let (a, b) = (c[k], c[(k + 1) % c.len()]);
+                a[0] * b[1] - b[0] * a[1]
+            })
+            .sum();
+        // Triangle of the wedge (0.3 × 0.6 / 2) plus the 0.4 × 0.6 body.
+        assert!((0.5 * area2 - (0.09 + 0.24)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn distance_to_the_pylon_is_signed_and_euclidean() {
+        let s = mini();
+        assert!((distance_to_pylon(&s, [1.5, 0.9]) - 0.5).abs() < 1e-12);
+        let h = 0.5f64.sqrt();
+        // 0.1 m out from the middle of the upper wedge face.
+        let p = [2.15 - 0.1 * h, 1.05 + 0.1 * h];
+        assert!((distance_to_pylon(&s, p) - 0.1).abs() < 1e-12);
+        // Past the corner (2.3, 1.2) diagonally.
+        assert!((distance_to_pylon(&s, [2.3, 1.3]) - 0.1).abs() < 1e-12);
+        assert!(distance_to_pylon(&s, [2.5, 0.9]) < 0.0);
+    }
+
+    #[test]
+    fn tiles_divide_the_footprint_and_cells_stay_below_the_surface() {
+        let s = mini();
+        let t = tile(&s);
+        assert_eq!(t.n, [2, 1]);
+        assert!((t.size[0] * t.n[0] as f64 - s.flow.length).abs() < 1e-12);
+        assert_eq!(cell_heights(&s), vec![0.25, 0.75, 1.25]);
+        let full = scene::load("vdls-plug").unwrap().pylon.unwrap();
+        assert_eq!(cell_heights(&full), vec![0.5, 1.5, 2.5, 3.5]);
+        assert_eq!(tile(&full).n, [5, 4]);
+    }
+
+    #[test]
+    fn shear_segments_move_with_the_profile_at_their_mid_height() {
+        let s = scene::load("vdls-shear").unwrap().pylon.unwrap();
+        let (walls, pylon) = walls(&s, true).unwrap();
+        assert_eq!(pylon, walls.len() - 1);
+        // Floor, 25 segments per end, the pylon.
+        assert_eq!(walls.len(), 1 + 2 * 25 + 1);
+        let u = |k: usize| f64::from(walls[1 + k].velocity[0]);
+        assert!((u(0) - 20.0 * 0.05 / 2.5).abs() < 1e-5);
+        // The top segment (2.4 m up, open above) at its nominal mid-height too.
+        assert!((u(24) - 20.0 * 2.45 / 2.5).abs() < 1e-5);
+        let (rest, _) = super::walls(&s, false).unwrap();
+        assert!(rest.iter().all(|w| w.velocity == [0.0; 3]));
+    }
+}
