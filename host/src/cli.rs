@@ -1,9 +1,12 @@
 //! The command line.
 
+use crate::probe::{ProbeOptions, DEFAULT_SAMPLE_EVERY};
 use crate::run::{self, Length, RunOptions};
 use crate::scene;
+use crate::telemetry::{TelemetryOptions, DEFAULT_PREFIX};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
+use std::time::Duration;
 
 /// sionne: a DEM simulator of dense snow avalanches against an instrumented pylon.
 #[derive(Parser, Debug)]
@@ -21,6 +24,49 @@ pub enum Command {
     Run(RunArgs),
     /// List the shipped preset scenes.
     Scenes,
+    /// Publish a recording on the live services with its original timing.
+    Replay(ReplayArgs),
+    /// Live terminal view of the streams (pressure and velocity by height, run status).
+    Listen(ListenArgs),
+    /// Channels, message counts, time span and per-cell statistics of a recording.
+    Inspect(InspectArgs),
+}
+
+/// Arguments of `sionne replay`.
+#[derive(clap::Args, Debug)]
+pub struct ReplayArgs {
+    /// The MCAP recording.
+    pub file: PathBuf,
+    /// Time scale (2 = twice as fast as recorded).
+    #[arg(long, default_value_t = 1.0)]
+    pub speed: f64,
+    /// Start over at the end, until Ctrl-C.
+    #[arg(long = "loop")]
+    pub looped: bool,
+    /// First component of the service names.
+    #[arg(long, default_value = DEFAULT_PREFIX)]
+    pub service_prefix: String,
+}
+
+/// Arguments of `sionne listen`.
+#[derive(clap::Args, Debug)]
+pub struct ListenArgs {
+    /// First component of the service names.
+    #[arg(long, default_value = DEFAULT_PREFIX)]
+    pub service_prefix: String,
+    /// Exit after N samples (pressure, velocity and status together).
+    #[arg(long)]
+    pub count: Option<u64>,
+    /// Exit once one sample of each stream has been shown.
+    #[arg(long)]
+    pub once: bool,
+}
+
+/// Arguments of `sionne inspect`.
+#[derive(clap::Args, Debug)]
+pub struct InspectArgs {
+    /// The MCAP recording.
+    pub file: PathBuf,
 }
 
 /// Arguments of `sionne run`.
@@ -49,6 +95,21 @@ pub struct RunArgs {
     /// No progress bar, no report on stdout.
     #[arg(long)]
     pub quiet: bool,
+    /// Publish the samples live on iceoryx2 (`PREFIX/pylon/pressure`, …).
+    #[arg(long)]
+    pub publish: bool,
+    /// First component of the service names.
+    #[arg(long, default_value = DEFAULT_PREFIX)]
+    pub service_prefix: String,
+    /// Record the samples to this MCAP file.
+    #[arg(long)]
+    pub record: Option<PathBuf>,
+    /// Steps between pressure, velocity and status samples.
+    #[arg(long, default_value_t = DEFAULT_SAMPLE_EVERY)]
+    pub sample_every: u64,
+    /// Steps between particle frames (none by default).
+    #[arg(long)]
+    pub particles_every: Option<u64>,
 }
 
 /// Run the parsed command; `Err` is the one-line message for stderr.
@@ -61,6 +122,32 @@ pub fn execute(cli: Cli) -> Result<(), String> {
             Ok(())
         }
         Command::Run(args) => run_command(&args),
+        Command::Replay(args) => {
+            let opts = crate::replay::ReplayOptions {
+                speed: args.speed,
+                looped: args.looped,
+                service_prefix: args.service_prefix,
+                linger: Duration::from_millis(500),
+            };
+            crate::replay::replay(&args.file, &opts).map(|_| ())
+        }
+        Command::Listen(args) => crate::listen::listen(&crate::listen::ListenOptions {
+            service_prefix: args.service_prefix,
+            count: args.count,
+            once: args.once,
+        }),
+        Command::Inspect(args) => match crate::inspect::inspect(&args.file) {
+            Ok(text) => {
+                print!("{text}");
+                Ok(())
+            }
+            Err((text, e)) => {
+                if let Some(t) = text {
+                    print!("{t}");
+                }
+                Err(e)
+            }
+        },
     }
 }
 
@@ -78,6 +165,12 @@ fn run_command(args: &RunArgs) -> Result<(), String> {
     if args.trace_every == 0 {
         return Err("--trace-every must be at least 1".into());
     }
+    if args.sample_every == 0 {
+        return Err("--sample-every must be at least 1".into());
+    }
+    if args.particles_every == Some(0) {
+        return Err("--particles-every must be at least 1".into());
+    }
     let scene = scene::load(&args.scene).map_err(|e| e.to_string())?;
     let opts = RunOptions {
         length: args
@@ -89,7 +182,17 @@ fn run_command(args: &RunArgs) -> Result<(), String> {
         trace_every: args.trace_every,
         progress: !args.quiet,
     };
-    let summary = run::run(&scene, &opts)?;
+    let telemetry = TelemetryOptions {
+        publish: args.publish,
+        service_prefix: args.service_prefix.clone(),
+        record: args.record.clone(),
+        particles_every: args.particles_every,
+    };
+    let probe = telemetry.active().then_some(ProbeOptions {
+        telemetry,
+        sample_every: args.sample_every,
+    });
+    let summary = run::run_with(&scene, &opts, probe.as_ref())?;
     if let Some(path) = &args.summary {
         let text = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
         std::fs::write(path, text + "\n")

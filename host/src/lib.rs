@@ -1,4 +1,5 @@
-//! The sionne host: scenes, the run loop and its threads, traces and summaries.
+//! The sionne host: scenes, the run loop and its threads, traces and summaries, telemetry
+//! (live streams, recordings, replay, listener, inspect).
 
 // `f64::from(x)` widens the kernel's `Real` in the default f32 build and is the identity with `f64`.
 #![cfg_attr(feature = "f64", allow(clippy::useless_conversion))]
@@ -6,9 +7,16 @@
 pub mod arena;
 pub mod build;
 pub mod cli;
+pub mod inspect;
+pub mod interrupt;
+pub mod listen;
 pub mod packing;
+pub mod probe;
 pub mod progress;
+pub mod replay;
 pub mod run;
 pub mod scene;
+pub mod stand_in;
+pub mod telemetry;
 pub mod threads;
 pub mod trace;

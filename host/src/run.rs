@@ -2,6 +2,7 @@
 
 use crate::arena::Arena;
 use crate::build::{self, Built};
+use crate::probe::{self, Probe, ProbeOptions};
 use crate::progress::Progress;
 use crate::scene::Scene;
 use crate::threads::Threads;
@@ -82,6 +83,17 @@ pub struct Summary {
 /// Run a scene. On a kernel error the summary is still returned (with `error` set) so that
 /// the caller can write it; the trace keeps every row written before.
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, String> {
+    run_with(scene, opts, None)
+}
+
+/// [`run`] with telemetry (publish, record): samples at step 0 and every
+/// `sample_every` steps; Ctrl-C then stops the run cleanly (`error` says so) and the
+/// recording is finished.
+pub fn run_with(
+    scene: &Scene,
+    opts: &RunOptions,
+    telemetry: Option<&ProbeOptions>,
+) -> Result<Summary, String> {
     let particles = crate::packing::load_particles(scene).map_err(|e| e.to_string())?;
     let Built {
         params,
@@ -120,6 +132,13 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, String> {
         t.row(&world, &stats, scene.run.dt)?;
     }
     let steps = if error.is_some() { 0 } else { steps };
+    let mut probe = match telemetry {
+        Some(o) => Some(Probe::open(o, &probe::run_info(scene), params.domain, dt)?),
+        None => None,
+    };
+    if let Some(p) = probe.as_mut() {
+        p.observe(&world, &stats)?;
+    }
 
     let every = opts.trace_every.max(1);
     let mut progress = Progress::new(steps, opts.progress);
@@ -137,6 +156,16 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, String> {
             }
         }
         let step = world.step_count();
+        if let Some(p) = probe.as_mut() {
+            p.observe(&world, &stats)?;
+            if crate::interrupt::requested() {
+                error = Some(format!(
+                    "{}: interrupted (Ctrl-C) at step {step}",
+                    scene.origin
+                ));
+                break;
+            }
+        }
         if step % every == 0 {
             if let Some(t) = trace.as_mut() {
                 t.row(&world, &stats, scene.run.dt)?;
@@ -148,6 +177,9 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, String> {
     progress.finish();
     if let Some(t) = trace.as_mut() {
         t.flush()?;
+    }
+    if let Some(p) = probe {
+        p.finish()?;
     }
     let (ke_t, ke_r) = world.kinetic_energy();
     let done = world.step_count();

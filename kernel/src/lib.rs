@@ -14,6 +14,7 @@ mod integrate;
 pub mod math;
 mod neighbor;
 mod params;
+pub mod samples;
 mod stability;
 mod storage;
 mod stress;
@@ -28,6 +29,7 @@ pub use error::{Cause, Error};
 pub use exec::{Executor, Serial, MAX_CHUNKS};
 pub use math::Real;
 pub use params::{Bond, ContactLaw, Domain, Params, Reform, Wall, MAX_WALLS};
+pub use samples::{ParticleRecord, PressureSample, RunStatus, VelocitySample, MAX_CELLS};
 pub use storage::{
     Aux, Body, BondSlot, Capacity, InlineStorage, PairOut, PairSlot, Storage, WallSlot,
 };

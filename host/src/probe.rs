@@ -1,0 +1,131 @@
+//! What the run loop hands to telemetry: every `sample_every` steps (and at step 0) the
+//! stand-in pressure and velocity samples ([`crate::stand_in`]) and a run status; every
+//! `particles_every` steps a particle frame; every step that broke bonds, a bond event.
+
+use crate::scene::Scene;
+use crate::telemetry::{RunInfo, Telemetry, TelemetryOptions};
+use sionne_kernel::{Domain, ParticleRecord, RunStatus, StepStats, World};
+use std::time::Instant;
+
+/// Default steps between samples (`--sample-every`).
+pub const DEFAULT_SAMPLE_EVERY: u64 = 100;
+
+/// Telemetry settings of a run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProbeOptions {
+    /// Sinks.
+    pub telemetry: TelemetryOptions,
+    /// Steps between samples and statuses.
+    pub sample_every: u64,
+}
+
+/// The run loop's telemetry.
+pub struct Probe {
+    telemetry: Telemetry,
+    sample_every: u64,
+    particles_every: Option<u64>,
+    domain: Domain,
+    dt: f64,
+    last: Option<(Instant, u64)>,
+    frame: Vec<ParticleRecord>,
+}
+
+/// The run's description for the recording.
+pub fn run_info(scene: &Scene) -> RunInfo {
+    RunInfo {
+        scene_origin: scene.origin.clone(),
+        scene_text: scene.source_text.clone(),
+        metadata: vec![
+            ("domain".into(), format!("{:?}", scene.domain)),
+            ("particles".into(), format!("{:?}", scene.particles)),
+            ("contact".into(), format!("{:?}", scene.contact)),
+            ("run".into(), format!("{:?}", scene.run)),
+            ("walls".into(), format!("{:?}", scene.walls)),
+            ("bond".into(), format!("{:?}", scene.bond)),
+        ],
+        geometry: None,
+    }
+}
+
+impl Probe {
+    /// Open the sinks; Ctrl-C then requests a clean stop ([`crate::interrupt`]).
+    pub fn open(
+        opts: &ProbeOptions,
+        info: &RunInfo,
+        domain: Domain,
+        dt: f64,
+    ) -> Result<Probe, String> {
+        if opts.sample_every == 0 {
+            return Err("--sample-every must be at least 1".into());
+        }
+        if opts.telemetry.particles_every == Some(0) {
+            return Err("--particles-every must be at least 1".into());
+        }
+        crate::interrupt::install()?;
+        Ok(Probe {
+            telemetry: Telemetry::open(&opts.telemetry, info)?,
+            sample_every: opts.sample_every,
+            particles_every: opts.telemetry.particles_every,
+            domain,
+            dt,
+            last: None,
+            frame: Vec::new(),
+        })
+    }
+
+    /// After the priming evaluation (step 0) and after every step.
+    pub fn observe(&mut self, world: &World<'_>, stats: &StepStats) -> Result<(), String> {
+        let step = world.step_count();
+        let time_s = step as f64 * self.dt;
+        if stats.bonds_broken > 0 {
+            self.telemetry
+                .bond_breaks(time_s, step, u64::from(stats.bonds_broken))?;
+        }
+        if step % self.sample_every == 0 {
+            let (p, u) = crate::stand_in::stand_in_samples(world, &self.domain, self.dt);
+            self.telemetry.pressure(&p)?;
+            self.telemetry.velocity(&u)?;
+            let now = Instant::now();
+            let steps_per_s = match self.last {
+                Some((t, s)) if step > s => (step - s) as f64 / (now - t).as_secs_f64(),
+                _ => 0.0,
+            };
+            self.last = Some((now, step));
+            let (kt, kr) = world.kinetic_energy();
+            self.telemetry.status(&RunStatus {
+                step,
+                time_s,
+                steps_per_s,
+                kinetic_energy_j: kt + kr,
+                contacts: stats.contacts + stats.wall_contacts,
+                bonds: stats.bonds,
+                bonds_broken: world.bond_totals().0,
+                particles: world.len() as u32,
+                pad: 0,
+            })?;
+        }
+        if self.particles_every.is_some_and(|k| step % k == 0) {
+            self.frame.clear();
+            for id in 0..world.len() {
+                let (Some(x), Some(v), Some(r)) =
+                    (world.position(id), world.velocity(id), world.radius(id))
+                else {
+                    continue;
+                };
+                self.frame.push(ParticleRecord {
+                    position_m: x.map(|c| f64::from(c) as f32),
+                    radius_m: f64::from(r) as f32,
+                    velocity_mps: v.map(|c| f64::from(c) as f32),
+                    id: id as u32,
+                });
+            }
+            self.telemetry.particles(time_s, step, &self.frame)?;
+        }
+        Ok(())
+    }
+
+    /// Close the sinks (the recording's summary).
+    pub fn finish(self) -> Result<(), String> {
+        self.telemetry.finish()
+    }
+}

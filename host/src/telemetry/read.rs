@@ -1,0 +1,274 @@
+//! Reading a recording back: every message decoded to the exact sample that was recorded
+//! (replay, inspect, tests). A file cut short or damaged is read up to the first bad
+//! record, and the reason is kept ([`Recording::problem`]); a file that is not MCAP at all
+//! is an error. Nothing here panics on any input.
+
+use super::schema;
+use mcap::read::Options;
+use mcap::records::Record;
+use serde_json::Value;
+use sionne_kernel::{ParticleRecord, PressureSample, RunStatus, VelocitySample, MAX_CELLS};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// A decoded message.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Event {
+    /// `/pylon/pressure`.
+    Pressure(PressureSample),
+    /// `/pylon/velocity`.
+    Velocity(VelocitySample),
+    /// `/run/status`.
+    Status(RunStatus),
+    /// `/particles`: time (s), step and the particles.
+    Particles(f64, u64, Vec<ParticleRecord>),
+    /// `/run/bond_breaks`: time (s), step and the bonds broken in that step.
+    BondBreaks(f64, u64, u64),
+    /// Any other topic (the pylon's 3D scene): kept as JSON.
+    Other(Value),
+}
+
+/// One message of a recording.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Timed {
+    /// `log_time`, ns since the Unix epoch.
+    pub log_time_ns: u64,
+    /// Topic.
+    pub topic: String,
+    /// Schema name ("" without a schema).
+    pub schema: String,
+    /// Payload size, bytes.
+    pub bytes: usize,
+    /// The decoded message.
+    pub event: Event,
+}
+
+/// A channel of the recording.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ChannelInfo {
+    /// Topic.
+    pub topic: String,
+    /// Message encoding.
+    pub encoding: String,
+    /// Schema name and encoding ("" without a schema).
+    pub schema: (String, String),
+}
+
+/// A recording, read as far as it is readable.
+#[derive(Clone, Debug, Default)]
+pub struct Recording {
+    /// Messages in file order.
+    pub messages: Vec<Timed>,
+    /// Channels by id.
+    pub channels: BTreeMap<u16, ChannelInfo>,
+    /// Attachments: name, media type, size in bytes.
+    pub attachments: Vec<(String, String, usize)>,
+    /// Metadata records: name and key–value pairs.
+    pub metadata: Vec<(String, BTreeMap<String, String>)>,
+    /// Whether the file has a readable summary section (it was finished).
+    pub finished: bool,
+    /// Why reading stopped before the end, if it did (cut short, damaged).
+    pub problem: Option<String>,
+}
+
+/// Read the file at `path`.
+pub fn read_file(path: &Path) -> Result<Recording, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    read_bytes(&bytes).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+const MAGIC: &[u8] = b"\x89MCAP0\r\n";
+
+/// Read a recording held in memory; `Err` only when it is not an MCAP file at all.
+pub fn read_bytes(bytes: &[u8]) -> Result<Recording, String> {
+    if bytes.len() < MAGIC.len() || !bytes.starts_with(MAGIC) {
+        return Err("not an MCAP file (no MCAP magic at the start)".into());
+    }
+    let mut rec = Recording::default();
+    if let Ok(Some(summary)) = mcap::Summary::read(bytes) {
+        rec.finished = true;
+        for (id, c) in &summary.channels {
+            rec.channels.insert(*id, channel_info(c));
+        }
+    }
+    // Top-level records: attachments and metadata.
+    match mcap::read::LinearReader::new_with_options(bytes, Options::IgnoreEndMagic.into()) {
+        Ok(reader) => {
+            for r in reader {
+                match r {
+                    Ok(Record::Attachment { header, data, .. }) => {
+                        rec.attachments
+                            .push((header.name, header.media_type, data.len()));
+                    }
+                    Ok(Record::Metadata(m)) => rec.metadata.push((m.name, m.metadata)),
+                    Ok(_) => {}
+                    Err(_) => break,
+                }
+            }
+        }
+        Err(e) => return Err(format!("not a readable MCAP file ({e})")),
+    }
+    let stream = mcap::MessageStream::new_with_options(bytes, Options::IgnoreEndMagic.into())
+        .map_err(|e| format!("not a readable MCAP file ({e})"))?;
+    for m in stream {
+        let m = match m {
+            Ok(m) => m,
+            Err(e) => {
+                rec.problem = Some(cut_message(&e, rec.messages.len()));
+                break;
+            }
+        };
+        rec.channels
+            .entry(m.channel.id)
+            .or_insert_with(|| channel_info(&m.channel));
+        let schema_name = m
+            .channel
+            .schema
+            .as_ref()
+            .map(|s| s.name.clone())
+            .unwrap_or_default();
+        match decode(&m.channel.topic, &m.data) {
+            Ok(event) => rec.messages.push(Timed {
+                log_time_ns: m.log_time,
+                topic: m.channel.topic.clone(),
+                schema: schema_name,
+                bytes: m.data.len(),
+                event,
+            }),
+            Err(e) => {
+                rec.problem = Some(format!(
+                    "damaged message {} on {} ({e})",
+                    rec.messages.len() + 1,
+                    m.channel.topic
+                ));
+                break;
+            }
+        }
+    }
+    if rec.problem.is_none() && !rec.finished {
+        rec.problem = Some(format!(
+            "the recording was not finished (no summary section; {} messages read)",
+            rec.messages.len()
+        ));
+    }
+    Ok(rec)
+}
+
+fn cut_message(e: &mcap::McapError, n: usize) -> String {
+    format!("cut short or damaged after {n} messages ({e})")
+}
+
+fn channel_info(c: &mcap::Channel<'_>) -> ChannelInfo {
+    ChannelInfo {
+        topic: c.topic.clone(),
+        encoding: c.message_encoding.clone(),
+        schema: c
+            .schema
+            .as_ref()
+            .map(|s| (s.name.clone(), s.encoding.clone()))
+            .unwrap_or_default(),
+    }
+}
+
+/// Decode one message of `topic` (JSON).
+pub fn decode(topic: &str, data: &[u8]) -> Result<Event, String> {
+    let v: Value = serde_json::from_slice(data).map_err(|e| format!("bad JSON: {e}"))?;
+    Ok(match topic {
+        schema::PRESSURE_TOPIC => {
+            let (time_s, step, count, p, h) = cells(&v, "pressure_pa")?;
+            Event::Pressure(PressureSample {
+                time_s,
+                step,
+                count,
+                pad: 0,
+                pressure_pa: p,
+                height_m: h,
+            })
+        }
+        schema::VELOCITY_TOPIC => {
+            let (time_s, step, count, u, h) = cells(&v, "velocity_mps")?;
+            Event::Velocity(VelocitySample {
+                time_s,
+                step,
+                count,
+                pad: 0,
+                velocity_mps: u,
+                height_m: h,
+            })
+        }
+        schema::STATUS_TOPIC => Event::Status(RunStatus {
+            step: uint(&v, "step")?,
+            time_s: float(&v, "time_s")?,
+            steps_per_s: float(&v, "steps_per_s")?,
+            kinetic_energy_j: float(&v, "kinetic_energy_j")?,
+            contacts: u32_of(&v, "contacts")?,
+            bonds: u32_of(&v, "bonds")?,
+            bonds_broken: uint(&v, "bonds_broken")?,
+            particles: u32_of(&v, "particles")?,
+            pad: 0,
+        }),
+        schema::PARTICLES_TOPIC => {
+            use base64::Engine as _;
+            let data = v
+                .get("data")
+                .and_then(Value::as_str)
+                .ok_or("no string field data")?;
+            let raw = base64::engine::general_purpose::STANDARD
+                .decode(data)
+                .map_err(|e| format!("data: bad base64 ({e})"))?;
+            let p = schema::particles_from_bytes(&raw)
+                .ok_or("data: not a whole number of 32-byte points")?;
+            Event::Particles(float(&v, "time_s")?, uint(&v, "step")?, p)
+        }
+        schema::BONDS_TOPIC => {
+            Event::BondBreaks(float(&v, "time_s")?, uint(&v, "step")?, uint(&v, "count")?)
+        }
+        _ => Event::Other(v),
+    })
+}
+
+fn float(v: &Value, key: &str) -> Result<f64, String> {
+    match v.get(key) {
+        Some(Value::Null) => Ok(f64::NAN),
+        Some(x) => x.as_f64().ok_or_else(|| format!("{key}: not a number")),
+        None => Err(format!("no field {key}")),
+    }
+}
+
+fn uint(v: &Value, key: &str) -> Result<u64, String> {
+    v.get(key)
+        .and_then(Value::as_u64)
+        .ok_or_else(|| format!("no unsigned integer field {key}"))
+}
+
+fn u32_of(v: &Value, key: &str) -> Result<u32, String> {
+    u32::try_from(uint(v, key)?).map_err(|_| format!("{key}: above the u32 range"))
+}
+
+type Cells = (f64, u64, u32, [f64; MAX_CELLS], [f64; MAX_CELLS]);
+
+fn cells(v: &Value, key: &str) -> Result<Cells, String> {
+    let count = u32_of(v, "count")?;
+    if count as usize > MAX_CELLS {
+        return Err(format!("count {count} above {MAX_CELLS}"));
+    }
+    let list = v
+        .get("cells")
+        .and_then(Value::as_array)
+        .ok_or("no array field cells")?;
+    if list.len() != count as usize {
+        return Err(format!("{} cells for count {count}", list.len()));
+    }
+    let (mut values, mut heights) = ([0.0; MAX_CELLS], [0.0; MAX_CELLS]);
+    for (i, c) in list.iter().enumerate() {
+        values[i] = float(c, key)?;
+        heights[i] = float(c, "height_m")?;
+    }
+    Ok((
+        float(v, "time_s")?,
+        uint(v, "step")?,
+        count,
+        values,
+        heights,
+    ))
+}

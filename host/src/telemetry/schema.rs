@@ -1,0 +1,554 @@
+//! The recording's message formats: topics, JSON Schemas, and the JSON of each message.
+//!
+//! Samples are JSON objects whose numeric fields plot in Foxglove/Lichtblick by path (for
+//! example `/pylon/pressure.cells[0].pressure_pa`). Floats are written by `serde_json`
+//! (shortest representation that reads back to the same bits, and the host parses with
+//! `float_roundtrip`), so [`super::read`] gives back the exact samples; a non-finite value is
+//! written as `null` and read back as NaN. Array entries at and beyond a sample's `count`
+//! are not written (they are zero by the sample types' contract) and come back as zero.
+//! Particle frames are `foxglove.PointCloud` messages whose base64 `data` is the frame's
+//! [`ParticleRecord`]s in their `#[repr(C)]` little-endian layout (32 bytes a point), with
+//! two extra fields, `time_s` and `step`, that viewers ignore. The pylon is a
+//! `foxglove.SceneUpdate` with every field present.
+
+use super::{CellGeometry, PylonGeometry};
+use base64::Engine as _;
+use serde_json::{json, Value};
+use sionne_kernel::{ParticleRecord, PressureSample, RunStatus, VelocitySample};
+
+/// Topic of pressure samples.
+pub const PRESSURE_TOPIC: &str = "/pylon/pressure";
+/// Topic of velocity samples.
+pub const VELOCITY_TOPIC: &str = "/pylon/velocity";
+/// Topic of run statuses.
+pub const STATUS_TOPIC: &str = "/run/status";
+/// Topic of particle frames.
+pub const PARTICLES_TOPIC: &str = "/particles";
+/// Topic of bond breakage events.
+pub const BONDS_TOPIC: &str = "/run/bond_breaks";
+/// Topic of the pylon's 3D scene.
+pub const GEOMETRY_TOPIC: &str = "/pylon/geometry";
+
+/// Schema name of pressure samples.
+pub const PRESSURE_SCHEMA: &str = "sionne.PressureSample";
+/// Schema name of velocity samples.
+pub const VELOCITY_SCHEMA: &str = "sionne.VelocitySample";
+/// Schema name of run statuses.
+pub const STATUS_SCHEMA: &str = "sionne.RunStatus";
+/// Schema name of bond breakage events.
+pub const BONDS_SCHEMA: &str = "sionne.BondBreaks";
+/// Foxglove's point cloud.
+pub const POINT_CLOUD_SCHEMA: &str = "foxglove.PointCloud";
+/// Foxglove's 3D scene update.
+pub const SCENE_UPDATE_SCHEMA: &str = "foxglove.SceneUpdate";
+
+/// Bytes per point of a particle frame.
+pub const POINT_STRIDE: usize = 32;
+
+/// Nanoseconds from the Unix epoch to simulated time zero (2026-01-01T00:00:00Z): a fixed
+/// date, so that a rerun gives the same timestamps.
+pub const EPOCH_NS: u64 = 1_767_225_600_000_000_000;
+
+/// The timestamp (ns since the Unix epoch) of simulated time `time_s`.
+pub fn stamp_ns(time_s: f64) -> u64 {
+    let ns = (time_s * 1e9).round();
+    if ns.is_finite() && ns > 0.0 {
+        EPOCH_NS.saturating_add(ns as u64)
+    } else {
+        EPOCH_NS
+    }
+}
+
+fn time_json(ns: u64) -> Value {
+    json!({ "sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000 })
+}
+
+fn number(description: &str) -> Value {
+    json!({ "type": "number", "description": description })
+}
+
+fn integer(description: &str) -> Value {
+    json!({ "type": "integer", "minimum": 0, "description": description })
+}
+
+fn cells_schema(title: &str, value: &str, value_doc: &str) -> Value {
+    json!({
+        "title": title,
+        "type": "object",
+        "properties": {
+            "time_s": number("simulated time, s"),
+            "step": integer("step number"),
+            "count": integer("cells in use (the length of cells)"),
+            "cells": {
+                "type": "array",
+                "items": {
+                    "type": "object",
+                    "properties": {
+                        "index": integer("cell index"),
+                        "height_m": number("height of the cell above the ground, m"),
+                        value: number(value_doc),
+                    },
+                    "required": ["index", "height_m", value]
+                }
+            }
+        },
+        "required": ["time_s", "step", "count", "cells"]
+    })
+}
+
+/// JSON Schema of pressure samples.
+pub fn pressure_schema() -> Value {
+    cells_schema(PRESSURE_SCHEMA, "pressure_pa", "pressure on the cell, Pa")
+}
+
+/// JSON Schema of velocity samples.
+pub fn velocity_schema() -> Value {
+    cells_schema(
+        VELOCITY_SCHEMA,
+        "velocity_mps",
+        "flow speed at the sensor, m/s",
+    )
+}
+
+/// JSON Schema of run statuses.
+pub fn status_schema() -> Value {
+    json!({
+        "title": STATUS_SCHEMA,
+        "type": "object",
+        "properties": {
+            "step": integer("step number"),
+            "time_s": number("simulated time, s"),
+            "steps_per_s": number("wall-clock stepping rate, steps/s (not reproducible)"),
+            "kinetic_energy_j": number("kinetic energy, J"),
+            "contacts": integer("touching pairs"),
+            "bonds": integer("live parallel bonds"),
+            "bonds_broken": integer("bonds broken since the start"),
+            "particles": integer("particles"),
+        },
+        "required": ["step", "time_s", "steps_per_s", "kinetic_energy_j", "contacts", "bonds", "bonds_broken", "particles"]
+    })
+}
+
+/// JSON Schema of bond breakage events.
+pub fn bonds_schema() -> Value {
+    json!({
+        "title": BONDS_SCHEMA,
+        "type": "object",
+        "properties": {
+            "time_s": number("simulated time, s"),
+            "step": integer("step number"),
+            "count": integer("bonds broken during this step"),
+        },
+        "required": ["time_s", "step", "count"]
+    })
+}
+
+fn time_schema() -> Value {
+    json!({
+        "type": "object", "title": "time",
+        "properties": {
+            "sec": { "type": "integer", "minimum": 0 },
+            "nsec": { "type": "integer", "minimum": 0, "maximum": 999_999_999 }
+        }
+    })
+}
+
+fn vector3_schema() -> Value {
+    json!({
+        "title": "foxglove.Vector3", "type": "object",
+        "properties": { "x": { "type": "number" }, "y": { "type": "number" }, "z": { "type": "number" } }
+    })
+}
+
+fn pose_schema() -> Value {
+    json!({
+        "title": "foxglove.Pose", "type": "object",
+        "properties": {
+            "position": vector3_schema(),
+            "orientation": {
+                "title": "foxglove.Quaternion", "type": "object",
+                "properties": {
+                    "x": { "type": "number" }, "y": { "type": "number" },
+                    "z": { "type": "number" }, "w": { "type": "number" }
+                }
+            }
+        }
+    })
+}
+
+fn color_schema() -> Value {
+    json!({
+        "title": "foxglove.Color", "type": "object",
+        "properties": {
+            "r": { "type": "number" }, "g": { "type": "number" },
+            "b": { "type": "number" }, "a": { "type": "number" }
+        }
+    })
+}
+
+/// JSON Schema of `foxglove.PointCloud` (with sionne's two extra fields).
+pub fn point_cloud_schema() -> Value {
+    json!({
+        "title": POINT_CLOUD_SCHEMA,
+        "description": "A collection of N-dimensional points, which may contain additional fields with information like normals, intensity, etc.",
+        "type": "object",
+        "properties": {
+            "timestamp": time_schema(),
+            "frame_id": { "type": "string" },
+            "pose": pose_schema(),
+            "point_stride": { "type": "integer", "minimum": 0 },
+            "fields": {
+                "type": "array",
+                "items": {
+                    "title": "foxglove.PackedElementField", "type": "object",
+                    "properties": {
+                        "name": { "type": "string" },
+                        "offset": { "type": "integer", "minimum": 0 },
+                        "type": {
+                            "title": "foxglove.NumericType",
+                            "oneOf": [
+                                { "title": "UNKNOWN", "const": 0 }, { "title": "UINT8", "const": 1 },
+                                { "title": "INT8", "const": 2 }, { "title": "UINT16", "const": 3 },
+                                { "title": "INT16", "const": 4 }, { "title": "UINT32", "const": 5 },
+                                { "title": "INT32", "const": 6 }, { "title": "FLOAT32", "const": 7 },
+                                { "title": "FLOAT64", "const": 8 }
+                            ]
+                        }
+                    }
+                }
+            },
+            "data": { "type": "string", "contentEncoding": "base64" },
+            "time_s": number("sionne: simulated time, s"),
+            "step": integer("sionne: step number")
+        }
+    })
+}
+
+fn primitive_schema(title: &str, extra: &Value) -> Value {
+    let mut props = serde_json::Map::new();
+    props.insert("pose".into(), pose_schema());
+    if let Value::Object(m) = extra {
+        props.extend(m.clone());
+    }
+    json!({ "title": title, "type": "object", "properties": Value::Object(props) })
+}
+
+/// JSON Schema of `foxglove.SceneUpdate`.
+pub fn scene_update_schema() -> Value {
+    let point = vector3_schema();
+    let cylinder = primitive_schema(
+        "foxglove.CylinderPrimitive",
+        &json!({ "size": vector3_schema(), "bottom_scale": { "type": "number" },
+                 "top_scale": { "type": "number" }, "color": color_schema() }),
+    );
+    let triangles = primitive_schema(
+        "foxglove.TriangleListPrimitive",
+        &json!({ "points": { "type": "array", "items": point }, "color": color_schema(),
+                 "colors": { "type": "array", "items": color_schema() },
+                 "indices": { "type": "array", "items": { "type": "integer", "minimum": 0 } } }),
+    );
+    let text = primitive_schema(
+        "foxglove.TextPrimitive",
+        &json!({ "billboard": { "type": "boolean" }, "font_size": { "type": "number" },
+                 "scale_invariant": { "type": "boolean" }, "color": color_schema(),
+                 "text": { "type": "string" } }),
+    );
+    let any = json!({ "type": "array", "items": { "type": "object" } });
+    json!({
+        "title": SCENE_UPDATE_SCHEMA,
+        "description": "An update to the entities displayed in a 3D scene",
+        "type": "object",
+        "properties": {
+            "deletions": { "type": "array", "items": {
+                "title": "foxglove.SceneEntityDeletion", "type": "object",
+                "properties": { "timestamp": time_schema(), "type": { "type": "integer" }, "id": { "type": "string" } }
+            } },
+            "entities": { "type": "array", "items": {
+                "title": "foxglove.SceneEntity", "type": "object",
+                "properties": {
+                    "timestamp": time_schema(),
+                    "frame_id": { "type": "string" },
+                    "id": { "type": "string" },
+                    "lifetime": { "type": "object", "title": "duration",
+                        "properties": { "sec": { "type": "integer" }, "nsec": { "type": "integer" } } },
+                    "frame_locked": { "type": "boolean" },
+                    "metadata": { "type": "array", "items": { "title": "foxglove.KeyValuePair", "type": "object",
+                        "properties": { "key": { "type": "string" }, "value": { "type": "string" } } } },
+                    "arrows": any, "cubes": any, "spheres": any,
+                    "cylinders": { "type": "array", "items": cylinder },
+                    "lines": any,
+                    "triangles": { "type": "array", "items": triangles },
+                    "texts": { "type": "array", "items": text },
+                    "models": any
+                }
+            } }
+        }
+    })
+}
+
+fn cells_json(count: u32, heights: &[f64], values: &[f64], key: &str) -> Value {
+    let n = (count as usize).min(heights.len());
+    Value::Array(
+        (0..n)
+            .map(|i| json!({ "index": i, "height_m": heights[i], key: values[i] }))
+            .collect(),
+    )
+}
+
+/// The JSON of a pressure sample.
+pub fn pressure_json(s: &PressureSample) -> Value {
+    json!({
+        "time_s": s.time_s, "step": s.step, "count": s.count,
+        "cells": cells_json(s.count, &s.height_m, &s.pressure_pa, "pressure_pa"),
+    })
+}
+
+/// The JSON of a velocity sample.
+pub fn velocity_json(s: &VelocitySample) -> Value {
+    json!({
+        "time_s": s.time_s, "step": s.step, "count": s.count,
+        "cells": cells_json(s.count, &s.height_m, &s.velocity_mps, "velocity_mps"),
+    })
+}
+
+/// The JSON of a run status.
+pub fn status_json(s: &RunStatus) -> Value {
+    json!({
+        "step": s.step, "time_s": s.time_s, "steps_per_s": s.steps_per_s,
+        "kinetic_energy_j": s.kinetic_energy_j, "contacts": s.contacts, "bonds": s.bonds,
+        "bonds_broken": s.bonds_broken, "particles": s.particles,
+    })
+}
+
+/// The JSON of a bond breakage event.
+pub fn bonds_json(time_s: f64, step: u64, count: u64) -> Value {
+    json!({ "time_s": time_s, "step": step, "count": count })
+}
+
+/// A frame's points in their wire layout (little-endian `ParticleRecord`s).
+pub fn particle_bytes(p: &[ParticleRecord]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(p.len() * POINT_STRIDE);
+    for r in p {
+        for x in r.position_m {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+        out.extend_from_slice(&r.radius_m.to_le_bytes());
+        for v in r.velocity_mps {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        out.extend_from_slice(&r.id.to_le_bytes());
+    }
+    out
+}
+
+/// The inverse of [`particle_bytes`] (None when the length is not a whole number of points).
+pub fn particles_from_bytes(b: &[u8]) -> Option<Vec<ParticleRecord>> {
+    if b.len() % POINT_STRIDE != 0 {
+        return None;
+    }
+    let f = |c: &[u8], k: usize| f32::from_le_bytes([c[k], c[k + 1], c[k + 2], c[k + 3]]);
+    Some(
+        b.chunks_exact(POINT_STRIDE)
+            .map(|c| ParticleRecord {
+                position_m: [f(c, 0), f(c, 4), f(c, 8)],
+                radius_m: f(c, 12),
+                velocity_mps: [f(c, 16), f(c, 20), f(c, 24)],
+                id: u32::from_le_bytes([c[28], c[29], c[30], c[31]]),
+            })
+            .collect(),
+    )
+}
+
+fn identity_pose() -> Value {
+    pose_at([0.0; 3], [0.0, 0.0, 0.0, 1.0])
+}
+
+fn pose_at(p: [f64; 3], q: [f64; 4]) -> Value {
+    json!({
+        "position": { "x": p[0], "y": p[1], "z": p[2] },
+        "orientation": { "x": q[0], "y": q[1], "z": q[2], "w": q[3] }
+    })
+}
+
+/// The JSON of a particle frame as `foxglove.PointCloud`.
+pub fn point_cloud_json(time_s: f64, step: u64, p: &[ParticleRecord]) -> Value {
+    let field =
+        |name: &str, offset: usize, ty: u32| json!({ "name": name, "offset": offset, "type": ty });
+    json!({
+        "timestamp": time_json(stamp_ns(time_s)),
+        "frame_id": "world",
+        "pose": identity_pose(),
+        "point_stride": POINT_STRIDE,
+        "fields": [
+            field("x", 0, 7), field("y", 4, 7), field("z", 8, 7), field("radius", 12, 7),
+            field("vx", 16, 7), field("vy", 20, 7), field("vz", 24, 7), field("id", 28, 5),
+        ],
+        "data": base64::engine::general_purpose::STANDARD.encode(particle_bytes(p)),
+        "time_s": time_s,
+        "step": step,
+    })
+}
+
+/// The rotation taking +z onto the unit vector `n`, as a quaternion `[x, y, z, w]`.
+fn z_to(n: [f64; 3]) -> [f64; 4] {
+    let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    if !(len.is_finite() && len > 0.0) {
+        return [0.0, 0.0, 0.0, 1.0];
+    }
+    let n = [n[0] / len, n[1] / len, n[2] / len];
+    let w = 1.0 + n[2];
+    if w < 1e-12 {
+        return [1.0, 0.0, 0.0, 0.0];
+    }
+    let q = [-n[1], n[0], 0.0, w];
+    let m = (q[0] * q[0] + q[1] * q[1] + q[3] * q[3]).sqrt();
+    [q[0] / m, q[1] / m, 0.0, q[3] / m]
+}
+
+fn color(r: f64, g: f64, b: f64, a: f64) -> Value {
+    json!({ "r": r, "g": g, "b": b, "a": a })
+}
+
+fn entity(id: &str, stamp: &Value) -> serde_json::Map<String, Value> {
+    let empty = Value::Array(Vec::new());
+    let mut e = serde_json::Map::new();
+    e.insert("timestamp".into(), stamp.clone());
+    e.insert("frame_id".into(), json!("world"));
+    e.insert("id".into(), json!(id));
+    e.insert("lifetime".into(), json!({ "sec": 0, "nsec": 0 }));
+    e.insert("frame_locked".into(), json!(false));
+    e.insert("metadata".into(), empty.clone());
+    for k in [
+        "arrows",
+        "cubes",
+        "spheres",
+        "cylinders",
+        "lines",
+        "triangles",
+        "texts",
+        "models",
+    ] {
+        e.insert(k.into(), empty.clone());
+    }
+    e
+}
+
+fn prism_triangles(g: &PylonGeometry) -> Vec<Value> {
+    let [z0, z1] = g.z_range;
+    let pts = &g.footprint_xy;
+    let v = |p: [f64; 2], z: f64| json!({ "x": p[0], "y": p[1], "z": z });
+    let mut out = Vec::new();
+    let n = pts.len();
+    for i in 0..n {
+        let (a, b) = (pts[i], pts[(i + 1) % n]);
+        out.extend([v(a, z0), v(b, z0), v(b, z1), v(a, z0), v(b, z1), v(a, z1)]);
+    }
+    for i in 1..n.saturating_sub(1) {
+        // Caps: fans from the first corner (the footprint is convex), bottom facing down.
+        out.extend([v(pts[0], z0), v(pts[i + 1], z0), v(pts[i], z0)]);
+        out.extend([v(pts[0], z1), v(pts[i], z1), v(pts[i + 1], z1)]);
+    }
+    out
+}
+
+fn cell_cylinder(c: &CellGeometry) -> Value {
+    json!({
+        "pose": pose_at(c.center, z_to(c.normal)),
+        "size": { "x": 2.0 * c.radius, "y": 2.0 * c.radius, "z": 0.01 },
+        "bottom_scale": 1.0, "top_scale": 1.0,
+        "color": color(1.0, 0.4, 0.1, 1.0),
+    })
+}
+
+fn cell_label(k: usize, c: &CellGeometry) -> Value {
+    let p = [
+        c.center[0] + 0.02 * c.normal[0],
+        c.center[1] + 0.02 * c.normal[1],
+        c.center[2] + 0.02 * c.normal[2],
+    ];
+    json!({
+        "pose": pose_at(p, [0.0, 0.0, 0.0, 1.0]),
+        "billboard": true, "font_size": 14.0, "scale_invariant": true,
+        "color": color(1.0, 1.0, 1.0, 1.0), "text": format!("cell {k}"),
+    })
+}
+
+/// The pylon and its cells as a `foxglove.SceneUpdate` at simulated time 0.
+pub fn scene_update_json(g: &PylonGeometry) -> Value {
+    let stamp = time_json(EPOCH_NS);
+    let mut pylon = entity("pylon", &stamp);
+    pylon.insert(
+        "triangles".into(),
+        json!([{
+            "pose": identity_pose(),
+            "points": prism_triangles(g),
+            "color": color(0.6, 0.6, 0.65, 0.8),
+            "colors": [],
+            "indices": [],
+        }]),
+    );
+    let mut cells = entity("cells", &stamp);
+    cells.insert(
+        "cylinders".into(),
+        Value::Array(g.cells.iter().map(cell_cylinder).collect()),
+    );
+    cells.insert(
+        "texts".into(),
+        Value::Array(
+            g.cells
+                .iter()
+                .enumerate()
+                .map(|(k, c)| cell_label(k, c))
+                .collect(),
+        ),
+    );
+    json!({ "deletions": [], "entities": [Value::Object(pylon), Value::Object(cells)] })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn particle_bytes_round_trip() {
+        let p = [ParticleRecord {
+            position_m: [0.1, -2.5, 3.0e-7],
+            radius_m: 0.04,
+            velocity_mps: [f32::MIN_POSITIVE, 1.0, -0.0],
+            id: 0xdead_beef,
+        }];
+        let b = particle_bytes(&p);
+        assert_eq!(b.len(), POINT_STRIDE);
+        assert_eq!(particles_from_bytes(&b).expect("whole points"), p);
+        assert!(particles_from_bytes(&b[..31]).is_none());
+    }
+
+    #[test]
+    fn stamps_are_on_the_fixed_epoch() {
+        assert_eq!(stamp_ns(0.0), EPOCH_NS);
+        assert_eq!(stamp_ns(1.5), EPOCH_NS + 1_500_000_000);
+        assert_eq!(stamp_ns(f64::NAN), EPOCH_NS);
+        assert_eq!(stamp_ns(-1.0), EPOCH_NS);
+    }
+
+    #[test]
+    fn z_to_maps_z_onto_the_normal() {
+        for n in [
+            [1.0, 0.0, 0.0],
+            [0.0, -1.0, 0.0],
+            [0.0, 0.0, -1.0],
+            [0.6, 0.0, 0.8],
+        ] {
+            let [x, y, z, w] = z_to(n);
+            // Third column of the rotation matrix = R·ẑ.
+            let r = [
+                2.0 * (x * z + w * y),
+                2.0 * (y * z - w * x),
+                1.0 - 2.0 * (x * x + y * y),
+            ];
+            for a in 0..3 {
+                assert!((r[a] - n[a]).abs() < 1e-12, "{n:?} -> {r:?}");
+            }
+        }
+    }
+}
