@@ -154,6 +154,12 @@ pub fn listen(opts: &ListenOptions) -> Result<(), String> {
     crate::interrupt::install()?;
     let subs = Subscribers::open(&opts.service_prefix, false)?;
     let tty = std::io::stdout().is_terminal();
+    if !tty {
+        eprintln!(
+            "sionne listen: subscribed to {}/… (Ctrl-C to quit)",
+            opts.service_prefix
+        );
+    }
     let mut out = std::io::stdout().lock();
     let mut view = View::default();
     let mut last_sample = Instant::now();

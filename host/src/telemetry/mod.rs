@@ -47,6 +47,10 @@ impl TelemetryOptions {
     }
 }
 
+/// How long a run's services stay up after its last sample, so that subscribers polling
+/// at 10 Hz or faster take the last samples.
+pub const LINGER: std::time::Duration = std::time::Duration::from_millis(250);
+
 /// Default service prefix.
 pub const DEFAULT_PREFIX: &str = "sionne";
 
@@ -164,9 +168,14 @@ impl Telemetry {
         Ok(())
     }
 
-    /// Close the sinks: the recording gets its summary section.
+    /// Close the sinks: the recording gets its summary section; the live services stay up
+    /// for [`LINGER`] more (a subscriber maps a publisher's memory only when it polls, and
+    /// the samples a subscriber has not mapped go with the publisher).
     pub fn finish(self) -> Result<(), String> {
-        drop(self.live);
+        if let Some(live) = self.live {
+            std::thread::sleep(LINGER);
+            drop(live);
+        }
         match self.recorder {
             Some(r) => r.finish(),
             None => Ok(()),

@@ -368,3 +368,45 @@ mod tests {
         assert_eq!(n.particles, "x/y/particles");
     }
 }
+
+#[cfg(test)]
+mod live_tests {
+    use super::*;
+
+    fn frame() -> Vec<ParticleRecord> {
+        vec![
+            ParticleRecord {
+                position_m: [0.0; 3],
+                radius_m: 1.0,
+                velocity_mps: [0.0; 3],
+                id: 0,
+            };
+            441
+        ]
+    }
+
+    #[test]
+    fn samples_sent_before_the_publisher_left_are_kept_once_connected() {
+        let prefix = format!("sionne-unit-{}", std::process::id());
+        let subs = Subscribers::open(&prefix, true).expect("subscribe");
+        let mut live = Publishers::open(&prefix).expect("publish");
+        for k in 0..5u64 {
+            let s = PressureSample {
+                step: k,
+                ..PressureSample::ZERO
+            };
+            live.pressure(&s).expect("send");
+        }
+        live.particles(0.0, 0, &frame()).expect("frame");
+        let got = subs.drain().expect("drain");
+        assert_eq!(got.len(), 6, "{got:?}");
+        // Connected now (the subscriber maps a publisher's memory when it polls): what is
+        // sent next survives the publisher. Hence `Telemetry::finish` lingers.
+        live.particles(0.0, 1, &frame()).expect("frame");
+        live.status(&RunStatus::ZERO).expect("status");
+        drop(live);
+        let got = subs.drain().expect("drain");
+        assert_eq!(got.len(), 2, "{got:?}");
+        assert!(matches!(&got[1], Received::Particles(_, 1, p) if p.len() == 441));
+    }
+}

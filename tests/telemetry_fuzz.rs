@@ -1,0 +1,258 @@
+//! Damaged recordings: a recording cut at many byte offsets (a deterministic, bounded set),
+//! with bytes overwritten, or not MCAP at all, is never a panic for `inspect` or the replay
+//! reader — it is read up to the damage with a one-line reason, or refused with one line —
+//! and the command line exits non-zero with one line on stderr.
+
+mod telemetry_common;
+
+use sionne_host::replay::{replay, ReplayOptions};
+use sionne_host::telemetry::read;
+use sionne_host::telemetry::{RunInfo, Telemetry, TelemetryOptions};
+use sionne_kernel::{ParticleRecord, PressureSample, RunStatus, VelocitySample};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::Path;
+use std::time::Duration;
+use telemetry_common::{arg, prefix, sionne_output, Scratch};
+
+#[test]
+fn child() {
+    telemetry_common::child_main();
+}
+
+/// A small recording of every kind of message, several chunks long.
+fn recording(path: &Path) -> usize {
+    let opts = TelemetryOptions {
+        record: Some(path.to_owned()),
+        ..TelemetryOptions::default()
+    };
+    let info = RunInfo {
+        scene_origin: "fuzz".into(),
+        scene_text: "[run]\ndt = 1e-4\n".into(),
+        ..RunInfo::default()
+    };
+    let mut t = Telemetry::open(&opts, &info).expect("open");
+    let mut n = 0;
+    for k in 0..60u64 {
+        let time_s = k as f64 * 1e-3;
+        let mut p = PressureSample {
+            time_s,
+            step: k,
+            count: 4,
+            ..PressureSample::ZERO
+        };
+        p.pressure_pa[..4].copy_from_slice(&[k as f64, 1.5, 2.5, 1.0 / 3.0]);
+        t.pressure(&p).expect("pressure");
+        t.velocity(&VelocitySample {
+            time_s,
+            step: k,
+            ..VelocitySample::ZERO
+        })
+        .expect("velocity");
+        if k % 10 == 0 {
+            let frame: Vec<ParticleRecord> = (0..200)
+                .map(|i| ParticleRecord {
+                    position_m: [i as f32, 0.0, 1.0],
+                    radius_m: 0.04,
+                    velocity_mps: [0.0; 3],
+                    id: i,
+                })
+                .collect();
+            t.particles(time_s, k, &frame).expect("frame");
+            n += 1;
+        }
+        t.status(&RunStatus {
+            step: k,
+            time_s,
+            ..RunStatus::ZERO
+        })
+        .expect("status");
+        n += 3;
+    }
+    t.finish().expect("finish");
+    n
+}
+
+/// SplitMix64, for deterministic offsets and garbage.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+}
+
+/// Read `bytes` as `inspect` and replay do; the messages read, or the refusal. Panics are
+/// caught and reported as test failures naming the case.
+fn read_case(bytes: &[u8], case: &str) -> Result<(usize, Option<String>), String> {
+    let r = catch_unwind(AssertUnwindSafe(|| read::read_bytes(bytes)))
+        .unwrap_or_else(|_| panic!("{case}: the reader panicked"));
+    match r {
+        Ok(rec) => {
+            let text = catch_unwind(AssertUnwindSafe(|| {
+                sionne_host::inspect::report(case, &rec)
+            }))
+            .unwrap_or_else(|_| panic!("{case}: the inspect report panicked"));
+            assert!(text.contains("channels:"), "{case}");
+            if let Some(p) = &rec.problem {
+                assert!(
+                    !p.contains('\n') && !p.is_empty(),
+                    "{case}: one line: {p:?}"
+                );
+            }
+            Ok((rec.messages.len(), rec.problem))
+        }
+        Err(e) => {
+            assert!(
+                !e.contains('\n') && !e.is_empty(),
+                "{case}: one line: {e:?}"
+            );
+            Err(e)
+        }
+    }
+}
+
+#[test]
+fn truncated_recordings_are_read_up_to_the_cut() {
+    let dir = Scratch::new("cut");
+    let path = dir.path("whole.mcap");
+    let total = recording(&path);
+    let bytes = std::fs::read(&path).expect("read");
+    assert_eq!(read_case(&bytes, "whole"), Ok((total, None)));
+
+    // Every offset in the first 600 bytes (header, schemas, metadata, attachment), every
+    // 97th after, and 200 pseudo-random ones.
+    let mut offsets: Vec<usize> = (0..600.min(bytes.len())).collect();
+    offsets.extend((600..bytes.len()).step_by(97));
+    let mut rng = Rng(5);
+    offsets.extend((0..200).map(|_| (rng.next() % bytes.len() as u64) as usize));
+    let mut previous = 0;
+    offsets.sort_unstable();
+    offsets.dedup();
+    for &cut in &offsets {
+        let case = format!("cut at {cut} of {}", bytes.len());
+        match read_case(&bytes[..cut], &case) {
+            Ok((n, problem)) => {
+                assert!(problem.is_some(), "{case}: a cut file must say so");
+                assert!(n <= total, "{case}");
+                // Cutting later never reads fewer messages.
+                assert!(n >= previous, "{case}: {n} < {previous}");
+                previous = n;
+            }
+            Err(e) => assert!(cut < 8 || e.contains("MCAP"), "{case}: {e}"),
+        }
+    }
+    // A cut near the end keeps all but the last chunk's messages.
+    assert!(previous + 10 >= total, "{previous} of {total}");
+}
+
+#[test]
+fn corrupted_and_foreign_files_never_panic() {
+    let dir = Scratch::new("garbage");
+    let path = dir.path("whole.mcap");
+    recording(&path);
+    let bytes = std::fs::read(&path).expect("read");
+    let mut rng = Rng(11);
+    for k in 0..300 {
+        let mut b = bytes.clone();
+        let flips = 1 + (rng.next() % 8) as usize;
+        for _ in 0..flips {
+            let at = (rng.next() % b.len() as u64) as usize;
+            b[at] = rng.next() as u8;
+        }
+        let _ = read_case(&b, &format!("corruption {k}"));
+    }
+    let mut garbage = vec![0u8; 4096];
+    for x in &mut garbage {
+        *x = rng.next() as u8;
+    }
+    let mut magic_then_garbage = b"\x89MCAP0\r\n".to_vec();
+    magic_then_garbage.extend_from_slice(&garbage);
+    for (name, b) in [
+        ("empty", Vec::new()),
+        ("text", b"[domain]\nlo = [0, 0, 0]\n".to_vec()),
+        ("garbage", garbage),
+        ("magic then garbage", magic_then_garbage),
+    ] {
+        let r = read_case(&b, name);
+        match r {
+            Ok((n, problem)) => assert!(n == 0 && problem.is_some(), "{name}: {problem:?}"),
+            Err(e) => assert!(e.contains("MCAP"), "{name}: {e}"),
+        }
+    }
+}
+
+#[test]
+fn command_line_refuses_damaged_files_with_one_line() {
+    let dir = Scratch::new("cli");
+    let path = dir.path("whole.mcap");
+    recording(&path);
+    let bytes = std::fs::read(&path).expect("read");
+    let cut = dir.path("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).expect("write");
+    let text = dir.path("scene.toml");
+    std::fs::write(&text, "[domain]\n").expect("write");
+
+    let (code, out, err) = sionne_output(&["inspect", arg(&cut)]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        out.contains("NOT finished"),
+        "what was readable is shown: {out}"
+    );
+    let err_lines: Vec<&str> = err.lines().filter(|l| l.starts_with("sionne: ")).collect();
+    assert_eq!(err_lines.len(), 1, "{err}");
+    assert!(err_lines[0].contains("cut short"), "{err}");
+
+    for f in [&text, &dir.path("missing.mcap")] {
+        let (code, _, err) = sionne_output(&["inspect", arg(f)]);
+        assert_eq!(code, 1, "{err}");
+        assert_eq!(
+            err.lines().filter(|l| l.starts_with("sionne: ")).count(),
+            1,
+            "{err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    let (code, _, err) = sionne_output(&["replay", arg(&text), "--service-prefix", &prefix("cli")]);
+    assert_eq!(code, 1);
+    assert!(err.contains("not an MCAP file"), "{err}");
+    let (code, _, err) = sionne_output(&["replay", arg(&path), "--speed", "0"]);
+    assert_eq!(code, 1);
+    assert!(err.contains("--speed"), "{err}");
+}
+
+#[test]
+fn replay_of_a_cut_file_streams_up_to_the_cut_then_fails() {
+    let dir = Scratch::new("replay-cut");
+    let path = dir.path("whole.mcap");
+    recording(&path);
+    let bytes = std::fs::read(&path).expect("read");
+    let p = prefix("replay-cut");
+    let mut rng = Rng(3);
+    for k in 0..6 {
+        let cut_at = (bytes.len() as u64 / 3 + rng.next() % (bytes.len() as u64 / 2)) as usize;
+        let cut = dir.path(&format!("cut-{k}.mcap"));
+        std::fs::write(&cut, &bytes[..cut_at]).expect("write");
+        let readable = read::read_bytes(&bytes[..cut_at])
+            .expect("MCAP")
+            .messages
+            .len();
+        let opts = ReplayOptions {
+            speed: 1000.0,
+            looped: false,
+            service_prefix: p.clone(),
+            linger: Duration::ZERO,
+        };
+        let e = replay(&cut, &opts).expect_err("a cut file is reported");
+        assert!(e.contains("up to where reading stopped"), "{e}");
+        assert!(!e.contains('\n'));
+        // Every readable message but the skipped ones (none here) was published.
+        assert!(
+            e.contains(&format!("replayed {readable} messages")),
+            "{e} ({readable})"
+        );
+    }
+}
