@@ -1,6 +1,6 @@
 //! Telemetry cost: a whole run of the `bed-small` preset without telemetry and with
 //! `--publish --record` at the default sampling rate (the ratio of the two is the
-//! overhead), and the publish-to-receive latency of one pressure sample through iceoryx2
+//! overhead; each run is timed by its stepping-loop clock), and the publish-to-receive latency of one pressure sample through iceoryx2
 //! shared memory (publisher and subscriber in this process, the subscriber polling).
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -9,8 +9,9 @@ use sionne_host::run::{run_with, Length, RunOptions};
 use sionne_host::telemetry::publish::{Publishers, Subscribers};
 use sionne_host::telemetry::TelemetryOptions;
 use sionne_kernel::PressureSample;
+use std::time::Duration;
 
-const STEPS: u64 = 1000;
+const STEPS: u64 = 5000;
 
 fn overhead(c: &mut Criterion) {
     let scene = sionne_host::scene::load("bed-small").unwrap();
@@ -31,13 +32,20 @@ fn overhead(c: &mut Criterion) {
         },
         sample_every: DEFAULT_SAMPLE_EVERY,
     };
-    let mut group = c.benchmark_group("telemetry_overhead_bed_small_1000_steps");
+    let mut group = c.benchmark_group("telemetry_overhead_bed_small_5000_steps");
     group.sample_size(10);
-    group.bench_function("plain", |b| {
-        b.iter(|| run_with(&scene, &opts, None).unwrap());
-    });
+    // Timed by the run's own stepping-loop clock (`wall_s`): set-up and the services'
+    // linger after the last sample are not stepping.
+    let stepping = |probe: Option<&ProbeOptions>, iters: u64| {
+        let mut total = Duration::ZERO;
+        for _ in 0..iters {
+            total += Duration::from_secs_f64(run_with(&scene, &opts, probe).unwrap().wall_s);
+        }
+        total
+    };
+    group.bench_function("plain", |b| b.iter_custom(|n| stepping(None, n)));
     group.bench_function("publish_record", |b| {
-        b.iter(|| run_with(&scene, &opts, Some(&probe)).unwrap());
+        b.iter_custom(|n| stepping(Some(&probe), n));
     });
     group.finish();
     let _ = std::fs::remove_file(file);

@@ -457,10 +457,10 @@ fn command_line_run_records_what_the_run_produced() {
     assert_eq!(reproducible(&rec), reproducible(&rec2));
 }
 
-#[test]
-fn ctrl_c_finishes_the_recording() {
-    let dir = Scratch::new("ctrl-c");
-    let path = dir.path("interrupted.mcap");
+/// Start a long `--record` run and wait until `n` statuses are on disk.
+// The child is handed to the caller, which waits for it (or it is killed here on timeout).
+#[allow(clippy::zombie_processes)]
+fn recording_child(path: &Path, n: usize) -> std::process::Child {
     let mut child = sionne(&[
         "run",
         "bed-small",
@@ -470,14 +470,13 @@ fn ctrl_c_finishes_the_recording() {
         "20",
         "--quiet",
         "--record",
-        arg(&path),
+        arg(path),
     ])
     .spawn()
     .expect("spawn");
-    // Wait until a few statuses are on disk (each status flushes the file).
     let guard = std::time::Instant::now();
     loop {
-        let statuses = std::fs::read(&path)
+        let statuses = std::fs::read(path)
             .ok()
             .and_then(|b| read::read_bytes(&b).ok())
             .map_or(0, |r| {
@@ -486,15 +485,60 @@ fn ctrl_c_finishes_the_recording() {
                     .filter(|m| matches!(m.event, Event::Status(_)))
                     .count()
             });
-        if statuses >= 3 {
-            break;
+        if statuses >= n {
+            return child;
         }
-        assert!(
-            guard.elapsed() < Duration::from_secs(100),
-            "no statuses recorded"
-        );
+        if guard.elapsed() > Duration::from_secs(100) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("no statuses recorded");
+        }
         std::thread::sleep(Duration::from_millis(20));
     }
+}
+
+#[test]
+fn a_hard_kill_leaves_readable_chunks() {
+    let dir = Scratch::new("kill");
+    let path = dir.path("killed.mcap");
+    let mut child = recording_child(&path, 5);
+    child.kill().expect("SIGKILL");
+    let _ = child.wait();
+    let rec = read::read_file(&path).expect("still MCAP");
+    assert!(!rec.finished);
+    assert!(rec.problem.is_some());
+    let statuses: Vec<u64> = rec
+        .messages
+        .iter()
+        .filter_map(|m| match m.event {
+            Event::Status(s) => Some(s.step),
+            _ => None,
+        })
+        .collect();
+    // Every status up to the kill, in order, at least the five seen before it.
+    assert!(statuses.len() >= 5, "{statuses:?}");
+    assert!(
+        statuses
+            .iter()
+            .enumerate()
+            .all(|(k, &s)| s == 20 * k as u64),
+        "{statuses:?}"
+    );
+    let (code, out, err) = sionne_output(&["inspect", arg(&path)]);
+    assert_eq!(code, 1, "{err}");
+    assert!(out.contains("NOT finished"), "{out}");
+    assert_eq!(
+        err.lines().filter(|l| l.starts_with("sionne: ")).count(),
+        1,
+        "{err}"
+    );
+}
+
+#[test]
+fn ctrl_c_finishes_the_recording() {
+    let dir = Scratch::new("ctrl-c");
+    let path = dir.path("interrupted.mcap");
+    let mut child = recording_child(&path, 3);
     interrupt(&child);
     let status = wait_guarded(&mut child, Duration::from_secs(100));
     let mut err = String::new();

@@ -13,7 +13,7 @@
 //! Every service uses safe overflow (a full subscriber queue drops its oldest sample; the
 //! publisher never blocks or fails on a slow, absent or dead subscriber) and a history of
 //! one sample for late subscribers. Publishers and subscribers open the services with the
-//! same settings ([`Settings`]), so either side may come first. Creating a node removes the
+//! same settings (the `Settings` here), so either side may come first. Creating a node removes the
 //! resources of dead nodes (a crashed run or listener), and the configuration is built
 //! here rather than read from a file, with iceoryx2's log level set to errors only (set
 //! `IOX2_LOG_LEVEL` to override), so that no process warns about a missing config file.
