@@ -14,6 +14,7 @@ mod integrate;
 pub mod math;
 mod neighbor;
 mod params;
+pub mod samples;
 mod sensor;
 mod stability;
 mod storage;
@@ -32,6 +33,7 @@ pub use params::{
     Bond, ContactLaw, Domain, Forcing, Params, Profile, Reform, Shape, Wall, MAX_PRISM_VERTICES,
     MAX_WALLS,
 };
+pub use samples::{ParticleRecord, PressureSample, RunStatus, VelocitySample, MAX_CELLS};
 pub use sensor::{PressureCell, ProbeReading, VelocityProbe, MAX_PROBES};
 pub use storage::{
     Aux, Body, BondSlot, Capacity, InlineStorage, PairOut, PairSlot, Storage, WallSlot,

@@ -12,18 +12,22 @@
 //!    `sensors.start`;
 //! 5. a kernel stop is explained by [`super::limits`].
 
-use super::instruments::Instruments;
+use super::instruments::{Instruments, Reading};
 use super::limits;
 use super::{geometry, settle, Mode, ProfileKind, PylonScene};
 use crate::arena::Arena;
 use crate::build::{self, Built};
+use crate::probe::{Probe, ProbeOptions};
 use crate::progress::Progress;
 use crate::run::{precision, Length, RunOptions, Summary};
 use crate::scene::{ParticleInit, Scene};
+use crate::telemetry::{CellGeometry, PylonGeometry, RunInfo};
 use crate::threads::Threads;
 use crate::trace::Trace;
 use serde::Serialize;
-use sionne_kernel::{Domain, Params, Real, Sphere, StepStats};
+use sionne_kernel::{
+    Domain, Params, PressureSample, Real, Sphere, StepStats, VelocitySample, MAX_CELLS,
+};
 use std::fmt::Write as _;
 use std::time::Instant;
 
@@ -94,31 +98,20 @@ pub struct PylonReport {
     pub wall_s_per_simulated_s: f64,
 }
 
-/// A hook called at each instrument sample (the telemetry attaches here).
-pub type SampleHook<'h> =
-    dyn FnMut(&super::instruments::Reading, &[f64]) -> Result<(), String> + 'h;
-
-/// Run a pylon scene.
+/// Run a pylon scene, with telemetry when asked (the instruments' readings at their rate,
+/// the run status, particle frames, bond events; Ctrl-C then stops the run cleanly).
 ///
 /// # Errors
 ///
-/// A one-line message for a configuration that cannot run (before any step). A kernel
-/// stop during the flow returns `Ok` with the summary's `error` set.
-pub fn run(scene: &Scene, ps: &PylonScene, opts: &RunOptions) -> Result<Summary, String> {
-    run_with(scene, ps, opts, &mut |_, _| Ok(()))
-}
-
-/// [`run`] with a hook at each instrument sample.
-///
-/// # Errors
-///
-/// As [`run`], and the hook's errors.
+/// A one-line message for a configuration that cannot run (before any step), or a
+/// telemetry failure. A kernel stop during the flow returns `Ok` with the summary's
+/// `error` set.
 #[allow(clippy::too_many_lines)]
-pub fn run_with(
+pub fn run(
     scene: &Scene,
     ps: &PylonScene,
     opts: &RunOptions,
-    hook: &mut SampleHook<'_>,
+    telemetry: Option<&ProbeOptions>,
 ) -> Result<Summary, String> {
     let o = &scene.origin;
     let threads = Threads::new(opts.threads)?;
@@ -199,6 +192,18 @@ pub fn run_with(
     if let Some(t) = trace.as_mut() {
         t.row(&world, &stats, dt)?;
     }
+    let mut probe = match telemetry {
+        Some(o) => Some(Probe::open(
+            o,
+            &run_info(scene, ps, &params, &instruments),
+            params.domain,
+            dt,
+        )?),
+        None => None,
+    };
+    if let Some(p) = probe.as_mut() {
+        p.observe_readings(&world, &stats, None)?;
+    }
     let steps = if error.is_some() { 0 } else { steps };
     let every = opts.trace_every.max(1);
     let mut progress = Progress::new(steps, opts.progress);
@@ -219,8 +224,14 @@ pub fn run_with(
         }
         let step = world.step_count();
         let time = step as f64 * dt;
-        if let Some(reading) = instruments.after_step(&world, &params, ps, step, time)? {
-            hook(&reading, &instruments.heights)?;
+        let reading = instruments.after_step(&world, &params, ps, step, time)?;
+        if let Some(p) = probe.as_mut() {
+            let samples = reading.as_ref().map(|r| samples(r, &instruments.heights));
+            p.observe_readings(&world, &stats, samples.as_ref().map(|(p, u)| (p, u)))?;
+            if crate::interrupt::requested() {
+                error = Some(format!("{o}: interrupted (Ctrl-C) at step {step}"));
+                break;
+            }
         }
         if step % every == 0 {
             if let Some(t) = trace.as_mut() {
@@ -233,6 +244,9 @@ pub fn run_with(
     progress.finish();
     if let Some(t) = trace.as_mut() {
         t.flush()?;
+    }
+    if let Some(p) = probe {
+        p.finish()?;
     }
     let done = world.step_count();
     let (ke_t, ke_r) = world.kinetic_energy();
@@ -274,6 +288,64 @@ pub fn run_with(
         error,
         pylon: Some(report),
     })
+}
+
+/// The kernel's sample types for one instrument reading (at most [`MAX_CELLS`] heights).
+fn samples(r: &Reading, heights: &[f64]) -> (PressureSample, VelocitySample) {
+    let n = heights.len().min(MAX_CELLS);
+    let mut p = PressureSample {
+        time_s: r.time_s,
+        step: r.step,
+        count: n as u32,
+        pad: 0,
+        pressure_pa: [0.0; MAX_CELLS],
+        height_m: [0.0; MAX_CELLS],
+    };
+    let mut u = VelocitySample {
+        time_s: r.time_s,
+        step: r.step,
+        count: n as u32,
+        pad: 0,
+        velocity_mps: [0.0; MAX_CELLS],
+        height_m: [0.0; MAX_CELLS],
+    };
+    for k in 0..n {
+        p.pressure_pa[k] = r.pressure_pa[k];
+        p.height_m[k] = heights[k];
+        // An empty probe reads NaN (no particle to measure), not 0 m/s.
+        u.velocity_mps[k] = if r.velocity[k].count > 0 {
+            r.velocity[k].velocity
+        } else {
+            f64::NAN
+        };
+        u.height_m[k] = heights[k];
+    }
+    (p, u)
+}
+
+/// The recording's description of the run: the scene's and the pylon's settings, and
+/// the pylon and its cells for the 3D view.
+fn run_info(scene: &Scene, ps: &PylonScene, params: &Params, inst: &Instruments) -> RunInfo {
+    let mut info = crate::probe::run_info(scene);
+    info.metadata
+        .push(("pylon_scene".into(), format!("{ps:?}")));
+    info.metadata
+        .push(("dt_s".into(), format!("{:?}", params.dt)));
+    let radius = (ps.sensors.cell_area / std::f64::consts::PI).sqrt();
+    info.geometry = Some(PylonGeometry {
+        footprint_xy: geometry::pylon_corners(ps),
+        z_range: [0.0, f64::from(params.domain.hi[2])],
+        cells: inst
+            .heights
+            .iter()
+            .map(|&z| CellGeometry {
+                center: geometry::cell_center(ps, z),
+                normal: geometry::cell_normal(ps),
+                radius,
+            })
+            .collect(),
+    });
+    info
 }
 
 /// The flow's step parameters: the scene's contact, bond and run settings with the
