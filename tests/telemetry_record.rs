@@ -555,3 +555,40 @@ fn ctrl_c_finishes_the_recording() {
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("finished (summary present)"), "{out}");
 }
+
+/// The shipped sample recording (`recordings/mini-plug.mcap`) is what its documented
+/// command produces: the same messages, in order, with the same timestamps (the
+/// wall-clock `steps_per_s` masked; NaN readings of an empty probe compare as NaN).
+#[test]
+fn the_shipped_recording_regenerates() {
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../recordings/mini-plug.mcap");
+    let dir = Scratch::new("regenerate");
+    let path = dir.path("mini-plug.mcap");
+    let scene = sionne_host::scene::load("mini-plug").expect("preset");
+    let opts = RunOptions {
+        length: Some(Length::Duration(0.1)),
+        threads: 2,
+        trace: None,
+        trace_every: 100,
+        progress: false,
+    };
+    let probe = ProbeOptions {
+        telemetry: TelemetryOptions {
+            record: Some(path.clone()),
+            particles_every: Some(1800),
+            ..TelemetryOptions::default()
+        },
+        sample_every: 100,
+    };
+    let summary = run_with(&scene, &opts, Some(&probe)).expect("run");
+    assert_eq!(summary.error, None);
+    let old = read::read_file(&shipped).expect("the shipped recording reads");
+    let new = read::read_file(&path).expect("the new recording reads");
+    assert!(old.finished && new.finished);
+    let (a, b) = (reproducible(&old), reproducible(&new));
+    assert_eq!(a.len(), b.len(), "message counts differ");
+    for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert_eq!(format!("{x:?}"), format!("{y:?}"), "message {k} differs");
+    }
+    assert!(a.iter().any(|m| m.1 == schema::PRESSURE_TOPIC));
+}
