@@ -559,8 +559,13 @@ fn ctrl_c_finishes_the_recording() {
 /// The shipped sample recording (`recordings/mini-plug.mcap`) is what its documented
 /// command produces: the same messages, in order, with the same timestamps (the
 /// wall-clock `steps_per_s` masked; NaN readings of an empty probe compare as NaN).
+/// The recording was made by the default (f32) build; an f64 build computes other bits.
 #[test]
 fn the_shipped_recording_regenerates() {
+    if sionne_host::run::precision() != "f32" {
+        eprintln!("skipped: the shipped recording is of the f32 build");
+        return;
+    }
     let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../recordings/mini-plug.mcap");
     let dir = Scratch::new("regenerate");
     let path = dir.path("mini-plug.mcap");

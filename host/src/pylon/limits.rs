@@ -59,12 +59,14 @@ pub fn explain(
                 inside_pylon(ps, [f64::from(x[0]), f64::from(x[1])])
             });
             let what = if through {
-                "a particle went through the pylon's surface (contact through a wall)"
+                "a particle went through the pylon's surface (a contact through a wall, \
+                 overlap beyond run.max_overlap_ratio"
             } else {
-                "a contact overlapped more than run.max_overlap_ratio"
+                "a contact overlapped beyond run.max_overlap_ratio"
             };
+            let close = if through { ")" } else { "" };
             format!(
-                "{o}: limit crossed: {what} = {} of the radius, {when} (step {step}), particle id {particle}{}; \
+                "{o}: limit crossed: {what} = {} of the radius{close}, {when} (step {step}), particle id {particle}{}; \
                  the impact overlap at {} m/s is about {:.2} R for these particles: \
                  fix with a stiffer contact (contact.modulus), a slower flow ([flow] velocity) \
                  or, if the overlap is acceptable, a higher run.max_overlap_ratio",
