@@ -197,6 +197,39 @@ fn a_segment_acts_only_on_centres_in_its_band() {
 }
 
 #[test]
+fn a_segment_is_a_thin_plate_with_nothing_behind_it() {
+    // Two segments of one end wall, the upper one 0.1 m ahead: a particle dropping from
+    // the lower band into the upper one, behind the upper plate, falls freely past it.
+    let r: Real = 0.03;
+    let mut base = params(hooke(KN, 0.0, 0.0, 0.0, 0.0), 1e-4, 3.0);
+    base.gravity = [0.0, 0.0, 9.81]; // "up" into the upper band
+    let mut p = with_wall(
+        base,
+        Wall::segment([1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0]),
+    );
+    p.walls
+        .push(Wall::segment([1.1, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 2.0]))
+        .unwrap();
+    let mut arena = small_arena(1);
+    let mut world = arena.world().unwrap();
+    world
+        .spawn(Sphere::at_rest([1.05, 1.5, 0.9], r, DENSITY))
+        .unwrap();
+    world.prime(&p, &Serial).unwrap();
+    for _ in 0..3000 {
+        world.step(&p, &Serial).unwrap();
+    }
+    let x = world.position(0).unwrap();
+    let v = world.velocity(0).unwrap();
+    eprintln!("behind the upper plate: x {x:?}, v {v:?}");
+    assert!(x[2] > 1.2, "it rose into the upper band");
+    assert!(
+        (x[0] - 1.05).abs() < 1e-6 && v[0] == 0.0,
+        "untouched by the plate it is behind"
+    );
+}
+
+#[test]
 fn the_forcing_band_relaxes_velocities_exponentially() {
     let tau: Real = 0.05;
     let u: Real = 3.0;

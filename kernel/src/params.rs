@@ -142,7 +142,8 @@ pub enum Shape {
         normal: [Real; 3],
     },
     /// A horizontal segment of a plane: it acts only on particles whose centre height lies
-    /// in `z_range` (`[lo, hi)`). A stack of segments with their own velocities imposes a
+    /// in `z_range` (`[lo, hi)`) and lies in front of it (a thin plate: a centre behind it
+    /// has nothing to touch). A stack of segments with their own velocities imposes a
     /// velocity profile; each particle meets at most one segment of a stack.
     Segment {
         /// A point of the plane at time 0, m.

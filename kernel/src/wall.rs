@@ -135,7 +135,11 @@ impl WallNow {
                 normal,
                 z_lo,
                 z_hi,
-            } => x.z >= z_lo - skin && x.z < z_hi + skin && (x - point).dot(normal) < reach,
+            } => {
+                let d = (x - point).dot(normal);
+                let segment = z_lo > Real::NEG_INFINITY || z_hi < Real::INFINITY;
+                x.z >= z_lo - skin && x.z < z_hi + skin && d < reach && !(segment && d < -skin)
+            }
             ShapeNow::Prism { .. } => self.closest(x).is_some_and(|c| c.distance < reach),
         }
     }
@@ -154,10 +158,15 @@ impl WallNow {
                 if x.z < z_lo || x.z >= z_hi {
                     return None;
                 }
-                Some(Closest {
-                    distance: (x - point).dot(normal),
-                    normal,
-                })
+                let distance = (x - point).dot(normal);
+                // A segment is a thin plate: a centre behind it (one that entered the band
+                // from a neighbouring segment further along) has nothing to touch. A full
+                // plane keeps the contact, so that the overlap guard sees a penetration.
+                let segment = z_lo > Real::NEG_INFINITY || z_hi < Real::INFINITY;
+                if segment && distance < 0.0 {
+                    return None;
+                }
+                Some(Closest { distance, normal })
             }
             ShapeNow::Prism {
                 corners,
