@@ -207,7 +207,8 @@ pub fn velocity_at(s: &PylonScene, z: f64) -> f64 {
 
 /// The walls and the index of the pylon among them. The floor is first, the pylon last;
 /// in walls mode the ends in between — moving with the profile when `moving`, at rest
-/// while the packing settles.
+/// while the packing settles: both ends for plug flow, the upstream one (in segments)
+/// for shear flow.
 ///
 /// # Errors
 ///
@@ -229,15 +230,19 @@ pub fn walls(s: &PylonScene, moving: bool) -> Result<(Vec<Wall>, usize), String>
             }
             ProfileKind::Shear => {
                 let n = (s.flow.height / s.flow.segment_height).ceil().max(1.0) as usize;
-                if 2 * n + 2 > MAX_WALLS {
+                if n + 2 > MAX_WALLS {
                     return Err(format!(
-                        "[flow] segment_height = {} m gives {} wall segments per end; at most {} fit: raise segment_height",
+                        "[flow] segment_height = {} m gives {} wall segments; at most {} fit: raise segment_height",
                         s.flow.segment_height,
                         n,
-                        (MAX_WALLS - 2) / 2
+                        MAX_WALLS - 2
                     ));
                 }
-                for (point, normal) in ends {
+                // Only the upstream end: downstream, segments of different speeds would
+                // hold back the faster layers; the outflow is left open (the domain
+                // reaches U·duration beyond it).
+                for (point, normal) in &ends[..1] {
+                    let (point, normal) = (*point, *normal);
                     for k in 0..n {
                         let lo = k as f64 * s.flow.segment_height;
                         let hi = if k + 1 == n {
@@ -433,8 +438,8 @@ mod tests {
         let s = scene::load("vdls-shear").unwrap().pylon.unwrap();
         let (walls, pylon) = walls(&s, true).unwrap();
         assert_eq!(pylon, walls.len() - 1);
-        // Floor, 25 segments per end, the pylon.
-        assert_eq!(walls.len(), 1 + 2 * 25 + 1);
+        // Floor, 25 segments upstream (the outflow is open), the pylon.
+        assert_eq!(walls.len(), 1 + 25 + 1);
         let u = |k: usize| f64::from(walls[1 + k].velocity[0]);
         assert!((u(0) - 20.0 * 0.05 / 2.5).abs() < 1e-5);
         // The top segment (2.4 m up, open above) at its nominal mid-height too.
