@@ -83,6 +83,54 @@ pub struct Summary {
     pub pylon: Option<crate::pylon::flow::PylonReport>,
 }
 
+impl Summary {
+    /// The summary of a run of step `dt` (s) that ended with `world` after `wall_s` s of
+    /// stepping: `stats` of the last step, `rebuilds` list builds, `error` if it stopped.
+    #[allow(clippy::too_many_arguments)]
+    #[must_use]
+    pub fn of(
+        scene: &Scene,
+        world: &sionne_kernel::World<'_>,
+        params: &sionne_kernel::Params,
+        dt: f64,
+        threads: &Threads,
+        stats: &sionne_kernel::StepStats,
+        rebuilds: u64,
+        wall_s: f64,
+        error: Option<String>,
+    ) -> Summary {
+        let (ke_t, ke_r) = world.kinetic_energy();
+        let done = world.step_count();
+        Summary {
+            scene: scene.origin.clone(),
+            particles: world.len(),
+            steps: done,
+            dt_s: dt,
+            dt_crit_s: world.critical_step(params),
+            time_s: done as f64 * dt,
+            threads: threads.threads(),
+            precision: precision(),
+            wall_s,
+            particle_steps_per_s: if wall_s > 0.0 {
+                world.len() as f64 * done as f64 / wall_s
+            } else {
+                0.0
+            },
+            rebuilds,
+            ke_translational_j: ke_t,
+            ke_rotational_j: ke_r,
+            contacts: stats.contacts + stats.wall_contacts,
+            max_overlap_ratio: f64::from(stats.max_overlap_ratio),
+            bonds: stats.bonds,
+            bonds_broken: world.bond_totals().0,
+            bonds_formed: world.bond_totals().1,
+            state_hash: format!("{:016x}", world.state_hash()),
+            error,
+            pylon: None,
+        }
+    }
+}
+
 /// Run a scene. On a kernel error the summary is still returned (with `error` set) so that
 /// the caller can write it; the trace keeps every row written before.
 pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, String> {
@@ -187,35 +235,9 @@ pub fn run_with(
     if let Some(p) = probe {
         p.finish()?;
     }
-    let (ke_t, ke_r) = world.kinetic_energy();
-    let done = world.step_count();
-    Ok(Summary {
-        scene: scene.origin.clone(),
-        particles: world.len(),
-        steps: done,
-        dt_s: dt,
-        dt_crit_s: world.critical_step(&params),
-        time_s: done as f64 * scene.run.dt,
-        threads: threads.threads(),
-        precision: precision(),
-        wall_s,
-        particle_steps_per_s: if wall_s > 0.0 {
-            world.len() as f64 * done as f64 / wall_s
-        } else {
-            0.0
-        },
-        rebuilds,
-        ke_translational_j: ke_t,
-        ke_rotational_j: ke_r,
-        contacts: stats.contacts + stats.wall_contacts,
-        max_overlap_ratio: f64::from(stats.max_overlap_ratio),
-        bonds: stats.bonds,
-        bonds_broken: world.bond_totals().0,
-        bonds_formed: world.bond_totals().1,
-        state_hash: format!("{:016x}", world.state_hash()),
-        error,
-        pylon: None,
-    })
+    Ok(Summary::of(
+        scene, &world, &params, dt, &threads, &stats, rebuilds, wall_s, error,
+    ))
 }
 
 fn scene_length(scene: &Scene) -> Option<Length> {

@@ -18,11 +18,9 @@
 //!
 //! Nothing here allocates; results go to caller slices.
 
-use crate::contact::Law;
 use crate::error::Error;
 use crate::math::{self, Real};
 use crate::params::Params;
-use crate::wall::{self, WallNow};
 use crate::world::World;
 
 /// Most velocity probes read at once by [`World::probe_velocities`].
@@ -89,35 +87,23 @@ impl World<'_> {
         }
         let out = &mut out[..cells.len()];
         out.fill(0.0);
-        let law = Law::new(params.contact);
-        let bodies = self.live_bodies();
-        for slot in self.active_walls() {
-            if !mounted[slot.wall as usize] {
-                continue;
-            }
-            let (Some(b), Some(w)) = (
-                bodies.get(slot.particle as usize),
-                params.walls.get(slot.wall as usize),
-            ) else {
-                continue;
-            };
-            let now = WallNow::at(w, self.time(), params.ramp_time);
-            let mut shear = slot.shear;
-            let Some(hit) = wall::wall_contact(b, &now, &law, 0.0, &mut shear) else {
-                continue;
-            };
-            let foot = hit.closest.foot(b.x);
-            let push = f64::from(hit.force.dot(hit.closest.normal));
-            for (cell, p) in cells.iter().zip(out.iter_mut()) {
-                if cell.wall != slot.wall {
-                    continue;
+        self.for_each_wall_hit(
+            params,
+            |w| mounted[w as usize],
+            |wall, b, hit| {
+                let foot = hit.closest.foot(b.x);
+                let push = f64::from(hit.force.dot(hit.closest.normal));
+                for (cell, p) in cells.iter().zip(out.iter_mut()) {
+                    if cell.wall != wall {
+                        continue;
+                    }
+                    let reach2 = cell.area / math::PI;
+                    if (foot - math::vec3(cell.center)).length_squared() <= reach2 {
+                        *p += push;
+                    }
                 }
-                let reach2 = cell.area / math::PI;
-                if (foot - math::vec3(cell.center)).length_squared() <= reach2 {
-                    *p += push;
-                }
-            }
-        }
+            },
+        );
         for (cell, p) in cells.iter().zip(out.iter_mut()) {
             *p /= f64::from(cell.area);
         }

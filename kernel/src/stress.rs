@@ -40,7 +40,7 @@ use crate::contact::{self, Law};
 use crate::error::Error;
 use crate::math::{self, Real, Vec3};
 use crate::neighbor;
-use crate::params::{Domain, Params};
+use crate::params::{Domain, Params, MAX_WALLS};
 use crate::storage::{Body, PairSlot};
 use crate::wall::{self, WallNow};
 use crate::world::World;
@@ -484,6 +484,39 @@ impl World<'_> {
 }
 
 impl World<'_> {
+    /// Visit every touching particle–wall contact (wall table order) of the walls
+    /// `wanted` accepts, with its force recomputed at the current state and no history
+    /// advance: `visit(wall, particle, hit)`.
+    pub(crate) fn for_each_wall_hit(
+        &self,
+        params: &Params,
+        wanted: impl Fn(u8) -> bool,
+        mut visit: impl FnMut(u8, &Body, &wall::WallHit),
+    ) {
+        let law = Law::new(params.contact);
+        let bodies = self.live_bodies();
+        let walls_now: heapless::Vec<WallNow, MAX_WALLS> = params
+            .walls
+            .iter()
+            .map(|w| WallNow::at(w, self.time(), params.ramp_time))
+            .collect();
+        for slot in self.active_walls() {
+            if !wanted(slot.wall) {
+                continue;
+            }
+            let (Some(b), Some(now)) = (
+                bodies.get(slot.particle as usize),
+                walls_now.get(slot.wall as usize),
+            ) else {
+                continue;
+            };
+            let mut shear = slot.shear;
+            if let Some(hit) = wall::wall_contact(b, now, &law, 0.0, &mut shear) {
+                visit(slot.wall, b, &hit);
+            }
+        }
+    }
+
     /// Visit every touching contact and every live bond (pair table order, then wall
     /// table order) with its force recomputed at the current state.
     fn for_each_contact(&self, params: &Params, mut visit: impl FnMut(&Sample)) {
@@ -539,30 +572,23 @@ impl World<'_> {
                 density: 0.5 * (density(a) + density(b)),
             });
         }
-        for slot in self.active_walls() {
-            let (Some(b), Some(w)) = (
-                bodies.get(slot.particle as usize),
-                params.walls.get(slot.wall as usize),
-            ) else {
-                continue;
-            };
-            let now = WallNow::at(w, self.time(), params.ramp_time);
-            let mut shear = slot.shear;
-            let Some(hit) = wall::wall_contact(b, &now, &law, 0.0, &mut shear) else {
-                continue;
-            };
-            let l = widen_v(hit.closest.normal * hit.closest.distance);
-            let x = widen_v(b.x);
-            let f = widen_v(hit.force);
-            visit(&Sample {
-                point: [0, 1, 2].map(|k| x[k] - l[k]),
-                branch: l,
-                force: f,
-                normal: abs64(dot(f, widen_v(hit.closest.normal))),
-                lens: 0.0,
-                density: density(b),
-            });
-        }
+        self.for_each_wall_hit(
+            params,
+            |_| true,
+            |_, b, hit| {
+                let l = widen_v(hit.closest.normal * hit.closest.distance);
+                let x = widen_v(b.x);
+                let f = widen_v(hit.force);
+                visit(&Sample {
+                    point: [0, 1, 2].map(|k| x[k] - l[k]),
+                    branch: l,
+                    force: f,
+                    normal: abs64(dot(f, widen_v(hit.closest.normal))),
+                    lens: 0.0,
+                    density: density(b),
+                });
+            },
+        );
     }
 
     /// Solid volume (or mass, `weighted`) in the control sphere over its volume.

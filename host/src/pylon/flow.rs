@@ -19,7 +19,7 @@ use crate::arena::Arena;
 use crate::build::{self, Built};
 use crate::probe::{Probe, ProbeOptions};
 use crate::progress::Progress;
-use crate::run::{precision, Length, RunOptions, Summary};
+use crate::run::{Length, RunOptions, Summary};
 use crate::scene::{ParticleInit, Scene};
 use crate::telemetry::{CellGeometry, PylonGeometry, RunInfo};
 use crate::threads::Threads;
@@ -249,7 +249,6 @@ pub fn run(
         p.finish()?;
     }
     let done = world.step_count();
-    let (ke_t, ke_r) = world.kinetic_energy();
     let flow_time = done as f64 * dt;
     let report = report(
         scene,
@@ -262,31 +261,10 @@ pub fn run(
         wall_s,
     );
     Ok(Summary {
-        scene: scene.origin.clone(),
-        particles: world.len(),
-        steps: done,
-        dt_s: dt,
-        dt_crit_s: world.critical_step(&params),
-        time_s: flow_time,
-        threads: threads.threads(),
-        precision: precision(),
-        wall_s,
-        particle_steps_per_s: if wall_s > 0.0 {
-            world.len() as f64 * done as f64 / wall_s
-        } else {
-            0.0
-        },
-        rebuilds,
-        ke_translational_j: ke_t,
-        ke_rotational_j: ke_r,
-        contacts: stats.contacts + stats.wall_contacts,
-        max_overlap_ratio: f64::from(stats.max_overlap_ratio),
-        bonds: stats.bonds,
-        bonds_broken: world.bond_totals().0,
-        bonds_formed: world.bond_totals().1,
-        state_hash: format!("{:016x}", world.state_hash()),
-        error,
         pylon: Some(report),
+        ..Summary::of(
+            scene, &world, &params, dt, &threads, &stats, rebuilds, wall_s, error,
+        )
     })
 }
 

@@ -113,12 +113,7 @@ pub fn explain(
 /// Whether the point (x, y) lies inside the pylon's cross-section.
 #[must_use]
 pub fn inside_pylon(ps: &PylonScene, p: [f64; 2]) -> bool {
-    let c = geometry::pylon_corners(ps);
-    let n = c.len();
-    (0..n).all(|k| {
-        let (a, b) = (c[k], c[(k + 1) % n]);
-        (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]) >= 0.0
-    })
+    geometry::distance_to_pylon(ps, p) <= 0.0
 }
 
 /// Whether (x, y) is within a particle diameter of the pylon's bounding box.
