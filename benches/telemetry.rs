@@ -21,6 +21,7 @@ fn overhead(c: &mut Criterion) {
         trace: None,
         trace_every: 100,
         progress: false,
+        force_chains: None,
     };
     let file = std::env::temp_dir().join(format!("sionne-bench-{}.mcap", std::process::id()));
     let probe = ProbeOptions {

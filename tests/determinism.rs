@@ -15,6 +15,7 @@ fn run_scene(scene: scene::Scene, threads: usize, steps: u64) -> Summary {
         trace: None,
         trace_every: 1,
         progress: false,
+        force_chains: None,
     };
     let s = run(&scene, &opts).expect("run");
     assert!(s.error.is_none(), "{:?}", s.error);

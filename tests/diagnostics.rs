@@ -449,6 +449,50 @@ fn mechanical_coordination_leaves_out_rattlers_and_dangling_particles() {
 }
 
 #[test]
+fn contact_forces_of_a_compressed_lattice_span_its_bonds() {
+    let mut arena = Arena::new(Capacity::for_particles(SC_N.pow(3), 0));
+    let (world, p) = compressed_lattice(&mut arena);
+    let force = 2.0e4 * (2.0 * SC_R - SC_A);
+    let l = (SC_N as f64 * SC_A) as Real;
+    // The whole period: every contact once (3 per particle), each from a centre to its
+    // neighbour's image one spacing away along one axis, the contact point half-way.
+    let mut seen = 0;
+    world.for_each_contact_force(
+        &p,
+        Region::Box {
+            lo: [0.0; 3],
+            hi: [l; 3],
+        },
+        |c| {
+            seen += 1;
+            let d: Vec<f64> = (0..3).map(|k| c.to[k] - c.from[k]).collect();
+            let length = d.iter().map(|x| x * x).sum::<f64>().sqrt();
+            assert!((length / SC_A - 1.0).abs() < lattice_tol(), "{c:?}");
+            for k in 0..3 {
+                let mid = 0.5 * (c.from[k] + c.to[k]);
+                assert!((c.point[k] - mid).abs() < 1e-6, "{c:?}");
+            }
+            assert!(
+                (c.normal_force / force - 1.0).abs() < lattice_tol(),
+                "{c:?}"
+            );
+        },
+    );
+    assert_eq!(seen, 3 * world.len());
+    // A slab one layer thick (no contact plane on its faces) holds one layer's contacts.
+    let mut layer = 0;
+    world.for_each_contact_force(
+        &p,
+        Region::Box {
+            lo: [0.0, 0.0, (0.25 * SC_A) as Real],
+            hi: [l, l, (1.25 * SC_A) as Real],
+        },
+        |_| layer += 1,
+    );
+    assert_eq!(layer, 3 * SC_N * SC_N);
+}
+
+#[test]
 fn uniform_lattice_has_the_same_force_in_every_slab() {
     let mut arena = Arena::new(Capacity::for_particles(SC_N.pow(3), 0));
     let (world, p) = compressed_lattice(&mut arena);

@@ -99,10 +99,54 @@ fn cohesionless_plug_flow_pressure_rises_with_depth() {
 #[test]
 fn mini_plug_runs_inside_its_limits() {
     let path = scene("mini-plug", "mini-plug", "");
-    let (result, summary) = run("mini-plug", &path, &[]);
+    let chains = scratch().join("mini-plug-chains.csv");
+    let _ = std::fs::remove_file(&chains);
+    let (result, summary) = run(
+        "mini-plug",
+        &path,
+        &["--force-chains", chains.to_str().unwrap()],
+    );
     let s = summary.expect("summary written");
     assert!(result.is_ok(), "{result:?}");
     assert!(s["error"].is_null());
+    // The contact-force field in front of the pylon: slabs up to the leading edge, the
+    // jammed zone at the nose loaded above the control volume's median.
+    let median = f(&s, "contact_force_median_n");
+    let peak = f(&s, "contact_force_peak_n");
+    let profile = s["force_profile"].as_array().unwrap();
+    assert!(profile.len() >= 3, "{profile:?}");
+    assert!(
+        median > 0.0 && peak > median,
+        "median {median}, peak {peak}"
+    );
+    let nose = profile.last().unwrap();
+    assert!(f(nose, "x_m") < 0.0 && f(nose, "x_m") > -0.1, "{nose}");
+    assert!(f(nose, "contacts") > 0.0);
+    assert!(
+        f(nose, "mean_force_n") > median,
+        "{nose} vs median {median}"
+    );
+    // The force-chain section: one row per contact, positive forces, segments of about
+    // a particle diameter (or a radius to a wall) along the pylon's centre plane.
+    let text = std::fs::read_to_string(&chains).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("x0_m,y0_m,z0_m,x1_m,y1_m,z1_m,normal_force_n")
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert!(rows.len() > 50, "{} force-chain rows", rows.len());
+    for r in &rows {
+        let length = ((r[3] - r[0]).powi(2) + (r[4] - r[1]).powi(2) + (r[5] - r[2]).powi(2)).sqrt();
+        assert!(length > 0.0 && length < 0.1, "{r:?}");
+        assert!(r[6] >= 0.0 && r[6].is_finite(), "{r:?}");
+        assert!(
+            (r[1] - 0.9).abs() < 0.1,
+            "section at the centre plane y = 0.9 m: {r:?}"
+        );
+    }
     let sensors = s["sensors"].as_array().unwrap();
     assert_eq!(sensors.len(), 3, "cells at 0.25, 0.75, 1.25 m");
     let p = pressures(&s);

@@ -350,6 +350,7 @@ pub fn record_in_process(preset: &str, steps: u64, every: u64, frames: u64, path
         trace: None,
         trace_every: 100,
         progress: false,
+        force_chains: None,
     };
     let probe = ProbeOptions {
         telemetry: TelemetryOptions {
@@ -576,6 +577,7 @@ fn the_shipped_recording_regenerates() {
         trace: None,
         trace_every: 100,
         progress: false,
+        force_chains: None,
     };
     let probe = ProbeOptions {
         telemetry: TelemetryOptions {

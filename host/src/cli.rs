@@ -110,6 +110,10 @@ pub struct RunArgs {
     /// Steps between particle frames (none by default).
     #[arg(long)]
     pub particles_every: Option<u64>,
+    /// Write the force-chain section in front of the pylon at the end of the run, CSV
+    /// (pylon scenes).
+    #[arg(long)]
+    pub force_chains: Option<PathBuf>,
 }
 
 /// Run the parsed command; `Err` is the one-line message for stderr.
@@ -172,6 +176,12 @@ fn run_command(args: &RunArgs) -> Result<(), String> {
         return Err("--particles-every must be at least 1".into());
     }
     let scene = scene::load(&args.scene).map_err(|e| e.to_string())?;
+    if args.force_chains.is_some() && scene.pylon.is_none() {
+        return Err(format!(
+            "--force-chains: {} is not a pylon scene (no [flow] section)",
+            scene.origin
+        ));
+    }
     let opts = RunOptions {
         length: args
             .steps
@@ -181,6 +191,7 @@ fn run_command(args: &RunArgs) -> Result<(), String> {
         trace: args.trace.clone(),
         trace_every: args.trace_every,
         progress: !args.quiet,
+        force_chains: args.force_chains.clone(),
     };
     let telemetry = TelemetryOptions {
         publish: args.publish,

@@ -33,6 +33,9 @@ pub struct RunOptions {
     pub trace_every: u64,
     /// Show a progress bar (only on a terminal).
     pub progress: bool,
+    /// Write the force-chain section in front of the pylon here at the end (pylon
+    /// scenes only).
+    pub force_chains: Option<PathBuf>,
 }
 
 /// The result of a run (the `--summary` JSON; see the README for the fields).
@@ -248,11 +251,7 @@ fn scene_length(scene: &Scene) -> Option<Length> {
         .or(scene.run.duration.map(Length::Duration))
 }
 
-/// The kernel build's precision.
+/// The kernel build's arithmetic: `f32`, `f64` or `f32-approx` (micromath square roots).
 pub fn precision() -> &'static str {
-    if std::mem::size_of::<sionne_kernel::Real>() == 8 {
-        "f64"
-    } else {
-        "f32"
-    }
+    sionne_kernel::math::PRECISION
 }

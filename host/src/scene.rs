@@ -1000,6 +1000,26 @@ pub(crate) fn parse_bond(s: &Section) -> Result<Option<BondSpec>, SceneError> {
 
 pub(crate) fn parse_run(s: &Section) -> Result<RunSpec, SceneError> {
     let dt = s.positive("dt", s.f64_req("dt")?)?;
+    run_spec(
+        s,
+        dt,
+        RunDefaults {
+            skin_ratio: 0.4,
+            max_overlap_ratio: 0.5,
+        },
+    )
+}
+
+/// The defaults of a `[run]` section that differ between kinds of scene.
+pub(crate) struct RunDefaults {
+    /// Neighbour skin over the mean radius.
+    pub skin_ratio: f64,
+    /// Overlap guard over the smaller radius.
+    pub max_overlap_ratio: f64,
+}
+
+/// Every `[run]` key but the time step (`dt`, s, given by the caller).
+pub(crate) fn run_spec(s: &Section, dt: f64, d: RunDefaults) -> Result<RunSpec, SceneError> {
     let gravity = s.vec3_opt("gravity")?.unwrap_or([0.0, 0.0, -9.81]);
     let steps = s.int_opt("steps", 1, u64::MAX)?;
     let duration = match s.f64_opt("duration")? {
@@ -1009,9 +1029,14 @@ pub(crate) fn parse_run(s: &Section) -> Result<RunSpec, SceneError> {
     if steps.is_some() && duration.is_some() {
         return Err(s.err("duration", "give either steps or duration, not both"));
     }
-    let skin_ratio = s.positive("skin_ratio", s.f64_opt("skin_ratio")?.unwrap_or(0.4))?;
+    let skin_ratio = s.positive(
+        "skin_ratio",
+        s.f64_opt("skin_ratio")?.unwrap_or(d.skin_ratio),
+    )?;
     let dt_safety = s.positive("dt_safety", s.f64_opt("dt_safety")?.unwrap_or(0.2))?;
-    let max_overlap_ratio = s.f64_opt("max_overlap_ratio")?.unwrap_or(0.5);
+    let max_overlap_ratio = s
+        .f64_opt("max_overlap_ratio")?
+        .unwrap_or(d.max_overlap_ratio);
     if !(max_overlap_ratio > 0.0 && max_overlap_ratio <= 1.0) {
         return Err(s.err(
             "max_overlap_ratio",

@@ -38,5 +38,5 @@ pub use sensor::{PressureCell, ProbeReading, VelocityProbe, MAX_PROBES};
 pub use storage::{
     Aux, Body, BondSlot, Capacity, InlineStorage, PairOut, PairSlot, Storage, WallSlot,
 };
-pub use stress::{ForceSlab, Region};
+pub use stress::{ContactForce, ForceSlab, Region};
 pub use world::{Sphere, StepStats, World};

@@ -6,6 +6,18 @@
 //! as a function, backed by `libm` (correctly rounded `sqrt`, the same bits on every target).
 //! `kernel/clippy.toml` forbids the methods elsewhere.
 
+#[cfg(all(feature = "f64", feature = "approx-math"))]
+compile_error!("the `approx-math` feature approximates f32 math; it does not combine with `f64`");
+
+/// The name of this build's arithmetic: `f32`, `f64` or `f32-approx`.
+pub const PRECISION: &str = if cfg!(feature = "f64") {
+    "f64"
+} else if cfg!(feature = "approx-math") {
+    "f32-approx"
+} else {
+    "f32"
+};
+
 /// The kernel's floating-point type: `f32` by default, `f64` with the `f64` feature.
 #[cfg(not(feature = "f64"))]
 pub type Real = f32;
@@ -29,9 +41,16 @@ pub const PI: Real = core::f64::consts::PI;
 
 /// Square root (IEEE correctly rounded).
 #[inline(always)]
-#[cfg(not(feature = "f64"))]
+#[cfg(not(any(feature = "f64", feature = "approx-math")))]
 pub fn sqrt(x: Real) -> Real {
     libm::sqrtf(x)
+}
+/// Square root: micromath's approximation (the `approx-math` build, for the speed
+/// against accuracy study; see [`sqrt_approx`]).
+#[inline(always)]
+#[cfg(all(not(feature = "f64"), feature = "approx-math"))]
+pub fn sqrt(x: Real) -> Real {
+    sqrt_approx(x)
 }
 /// Square root (IEEE correctly rounded).
 #[inline(always)]
@@ -151,6 +170,7 @@ mod tests {
     use super::*;
 
     #[test]
+    #[cfg(not(feature = "approx-math"))]
     fn sqrt_is_exact() {
         assert_eq!(sqrt(4.0), 2.0);
         assert!(abs(sqrt(2.0) - core::f64::consts::SQRT_2 as Real) <= Real::EPSILON);

@@ -135,8 +135,27 @@ impl ForceSlab {
     };
 }
 
+/// One touching contact or live bond of a [`World::for_each_contact_force`]: the branch
+/// it loads and its normal force (for drawing force chains).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct ContactForce {
+    /// Centre of particle i (of the particle, for a wall contact), m.
+    pub from: [f64; 3],
+    /// Centre of particle j as seen from i (its periodic image next to i), or the foot
+    /// point of the particle's centre on the wall, m.
+    pub to: [f64; 3],
+    /// Contact point, m.
+    pub point: [f64; 3],
+    /// Magnitude of the normal part of the force |F·n|, N (a bonded pair's includes the
+    /// bond's).
+    pub normal_force: f64,
+}
+
 /// One touching contact as the diagnostics see it.
 struct Sample {
+    /// Centre of particle i (of the particle for a wall), m.
+    center: [f64; 3],
     /// Contact point, m.
     point: [f64; 3],
     /// Branch vector: xᵢ − xⱼ for a pair, centre minus foot point for a wall, m.
@@ -368,6 +387,28 @@ impl World<'_> {
         }
     }
 
+    /// Visit every touching contact and live bond whose contact point lies in `region`
+    /// (once per periodic image of the point in it), pair table order then wall table
+    /// order, with its force recomputed as in the module docs.
+    pub fn for_each_contact_force(
+        &self,
+        params: &Params,
+        region: Region,
+        mut visit: impl FnMut(&ContactForce),
+    ) {
+        let shifts = Images::new(&params.domain);
+        self.for_each_contact(params, |c| {
+            for _ in 0..shifts.count_in(&region, c.point) {
+                visit(&ContactForce {
+                    from: c.center,
+                    to: [0, 1, 2].map(|k| c.center[k] - c.branch[k]),
+                    point: c.point,
+                    normal_force: c.normal,
+                });
+            }
+        });
+    }
+
     /// Profile of the normal contact force along `axis` (0 = x, 1 = y, 2 = z): the box
     /// `region_lo ≤ x < region_hi` is cut into `out.len()` equal slabs along the axis, and
     /// each slab gets the number of contacts whose contact point lies in it (particle pairs,
@@ -560,6 +601,7 @@ impl World<'_> {
             let xi = widen_v(a.x);
             let f = widen_v(force);
             visit(&Sample {
+                center: xi,
                 point: [0, 1, 2].map(|k| xi[k] - l[k] / rr * inward),
                 branch: l,
                 force: f,
@@ -580,6 +622,7 @@ impl World<'_> {
                 let x = widen_v(b.x);
                 let f = widen_v(hit.force);
                 visit(&Sample {
+                    center: x,
                     point: [0, 1, 2].map(|k| x[k] - l[k]),
                     branch: l,
                     force: f,

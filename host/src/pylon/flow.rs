@@ -12,6 +12,7 @@
 //!    `sensors.start`;
 //! 5. a kernel stop is explained by [`super::limits`].
 
+use super::force_field::{self, ForceField, ProfileSlab};
 use super::instruments::{Instruments, Reading};
 use super::limits;
 use super::{geometry, settle, Mode, ProfileKind, PylonScene};
@@ -96,6 +97,14 @@ pub struct PylonReport {
     pub settle_mean_speed_mps: f64,
     /// Wall-clock time per simulated second of flow, s/s.
     pub wall_s_per_simulated_s: f64,
+    /// Median normal contact force in the control volume in front of the pylon, mean
+    /// over the window's samples, N (None without samples; see `force_field`).
+    pub contact_force_median_n: Option<f64>,
+    /// Largest normal contact force seen in the control volume in the window, N.
+    pub contact_force_peak_n: Option<f64>,
+    /// The window's streamwise normal-force profile in the control volume, upstream to
+    /// the leading edge.
+    pub force_profile: Vec<ProfileSlab>,
 }
 
 /// Run a pylon scene, with telemetry when asked (the instruments' readings at their rate,
@@ -178,7 +187,7 @@ pub fn run(
             .map_err(|e| format!("{o}: particle id {k}: {e}"))?;
     }
     let pylon_wall = params.walls.len() - 1;
-    let mut instruments = Instruments::new(ps, pylon_wall, dt);
+    let mut instruments = Instruments::new(ps, pylon_wall, dt, duration);
     let mut trace = opts.trace.as_deref().map(Trace::create).transpose()?;
     let mut error = None;
     let mut max_overlap: f64 = 0.0;
@@ -247,6 +256,9 @@ pub fn run(
     }
     if let Some(p) = probe {
         p.finish()?;
+    }
+    if let Some(path) = &opts.force_chains {
+        force_field::write_force_chains(path, &world, &params, ps)?;
     }
     let done = world.step_count();
     let flow_time = done as f64 * dt;
@@ -479,6 +491,13 @@ fn report(
         } else {
             0.0
         },
+        contact_force_median_n: inst.force_field.as_ref().and_then(ForceField::median),
+        contact_force_peak_n: inst.force_field.as_ref().and_then(ForceField::peak),
+        force_profile: inst
+            .force_field
+            .as_ref()
+            .map(ForceField::profile)
+            .unwrap_or_default(),
     }
 }
 
@@ -512,6 +531,12 @@ pub fn format_report(r: &PylonReport) -> String {
         opt(r.bulk_density_kg_m3, 1.0, 1),
         opt(r.sigma_zz_pa, 1e-3, 3),
         opt(r.bond_number, 1.0, 3)
+    );
+    let _ = writeln!(
+        s,
+        "  contact force in front of the pylon: median {} N, peak {} N",
+        opt(r.contact_force_median_n, 1.0, 2),
+        opt(r.contact_force_peak_n, 1.0, 1)
     );
     s
 }

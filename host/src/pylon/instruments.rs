@@ -2,6 +2,7 @@
 //! the sampling rate, their statistics over the window after the start time, and the
 //! reference diagnostics of the undisturbed flow (σzz at mid-depth, bulk density).
 
+use super::force_field::ForceField;
 use super::{geometry, PylonScene};
 use sionne_kernel::{Params, PressureCell, ProbeReading, Real, Region, VelocityProbe, World};
 
@@ -73,14 +74,17 @@ pub struct Instruments {
     pub sigma_zz: Stats,
     /// Bulk density at mid-depth in the reference region, kg/m³.
     pub bulk_density: Stats,
+    /// The contact-force field in front of the pylon (None without room for it).
+    pub force_field: Option<ForceField>,
     pressure_now: Vec<f64>,
     velocity_now: Vec<ProbeReading>,
 }
 
 impl Instruments {
-    /// The scene's instruments on wall `pylon`, for time step `dt` (s).
+    /// The scene's instruments on wall `pylon`, for time step `dt` (s) and a flow of
+    /// `duration` (s).
     #[must_use]
-    pub fn new(ps: &PylonScene, pylon: usize, dt: f64) -> Instruments {
+    pub fn new(ps: &PylonScene, pylon: usize, dt: f64, duration: f64) -> Instruments {
         let heights = geometry::cell_heights(ps);
         let n = heights.len();
         let every = |rate: f64| ((1.0 / (rate * dt)).round() as u64).max(1);
@@ -95,6 +99,7 @@ impl Instruments {
             empty_probe: vec![0; n],
             sigma_zz: Stats::default(),
             bulk_density: Stats::default(),
+            force_field: ForceField::new(ps, duration),
             pressure_now: vec![0.0; n],
             velocity_now: vec![ProbeReading::default(); n],
             heights,
@@ -106,7 +111,7 @@ impl Instruments {
     ///
     /// # Errors
     ///
-    /// A kernel error reading the cells (a bad cell definition).
+    /// A kernel error reading the cells (a bad cell definition) or the force field.
     pub fn after_step(
         &mut self,
         world: &World<'_>,
@@ -118,6 +123,9 @@ impl Instruments {
         let counted = time_s >= self.start_s - 1e-12;
         if counted && step % self.diagnostics_every == 0 {
             self.diagnose(world, params, ps, time_s);
+            if let Some(field) = self.force_field.as_mut() {
+                field.sample(world, params)?;
+            }
         }
         if step % self.sample_every != 0 {
             return Ok(None);

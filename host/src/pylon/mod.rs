@@ -12,6 +12,7 @@
 //! - [`flow`]: the flow phase, and the report (table and summary fields).
 
 pub mod flow;
+pub mod force_field;
 pub mod geometry;
 pub mod instruments;
 pub mod limits;

@@ -54,8 +54,8 @@
 
 use super::{FlowSpec, GrainSpec, Mode, ProfileKind, PylonScene, PylonSpec, SensorSpec};
 use crate::scene::{
-    self, DomainSpec, GenerateSpec, ParticleSource, ParticleSpec, RunSpec, Scene, SceneError,
-    Section,
+    self, DomainSpec, GenerateSpec, ParticleSource, ParticleSpec, RunDefaults, RunSpec, Scene,
+    SceneError, Section,
 };
 use std::path::Path;
 use toml::Table;
@@ -378,31 +378,15 @@ fn parse_run(s: &Section) -> Result<(RunSpec, Option<f64>), SceneError> {
     if dt.is_some() && ratio.is_some() {
         return Err(s.err("dt_ratio", "give either dt or dt_ratio, not both"));
     }
-    let steps = s.int_opt("steps", 1, u64::MAX)?;
-    let duration = s
-        .f64_opt("duration")?
-        .map(|d| s.positive("duration", d))
-        .transpose()?;
-    if steps.is_some() && duration.is_some() {
-        return Err(s.err("duration", "give either steps or duration, not both"));
-    }
-    let max_overlap_ratio = s.f64_opt("max_overlap_ratio")?.unwrap_or(1.0);
-    if !(max_overlap_ratio > 0.0 && max_overlap_ratio <= 1.0) {
-        return Err(s.err(
-            "max_overlap_ratio",
-            format!("must be in (0, 1], found {max_overlap_ratio}"),
-        ));
-    }
-    let run = RunSpec {
-        // Resolved from the critical step once the particles exist (see `flow`).
-        dt: dt.unwrap_or(0.0),
-        gravity: s.vec3_opt("gravity")?.unwrap_or([0.0, 0.0, -9.81]),
-        steps,
-        duration,
-        skin_ratio: s.positive("skin_ratio", s.f64_opt("skin_ratio")?.unwrap_or(1.0))?,
-        dt_safety: s.positive("dt_safety", s.f64_opt("dt_safety")?.unwrap_or(0.2))?,
-        max_overlap_ratio,
-    };
+    // A dt_ratio is resolved from the critical step once the particles exist (`flow`).
+    let run = scene::run_spec(
+        s,
+        dt.unwrap_or(0.0),
+        RunDefaults {
+            skin_ratio: 1.0,
+            max_overlap_ratio: 1.0,
+        },
+    )?;
     let ratio = if dt.is_none() {
         Some(ratio.unwrap_or(0.1))
     } else {
