@@ -30,6 +30,35 @@ pub enum Command {
     Listen(ListenArgs),
     /// Channels, message counts, time span and per-cell statistics of a recording.
     Inspect(InspectArgs),
+    /// Run a parametric sweep: a sweep file (or a shipped sweep's name), one run per case.
+    Sweep(SweepArgs),
+    /// List the shipped sweeps.
+    Sweeps,
+}
+
+/// Arguments of `sionne sweep`.
+#[derive(clap::Args, Debug)]
+pub struct SweepArgs {
+    /// Sweep file (a scene file it names is relative to it) or shipped sweep name.
+    pub sweep: String,
+    /// Output folder (cases/<id>/, results.jsonl, results.csv, …).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Runs in parallel (default: available cores / threads per run).
+    #[arg(long, conflicts_with_all = ["task", "collect", "emit_slurm"])]
+    pub jobs: Option<usize>,
+    /// Write OUT/sweep.slurm, a Slurm job array (task k runs case k), and run nothing.
+    #[arg(long, conflicts_with_all = ["task", "collect"])]
+    pub emit_slurm: bool,
+    /// Rebuild results.jsonl and results.csv from the case folders, and run nothing.
+    #[arg(long, conflicts_with = "task")]
+    pub collect: bool,
+    /// Run case K only (what a Slurm array task does); results.jsonl/csv are left alone.
+    #[arg(long, value_name = "K")]
+    pub task: Option<usize>,
+    /// No progress bar, no line per case.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Arguments of `sionne replay`.
@@ -122,6 +151,13 @@ pub fn execute(cli: Cli) -> Result<(), String> {
             Ok(())
         }
         Command::Run(args) => run_command(&args),
+        Command::Sweeps => {
+            for (name, what) in crate::sweep::spec::shipped() {
+                println!("{name:<12} {what}");
+            }
+            Ok(())
+        }
+        Command::Sweep(args) => sweep_command(&args),
         Command::Replay(args) => {
             let opts = crate::replay::ReplayOptions {
                 speed: args.speed,
@@ -149,6 +185,40 @@ pub fn execute(cli: Cli) -> Result<(), String> {
             }
         },
     }
+}
+
+/// Parse the process's arguments, run them, and turn the outcome into the exit code (the
+/// message of a failure on stderr, after `sionne: `).
+pub fn main() -> std::process::ExitCode {
+    match execute(Cli::parse()) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("sionne: {message}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn sweep_command(args: &SweepArgs) -> Result<(), String> {
+    use crate::sweep::Action;
+    if args.jobs == Some(0) {
+        return Err("--jobs must be at least 1".into());
+    }
+    let action = if let Some(k) = args.task {
+        Action::Task(k)
+    } else if args.collect {
+        Action::Collect
+    } else if args.emit_slurm {
+        Action::EmitSlurm
+    } else {
+        Action::Local { jobs: args.jobs }
+    };
+    crate::sweep::sweep(&crate::sweep::SweepOptions {
+        sweep: args.sweep.clone(),
+        out: args.out.clone(),
+        action,
+        quiet: args.quiet,
+    })
 }
 
 fn run_command(args: &RunArgs) -> Result<(), String> {

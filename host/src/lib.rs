@@ -1,5 +1,5 @@
 //! The sionne host: scenes, the run loop and its threads, traces and summaries, telemetry
-//! (live streams, recordings, replay, listener, inspect).
+//! (live streams, recordings, replay, listener, inspect), parametric sweeps.
 
 // `f64::from(x)` widens the kernel's `Real` in the default f32 build and is the identity with `f64`.
 #![cfg_attr(feature = "f64", allow(clippy::useless_conversion))]
@@ -18,6 +18,7 @@ pub mod replay;
 pub mod run;
 pub mod scene;
 pub mod stand_in;
+pub mod sweep;
 pub mod telemetry;
 pub mod threads;
 pub mod trace;

@@ -349,20 +349,7 @@ pub fn parse(text: &str, origin: &str, base: &Path) -> Result<Scene, SceneError>
         .parse()
         .map_err(|e: toml::de::Error| syntax_error(origin, text, &e))?;
     if let Some(name) = root.remove("base") {
-        let Value::String(name) = name else {
-            return Err(SceneError(format!(
-                "{origin}: base: expected the name of a preset, found {}",
-                describe(&name)
-            )));
-        };
-        let Some((_, _, preset)) = PRESETS.iter().find(|p| p.0 == name) else {
-            return Err(SceneError(format!(
-                "{origin}: base: unknown preset '{name}' (sionne scenes lists them)"
-            )));
-        };
-        let mut merged: Table = preset
-            .parse()
-            .map_err(|e: toml::de::Error| syntax_error(&format!("preset:{name}"), preset, &e))?;
+        let mut merged = base_table(&name, origin, base, 0)?;
         merge(&mut merged, root);
         root = merged;
     }
@@ -430,6 +417,90 @@ pub fn parse(text: &str, origin: &str, base: &Path) -> Result<Scene, SceneError>
     })
 }
 
+/// How deep `base` may chain (a file whose base is a file …), to catch cycles.
+const MAX_BASE_DEPTH: usize = 8;
+
+/// The keys whose values are paths relative to the file that gives them.
+const PATH_KEYS: &[(&str, &str)] = &[("particles", "packing"), ("particles", "cache")];
+
+/// The root table that `base = value` (in the file `origin`, whose folder is `dir`)
+/// starts from: a preset, or a scene file (a value ending in `.toml` or containing a `/`;
+/// relative to `dir`; its own `base` resolved in turn, its relative paths made absolute
+/// so that they keep pointing where that file meant).
+fn base_table(value: &Value, origin: &str, dir: &Path, depth: usize) -> Result<Table, SceneError> {
+    let Value::String(name) = value else {
+        return Err(SceneError(format!(
+            "{origin}: base: expected the name of a preset or a scene file, found {}",
+            describe(value)
+        )));
+    };
+    let is_file = name.ends_with(".toml") || name.contains('/') || name.contains('\\');
+    if !is_file {
+        let Some((_, _, preset)) = PRESETS.iter().find(|p| p.0 == name) else {
+            return Err(SceneError(format!(
+                "{origin}: base: unknown preset '{name}' (sionne scenes lists them; a scene \
+                 file ends in .toml)"
+            )));
+        };
+        return preset
+            .parse()
+            .map_err(|e: toml::de::Error| syntax_error(&format!("preset:{name}"), preset, &e));
+    }
+    if depth >= MAX_BASE_DEPTH {
+        return Err(SceneError(format!(
+            "{origin}: base: more than {MAX_BASE_DEPTH} files deep (a cycle?) at '{name}'"
+        )));
+    }
+    let path = normalize(
+        &std::path::absolute(dir.join(name))
+            .map_err(|e| SceneError(format!("{origin}: base: cannot resolve '{name}': {e}")))?,
+    );
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| SceneError(format!("{origin}: base: cannot read '{name}': {e}")))?;
+    let file_origin = format!("{origin}: base '{name}'");
+    let mut table: Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| syntax_error(&file_origin, &text, &e))?;
+    let folder = path.parent().unwrap_or(Path::new("/"));
+    for (section, key) in PATH_KEYS {
+        if let Some(Value::Table(t)) = table.get_mut(*section) {
+            if let Some(Value::String(p)) = t.get_mut(*key) {
+                if !p.trim().is_empty() {
+                    *p = folder.join(&*p).display().to_string();
+                }
+            }
+        }
+    }
+    if let Some(inner) = table.remove("base") {
+        let mut merged = base_table(&inner, &file_origin, folder, depth + 1)?;
+        merge(&mut merged, table);
+        table = merged;
+    }
+    Ok(table)
+}
+
+/// `path` with `.` and `..` components resolved lexically (without asking the file
+/// system, so the folders need not exist yet; a `..` above the root stays at the root).
+#[must_use]
+pub fn normalize(path: &Path) -> PathBuf {
+    use std::path::Component;
+    let mut out = PathBuf::new();
+    for c in path.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir => match out.components().next_back() {
+                Some(Component::Normal(_)) => {
+                    out.pop();
+                }
+                Some(Component::RootDir | Component::Prefix(_)) => {}
+                _ => out.push(c),
+            },
+            other => out.push(other),
+        }
+    }
+    out
+}
+
 /// Overlay `over` on `base`: tables merge key by key, any other value replaces.
 fn merge(base: &mut Table, over: Table) {
     for (key, value) in over {
@@ -443,7 +514,7 @@ fn merge(base: &mut Table, over: Table) {
 }
 
 /// One-line message for a TOML syntax error, with line and column.
-fn syntax_error(origin: &str, text: &str, e: &toml::de::Error) -> SceneError {
+pub(crate) fn syntax_error(origin: &str, text: &str, e: &toml::de::Error) -> SceneError {
     let message = e.message().lines().collect::<Vec<_>>().join("; ");
     match e.span() {
         Some(span) => {
@@ -1760,6 +1831,53 @@ dt = 1e-4
             load("no-such-scene").expect_err("unknown").0,
             "unknown scene 'no-such-scene': not a file and not a preset (sionne scenes lists them)"
         );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn normalize_is_lexical() {
+        let n = |p: &str| normalize(Path::new(p)).display().to_string();
+        assert_eq!(n("/a/b/../c/./d"), "/a/c/d");
+        assert_eq!(n("/a/../../b"), "/b");
+        assert_eq!(n("../../x/y/.."), "../../x");
+        assert_eq!(n("a/../../b"), "../b");
+    }
+
+    #[test]
+    fn base_may_be_a_scene_file_with_its_own_base_and_paths() {
+        let dir = temp_dir("base-file");
+        std::fs::create_dir_all(dir.join("sub/deeper")).expect("mkdir");
+        std::fs::write(dir.join("sub/p.csv"), "x,y,z,r\n0.5,0.5,0.5,0.04\n").expect("write");
+        let middle = edit("[particles.generate]\nseed = 7\n", "packing = 'p.csv'\n");
+        std::fs::write(dir.join("sub/middle.toml"), &middle).expect("write");
+        // A file based on a file: the packing stays relative to the file that named it,
+        // and the case folder need not exist (the path is resolved lexically).
+        let top = "base = \"../sub/middle.toml\"\n[run]\nsteps = 3\n";
+        let s = parse(top, "top.toml", &dir.join("not-yet")).expect("parses");
+        assert_eq!(s.run.steps, Some(3));
+        assert_eq!(
+            s.particles.source,
+            ParticleSource::Packing(dir.join("sub/p.csv"))
+        );
+        // A preset as the base of the base.
+        std::fs::write(
+            dir.join("sub/deeper/plug.toml"),
+            "base = 'mini-plug'\n[flow]\nvelocity = 2.0\n",
+        )
+        .expect("write");
+        let s = parse("base = 'sub/deeper/plug.toml'\n", "t.toml", &dir).expect("parses");
+        assert_eq!(s.pylon.expect("pylon").flow.velocity, 2.0);
+        // Errors name the file and the base.
+        let e = parse("base = 'nope.toml'\n", "t.toml", &dir).expect_err("missing");
+        assert!(
+            e.0.starts_with("t.toml: base: cannot read 'nope.toml'"),
+            "{e}"
+        );
+        std::fs::write(dir.join("loop.toml"), "base = 'loop.toml'\n").expect("write");
+        let e = parse("base = 'loop.toml'\n", "t.toml", &dir).expect_err("cycle");
+        assert!(e.0.contains("deep (a cycle?)"), "{e}");
+        let e = parse("base = 'no-such'\n", "t.toml", &dir).expect_err("preset");
+        assert!(e.0.contains("unknown preset 'no-such'"), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 

@@ -1,0 +1,384 @@
+//! Cases on disk: stable ids, the folder `DIR/cases/<id>/`, the case's scene file, and
+//! what a folder already holds (resume).
+//!
+//! A case's `scene.toml` is a scene file `base = "<preset or relative path>"` plus its
+//! overrides, so that `sionne run DIR/cases/<id>/scene.toml` reruns it alone; it holds
+//! no absolute path (a scene file base is named relative to the case folder).
+
+use super::spec::{CaseSpec, SceneRef, Spec};
+use crate::scene::{self, Scene};
+use std::path::{Component, Path, PathBuf};
+use toml::{Table, Value};
+
+/// The folder of the cases inside the output folder.
+pub const CASES: &str = "cases";
+/// The case's scene file.
+pub const SCENE_FILE: &str = "scene.toml";
+/// The run's `--summary`.
+pub const SUMMARY_FILE: &str = "summary.json";
+/// The run's standard error.
+pub const STDERR_FILE: &str = "stderr.txt";
+/// The case's result (one line of `results.jsonl`).
+pub const RESULT_FILE: &str = "result.json";
+
+/// Longest params digest in an id, characters.
+const MAX_DIGEST: usize = 96;
+
+/// A case ready to run: its spec, id, scene text and the scene it loads to.
+#[derive(Clone, Debug)]
+pub struct Case {
+    /// The expanded case.
+    pub spec: CaseSpec,
+    /// Its id: zero-padded index, then a filename-safe digest of its label and params.
+    pub id: String,
+    /// The build that runs it.
+    pub build: String,
+    /// The text of its `scene.toml`.
+    pub scene_text: String,
+    /// The scene it loads to (checked before anything runs).
+    pub scene: Scene,
+}
+
+impl Case {
+    /// Its folder relative to the output folder: `cases/<id>`.
+    #[must_use]
+    pub fn folder(&self) -> PathBuf {
+        Path::new(CASES).join(&self.id)
+    }
+}
+
+/// What a case folder holds already.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Stored {
+    /// No result: the case is to run.
+    Pending,
+    /// A result whose scene is this case's: the stored `result.json` line.
+    Done(String),
+}
+
+/// The cases of `spec` for output folder `out` (absolute): ids, scene texts, and every
+/// scene loaded with [`scene::parse`].
+///
+/// # Errors
+///
+/// One line naming the sweep file and the case: conflicting keys, or the scene refused.
+pub fn prepare(spec: &Spec, out: &Path) -> Result<Vec<Case>, String> {
+    let cases = spec.expand();
+    let width = (cases.len().saturating_sub(1)).to_string().len().max(3);
+    let keys: Vec<&str> = cases
+        .iter()
+        .flat_map(|c| c.params.iter().map(|(k, _)| k.as_str()))
+        .collect();
+    let mut out_cases = Vec::with_capacity(cases.len());
+    for c in &cases {
+        let c = c.clone();
+        let id = case_id(&c, width, &keys);
+        let build = c
+            .build
+            .clone()
+            .unwrap_or_else(|| super::binary::current_name().to_owned());
+        let dir = out.join(CASES).join(&id);
+        let origin = format!("{}: case {id}", spec.origin);
+        let scene_text =
+            scene_text(spec, &c, &id, &build, &dir).map_err(|e| format!("{origin}: {e}"))?;
+        let scene = scene::parse(&scene_text, &origin, &dir).map_err(|e| e.to_string())?;
+        out_cases.push(Case {
+            spec: c,
+            id,
+            build,
+            scene_text,
+            scene,
+        });
+    }
+    Ok(out_cases)
+}
+
+/// The id of case `c`: its index padded to `width`, then its label, its own build and its
+/// params as `key=value` joined by `-` (the key's last component unless another of
+/// `keys` ends the same), filename-safe.
+#[must_use]
+pub fn case_id(c: &CaseSpec, width: usize, keys: &[&str]) -> String {
+    let mut parts = Vec::new();
+    if let Some(l) = &c.label {
+        parts.push(l.clone());
+    }
+    if c.own_build {
+        if let Some(b) = &c.build {
+            parts.push(format!("build={b}"));
+        }
+    }
+    for (key, value) in &c.params {
+        let last = key.rsplit('.').next().unwrap_or(key);
+        let ambiguous = keys
+            .iter()
+            .any(|k| *k != key && k.rsplit('.').next() == Some(last));
+        let name = if ambiguous { key.as_str() } else { last };
+        parts.push(format!("{name}={}", short_value(value)));
+    }
+    let digest: String = parts
+        .join("-")
+        .chars()
+        .map(|ch| {
+            if ch.is_ascii_alphanumeric() || "._+=-".contains(ch) {
+                ch
+            } else {
+                '_'
+            }
+        })
+        .take(MAX_DIGEST)
+        .collect();
+    if digest.is_empty() {
+        format!("{:0width$}", c.index)
+    } else {
+        format!("{:0width$}-{digest}", c.index)
+    }
+}
+
+/// A value as it reads in an id: `6` for 6.0, `0.025`, `true`, the string itself.
+fn short_value(v: &Value) -> String {
+    match v {
+        Value::Integer(i) => i.to_string(),
+        Value::Float(f) if f.fract() == 0.0 && f.abs() < 1e15 => format!("{}", *f as i64),
+        Value::Float(f) => format!("{f}"),
+        Value::String(s) => s.clone(),
+        Value::Boolean(b) => b.to_string(),
+        other => other.to_string(),
+    }
+}
+
+/// The text of case `c`'s scene file in folder `dir` (absolute).
+fn scene_text(
+    spec: &Spec,
+    c: &CaseSpec,
+    id: &str,
+    build: &str,
+    dir: &Path,
+) -> Result<String, String> {
+    let base = match &spec.scene {
+        SceneRef::Preset(name) => name.clone(),
+        SceneRef::File(path) => relative_path(&scene::normalize(dir), path)
+            .display()
+            .to_string(),
+    };
+    let mut table = Table::new();
+    for (key, value) in &c.overrides {
+        insert_dotted(&mut table, key, value.clone())?;
+    }
+    let body = toml::to_string(&table).map_err(|e| format!("cannot write the scene: {e}"))?;
+    Ok(format!(
+        "# Case {id} of the sionne sweep '{}' (build {build}); rerun it alone, from the\n\
+         # sweep's output folder, with: sionne run {CASES}/{id}/{SCENE_FILE}\n\
+         base = {}\n\n{body}",
+        spec.name,
+        Value::String(base)
+    ))
+}
+
+/// Set `a.b.c = value` in `table`, creating the tables on the way.
+fn insert_dotted(table: &mut Table, key: &str, value: Value) -> Result<(), String> {
+    let parts: Vec<&str> = key.split('.').collect();
+    let (last, path) = parts.split_last().ok_or("empty key")?;
+    let mut t = table;
+    for (k, p) in path.iter().enumerate() {
+        let entry = t
+            .entry((*p).to_owned())
+            .or_insert_with(|| Value::Table(Table::new()));
+        let Value::Table(inner) = entry else {
+            return Err(format!(
+                "{key}: conflicts with the key {} (a value, not a table)",
+                parts[..=k].join(".")
+            ));
+        };
+        t = inner;
+    }
+    if matches!(t.get(*last), Some(Value::Table(_))) {
+        return Err(format!("{key}: conflicts with keys below it ({key}.…)"));
+    }
+    t.insert((*last).to_owned(), value);
+    Ok(())
+}
+
+/// The path from folder `from` to `to`, both absolute and normalised: `../..` up to their
+/// common ancestor, then down.
+#[must_use]
+pub fn relative_path(from: &Path, to: &Path) -> PathBuf {
+    let a: Vec<Component> = from.components().collect();
+    let b: Vec<Component> = to.components().collect();
+    let common = a.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    let mut out = PathBuf::new();
+    for _ in common..a.len() {
+        out.push("..");
+    }
+    for c in &b[common..] {
+        out.push(c);
+    }
+    out
+}
+
+/// What `out/cases/<id>` holds for `case`.
+///
+/// # Errors
+///
+/// One line when the folder has a result whose scene is not this case's (the sweep
+/// changed: results must not mix), or an unreadable result.
+pub fn stored(out: &Path, case: &Case) -> Result<Stored, String> {
+    let dir = out.join(case.folder());
+    let result = dir.join(RESULT_FILE);
+    if !result.is_file() {
+        return Ok(Stored::Pending);
+    }
+    let shown = Path::new(CASES).join(&case.id);
+    let scene = std::fs::read_to_string(dir.join(SCENE_FILE)).unwrap_or_default();
+    if scene != case.scene_text {
+        return Err(format!(
+            "{}: holds a result for a different scene than this sweep makes for case {} (the \
+             sweep changed since it ran): use another --out folder, or remove that case folder \
+             to rerun it",
+            shown.display(),
+            case.id
+        ));
+    }
+    let line = std::fs::read_to_string(&result)
+        .map_err(|e| format!("{}/{RESULT_FILE}: cannot read: {e}", shown.display()))?;
+    let line = line.trim_end().to_owned();
+    if serde_json::from_str::<serde_json::Value>(&line).is_err() || line.contains('\n') {
+        return Err(format!(
+            "{}/{RESULT_FILE}: not a one-line JSON result (remove it to rerun the case)",
+            shown.display()
+        ));
+    }
+    Ok(Stored::Done(line))
+}
+
+/// Make `out/cases/<id>` ready for a run: the folder, its `scene.toml`, and no stale
+/// summary or result from an interrupted attempt.
+///
+/// # Errors
+///
+/// One line naming the file that could not be written.
+pub fn lay_out(out: &Path, case: &Case) -> Result<(), String> {
+    let dir = out.join(case.folder());
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    for stale in [SUMMARY_FILE, RESULT_FILE] {
+        let p = dir.join(stale);
+        if p.exists() {
+            std::fs::remove_file(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+        }
+    }
+    write_atomic(&dir.join(SCENE_FILE), &case.scene_text)
+}
+
+/// Write `text` to `path` through a temporary file and a rename, so that a reader (or an
+/// interrupted run) never sees half a file.
+///
+/// # Errors
+///
+/// One line naming the file.
+pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
+    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
+    std::fs::write(&tmp, text)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(|e| format!("{}: cannot write: {e}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::spec;
+
+    #[test]
+    fn ids_are_padded_readable_and_filename_safe() {
+        let s = spec::parse(
+            "scene = 'mini-plug'\n[grid]\n'flow.velocity' = [2.0, 6]\n'contact.sigma_coh' = [0.0, 5000.0]\n\
+             [[case]]\nlabel = 'fine dt'\n'run.dt_ratio' = 0.025\n[[case]]\n'sensors.start' = 0.05\n'run.start' = 1\n",
+            "s.toml",
+            Path::new("."),
+            "s",
+        )
+        .expect("parses");
+        let cases = s.expand();
+        let keys: Vec<&str> = cases
+            .iter()
+            .flat_map(|c| c.params.iter().map(|(k, _)| k.as_str()))
+            .collect();
+        let ids: Vec<String> = cases.iter().map(|c| case_id(c, 3, &keys)).collect();
+        assert_eq!(ids[0], "000-velocity=2-sigma_coh=0");
+        assert_eq!(ids[3], "003-velocity=6-sigma_coh=5000");
+        assert_eq!(ids[4], "004-fine_dt-dt_ratio=0.025");
+        assert_eq!(ids[5], "005-sensors.start=0.05-run.start=1");
+    }
+
+    #[test]
+    fn scene_text_reruns_alone_with_a_relative_base() {
+        let root = std::env::temp_dir().join(format!("sionne-case-{}", std::process::id()));
+        let scenes = root.join("scenes");
+        std::fs::create_dir_all(&scenes).expect("mkdir");
+        std::fs::write(scenes.join("plug.toml"), "base = 'mini-plug'\n").expect("write");
+        std::fs::write(
+            scenes.join("sweep.toml"),
+            "scene = 'plug.toml'\n[set]\n'run.duration' = 0.1\n[grid]\n'flow.velocity' = [2]\n'particles.seed' = [3]\n",
+        )
+        .expect("write");
+        let s = spec::load(&scenes.join("sweep.toml").display().to_string()).expect("loads");
+        let out = root.join("out/deep");
+        let cases = prepare(&s, &out).expect("prepares");
+        let c = &cases[0];
+        assert_eq!(c.id, "000-velocity=2-seed=3");
+        assert!(
+            c.scene_text
+                .contains("base = \"../../../../scenes/plug.toml\"\n"),
+            "{}",
+            c.scene_text
+        );
+        assert!(!c.scene_text.contains(&root.display().to_string()));
+        assert!(
+            c.scene_text.contains("[flow]\nvelocity = 2\n"),
+            "{}",
+            c.scene_text
+        );
+        assert_eq!(c.scene.pylon.as_ref().expect("pylon").grains.seed, 3);
+        assert_eq!(c.scene.run.duration, Some(0.1));
+        // Written out, it loads on its own.
+        lay_out(&out, c).expect("lays out");
+        let again = scene::load(&out.join(c.folder()).join(SCENE_FILE).display().to_string())
+            .expect("reloads");
+        assert_eq!(again.pylon, c.scene.pylon);
+        assert_eq!(stored(&out, c), Ok(Stored::Pending));
+        std::fs::write(out.join(c.folder()).join(RESULT_FILE), "{\"case\":1}\n").expect("write");
+        assert_eq!(stored(&out, c), Ok(Stored::Done("{\"case\":1}".into())));
+        std::fs::write(
+            out.join(c.folder()).join(SCENE_FILE),
+            "base = 'mini-shear'\n",
+        )
+        .expect("write");
+        let e = stored(&out, c).expect_err("conflict");
+        assert!(e.contains("different scene"), "{e}");
+        let _ = std::fs::remove_dir_all(&root);
+    }
+
+    #[test]
+    fn conflicting_keys_and_refused_scenes_name_the_case() {
+        let s = spec::parse(
+            "scene = 'bed-small'\n[grid]\n'run.steps' = [1]\n'run.steps.x' = [2]\n",
+            "s.toml",
+            Path::new("."),
+            "s",
+        )
+        .expect("parses");
+        let e = prepare(&s, Path::new("/tmp/x")).expect_err("conflict");
+        assert!(e.starts_with("s.toml: case 000-"), "{e}");
+        assert!(e.contains("conflicts"), "{e}");
+        let s = spec::parse(
+            "scene = 'bed-small'\n[grid]\n'run.steps' = [1, -1]\n",
+            "s.toml",
+            Path::new("."),
+            "s",
+        )
+        .expect("parses");
+        let e = prepare(&s, Path::new("/tmp/x")).expect_err("refused");
+        assert!(
+            e.starts_with("s.toml: case 001-steps=-1: [run] steps:"),
+            "{e}"
+        );
+    }
+}
