@@ -434,7 +434,11 @@ fn base_table(value: &Value, origin: &str, dir: &Path, depth: usize) -> Result<T
             describe(value)
         )));
     };
-    let is_file = name.ends_with(".toml") || name.contains('/') || name.contains('\\');
+    let is_file = Path::new(name)
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("toml"))
+        || name.contains('/')
+        || name.contains('\\');
     if !is_file {
         let Some((_, _, preset)) = PRESETS.iter().find(|p| p.0 == name) else {
             return Err(SceneError(format!(

@@ -12,8 +12,9 @@ use crate::scene::Scene;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::{HashMap, VecDeque};
 use std::ffi::OsString;
+use std::fmt::Write as _;
 use std::io::IsTerminal;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::sync::{mpsc, Mutex};
 use std::time::{Duration, Instant};
@@ -90,7 +91,7 @@ pub fn run_case(out: &Path, case: &Case, binary: &Path, threads: usize) -> Resul
         Ok(mut child) => loop {
             match child.try_wait() {
                 Ok(Some(status)) => {
-                    if let Some(signal) = signal_of(&status) {
+                    if let Some(signal) = signal_of(status) {
                         if crate::interrupt::requested() || [2, 15].contains(&signal) {
                             return Ok(Outcome::Interrupted);
                         }
@@ -127,13 +128,13 @@ fn finish(dir: &Path, status: Status, text: String) -> Result<Outcome, String> {
 }
 
 #[cfg(unix)]
-fn signal_of(status: &std::process::ExitStatus) -> Option<i32> {
+fn signal_of(status: std::process::ExitStatus) -> Option<i32> {
     use std::os::unix::process::ExitStatusExt;
     status.signal()
 }
 
 #[cfg(not(unix))]
-fn signal_of(_: &std::process::ExitStatus) -> Option<i32> {
+fn signal_of(_: std::process::ExitStatus) -> Option<i32> {
     None
 }
 
@@ -163,8 +164,9 @@ impl Tally {
             "status", "run", "skipped", "total"
         );
         for (k, st) in Status::ALL.iter().enumerate() {
-            s += &format!(
-                "{:<10}{:>6}{:>9}{:>7}\n",
+            let _ = writeln!(
+                s,
+                "{:<10}{:>6}{:>9}{:>7}",
                 st.name(),
                 self.run[k],
                 self.skipped[k],
@@ -172,8 +174,9 @@ impl Tally {
             );
         }
         if self.not_run > 0 {
-            s += &format!(
-                "{:<10}{:>6}{:>9}{:>7}\n",
+            let _ = writeln!(
+                s,
+                "{:<10}{:>6}{:>9}{:>7}",
                 "not run", self.not_run, "", self.not_run
             );
         }
@@ -204,7 +207,7 @@ pub fn run_local(
     out: &Path,
     cases: &[Case],
     stored: Vec<Stored>,
-    bins: &HashMap<String, Binary>,
+    bins: &HashMap<String, Binary, impl std::hash::BuildHasher + Sync>,
     opts: &LocalOptions,
 ) -> Result<Tally, String> {
     crate::interrupt::install()?;
@@ -254,7 +257,7 @@ pub fn run_local(
                 if crate::interrupt::requested() {
                     break;
                 }
-                let next = queue.lock().map(|mut q| q.pop_front()).unwrap_or(None);
+                let next = queue.lock().map_or(None, |mut q| q.pop_front());
                 let Some(k) = next else { break };
                 let c = &cases[k];
                 let bin = &bins[&c.build].path;
@@ -328,7 +331,7 @@ fn progress_bar(total: usize, done: usize, enabled: bool) -> Option<ProgressBar>
 pub fn run_task(
     out: &Path,
     case: &Case,
-    binary: &PathBuf,
+    binary: &Path,
     threads: usize,
 ) -> Result<(Option<Status>, bool), String> {
     crate::interrupt::install()?;

@@ -173,14 +173,18 @@ pub fn load(name_or_path: &str) -> Result<Spec, String> {
         let stem = path
             .file_stem()
             .map_or_else(|| "sweep".to_owned(), |s| s.to_string_lossy().into_owned());
-        let mut spec = parse(&text, name_or_path, dir, &stem)?;
-        spec.argument = name_or_path.to_owned();
-        return Ok(spec);
+        let spec = parse(&text, name_or_path, dir, &stem)?;
+        return Ok(Spec {
+            argument: name_or_path.to_owned(),
+            ..spec
+        });
     }
     if let Some((name, _, text)) = SHIPPED.iter().find(|s| s.0 == name_or_path) {
-        let mut spec = parse(text, &format!("sweep:{name}"), Path::new("."), name)?;
-        spec.argument = (*name).to_owned();
-        return Ok(spec);
+        let spec = parse(text, &format!("sweep:{name}"), Path::new("."), name)?;
+        return Ok(Spec {
+            argument: (*name).to_owned(),
+            ..spec
+        });
     }
     Err(format!(
         "unknown sweep '{name_or_path}': not a file and not a shipped sweep (sionne sweeps lists them)"
