@@ -709,11 +709,23 @@ label = "fine"
     }
 
     #[test]
-    fn shipped_sweeps_parse() {
+    fn shipped_sweeps_load_every_case_inside_the_walls_mode_travel_limit() {
         for (name, _) in shipped() {
             let s = load(name).unwrap_or_else(|e| panic!("{name}: {e}"));
             assert_eq!(s.origin, format!("sweep:{name}"));
-            assert!(!s.expand().is_empty());
+            let cases = super::super::case::prepare(&s, Path::new("/nowhere/out"))
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert!(cases.len() == 4 || cases.len() == 16, "{name}");
+            for c in &cases {
+                let ps = c.scene.pylon.as_ref().expect("pylon scenes");
+                if ps.flow.mode == crate::pylon::Mode::Walls {
+                    let duration = c.scene.run.duration.expect("a duration");
+                    let travel =
+                        ps.flow.velocity * crate::pylon::geometry::drive_travel(ps, duration);
+                    let room = ps.pylon.x - ps.flow.wall_clearance;
+                    assert!(travel <= room, "{name} {}: {travel} m > {room} m", c.id);
+                }
+            }
         }
     }
 }
