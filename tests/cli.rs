@@ -4,44 +4,19 @@
 
 use clap::Parser;
 use sionne_host::cli::{execute, Cli};
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use sionne_tests::Scratch;
+use std::path::Path;
 
-/// A scratch folder under the system temp dir, unique per test, removed on drop.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(name: &str) -> Scratch {
-        static NEXT: AtomicUsize = AtomicUsize::new(0);
-        let k = NEXT.fetch_add(1, Ordering::Relaxed);
-        let dir =
-            std::env::temp_dir().join(format!("sionne-cli-{}-{k}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("create scratch dir");
-        Scratch(dir)
-    }
-
-    fn path(&self, file: &str) -> PathBuf {
-        self.0.join(file)
-    }
-
-    /// Write `text` to `file` in the folder; returns its path.
-    fn write(&self, file: &str, text: &str) -> PathBuf {
-        let p = self.path(file);
-        std::fs::write(&p, text).expect("write scratch file");
-        p
-    }
-
+/// A scene next to its packing in a scratch folder.
+trait SceneDir {
     /// A scene (the given text) next to a CSV packing (the given text); returns the scene path.
+    fn scene(&self, scene: &str, csv: &str) -> String;
+}
+
+impl SceneDir for Scratch {
     fn scene(&self, scene: &str, csv: &str) -> String {
         self.write("particles.csv", csv);
         text(&self.write("scene.toml", scene))
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
     }
 }
 

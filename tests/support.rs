@@ -1,4 +1,5 @@
-//! Shared helpers of the integration tests: a small scene builder over the kernel.
+//! Shared helpers of the integration tests: a small scene builder over the kernel, and a
+//! scratch folder.
 
 use sionne_host::arena::Arena;
 use sionne_kernel::{heapless, Capacity, ContactLaw, Domain, Params, Real, Wall};
@@ -95,4 +96,39 @@ pub fn lattice_gas(
         }
     }
     out
+}
+
+/// A scratch folder under the system temp dir, unique per test, removed on drop.
+pub struct Scratch(pub std::path::PathBuf);
+
+impl Scratch {
+    /// A new empty folder, named after the test.
+    pub fn new(name: &str) -> Scratch {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        static NEXT: AtomicUsize = AtomicUsize::new(0);
+        let k = NEXT.fetch_add(1, Ordering::Relaxed);
+        let dir =
+            std::env::temp_dir().join(format!("sionne-test-{}-{k}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("create scratch dir");
+        Scratch(dir)
+    }
+
+    /// A path in the folder.
+    pub fn path(&self, file: &str) -> std::path::PathBuf {
+        self.0.join(file)
+    }
+
+    /// Write `text` to `file` in the folder; returns its path.
+    pub fn write(&self, file: &str, text: &str) -> std::path::PathBuf {
+        let p = self.path(file);
+        std::fs::write(&p, text).expect("write scratch file");
+        p
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
 }

@@ -9,9 +9,8 @@
 #![allow(dead_code)]
 
 use clap::Parser;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Stdio};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 const CHILD_ARGS: &str = "SIONNE_TEST_CHILD_ARGS";
@@ -91,33 +90,7 @@ pub fn prefix(test: &str) -> String {
 }
 
 /// A scratch folder under the system temp dir, unique per test, removed on drop.
-pub struct Scratch(pub PathBuf);
-
-impl Scratch {
-    /// A new empty folder.
-    pub fn new(name: &str) -> Scratch {
-        static NEXT: AtomicUsize = AtomicUsize::new(0);
-        let k = NEXT.fetch_add(1, Ordering::Relaxed);
-        let dir = std::env::temp_dir().join(format!(
-            "sionne-telemetry-{}-{k}-{name}",
-            std::process::id()
-        ));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("create scratch dir");
-        Scratch(dir)
-    }
-
-    /// A path in the folder.
-    pub fn path(&self, file: &str) -> PathBuf {
-        self.0.join(file)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+pub use sionne_tests::Scratch;
 
 /// A path as a `&str` argument.
 pub fn arg(p: &Path) -> &str {

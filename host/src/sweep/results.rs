@@ -93,13 +93,32 @@ fn params_of(case: &Case) -> Vec<(String, Json)> {
         .collect()
 }
 
+/// What a case is: the first fields of its result and of its `cases.json` entry.
 #[derive(Serialize)]
-struct ResultLine<'a> {
+struct Head<'a> {
     case: &'a str,
     index: usize,
     label: Option<&'a str>,
     build: &'a str,
     params: Ordered<'a>,
+}
+
+impl<'a> Head<'a> {
+    fn of(case: &'a Case, params: &'a [(String, Json)]) -> Head<'a> {
+        Head {
+            case: &case.id,
+            index: case.spec.index,
+            label: case.spec.label.as_deref(),
+            build: &case.build,
+            params: Ordered(params),
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct ResultLine<'a> {
+    #[serde(flatten)]
+    head: Head<'a>,
     exit_code: i32,
     status: &'static str,
     error: Option<&'a str>,
@@ -132,11 +151,7 @@ pub fn result_line(
     };
     let params = params_of(case);
     let line = ResultLine {
-        case: &case.id,
-        index: case.spec.index,
-        label: case.spec.label.as_deref(),
-        build: &case.build,
-        params: Ordered(&params),
+        head: Head::of(case, &params),
         exit_code,
         status: status.name(),
         error: error.as_deref(),
@@ -310,11 +325,8 @@ fn push_row<'a>(text: &mut String, cells: impl Iterator<Item = &'a str>) {
 pub fn write_index(out: &Path, spec: &Spec, cases: &[Case]) -> Result<(), String> {
     #[derive(Serialize)]
     struct Entry<'a> {
-        case: &'a str,
-        index: usize,
-        label: Option<&'a str>,
-        build: &'a str,
-        params: Ordered<'a>,
+        #[serde(flatten)]
+        head: Head<'a>,
         folder: String,
     }
     case::write_atomic(&out.join(SWEEP_COPY), &spec.text)?;
@@ -323,11 +335,7 @@ pub fn write_index(out: &Path, spec: &Spec, cases: &[Case]) -> Result<(), String
         .iter()
         .zip(&params)
         .map(|(c, p)| Entry {
-            case: &c.id,
-            index: c.spec.index,
-            label: c.spec.label.as_deref(),
-            build: &c.build,
-            params: Ordered(p),
+            head: Head::of(c, p),
             folder: c.folder().display().to_string(),
         })
         .collect();

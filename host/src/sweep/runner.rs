@@ -318,6 +318,8 @@ fn progress_bar(total: usize, done: usize, enabled: bool) -> Option<ProgressBar>
         bar.set_style(style);
     }
     bar.reset_eta();
+    // Redrawn twice a second, so that the elapsed time and the ETA move between cases.
+    bar.enable_steady_tick(Duration::from_millis(500));
     Some(bar)
 }
 
