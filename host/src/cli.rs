@@ -41,7 +41,7 @@ pub enum Command {
 pub struct SweepArgs {
     /// Sweep file (a scene file it names is relative to it) or shipped sweep name.
     pub sweep: String,
-    /// Output folder (cases/<id>/, results.jsonl, results.csv, …).
+    /// Output folder (`cases/<id>/`, `results.jsonl`, `results.csv`, …).
     #[arg(long)]
     pub out: PathBuf,
     /// Runs in parallel (default: available cores / threads per run).
