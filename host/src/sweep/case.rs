@@ -166,10 +166,9 @@ fn scene_text(
     }
     let body = toml::to_string(&table).map_err(|e| format!("cannot write the scene: {e}"))?;
     Ok(format!(
-        "# Case {id} of the sionne sweep '{}' (build {build}); rerun it alone, from the\n\
-         # sweep's output folder, with: sionne run {CASES}/{id}/{SCENE_FILE}\n\
+        "# Sweep case {id} (build {build}); rerun it alone, from the sweep's output\n\
+         # folder, with: sionne run {CASES}/{id}/{SCENE_FILE}\n\
          base = {}\n\n{body}",
-        spec.name,
         Value::String(base)
     ))
 }
