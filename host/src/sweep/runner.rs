@@ -23,11 +23,18 @@ use std::time::{Duration, Instant};
 const POLL: Duration = Duration::from_millis(20);
 
 /// The extra arguments of `sionne run` for a case in `case_dir` (relative to the output
-/// folder, the run's working directory) whose scene is `scene`. None yet.
+/// folder, the run's working directory) whose scene is `scene`: the force-chain section
+/// for a pylon scene.
 #[must_use]
 pub fn extra_run_args(case_dir: &Path, scene: &Scene) -> Vec<OsString> {
-    let _ = (case_dir, scene);
-    Vec::new()
+    if scene.pylon.is_some() {
+        vec![
+            OsString::from("--force-chains"),
+            case_dir.join("force_chains.csv").into_os_string(),
+        ]
+    } else {
+        Vec::new()
+    }
 }
 
 /// How one case ended.
