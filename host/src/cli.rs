@@ -30,6 +30,23 @@ pub enum Command {
     Listen(ListenArgs),
     /// Channels, message counts, time span and per-cell statistics of a recording.
     Inspect(InspectArgs),
+    /// Analyse a sweep folder: charts into DIR/charts/, the report into DIR/report.md.
+    Report(ReportArgs),
+}
+
+/// Arguments of `sionne report`.
+#[derive(clap::Args, Debug)]
+pub struct ReportArgs {
+    /// The sweep folder (with sweep.toml and results.jsonl).
+    pub dir: PathBuf,
+    /// Thresholds of the mobilized domain, multiples of the median contact force (the
+    /// first is charted against Fr).
+    #[arg(long, value_delimiter = ',', default_values_t = crate::study::DEFAULT_THRESHOLDS)]
+    pub thresholds: Vec<f64>,
+    /// Density of the inertial part ρu²/2, kg/m³ (default: the measured bulk density of
+    /// the cohesionless run at each velocity).
+    #[arg(long)]
+    pub density: Option<f64>,
 }
 
 /// Arguments of `sionne replay`.
@@ -136,6 +153,28 @@ pub fn execute(cli: Cli) -> Result<(), String> {
             count: args.count,
             once: args.once,
         }),
+        Command::Report(args) => {
+            let outcome = crate::study::report(
+                &args.dir,
+                &crate::study::ReportOptions {
+                    thresholds: args.thresholds,
+                    density_kg_m3: args.density,
+                },
+            )?;
+            println!(
+                "{}: {} charts in {}",
+                outcome.report.display(),
+                outcome.charts.len() / 2,
+                args.dir.join("charts").display()
+            );
+            if outcome.wrong_not_caught > 0 {
+                println!(
+                    "{} case(s) are wrong but not caught (see the report)",
+                    outcome.wrong_not_caught
+                );
+            }
+            Ok(())
+        }
         Command::Inspect(args) => match crate::inspect::inspect(&args.file) {
             Ok(text) => {
                 print!("{text}");

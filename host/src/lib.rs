@@ -1,5 +1,6 @@
 //! The sionne host: scenes, the run loop and its threads, traces and summaries, telemetry
-//! (live streams, recordings, replay, listener, inspect).
+//! (live streams, recordings, replay, listener, inspect), and the study's report (analysis,
+//! charts, report.md) of a sweep folder.
 
 // `f64::from(x)` widens the kernel's `Real` in the default f32 build and is the identity with `f64`.
 #![cfg_attr(feature = "f64", allow(clippy::useless_conversion))]
@@ -18,6 +19,7 @@ pub mod replay;
 pub mod run;
 pub mod scene;
 pub mod stand_in;
+pub mod study;
 pub mod telemetry;
 pub mod threads;
 pub mod trace;

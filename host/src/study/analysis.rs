@@ -1,0 +1,641 @@
+//! The numbers of a sweep: per run, the pressure decomposition per velocity, the
+//! log–log slope of pressure against velocity, the cohesive amplification, the bulk
+//! density ranges.
+//!
+//! Definitions (units in the field docs; the report repeats them):
+//! - **cell pressure** p_k: the window mean of pressure cell k (height z_k), Pa;
+//! - **depth-averaged pressure** p̄ = (1/K)·Σ_k p_k over the K cells with a finite mean
+//!   (the cells are evenly spaced over the flow depth, so this is the depth average
+//!   sampled at the cell heights), Pa;
+//! - **fluctuation** at a height: std/mean of that cell's pressure samples;
+//! - **standard error** of a cell mean: SE_k = std_k/√n_eff, n_eff = clamp(T/τ, 1, n)
+//!   with n the samples, T = n/rate the window length and τ = 2·r̄/u(z_k) the time a
+//!   grain takes to pass its own diameter at the imposed velocity at the cell height (the
+//!   correlation time of the contact forces); SE(p̄) = √(Σ SE_k²)/K;
+//! - **decomposition** at velocity U (cells matched by height between a run and the
+//!   cohesionless run at the same profile and U): inertial_k = ρ·u(z_k)²/2 with u(z) the
+//!   imposed profile (plug: U; shear: U·z/h at the cell height) and ρ the measured bulk
+//!   density of that cohesionless run (or `--density`); frictional_k = p_k(σ=0) −
+//!   inertial_k; cohesive_k = p_k(σ) − p_k(σ=0); each depth-averaged like p̄;
+//! - **amplification** p̄(σ)/p̄(σ=0), plotted against Bo/Fr of the cohesive run;
+//! - **slope**: the least-squares slope of ln p̄ against ln U over the [`SLOPE_POINTS`]
+//!   highest velocities of each profile and cohesion.
+//!
+//! Several runs at the same profile, U and σ: the one listed first stands for them.
+
+use super::facts::{Facts, Profile};
+use super::load::{CaseRecord, Status};
+use super::Notes;
+use std::collections::BTreeMap;
+
+/// How many of the highest velocities the log–log slope is fitted over.
+pub const SLOPE_POINTS: usize = 3;
+
+/// One sensor height of a run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Height {
+    /// Height above the floor, m.
+    pub height_m: f64,
+    /// Window mean of the cell pressure, Pa.
+    pub pressure_mean_pa: f64,
+    /// Standard deviation of the cell pressure samples, Pa (NaN if not reported).
+    pub pressure_std_pa: f64,
+    /// std/mean of the cell pressure (NaN when the mean is 0 or the std unknown).
+    pub fluctuation: f64,
+    /// Standard error of the mean, Pa (NaN when unknown).
+    pub standard_error_pa: f64,
+    /// Effective independent samples behind the mean.
+    pub n_eff: f64,
+    /// Mean streamwise probe velocity, m/s (NaN when not reported).
+    pub velocity_mean_mps: f64,
+}
+
+/// One case, as the tables and charts need it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Run {
+    /// Case id.
+    pub id: String,
+    /// Position in the sweep.
+    pub index: usize,
+    /// The case's label, or what it varied (`velocity=6 sigma_coh=5000`).
+    pub label: String,
+    /// How it ended.
+    pub status: Status,
+    /// The one-line error of a stopped or refused case.
+    pub error: Option<String>,
+    /// The case's coordinates and scene facts.
+    pub facts: Facts,
+    /// Froude number U/√(g·h).
+    pub froude: Option<f64>,
+    /// Bond number σ_coh/σzz.
+    pub bond_number: Option<f64>,
+    /// Bulk density at mid-depth upstream, kg/m³.
+    pub bulk_density_kg_m3: Option<f64>,
+    /// σzz at mid-depth upstream, Pa.
+    pub sigma_zz_pa: Option<f64>,
+    /// Per sensor height with a finite pressure mean, bottom up.
+    pub heights: Vec<Height>,
+    /// Depth-averaged pressure p̄, Pa (None without cells).
+    pub pressure_pa: Option<f64>,
+    /// Standard error of p̄, Pa.
+    pub pressure_se_pa: Option<f64>,
+    /// Depth-averaged probe velocity, m/s.
+    pub velocity_measured_mps: Option<f64>,
+    /// Median normal contact force in the control volume, N.
+    pub force_median_n: Option<f64>,
+    /// Peak normal contact force in the control volume, N.
+    pub force_peak_n: Option<f64>,
+    /// Wall time of the stepping loop, s.
+    pub wall_s: Option<f64>,
+    /// Particles.
+    pub particles: Option<u64>,
+    /// Largest overlap over the radius during the flow.
+    pub max_overlap_ratio: Option<f64>,
+    /// Whether a summary reported non-finite numbers (written as `null`) for sensor values.
+    pub non_finite: bool,
+}
+
+impl Run {
+    /// Peak over median contact force.
+    #[must_use]
+    pub fn peak_over_median(&self) -> Option<f64> {
+        match (self.force_peak_n, self.force_median_n) {
+            (Some(p), Some(m)) if m > 0.0 => Some(p / m),
+            _ => None,
+        }
+    }
+
+    /// Whether the run ended normally and reported pressures.
+    #[must_use]
+    pub fn usable(&self) -> bool {
+        self.status == Status::Ok && self.pressure_pa.is_some()
+    }
+}
+
+/// The runs of a sweep, in case order. `labels[k]` says what case k varied.
+pub fn runs(
+    cases: &[CaseRecord],
+    facts: &[Facts],
+    labels: &[String],
+    notes: &mut Notes,
+) -> Vec<Run> {
+    let mut missing: BTreeMap<&'static str, usize> = BTreeMap::new();
+    let runs = cases
+        .iter()
+        .zip(facts)
+        .zip(labels)
+        .map(|((c, f), label)| {
+            let s = c.summary.clone().unwrap_or_default();
+            if c.summary.is_some() {
+                for (name, absent) in [
+                    ("contact_force_median_n", s.contact_force_median_n.is_none()),
+                    ("contact_force_peak_n", s.contact_force_peak_n.is_none()),
+                    ("force_profile", s.force_profile.is_none()),
+                    ("bulk_density_kg_m3", s.bulk_density_kg_m3.is_none()),
+                    ("bond_number", s.bond_number.is_none()),
+                ] {
+                    if absent && c.status == Status::Ok {
+                        *missing.entry(name).or_default() += 1;
+                    }
+                }
+            }
+            let mut non_finite = false;
+            let heights: Vec<Height> = s
+                .sensors
+                .iter()
+                .filter_map(|sensor| {
+                    let (Some(z), Some(p)) = (sensor.height_m, sensor.pressure_mean_pa) else {
+                        non_finite = true;
+                        return None;
+                    };
+                    let std = sensor.pressure_std_pa.unwrap_or(f64::NAN);
+                    let n = sensor.samples.unwrap_or(0) as f64;
+                    let u = match (f.profile, f.velocity_mps, f.flow_height_m) {
+                        (Some(pr), Some(u), Some(h)) => pr.velocity_at(u, h, z),
+                        (_, Some(u), _) => u,
+                        _ => f64::NAN,
+                    };
+                    let n_eff = effective_samples(n, f.rate_hz, f.radius_mean_m, u);
+                    Some(Height {
+                        height_m: z,
+                        pressure_mean_pa: p,
+                        pressure_std_pa: std,
+                        fluctuation: if p == 0.0 { f64::NAN } else { std / p.abs() },
+                        standard_error_pa: std / n_eff.sqrt(),
+                        n_eff,
+                        velocity_mean_mps: sensor.velocity_mean_mps.unwrap_or(f64::NAN),
+                    })
+                })
+                .collect();
+            let k = heights.len() as f64;
+            let pressure_pa = (!heights.is_empty())
+                .then(|| heights.iter().map(|h| h.pressure_mean_pa).sum::<f64>() / k);
+            let se2: f64 = heights.iter().map(|h| h.standard_error_pa.powi(2)).sum();
+            let velocities: Vec<f64> = heights
+                .iter()
+                .map(|h| h.velocity_mean_mps)
+                .filter(|v| v.is_finite())
+                .collect();
+            Run {
+                id: c.case.clone(),
+                index: c.index,
+                label: label.clone(),
+                status: c.status,
+                error: c.error.clone().or(s.error.clone()),
+                facts: f.clone(),
+                froude: s.froude,
+                bond_number: s.bond_number,
+                bulk_density_kg_m3: s.bulk_density_kg_m3,
+                sigma_zz_pa: s.sigma_zz_pa,
+                pressure_pa,
+                pressure_se_pa: (pressure_pa.is_some() && se2.is_finite()).then(|| se2.sqrt() / k),
+                velocity_measured_mps: (!velocities.is_empty())
+                    .then(|| velocities.iter().sum::<f64>() / velocities.len() as f64),
+                heights,
+                force_median_n: s.contact_force_median_n,
+                force_peak_n: s.contact_force_peak_n,
+                wall_s: s.wall_s,
+                particles: s.particles,
+                max_overlap_ratio: s.max_overlap_ratio_seen,
+                non_finite,
+            }
+        })
+        .collect();
+    for (name, n) in missing {
+        notes.push(format!(
+            "{n} ok run(s) have no `{name}` in their summary (older runs, or no reading): what needs it \
+             is left out for them"
+        ));
+    }
+    runs
+}
+
+/// n_eff = clamp(T/τ, 1, n): T = n/rate (s), τ = 2·r̄/u (s).
+#[must_use]
+pub fn effective_samples(n: f64, rate_hz: f64, radius_m: f64, u_mps: f64) -> f64 {
+    if n < 1.0 {
+        return 1.0;
+    }
+    let window = n / rate_hz;
+    let tau = 2.0 * radius_m / u_mps.abs();
+    let k = window / tau;
+    if k.is_finite() {
+        k.clamp(1.0, n)
+    } else {
+        1.0
+    }
+}
+
+/// Key of a run's place in a velocity × cohesion grid: profile, U (µm/s), σ (mPa).
+pub type GridKey = (Profile, i64, i64);
+
+/// The grid key of a usable run with a profile, a velocity and a cohesion.
+#[must_use]
+pub fn grid_key(r: &Run) -> Option<GridKey> {
+    let f = &r.facts;
+    match (r.usable(), f.profile, f.velocity_mps, f.sigma_coh_pa) {
+        (true, Some(p), Some(u), Some(s)) => {
+            Some((p, (u * 1e6).round() as i64, (s * 1e3).round() as i64))
+        }
+        _ => None,
+    }
+}
+
+/// The first usable run at each grid point; runs after it at the same point are noted.
+pub fn grid<'a>(runs: &'a [Run], notes: &mut Notes) -> BTreeMap<GridKey, &'a Run> {
+    let mut out: BTreeMap<GridKey, &Run> = BTreeMap::new();
+    for r in runs {
+        if let Some(k) = grid_key(r) {
+            if let Some(first) = out.get(&k) {
+                notes.push(format!(
+                    "case {} has the same profile, velocity and cohesion as case {}: the decomposition, \
+                     slopes and charts over velocity use {}",
+                    r.id, first.id, first.id
+                ));
+            } else {
+                out.insert(k, r);
+            }
+        }
+    }
+    out
+}
+
+/// The decomposition at one height.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HeightParts {
+    /// Height above the floor, m.
+    pub height_m: f64,
+    /// Imposed velocity at that height, m/s.
+    pub u_mps: f64,
+    /// Cell pressure of the run, Pa.
+    pub pressure_pa: f64,
+    /// ρ·u²/2, Pa.
+    pub inertial_pa: f64,
+    /// p(σ=0) − inertial, Pa.
+    pub frictional_pa: f64,
+    /// p(σ) − p(σ=0), Pa.
+    pub cohesive_pa: f64,
+}
+
+/// The decomposition of one run's pressure.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Decomposition {
+    /// Case id of the run.
+    pub id: String,
+    /// Case id of the cohesionless run at the same profile and velocity.
+    pub cohesionless_id: String,
+    /// Profile.
+    pub profile: Profile,
+    /// Imposed velocity U, m/s.
+    pub velocity_mps: f64,
+    /// Cohesion σ_coh, Pa.
+    pub sigma_coh_pa: f64,
+    /// Density ρ in the inertial part, kg/m³.
+    pub density_kg_m3: f64,
+    /// Depth-averaged pressure of the run over the matched cells, Pa.
+    pub pressure_pa: f64,
+    /// Depth-averaged pressure of the cohesionless run over the matched cells, Pa.
+    pub cohesionless_pa: f64,
+    /// Depth-averaged inertial part, Pa.
+    pub inertial_pa: f64,
+    /// Depth-averaged frictional part, Pa.
+    pub frictional_pa: f64,
+    /// Depth-averaged cohesive part, Pa.
+    pub cohesive_pa: f64,
+    /// p̄(σ)/p̄(σ=0) (NaN when p̄(σ=0) = 0).
+    pub amplification: f64,
+    /// Bond number of the run.
+    pub bond_number: Option<f64>,
+    /// Froude number of the run.
+    pub froude: Option<f64>,
+    /// Per matched height, bottom up.
+    pub heights: Vec<HeightParts>,
+}
+
+impl Decomposition {
+    /// Bo/Fr of the run.
+    #[must_use]
+    pub fn bo_over_fr(&self) -> Option<f64> {
+        match (self.bond_number, self.froude) {
+            (Some(b), Some(f)) if f > 0.0 => Some(b / f),
+            _ => None,
+        }
+    }
+}
+
+/// The decomposition of every grid run that has a cohesionless partner (itself included
+/// when σ = 0); `density` overrides the measured bulk density.
+pub fn decompose(
+    grid: &BTreeMap<GridKey, &Run>,
+    density: Option<f64>,
+    notes: &mut Notes,
+) -> Vec<Decomposition> {
+    let mut out = Vec::new();
+    for (&(profile, uk, sk), run) in grid {
+        let Some(zero) = grid.get(&(profile, uk, 0)) else {
+            if sk != 0 {
+                notes.push(format!(
+                    "{} flow at U = {} m/s has no cohesionless run: no decomposition there",
+                    profile.name(),
+                    fmt_num(uk as f64 * 1e-6)
+                ));
+            }
+            continue;
+        };
+        let Some(rho) = density.or(zero.bulk_density_kg_m3) else {
+            notes.push(format!(
+                "case {} (cohesionless) has no bulk density and no --density was given: no \
+                 decomposition at its velocity",
+                zero.id
+            ));
+            continue;
+        };
+        let u = uk as f64 * 1e-6;
+        let h = run.facts.flow_height_m.unwrap_or(f64::NAN);
+        let heights: Vec<HeightParts> = run
+            .heights
+            .iter()
+            .filter_map(|a| {
+                let b = zero
+                    .heights
+                    .iter()
+                    .find(|b| (b.height_m - a.height_m).abs() < 1e-6)?;
+                let uz = profile.velocity_at(u, h, a.height_m);
+                let inertial = 0.5 * rho * uz * uz;
+                Some(HeightParts {
+                    height_m: a.height_m,
+                    u_mps: uz,
+                    pressure_pa: a.pressure_mean_pa,
+                    inertial_pa: inertial,
+                    frictional_pa: b.pressure_mean_pa - inertial,
+                    cohesive_pa: a.pressure_mean_pa - b.pressure_mean_pa,
+                })
+            })
+            .collect();
+        if heights.is_empty() {
+            notes.push(format!(
+                "case {} and its cohesionless partner {} share no cell height: no decomposition",
+                run.id, zero.id
+            ));
+            continue;
+        }
+        let mean =
+            |f: fn(&HeightParts) -> f64| heights.iter().map(f).sum::<f64>() / heights.len() as f64;
+        let p = mean(|x| x.pressure_pa);
+        let inertial = mean(|x| x.inertial_pa);
+        let frictional = mean(|x| x.frictional_pa);
+        let cohesive = mean(|x| x.cohesive_pa);
+        let p0 = inertial + frictional;
+        out.push(Decomposition {
+            id: run.id.clone(),
+            cohesionless_id: zero.id.clone(),
+            profile,
+            velocity_mps: u,
+            sigma_coh_pa: sk as f64 * 1e-3,
+            density_kg_m3: rho,
+            pressure_pa: p,
+            cohesionless_pa: p0,
+            inertial_pa: inertial,
+            frictional_pa: frictional,
+            cohesive_pa: cohesive,
+            amplification: if p0 == 0.0 { f64::NAN } else { p / p0 },
+            bond_number: run.bond_number,
+            froude: run.froude,
+            heights,
+        });
+    }
+    out
+}
+
+/// The log–log slope of p̄ against U for one profile and cohesion.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Slope {
+    /// Profile.
+    pub profile: Profile,
+    /// Cohesion, Pa.
+    pub sigma_coh_pa: f64,
+    /// The velocities fitted over, m/s, ascending.
+    pub velocities_mps: Vec<f64>,
+    /// d ln p̄ / d ln U.
+    pub slope: f64,
+}
+
+/// The slope per profile and cohesion over the [`SLOPE_POINTS`] highest velocities with
+/// a positive p̄ (at least two).
+pub fn slopes(grid: &BTreeMap<GridKey, &Run>) -> Vec<Slope> {
+    let mut series: BTreeMap<(Profile, i64), Vec<(f64, f64)>> = BTreeMap::new();
+    for (&(profile, uk, sk), r) in grid {
+        if let Some(p) = r.pressure_pa.filter(|p| *p > 0.0) {
+            if uk > 0 {
+                series
+                    .entry((profile, sk))
+                    .or_default()
+                    .push((uk as f64 * 1e-6, p));
+            }
+        }
+    }
+    series
+        .into_iter()
+        .filter_map(|((profile, sk), mut pts)| {
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let top = &pts[pts.len().saturating_sub(SLOPE_POINTS)..];
+            let logs: Vec<(f64, f64)> = top.iter().map(|(u, p)| (u.ln(), p.ln())).collect();
+            let slope = fit_slope(&logs)?;
+            Some(Slope {
+                profile,
+                sigma_coh_pa: sk as f64 * 1e-3,
+                velocities_mps: top.iter().map(|(u, _)| *u).collect(),
+                slope,
+            })
+        })
+        .collect()
+}
+
+/// Least-squares slope of y against x (None for fewer than two distinct x).
+#[must_use]
+pub fn fit_slope(pts: &[(f64, f64)]) -> Option<f64> {
+    let n = pts.len() as f64;
+    if pts.len() < 2 {
+        return None;
+    }
+    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    (sxx > 1e-300).then(|| sxy / sxx)
+}
+
+/// The amplification at the lowest velocity of each profile and cohesion > 0.
+#[must_use]
+pub fn lowest_velocity_amplification(d: &[Decomposition]) -> Vec<&Decomposition> {
+    let mut best: BTreeMap<(Profile, i64), &Decomposition> = BTreeMap::new();
+    for x in d.iter().filter(|x| x.sigma_coh_pa > 0.0) {
+        let k = (x.profile, (x.sigma_coh_pa * 1e3).round() as i64);
+        match best.get(&k) {
+            Some(b) if b.velocity_mps <= x.velocity_mps => {}
+            _ => {
+                best.insert(k, x);
+            }
+        }
+    }
+    best.into_values().collect()
+}
+
+/// The bulk density range of one flow type.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DensityRange {
+    /// Profile.
+    pub profile: Profile,
+    /// Whether the runs are cohesive (σ_coh > 0).
+    pub cohesive: bool,
+    /// Smallest bulk density, kg/m³.
+    pub min_kg_m3: f64,
+    /// Largest bulk density, kg/m³.
+    pub max_kg_m3: f64,
+    /// Runs with a bulk density.
+    pub runs: usize,
+}
+
+/// Bulk density ranges over the usable runs, per profile and cohesionless/cohesive.
+#[must_use]
+pub fn density_ranges(runs: &[Run]) -> Vec<DensityRange> {
+    let mut m: BTreeMap<(Profile, bool), DensityRange> = BTreeMap::new();
+    for r in runs.iter().filter(|r| r.usable()) {
+        let (Some(p), Some(rho), Some(s)) =
+            (r.facts.profile, r.bulk_density_kg_m3, r.facts.sigma_coh_pa)
+        else {
+            continue;
+        };
+        let e = m.entry((p, s > 0.0)).or_insert(DensityRange {
+            profile: p,
+            cohesive: s > 0.0,
+            min_kg_m3: rho,
+            max_kg_m3: rho,
+            runs: 0,
+        });
+        e.min_kg_m3 = e.min_kg_m3.min(rho);
+        e.max_kg_m3 = e.max_kg_m3.max(rho);
+        e.runs += 1;
+    }
+    m.into_values().collect()
+}
+
+/// A number in a short form: up to 4 significant digits, no trailing zeros.
+#[must_use]
+pub fn fmt_num(x: f64) -> String {
+    fmt_sig(x, 4)
+}
+
+/// A number to `digits` significant digits (at least 1), no trailing zeros; scientific
+/// notation below 1e-3 and from 1e6 on.
+#[must_use]
+pub fn fmt_sig(x: f64, digits: usize) -> String {
+    let digits = digits.max(1);
+    if !x.is_finite() {
+        return "n/a".to_owned();
+    }
+    if x == 0.0 {
+        return "0".to_owned();
+    }
+    let a = x.abs();
+    if !(1e-3..1e6).contains(&a) {
+        let d = digits - 1;
+        return format!("{x:.d$e}");
+    }
+    let digits = (digits as i32 - 1 - a.log10().floor() as i32).max(0) as usize;
+    let s = format!("{x:.digits$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_owned()
+    } else {
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::fixture::run;
+
+    #[test]
+    fn decomposition_arithmetic_plug_and_shear() {
+        let runs = [
+            run(
+                "a",
+                Profile::Plug,
+                4.0,
+                0.0,
+                &[(0.5, 5000.0), (1.5, 3000.0)],
+            ),
+            run(
+                "b",
+                Profile::Plug,
+                4.0,
+                1000.0,
+                &[(0.5, 8000.0), (1.5, 6000.0)],
+            ),
+            run("c", Profile::Shear, 10.0, 0.0, &[(1.0, 9000.0)]),
+        ];
+        let mut notes = Notes::default();
+        let g = grid(&runs, &mut notes);
+        let d = decompose(&g, None, &mut notes);
+        assert_eq!(d.len(), 3);
+        let b = d.iter().find(|x| x.id == "b").unwrap();
+        // ρ = 300 (the cohesionless run's), U = 4: inertial 2400 at every height.
+        assert!((b.inertial_pa - 2400.0).abs() < 1e-9);
+        assert!((b.frictional_pa - (4000.0 - 2400.0)).abs() < 1e-9);
+        assert!((b.cohesive_pa - 3000.0).abs() < 1e-9);
+        assert!((b.amplification - 7000.0 / 4000.0).abs() < 1e-12);
+        assert_eq!(b.cohesionless_id, "a");
+        // shear: u(1 m) = 10·1/2 = 5 m/s → 0.5·300·25 = 3750.
+        let c = d.iter().find(|x| x.id == "c").unwrap();
+        assert!((c.inertial_pa - 3750.0).abs() < 1e-9);
+        assert_eq!(c.cohesive_pa, 0.0);
+        // --density overrides.
+        let d = decompose(&g, Some(100.0), &mut notes);
+        assert!((d[0].inertial_pa - 800.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn slope_of_c_v_squared_is_two_over_the_top_velocities() {
+        let mut runs: Vec<Run> = [1.0, 2.0, 3.0, 4.0, 6.0]
+            .iter()
+            .map(|&u| {
+                run(
+                    &format!("u{u}"),
+                    Profile::Plug,
+                    u,
+                    0.0,
+                    &[(0.5, 7.0 * u * u)],
+                )
+            })
+            .collect();
+        // a low-velocity point off the power law does not enter the fit of the top three
+        runs[0].heights[0].pressure_mean_pa = 1e6;
+        runs[0].pressure_pa = Some(1e6);
+        let mut notes = Notes::default();
+        let g = grid(&runs, &mut notes);
+        let s = slopes(&g);
+        assert_eq!(s.len(), 1);
+        assert!((s[0].slope - 2.0).abs() < 1e-12, "{}", s[0].slope);
+        assert_eq!(s[0].velocities_mps, vec![3.0, 4.0, 6.0]);
+    }
+
+    #[test]
+    fn effective_samples_follow_the_correlation_time() {
+        // 1000 samples at 1 kHz = 1 s; τ = 2·0.04/4 = 0.02 s → 50.
+        assert!((effective_samples(1000.0, 1000.0, 0.04, 4.0) - 50.0).abs() < 1e-9);
+        assert_eq!(effective_samples(10.0, 1000.0, 0.04, 0.0), 1.0);
+        assert_eq!(effective_samples(3.0, 1.0, 0.04, 100.0), 3.0);
+    }
+
+    #[test]
+    fn numbers_are_short() {
+        assert_eq!(fmt_num(2.0), "2");
+        assert_eq!(fmt_num(1234.5678), "1235");
+        assert_eq!(fmt_num(0.012_345), "0.01235");
+        assert_eq!(fmt_num(f64::NAN), "n/a");
+        assert_eq!(fmt_num(1.5e7), "1.500e7");
+        assert_eq!(fmt_sig(9.4868, 3), "9.49");
+        assert_eq!(fmt_sig(123.0, 2), "123");
+    }
+}

@@ -1,0 +1,475 @@
+//! Reading a sweep folder: `sweep.toml` (the spec), `results.jsonl` (one line per case)
+//! and, per case, `cases/<id>/force_chains.csv`, into typed records.
+//!
+//! The summary of a case is read leniently: every field is optional (`null` or absent —
+//! an older run, a non-finite number written as `null`), unknown fields are ignored, so
+//! the analysis can skip what a summary lacks and say so. Everything else is strict:
+//! a missing file, a line that is not the expected JSON, or an unknown `kind` is an error
+//! of one line naming the file and line.
+
+use serde::Deserialize;
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// What a sweep was run for; decides which analyses and charts the report has.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// The parametric study: velocity × cohesion (decomposition, standoff, slopes).
+    Reference,
+    /// Speed against accuracy: every case compared to a reference case.
+    Accuracy,
+    /// Time step against imposed velocity: where runs stay stable, stop or go wrong.
+    Stability,
+}
+
+impl Kind {
+    /// The spelling in `sweep.toml`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Reference => "reference",
+            Kind::Accuracy => "accuracy",
+            Kind::Stability => "stability",
+        }
+    }
+}
+
+/// The sweep's spec (`DIR/sweep.toml`), as far as the report needs it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sweep {
+    /// The sweep's name (default: the folder's name).
+    pub name: String,
+    /// The scene every case starts from: a preset name or a scene file path, as written.
+    pub scene: String,
+    /// What the sweep is for.
+    pub kind: Kind,
+    /// Settings common to every case (`[set]`), dotted scene keys (e.g. `flow.velocity`)
+    /// to values in the scene file's units.
+    pub set: BTreeMap<String, Value>,
+}
+
+/// How a case ended (`status` of its results line).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    /// Ran to its end.
+    Ok,
+    /// Stopped during the flow by a run-time guard (overlap, drift, non-finite, …).
+    Stopped,
+    /// Refused before stepping (e.g. a time step above the stability bound).
+    Refused,
+}
+
+impl Status {
+    /// The spelling in `results.jsonl`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::Stopped => "stopped",
+            Status::Refused => "refused",
+        }
+    }
+}
+
+/// One sensor height of a summary (`sensors[]`).
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(default)]
+pub struct Sensor {
+    /// Height of the cell and probe above the floor, m.
+    pub height_m: Option<f64>,
+    /// Mean cell pressure over the window, Pa.
+    pub pressure_mean_pa: Option<f64>,
+    /// Standard deviation of the cell pressure over the window's samples, Pa.
+    pub pressure_std_pa: Option<f64>,
+    /// Mean streamwise velocity in the probe, m/s.
+    pub velocity_mean_mps: Option<f64>,
+    /// Its standard deviation, m/s.
+    pub velocity_std_mps: Option<f64>,
+    /// Samples in the window.
+    pub samples: Option<u64>,
+    /// Samples in which the probe held no particle.
+    pub empty_probe_samples: Option<u64>,
+}
+
+/// One streamwise slab of the contact-force profile in front of the pylon
+/// (`force_profile[]`).
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(default)]
+pub struct Slab {
+    /// Slab centre, streamwise, relative to the pylon's leading edge (negative upstream), m.
+    pub x_m: Option<f64>,
+    /// Time-averaged mean normal contact force magnitude of the contacts in the slab, N.
+    pub mean_force_n: Option<f64>,
+    /// Mean number of contacts in the slab per sample.
+    pub contacts: Option<f64>,
+}
+
+/// The `sionne run --summary` object of a case, every field optional.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(default)]
+pub struct RunSummary {
+    /// Particles in the flow.
+    pub particles: Option<u64>,
+    /// Steps taken.
+    pub steps: Option<u64>,
+    /// Time step, s.
+    pub dt_s: Option<f64>,
+    /// Critical time step, s.
+    pub dt_crit_s: Option<f64>,
+    /// Wall-clock time of the stepping loop, s.
+    pub wall_s: Option<f64>,
+    /// Kernel precision ("f32" or "f64").
+    pub precision: Option<String>,
+    /// Why the run stopped early, if it did.
+    pub error: Option<String>,
+    /// Driving mode ("walls" or "recirculating").
+    pub mode: Option<String>,
+    /// Velocity profile ("plug" or "shear").
+    pub profile: Option<String>,
+    /// Imposed velocity U (at the surface for shear), m/s.
+    pub imposed_velocity_mps: Option<f64>,
+    /// Flow height h, m.
+    pub flow_height_m: Option<f64>,
+    /// Cohesion σ_coh, Pa.
+    pub sigma_coh_pa: Option<f64>,
+    /// Froude number U/√(g·h).
+    pub froude: Option<f64>,
+    /// Bond number σ_coh/σzz.
+    pub bond_number: Option<f64>,
+    /// Bulk density at mid-depth upstream, kg/m³.
+    pub bulk_density_kg_m3: Option<f64>,
+    /// σzz at mid-depth upstream, Pa.
+    pub sigma_zz_pa: Option<f64>,
+    /// Per sensor height, bottom up.
+    pub sensors: Vec<Sensor>,
+    /// Simulated flow time, s.
+    pub flow_time_s: Option<f64>,
+    /// Time step over the critical step.
+    pub dt_ratio: Option<f64>,
+    /// Largest overlap over the radius seen during the flow.
+    pub max_overlap_ratio_seen: Option<f64>,
+    /// Estimated impact overlap at U over the mean radius.
+    pub impact_overlap_ratio: Option<f64>,
+    /// Wall-clock time per simulated second of flow, s/s.
+    pub wall_s_per_simulated_s: Option<f64>,
+    /// Median normal contact force in the control volume in front of the pylon, averaged
+    /// over the sampling window, N.
+    pub contact_force_median_n: Option<f64>,
+    /// Largest normal contact force seen there in the window, N.
+    pub contact_force_peak_n: Option<f64>,
+    /// Contact-force profile, upstream to downstream, ending at the leading edge.
+    pub force_profile: Option<Vec<Slab>>,
+}
+
+/// One line of `results.jsonl`.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+pub struct CaseRecord {
+    /// Case id, also its folder under `cases/`.
+    pub case: String,
+    /// Position in the sweep, from 0.
+    pub index: usize,
+    /// The case's label in the spec, if it has one.
+    #[serde(default)]
+    pub label: Option<String>,
+    /// Kernel build ("f32", "f64", "f32-approx").
+    #[serde(default)]
+    pub build: Option<String>,
+    /// What this case sets: dotted scene keys to values.
+    #[serde(default)]
+    pub params: BTreeMap<String, Value>,
+    /// Exit code of the run (0 for ok).
+    #[serde(default)]
+    pub exit_code: Option<i64>,
+    /// How the case ended.
+    pub status: Status,
+    /// One-line error, if any.
+    #[serde(default)]
+    pub error: Option<String>,
+    /// The run's summary (none when refused).
+    #[serde(default)]
+    pub summary: Option<RunSummary>,
+}
+
+impl CaseRecord {
+    /// A numeric parameter of the case (`params[key]`), if set and a number.
+    #[must_use]
+    pub fn param(&self, key: &str) -> Option<f64> {
+        self.params.get(key).and_then(Value::as_f64)
+    }
+}
+
+/// One contact of a force-chain section (`force_chains.csv` row).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Chain {
+    /// Start (particle centre), m: x, y, z.
+    pub from: [f64; 3],
+    /// End (partner centre, or the foot point on a wall), m: x, y, z.
+    pub to: [f64; 3],
+    /// Normal contact force magnitude, N.
+    pub force_n: f64,
+}
+
+/// Everything read from a sweep folder.
+#[derive(Clone, Debug)]
+pub struct Study {
+    /// The folder.
+    pub dir: PathBuf,
+    /// The spec.
+    pub sweep: Sweep,
+    /// The cases in file order.
+    pub cases: Vec<CaseRecord>,
+}
+
+/// Read `DIR/sweep.toml` and `DIR/results.jsonl`.
+///
+/// # Errors
+///
+/// One line naming the file (and line) when a file is missing or unreadable, a line is
+/// not a case record, or the spec's `kind` is missing or unknown.
+pub fn study(dir: &Path) -> Result<Study, String> {
+    if !dir.is_dir() {
+        return Err(format!("{}: not a folder", dir.display()));
+    }
+    let sweep = sweep(dir)?;
+    let cases = results(&dir.join("results.jsonl"))?;
+    Ok(Study {
+        dir: dir.to_path_buf(),
+        sweep,
+        cases,
+    })
+}
+
+fn read(path: &Path) -> Result<String, String> {
+    std::fs::read_to_string(path).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::NotFound {
+            format!("{}: not found", path.display())
+        } else {
+            format!("{}: cannot read: {e}", path.display())
+        }
+    })
+}
+
+/// Parse `DIR/sweep.toml`: `name`, `scene`, `kind`, `[set]` (other keys are the sweep's
+/// and are not needed here).
+fn sweep(dir: &Path) -> Result<Sweep, String> {
+    let path = dir.join("sweep.toml");
+    let text = read(&path)?;
+    let p = path.display();
+    let root: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| format!("{p}: {}", one_line(e.message())))?;
+    let string = |key: &str| -> Result<Option<String>, String> {
+        match root.get(key) {
+            None => Ok(None),
+            Some(toml::Value::String(s)) => Ok(Some(s.clone())),
+            Some(v) => Err(format!(
+                "{p}: `{key}` must be a string, not {}",
+                v.type_str()
+            )),
+        }
+    };
+    let name = string("name")?.unwrap_or_else(|| {
+        dir.file_name()
+            .map_or_else(|| "sweep".to_owned(), |n| n.to_string_lossy().into_owned())
+    });
+    let scene = string("scene")?.unwrap_or_default();
+    let kind = match string("kind")?.as_deref() {
+        Some("reference") => Kind::Reference,
+        Some("accuracy") => Kind::Accuracy,
+        Some("stability") => Kind::Stability,
+        Some(other) => {
+            return Err(format!(
+                "{p}: unknown kind \"{other}\" (reference, accuracy or stability)"
+            ))
+        }
+        None => return Err(format!("{p}: no `kind` (reference, accuracy or stability)")),
+    };
+    let mut set = BTreeMap::new();
+    match root.get("set") {
+        None => {}
+        Some(toml::Value::Table(t)) => flatten("", t, &mut set),
+        Some(v) => return Err(format!("{p}: [set] must be a table, not {}", v.type_str())),
+    }
+    Ok(Sweep {
+        name,
+        scene,
+        kind,
+        set,
+    })
+}
+
+/// `{flow = {velocity = 6}}` and `{"flow.velocity" = 6}` both become `flow.velocity`.
+fn flatten(prefix: &str, t: &toml::Table, out: &mut BTreeMap<String, Value>) {
+    for (k, v) in t {
+        let key = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            toml::Value::Table(sub) => flatten(&key, sub, out),
+            v => {
+                if let Ok(j) = serde_json::to_value(v) {
+                    out.insert(key, j);
+                }
+            }
+        }
+    }
+}
+
+/// Parse `results.jsonl`: one case record per non-blank line.
+fn results(path: &Path) -> Result<Vec<CaseRecord>, String> {
+    let text = read(path)?;
+    let mut cases = Vec::new();
+    for (k, line) in text.lines().enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let case: CaseRecord = serde_json::from_str(line)
+            .map_err(|e| format!("{}:{}: {}", path.display(), k + 1, one_line(&e.to_string())))?;
+        cases.push(case);
+    }
+    if cases.is_empty() {
+        return Err(format!("{}: no cases", path.display()));
+    }
+    Ok(cases)
+}
+
+/// Read a case's `force_chains.csv` (`x0_m,y0_m,z0_m,x1_m,y1_m,z1_m,normal_force_n`,
+/// columns found by name). `Ok(None)` when the file is not there.
+///
+/// # Errors
+///
+/// One line naming the file and line when it is there but not such a table.
+pub fn chains(dir: &Path, case: &str) -> Result<Option<Vec<Chain>>, String> {
+    let path = dir.join("cases").join(case).join("force_chains.csv");
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let text = read(&path)?;
+    let p = path.display();
+    let mut lines = text.lines().enumerate();
+    let header: Vec<&str> = match lines.next() {
+        Some((_, h)) => h.split(',').map(str::trim).collect(),
+        None => return Err(format!("{p}: empty (no header)")),
+    };
+    let names = [
+        "x0_m",
+        "y0_m",
+        "z0_m",
+        "x1_m",
+        "y1_m",
+        "z1_m",
+        "normal_force_n",
+    ];
+    let mut col = [0usize; 7];
+    for (c, name) in col.iter_mut().zip(names) {
+        *c = header
+            .iter()
+            .position(|h| *h == name)
+            .ok_or_else(|| format!("{p}: no column `{name}` in the header"))?;
+    }
+    let mut out = Vec::new();
+    for (k, line) in lines {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        let mut v = [0.0f64; 7];
+        for (x, &c) in v.iter_mut().zip(&col) {
+            *x = fields
+                .get(c)
+                .and_then(|f| f.parse().ok())
+                .ok_or_else(|| format!("{p}:{}: expected {} numbers", k + 1, header.len()))?;
+        }
+        out.push(Chain {
+            from: [v[0], v[1], v[2]],
+            to: [v[3], v[4], v[5]],
+            force_n: v[6],
+        });
+    }
+    Ok(Some(out))
+}
+
+/// The first line of a message, trimmed (parsers' messages may span lines).
+fn one_line(s: &str) -> String {
+    s.lines().next().unwrap_or("").trim().to_owned()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("sionne-load-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn reads_a_case_with_a_partial_summary_and_flattens_set() {
+        let d = scratch("partial");
+        std::fs::write(
+            d.join("sweep.toml"),
+            "name = \"s\"\nscene = \"mini-plug\"\nkind = \"reference\"\n[set]\nflow.height = 1.5\n\"run.dt_ratio\" = 0.1\n",
+        )
+        .unwrap();
+        std::fs::write(
+            d.join("results.jsonl"),
+            "{\"case\":\"000\",\"index\":0,\"label\":null,\"build\":\"f32\",\"params\":{\"flow.velocity\":4},\
+             \"exit_code\":0,\"status\":\"ok\",\"error\":null,\"summary\":{\"froude\":1.0,\"bond_number\":null,\
+             \"sensors\":[{\"height_m\":0.25,\"pressure_mean_pa\":100.0}],\"unknown\":3}}\n\n",
+        )
+        .unwrap();
+        let s = study(&d).unwrap();
+        assert_eq!(s.sweep.kind, Kind::Reference);
+        assert_eq!(s.sweep.set["flow.height"].as_f64(), Some(1.5));
+        assert_eq!(s.sweep.set["run.dt_ratio"].as_f64(), Some(0.1));
+        let c = &s.cases[0];
+        assert_eq!(c.param("flow.velocity"), Some(4.0));
+        let sum = c.summary.as_ref().unwrap();
+        assert_eq!(sum.froude, Some(1.0));
+        assert_eq!(sum.bond_number, None);
+        assert_eq!(sum.sensors[0].pressure_std_pa, None);
+        assert!(sum.force_profile.is_none());
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn bad_input_is_one_line_naming_the_file() {
+        let d = scratch("bad");
+        let e = study(&d).unwrap_err();
+        assert!(e.contains("sweep.toml: not found"), "{e}");
+        std::fs::write(d.join("sweep.toml"), "kind = \"fast\"\n").unwrap();
+        let e = study(&d).unwrap_err();
+        assert!(e.contains("unknown kind \"fast\""), "{e}");
+        std::fs::write(d.join("sweep.toml"), "kind = \"stability\"\n").unwrap();
+        let e = study(&d).unwrap_err();
+        assert!(e.contains("results.jsonl: not found"), "{e}");
+        std::fs::write(d.join("results.jsonl"), "{\"case\": 1}\n").unwrap();
+        let e = study(&d).unwrap_err();
+        assert!(e.contains("results.jsonl:1:") && !e.contains('\n'), "{e}");
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn force_chains_by_column_name() {
+        let d = scratch("chains");
+        assert_eq!(chains(&d, "a").unwrap(), None);
+        std::fs::create_dir_all(d.join("cases/a")).unwrap();
+        std::fs::write(
+            d.join("cases/a/force_chains.csv"),
+            "x0_m,y0_m,z0_m,x1_m,y1_m,z1_m,normal_force_n\n1,2,3,4,5,6,7.5\n",
+        )
+        .unwrap();
+        let c = chains(&d, "a").unwrap().unwrap();
+        assert_eq!(c[0].to, [4.0, 5.0, 6.0]);
+        assert_eq!(c[0].force_n, 7.5);
+        std::fs::write(d.join("cases/a/force_chains.csv"), "x0_m\n1\n").unwrap();
+        assert!(chains(&d, "a").unwrap_err().contains("no column `y0_m`"));
+        let _ = std::fs::remove_dir_all(&d);
+    }
+}

@@ -1,0 +1,598 @@
+//! `DIR/report.md`: the sweep, the tables, the charts (referenced relatively,
+//! `charts/NAME.png`), the findings and the definitions. No absolute path is written:
+//! paths in case errors and in the scene name are cut to their file name.
+
+use super::analysis::{fmt_num, fmt_sig, lowest_velocity_amplification, Run, SLOPE_POINTS};
+use super::charts::Figure;
+use super::load::{Kind, Status};
+use super::stability::Class;
+use super::{Findings, Notes};
+use std::fmt::Write as _;
+
+/// `text` with every absolute path cut to its last component (`/a/b/scene.toml:` →
+/// `scene.toml:`).
+#[must_use]
+pub fn strip_dirs(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for token in text.split_inclusive(char::is_whitespace) {
+        let lead = token.len() - token.trim_start_matches(['"', '\'', '(', '`', '[']).len();
+        let (head, rest) = token.split_at(lead);
+        if rest.starts_with('/') && rest.trim_end().len() > 1 {
+            out.push_str(head);
+            out.push_str(rest.rsplit('/').next().unwrap_or(rest));
+        } else {
+            out.push_str(token);
+        }
+    }
+    out
+}
+
+/// A scene name or path for the report: an absolute path becomes its file name.
+#[must_use]
+pub fn display_path(p: &str) -> String {
+    if std::path::Path::new(p).is_absolute() {
+        std::path::Path::new(p)
+            .file_name()
+            .map_or_else(|| p.to_owned(), |n| n.to_string_lossy().into_owned())
+    } else {
+        p.to_owned()
+    }
+}
+
+fn opt(x: Option<f64>, scale: f64) -> String {
+    x.map_or_else(|| "–".to_owned(), |v| fmt_num(v * scale))
+}
+
+fn pct(x: Option<f64>) -> String {
+    x.map_or_else(
+        || "–".to_owned(),
+        |v| format!("{} %", fmt_sig(100.0 * v, 3)),
+    )
+}
+
+/// Markdown table cell text: no pipes, one line.
+fn cell(s: &str) -> String {
+    strip_dirs(s).replace('|', "/").replace('\n', " ")
+}
+
+/// The figures not yet placed whose stem starts with `prefix`.
+struct Placer<'a> {
+    figures: &'a [Figure],
+    used: Vec<bool>,
+}
+
+impl Placer<'_> {
+    fn place(&mut self, s: &mut String, prefix: &str) {
+        for (k, f) in self.figures.iter().enumerate() {
+            if !self.used[k] && f.stem.starts_with(prefix) {
+                self.used[k] = true;
+                let _ = write!(
+                    s,
+                    "![{}](charts/{}.png)\n\n*{}* {} ([SVG](charts/{}.svg))\n\n",
+                    f.title, f.stem, f.title, f.caption, f.stem
+                );
+            }
+        }
+    }
+}
+
+/// The report's text.
+#[must_use]
+pub fn markdown(f: &Findings, figures: &[Figure], notes: &Notes) -> String {
+    let mut s = String::new();
+    let sw = &f.study.sweep;
+    let mut place = Placer {
+        figures,
+        used: vec![false; figures.len()],
+    };
+    let _ = writeln!(s, "# Study report: {}\n", cell(&sw.name));
+    let count = |st: Status| f.runs.iter().filter(|r| r.status == st).count();
+    let _ = writeln!(
+        s,
+        "Sweep `{}` of scene `{}`, kind **{}**: {} cases — {} ok, {} stopped, {} refused. Written by \
+         `sionne report`; the charts are in `charts/` (PNG and SVG), the definitions at the end.\n",
+        cell(&sw.name),
+        cell(&display_path(&sw.scene)),
+        sw.kind.name(),
+        f.runs.len(),
+        count(Status::Ok),
+        count(Status::Stopped),
+        count(Status::Refused)
+    );
+    cases(&mut s, f);
+    if !notes.0.is_empty() {
+        s.push_str("## Notes: what was left out or assumed\n\n");
+        for n in &notes.0 {
+            let _ = writeln!(s, "- {}", strip_dirs(n));
+        }
+        s.push('\n');
+    }
+    per_run(&mut s, f);
+    per_height(&mut s, f);
+    match sw.kind {
+        Kind::Reference => reference(&mut s, f, &mut place),
+        Kind::Accuracy => accuracy(&mut s, f, &mut place),
+        Kind::Stability => stability(&mut s, f, &mut place),
+    }
+    if place.used.iter().any(|u| !u) {
+        s.push_str("## Other charts\n\n");
+        place.place(&mut s, "");
+    }
+    definitions(&mut s, f);
+    s
+}
+
+fn cases(s: &mut String, f: &Findings) {
+    s.push_str("## Cases\n\n| case | varied | build | status | error |\n|---|---|---|---|---|\n");
+    for r in &f.runs {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} |",
+            cell(&r.id),
+            cell(&r.label),
+            cell(&r.facts.build),
+            r.status.name(),
+            cell(r.error.as_deref().unwrap_or(""))
+        );
+    }
+    s.push('\n');
+}
+
+fn per_run(s: &mut String, f: &Findings) {
+    s.push_str(
+        "## Per run\n\n| case | varied | profile | U (m/s) | σ_coh (kPa) | Fr | Bo | bulk density (kg/m³) | σzz (kPa) \
+         | p̄ (kPa) | SE(p̄) (kPa) | median force (N) | peak force (N) | peak/median |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in f.runs.iter().filter(|r| r.status == Status::Ok) {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            cell(&r.id),
+            cell(&r.label),
+            r.facts.profile.map_or("–", |p| p.name()),
+            opt(r.facts.velocity_mps, 1.0),
+            opt(r.facts.sigma_coh_pa, 1e-3),
+            opt(r.froude, 1.0),
+            opt(r.bond_number, 1.0),
+            opt(r.bulk_density_kg_m3, 1.0),
+            opt(r.sigma_zz_pa, 1e-3),
+            opt(r.pressure_pa, 1e-3),
+            opt(r.pressure_se_pa, 1e-3),
+            opt(r.force_median_n, 1.0),
+            opt(r.force_peak_n, 1.0),
+            opt(r.peak_over_median(), 1.0)
+        );
+    }
+    s.push('\n');
+}
+
+fn per_height(s: &mut String, f: &Findings) {
+    s.push_str(
+        "## Pressure per cell height\n\nFluctuation = std/mean of the cell's samples; SE = the standard error of \
+         the mean with n_eff effective samples (Definitions).\n\n\
+         | case | z (m) | p mean (kPa) | p std (kPa) | fluctuation | SE (kPa) | n_eff | probe u (m/s) |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    for r in f.runs.iter().filter(|r| r.status == Status::Ok) {
+        for h in &r.heights {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} | {} | {} |",
+                cell(&r.id),
+                fmt_num(h.height_m),
+                fmt_num(h.pressure_mean_pa * 1e-3),
+                fmt_num(h.pressure_std_pa * 1e-3),
+                fmt_num(h.fluctuation),
+                fmt_num(h.standard_error_pa * 1e-3),
+                fmt_num(h.n_eff),
+                fmt_num(h.velocity_mean_mps)
+            );
+        }
+    }
+    s.push('\n');
+}
+
+fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
+    let density = match f.opts.density_kg_m3 {
+        Some(d) => format!("ρ = {} kg/m³ (given with --density)", fmt_num(d)),
+        None => {
+            "ρ = the measured bulk density of the cohesionless run at the same velocity".to_owned()
+        }
+    };
+    let _ = write!(
+        s,
+        "## Pressure decomposition\n\nDepth-averaged over the cell heights both runs have; inertial = ρ·u(z)²/2 \
+         with {density} and u(z) the imposed velocity at the cell height (plug: U; shear: U·z/h); frictional = \
+         p̄(σ_coh = 0) − inertial; cohesive = p̄(σ_coh) − p̄(σ_coh = 0). Pressures in kPa.\n\n\
+         | profile | U (m/s) | σ_coh (kPa) | case | p̄ | p̄(σ=0) | inertial | frictional | cohesive | p̄/p̄(σ=0) | Bo \
+         | Fr | Bo/Fr | ρ (kg/m³) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+    );
+    for d in &f.decomposition {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            d.profile.name(),
+            fmt_num(d.velocity_mps),
+            fmt_num(d.sigma_coh_pa * 1e-3),
+            cell(&d.id),
+            fmt_num(d.pressure_pa * 1e-3),
+            fmt_num(d.cohesionless_pa * 1e-3),
+            fmt_num(d.inertial_pa * 1e-3),
+            fmt_num(d.frictional_pa * 1e-3),
+            fmt_num(d.cohesive_pa * 1e-3),
+            fmt_num(d.amplification),
+            opt(d.bond_number, 1.0),
+            opt(d.froude, 1.0),
+            opt(d.bo_over_fr(), 1.0),
+            fmt_num(d.density_kg_m3)
+        );
+    }
+    if f.decomposition.is_empty() {
+        s.push_str(
+            "\nNo run has a cohesionless partner at its velocity: no decomposition (see Notes).\n",
+        );
+    }
+    s.push_str(
+        "\n### Per height\n\n| case | z (m) | u(z) (m/s) | p (kPa) | inertial (kPa) | frictional (kPa) | cohesive (kPa) \
+         |\n|---|---|---|---|---|---|---|\n",
+    );
+    for d in &f.decomposition {
+        for h in &d.heights {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} | {} |",
+                cell(&d.id),
+                fmt_num(h.height_m),
+                fmt_num(h.u_mps),
+                fmt_num(h.pressure_pa * 1e-3),
+                fmt_num(h.inertial_pa * 1e-3),
+                fmt_num(h.frictional_pa * 1e-3),
+                fmt_num(h.cohesive_pa * 1e-3)
+            );
+        }
+    }
+    s.push('\n');
+    place.place(s, "pressure_velocity");
+    place.place(s, "pressure_bond");
+
+    s.push_str("## Cohesive amplification\n\n");
+    let low = lowest_velocity_amplification(&f.decomposition);
+    if low.is_empty() {
+        s.push_str("No cohesive run has a decomposition.\n\n");
+    } else {
+        s.push_str(
+            "At the lowest velocity of each cohesion:\n\n| profile | σ_coh (kPa) | U (m/s) | p̄/p̄(σ=0) | Bo/Fr |\n\
+             |---|---|---|---|---|\n",
+        );
+        for d in low {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} |",
+                d.profile.name(),
+                fmt_num(d.sigma_coh_pa * 1e-3),
+                fmt_num(d.velocity_mps),
+                fmt_num(d.amplification),
+                opt(d.bo_over_fr(), 1.0)
+            );
+        }
+        s.push('\n');
+    }
+    place.place(s, "amplification");
+
+    let _ = write!(
+        s,
+        "## Slope of log p̄ against log U\n\nLeast-squares slope over the {SLOPE_POINTS} highest velocities of each \
+         profile and cohesion (2 would be purely inertial, ρu²/2).\n\n"
+    );
+    if f.slopes.is_empty() {
+        s.push_str("Fewer than two velocities with a positive p̄ at every cohesion: no slope.\n\n");
+    } else {
+        s.push_str("| profile | σ_coh (kPa) | velocities (m/s) | slope |\n|---|---|---|---|\n");
+        for sl in &f.slopes {
+            let us: Vec<String> = sl.velocities_mps.iter().map(|u| fmt_num(*u)).collect();
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} |",
+                sl.profile.name(),
+                fmt_num(sl.sigma_coh_pa * 1e-3),
+                us.join(", "),
+                fmt_num(sl.slope)
+            );
+        }
+        s.push('\n');
+    }
+
+    standoff(s, f, place);
+    densities(s, f);
+    s.push_str("## Fluctuations\n\n");
+    let ranges: Vec<String> = f
+        .runs
+        .iter()
+        .filter(|r| r.usable())
+        .filter_map(|r| {
+            let v: Vec<f64> = r
+                .heights
+                .iter()
+                .map(|h| h.fluctuation)
+                .filter(|x| x.is_finite())
+                .collect();
+            let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            (!v.is_empty()).then(|| {
+                format!(
+                    "{} ({}): {}–{}",
+                    cell(&r.id),
+                    cell(&r.label),
+                    fmt_num(lo),
+                    fmt_num(hi)
+                )
+            })
+        })
+        .collect();
+    if ranges.is_empty() {
+        s.push_str("No run reports pressure standard deviations.\n\n");
+    } else {
+        s.push_str("Range over the cell heights of the pressure std/mean, per run (per height in the table above): ");
+        s.push_str(&ranges.join("; "));
+        s.push_str(".\n\n");
+    }
+    place.place(s, "pressure_profiles");
+}
+
+fn standoff(s: &mut String, f: &Findings, place: &mut Placer) {
+    let t = &f.opts.thresholds;
+    s.push_str("## Mobilized domain and standoff distance\n\n");
+    let rows: Vec<(&Run, &Vec<super::standoff::Standoff>)> = f
+        .runs
+        .iter()
+        .zip(&f.standoffs)
+        .filter(|(_, x)| !x.is_empty())
+        .collect();
+    if rows.is_empty() {
+        s.push_str(
+            "No usable run has both a force profile and a median contact force (see Notes).\n\n",
+        );
+    } else {
+        let heads: Vec<String> = t
+            .iter()
+            .map(|x| format!("standoff at {} × median (m)", fmt_num(*x)))
+            .collect();
+        let _ = writeln!(
+            s,
+            "| case | varied | Fr | median force (N) | {} |\n|---|---|---|---|{}",
+            heads.join(" | "),
+            "---|".repeat(t.len())
+        );
+        for (r, st) in rows {
+            let v: Vec<String> = st
+                .iter()
+                .map(|x| format!("{} ({} slabs)", fmt_num(x.distance_m), x.slabs))
+                .collect();
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} |",
+                cell(&r.id),
+                cell(&r.label),
+                opt(r.froude, 1.0),
+                opt(r.force_median_n, 1.0),
+                v.join(" | ")
+            );
+        }
+        s.push('\n');
+    }
+    place.place(s, "standoff_froude");
+    place.place(s, "standoff_threshold");
+    place.place(s, "force_profile");
+    place.place(s, "force_chains");
+}
+
+fn densities(s: &mut String, f: &Findings) {
+    s.push_str("## Bulk density\n\n");
+    if f.densities.is_empty() {
+        s.push_str("No usable run reports a bulk density.\n\n");
+        return;
+    }
+    s.push_str(
+        "| profile | cohesion | runs | min (kg/m³) | max (kg/m³) |\n|---|---|---|---|---|\n",
+    );
+    for d in &f.densities {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} |",
+            d.profile.name(),
+            if d.cohesive {
+                "σ_coh > 0"
+            } else {
+                "σ_coh = 0"
+            },
+            d.runs,
+            fmt_num(d.min_kg_m3),
+            fmt_num(d.max_kg_m3)
+        );
+    }
+    s.push('\n');
+}
+
+fn accuracy(s: &mut String, f: &Findings, place: &mut Placer) {
+    s.push_str("## Speed against accuracy\n\n");
+    let Some(a) = &f.accuracy else {
+        s.push_str("No case ran to the end with pressures: nothing to compare.\n\n");
+        return;
+    };
+    let _ = write!(
+        s,
+        "Reference: case **{}** ({}), wall time {} s. Its own noise (the relative RMS of the standard errors of its \
+         cell means) is {}: errors below that are not resolved.\n\n\
+         | case | varied | wall (s) | particles | error | Δ velocity | Δ bulk density | heights | Pareto front |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
+        cell(&a.reference),
+        a.rule,
+        opt(a.reference_wall_s, 1.0),
+        pct(a.noise)
+    );
+    let mut pts: Vec<&super::accuracy::Point> = a.points.iter().collect();
+    pts.sort_by(|x, y| x.wall_s.total_cmp(&y.wall_s));
+    for p in pts {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            cell(&p.id),
+            cell(&p.label),
+            fmt_num(p.wall_s),
+            p.particles.map_or("–".to_owned(), |n| n.to_string()),
+            pct(Some(p.error)),
+            pct(p.velocity_diff),
+            pct(p.density_diff),
+            p.heights,
+            if p.on_front { "yes" } else { "" }
+        );
+    }
+    for (id, why) in &a.excluded {
+        let _ = writeln!(
+            s,
+            "| {} | not compared: {} | | | | | | | |",
+            cell(id),
+            cell(why)
+        );
+    }
+    s.push('\n');
+    place.place(s, "accuracy");
+    let _ = write!(
+        s,
+        "### Recommendation\n\n{}\n\n",
+        strip_dirs(&super::accuracy::recommendation(a))
+    );
+}
+
+fn stability(s: &mut String, f: &Findings, place: &mut Placer) {
+    s.push_str("## Stability\n\n");
+    let Some(points) = &f.stability else { return };
+    let wrong: Vec<&super::stability::Point> = points
+        .iter()
+        .filter(|p| p.class == Class::WrongNotCaught)
+        .collect();
+    if wrong.is_empty() {
+        s.push_str("**Wrong but not caught: none.** Every case that ran to the end agrees with the smallest-dt run \
+                    at its velocity and cohesion and has plausible numbers.\n\n");
+    } else {
+        let ids: Vec<String> = wrong.iter().map(|p| cell(&p.id)).collect();
+        let _ = write!(
+            s,
+            "**Wrong but not caught: {} case(s) ran to the end with wrong numbers and no guard stopped them: {}.**\n\n",
+            wrong.len(),
+            ids.join(", ")
+        );
+    }
+    let counts: Vec<String> = [
+        Class::Stable,
+        Class::StoppedByGuard,
+        Class::Refused,
+        Class::WrongNotCaught,
+    ]
+    .iter()
+    .map(|c| {
+        format!(
+            "{} {}",
+            points.iter().filter(|p| p.class == *c).count(),
+            c.name()
+        )
+    })
+    .collect();
+    let _ = write!(s, "Counts: {}.\n\n", counts.join(", "));
+    s.push_str("Every point that is not stable:\n\n| case | U (m/s) | σ_coh (kPa) | dt/dt_crit | class | reason |\n|---|---|---|---|---|---|\n");
+    for p in points.iter().filter(|p| p.class != Class::Stable) {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} |",
+            cell(&p.id),
+            opt(p.velocity_mps, 1.0),
+            opt(p.sigma_coh_pa, 1e-3),
+            opt(p.dt_ratio, 1.0),
+            p.class.name(),
+            cell(&p.reason)
+        );
+    }
+    s.push('\n');
+    place.place(s, "stability");
+}
+
+fn definitions(s: &mut String, f: &Findings) {
+    s.push_str("## Definitions\n\n");
+    let items = [
+        "**Cell pressure** p_k (Pa): the window mean of pressure cell k at height z_k (sum of the face-normal \
+         contact forces on the cell's footprint over its area, sampled at the scene's rate from `sensors.start` on).",
+        "**Depth-averaged pressure** p̄ (Pa): the arithmetic mean of the cell means over the cells with a finite \
+         mean; the cells are evenly spaced over the flow depth, so this is the depth average sampled at the cell \
+         heights.",
+        "**Fluctuation**: std/mean of a cell's pressure samples over the window.",
+        "**Standard error** of a cell mean (Pa): SE_k = std_k/√n_eff with n_eff = clamp(T/τ, 1, n): n samples, \
+         window T = n/rate (s), correlation time τ = 2·r̄/u(z_k) (s) — the time a grain of mean radius r̄ takes to \
+         pass its own diameter at the imposed velocity at the cell height. SE(p̄) = √(Σ SE_k²)/K.",
+        "**Froude number** Fr = U/√(g·h), U the imposed velocity (surface value for shear), h the flow height. \
+         **Bond number** Bo = σ_coh/σzz, σzz the vertical stress at mid-depth upstream (Christoffersen average). \
+         **Bulk density** (kg/m³): solid fraction × particle density in control spheres of 5 r̄ at mid-depth \
+         upstream.",
+        "**Median / peak contact force** (N): the median normal contact force magnitude in the control volume in \
+         front of the pylon (across its width, over the flow depth), averaged over the window; the largest one seen \
+         there. Peak/median is their ratio.",
+        "**Decomposition** at velocity U (cells matched by height between a run and the cohesionless run of the \
+         same profile and U): inertial_k = ρ·u(z_k)²/2, u(z) the imposed profile (plug: U; shear: U·z/h, at the \
+         cell height), ρ the measured bulk density of that cohesionless run unless `--density` gives one; \
+         frictional_k = p_k(σ_coh = 0) − inertial_k; cohesive_k = p_k(σ_coh) − p_k(σ_coh = 0); each \
+         depth-averaged like p̄. **Cohesive amplification** p̄(σ_coh)/p̄(σ_coh = 0), against Bo/Fr of the \
+         cohesive run. Several runs at the same profile, U and σ_coh: the one listed first stands for them.",
+        "**Slope**: the least-squares slope of ln p̄ against ln U over the highest velocities of each profile and \
+         cohesion.",
+        "**Mobilized domain** at threshold t: the streamwise slabs of the force profile contiguous from the pylon's \
+         leading edge (starting at the slab touching it, walking upstream) whose time-averaged mean normal contact \
+         force exceeds t × the median contact force; empty when the slab at the edge does not. **Standoff \
+         distance** (m): its furthest upstream extent from the leading edge, to the upstream face of its furthest \
+         slab (w/2 − x, x the slab centre, w the slab width = the median spacing of the slab centres); 0 when \
+         empty; when every slab of the profile is in it, the profile ends first and the standoff is a lower \
+         bound (written ≥). The first threshold is the one charted against Fr.",
+        "**Accuracy**: reference = the usable case labelled \"reference\", else the one with the smallest \
+         dt/dt_crit, then the most precise build (f64, f32, f32-approx), the most particles, the first listed. \
+         Error = √(Σ_k (p_k − p_ref,k)² / Σ_k p_ref,k²) over the heights both have; Δ velocity and Δ bulk density \
+         are relative differences of the depth-averaged probe velocity and of the bulk density. Cost = the wall \
+         time of the stepping loop (s), with the particles. The Pareto front: the cases that no other case beats \
+         on both cost and error. The reference's noise: √(Σ SE_k² / Σ p_ref,k²).",
+        "**Stability classes**: *refused* — refused before stepping; *stopped by guard* — a run-time guard \
+         stopped it; *stable* — ran to the end with plausible numbers and |p̄ − p̄_b| ≤ max(3·√(SE² + SE_b²), \
+         25 % of |p̄_b|), b the smallest-dt plausible run at the same velocity and cohesion (which is stable \
+         itself); *wrong but not caught* — ran to the end but outside that agreement, or with implausible numbers \
+         (a non-finite or missing cell pressure, bulk density above the particle density, largest overlap beyond \
+         1 radius).",
+    ];
+    for i in items {
+        let _ = writeln!(s, "- {i}");
+    }
+    let _ = writeln!(
+        s,
+        "- Thresholds used: {}. Scene facts (mean radius, particle density, sampling rate, pylon position) come \
+         from the sweep's scene with `[set]` and each case's params; where it cannot be read the reference values \
+         are used (0.040 m, 500 kg/m³, 1000 Hz).",
+        f.opts
+            .thresholds
+            .iter()
+            .map(|t| fmt_num(*t))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn absolute_paths_are_cut_to_their_file_name() {
+        assert_eq!(
+            strip_dirs("/tmp/x/scene.toml: overlap at 1.2 m/s (\"/a/b/c.csv\")"),
+            "scene.toml: overlap at 1.2 m/s (\"c.csv\")"
+        );
+        assert_eq!(strip_dirs("a / b"), "a / b");
+        assert_eq!(display_path("/abs/s.toml"), "s.toml");
+        assert_eq!(display_path("mini-plug"), "mini-plug");
+    }
+}

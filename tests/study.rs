@@ -1,0 +1,599 @@
+//! The study's report on synthetic sweep folders with known answers: the decomposition,
+//! the standoff per threshold, the log–log slope, the Pareto front and the stability
+//! classes; `sionne report` writes every chart (SVG and PNG) and a report that references
+//! each; bad input is refused with one line.
+//!
+//! The fixtures are made here (no simulation runs): a reference sweep over velocity ×
+//! cohesion of the `mini-plug` scene with p = ρU²/2 + friction(z) + cohesion(σ, U), an
+//! accuracy sweep and a stability sweep. The reference folder is kept under the target's
+//! temp folder (`study-tests/reference`) to look at.
+
+use clap::Parser;
+use serde_json::{json, Value};
+use sionne_host::cli::{execute, Cli};
+use sionne_host::study::{self, load::Kind, stability::Class, ReportOptions};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+const G: f64 = 9.81;
+/// Bulk density of the synthetic flows, kg/m³.
+const RHO: f64 = 300.0;
+/// Flow height of `mini-plug`, m.
+const H: f64 = 1.5;
+/// Cell heights of `mini-plug`, m.
+const CELLS: [f64; 3] = [0.25, 0.75, 1.25];
+/// Median contact force of the synthetic control volume, N.
+const MEDIAN: f64 = 20.0;
+
+fn folder(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+        .join("study-tests")
+        .join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Frictional part of the synthetic pressure at height z, Pa.
+fn friction(z: f64) -> f64 {
+    500.0 + 2000.0 * (H - z) / H
+}
+
+/// Cohesive part of the synthetic pressure, Pa.
+fn cohesion(sigma: f64, u: f64) -> f64 {
+    0.3 * sigma * 2.0 / u
+}
+
+/// Decay length of the synthetic force profile, m.
+fn decay(u: f64, sigma: f64) -> f64 {
+    0.05 * u + sigma * 1e-5
+}
+
+/// The synthetic force profile: slabs of 0.08 m from −2 m to the leading edge, mean
+/// force = median · (0.5 + 3·e^{x/L}).
+fn force_profile(u: f64, sigma: f64) -> Value {
+    let l = decay(u, sigma);
+    let slabs: Vec<Value> = (0..25)
+        .rev()
+        .map(|k| {
+            let x = -0.04 - 0.08 * f64::from(k);
+            json!({"x_m": x, "mean_force_n": MEDIAN * (0.5 + 3.0 * (x / l).exp()), "contacts": 12.0})
+        })
+        .collect();
+    Value::Array(slabs)
+}
+
+/// A pylon summary with the given cell pressures.
+fn summary(u: f64, sigma: f64, pressures: &[f64], extra: &[(&str, Value)]) -> Value {
+    let sigma_zz = RHO * G * H / 2.0;
+    let sensors: Vec<Value> = CELLS
+        .iter()
+        .zip(pressures)
+        .map(|(z, p)| {
+            json!({"height_m": z, "pressure_mean_pa": p, "pressure_std_pa": 0.3 * p,
+                   "velocity_mean_mps": 0.9 * u, "velocity_std_mps": 0.2, "samples": 200,
+                   "empty_probe_samples": 0})
+        })
+        .collect();
+    let mut s = json!({
+        "scene": "mini-plug", "particles": 15204, "steps": 5399, "dt_s": 5e-5, "dt_crit_s": 5e-4,
+        "wall_s": 60.0, "precision": "f32", "error": null, "mode": "walls", "profile": "plug",
+        "imposed_velocity_mps": u, "flow_height_m": H, "sigma_coh_pa": sigma,
+        "froude": u / (G * H).sqrt(), "bond_number": sigma / sigma_zz,
+        "bulk_density_kg_m3": RHO, "sigma_zz_pa": sigma_zz, "sensors": sensors,
+        "flow_time_s": 0.3, "dt_ratio": 0.1, "max_overlap_ratio_seen": 0.4,
+        "impact_overlap_ratio": 0.3, "wall_s_per_simulated_s": 200.0,
+        "contact_force_median_n": MEDIAN, "contact_force_peak_n": 6.0 * MEDIAN,
+        "force_profile": force_profile(u, sigma),
+    });
+    for (k, v) in extra {
+        s[*k] = v.clone();
+    }
+    s
+}
+
+/// The synthetic cell pressures at (U, σ).
+fn pressures(u: f64, sigma: f64) -> Vec<f64> {
+    CELLS
+        .iter()
+        .map(|&z| 0.5 * RHO * u * u + friction(z) + cohesion(sigma, u))
+        .collect()
+}
+
+fn line(
+    index: usize,
+    id: &str,
+    label: Option<&str>,
+    params: Value,
+    status: &str,
+    error: Option<&str>,
+    summary: Option<Value>,
+) -> String {
+    let exit = i32::from(status != "ok");
+    let v = json!({"case": id, "index": index, "label": label, "build": "f32", "params": params,
+                   "exit_code": exit, "status": status, "error": error, "summary": summary});
+    v.to_string()
+}
+
+/// A section of force chains in front of the `mini-plug` pylon (leading edge x = 2 m).
+fn chains() -> String {
+    let mut s = "x0_m,y0_m,z0_m,x1_m,y1_m,z1_m,normal_force_n\n".to_owned();
+    for i in 0..22 {
+        for j in 0..18 {
+            let x = 2.0 - 0.04 - 0.08 * f64::from(i);
+            let z = 0.04 + 0.08 * f64::from(j);
+            let f = MEDIAN
+                * (1.0 + 3.0 * ((x - 2.0) / 0.3).exp())
+                * (1.0 + 0.5 * (f64::from(i * 7 + j * 3)).sin());
+            let _ = writeln!(s, "{x},0.9,{z},{},0.9,{z},{f}", x + 0.08);
+            let _ = writeln!(s, "{x},0.9,{z},{x},0.9,{},{}", z + 0.08, 0.6 * f);
+        }
+    }
+    s
+}
+
+/// The reference fixture: plug flow, U = 2, 4, 6, 8 m/s × σ = 0, 5, 15.6 kPa; one
+/// stopped case, one refused case, one older run without the contact-force fields.
+fn reference_fixture(name: &str) -> PathBuf {
+    let d = folder(name);
+    std::fs::write(
+        d.join("sweep.toml"),
+        "name = \"plug-study\"\nscene = \"mini-plug\"\nkind = \"reference\"\nthreads = 2\n\
+         [grid]\n\"flow.velocity\" = [2.0, 4.0, 6.0, 8.0]\n\"contact.sigma_coh\" = [0.0, 5000.0, 15600.0]\n",
+    )
+    .unwrap();
+    let mut lines = Vec::new();
+    let mut k = 0;
+    for u in [2.0, 4.0, 6.0, 8.0] {
+        for sigma in [0.0, 5000.0, 15600.0] {
+            let id = format!("{k:03}-velocity={u}-sigma_coh={sigma}");
+            let params = json!({"flow.velocity": u, "contact.sigma_coh": sigma});
+            lines.push(line(
+                k,
+                &id,
+                None,
+                params,
+                "ok",
+                None,
+                Some(summary(u, sigma, &pressures(u, sigma), &[])),
+            ));
+            if u == 4.0 {
+                let dir = d.join("cases").join(&id);
+                std::fs::create_dir_all(&dir).unwrap();
+                std::fs::write(dir.join("force_chains.csv"), chains()).unwrap();
+            }
+            k += 1;
+        }
+    }
+    // an older run at 10 m/s: no contact-force fields
+    let mut old = summary(10.0, 0.0, &pressures(10.0, 0.0), &[]);
+    for f in [
+        "contact_force_median_n",
+        "contact_force_peak_n",
+        "force_profile",
+    ] {
+        old.as_object_mut().unwrap().remove(f);
+    }
+    lines.push(line(
+        k,
+        "012-velocity=10-sigma_coh=0",
+        None,
+        json!({"flow.velocity": 10.0, "contact.sigma_coh": 0.0}),
+        "ok",
+        None,
+        Some(old),
+    ));
+    let stopped = summary(
+        12.0,
+        5000.0,
+        &[],
+        &[(
+            "error",
+            json!("/somewhere/scene.toml: overlap 1.1 R at the pylon"),
+        )],
+    );
+    lines.push(line(
+        k + 1,
+        "013-velocity=12-sigma_coh=5000",
+        None,
+        json!({"flow.velocity": 12.0, "contact.sigma_coh": 5000.0}),
+        "stopped",
+        Some("/somewhere/scene.toml: overlap 1.1 R at the pylon"),
+        Some(stopped),
+    ));
+    lines.push(line(
+        k + 2,
+        "014-velocity=30-sigma_coh=0",
+        None,
+        json!({"flow.velocity": 30.0, "contact.sigma_coh": 0.0}),
+        "refused",
+        Some("walls mode: the upstream wall would reach the pylon"),
+        None,
+    ));
+    std::fs::write(d.join("results.jsonl"), lines.join("\n") + "\n").unwrap();
+    d
+}
+
+fn report(dir: &Path, extra: &[&str]) -> Result<(), String> {
+    let mut args = vec!["sionne", "report", dir.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    execute(Cli::try_parse_from(args).map_err(|e| e.to_string())?)
+}
+
+/// Every chart of `names` is there as SVG and PNG, non-empty, with a PNG signature, and
+/// the report references each PNG relatively and has no absolute path.
+fn check_outputs(dir: &Path, names: &[&str]) -> String {
+    let text = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    for n in names {
+        let svg = std::fs::read(dir.join(format!("charts/{n}.svg"))).unwrap_or_default();
+        assert!(
+            svg.len() > 500 && svg.starts_with(b"<svg"),
+            "charts/{n}.svg"
+        );
+        let png = std::fs::read(dir.join(format!("charts/{n}.png"))).unwrap_or_default();
+        assert!(png.len() > 1000, "charts/{n}.png");
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "charts/{n}.png signature");
+        assert!(
+            text.contains(&format!("](charts/{n}.png)")),
+            "report.md lacks charts/{n}.png"
+        );
+    }
+    let root = dir.to_str().unwrap();
+    assert!(
+        !text.contains(root) && !text.contains("/somewhere"),
+        "absolute path in report.md"
+    );
+    text
+}
+
+#[test]
+fn reference_sweep_numbers_charts_and_report() {
+    let d = reference_fixture("reference");
+    report(&d, &[]).unwrap();
+    let text = check_outputs(
+        &d,
+        &[
+            "pressure_velocity_plug",
+            "pressure_bond",
+            "amplification",
+            "standoff_froude",
+            "standoff_threshold",
+            "force_profile_plug",
+            "pressure_profiles_plug",
+            "force_chains",
+        ],
+    );
+    for section in [
+        "## Pressure decomposition",
+        "## Slope of log",
+        "## Mobilized domain",
+        "## Bulk density",
+        "## Definitions",
+        "## Notes",
+    ] {
+        assert!(text.contains(section), "{section}");
+    }
+    assert!(
+        text.contains("no `contact_force_median_n`"),
+        "the missing field is said"
+    );
+    assert!(
+        text.contains("scene.toml: overlap 1.1 R"),
+        "the stopped case's error, without its folder"
+    );
+
+    // The numbers, through the library.
+    let study = study::load::study(&d).unwrap();
+    assert_eq!(study.sweep.kind, Kind::Reference);
+    let f = study::analyse(study, ReportOptions::default());
+    let at = |u: f64, s: f64| {
+        f.decomposition
+            .iter()
+            .find(|x| x.velocity_mps == u && x.sigma_coh_pa == s)
+            .unwrap()
+    };
+    let mean_friction = CELLS.iter().map(|z| friction(*z)).sum::<f64>() / 3.0;
+    let d6 = at(6.0, 15600.0);
+    assert!((d6.inertial_pa - 0.5 * RHO * 36.0).abs() < 1e-6);
+    assert!((d6.frictional_pa - mean_friction).abs() < 1e-6);
+    assert!((d6.cohesive_pa - cohesion(15600.0, 6.0)).abs() < 1e-6);
+    let p0 = 0.5 * RHO * 36.0 + mean_friction;
+    assert!((d6.amplification - (p0 + cohesion(15600.0, 6.0)) / p0).abs() < 1e-12);
+    // The standoff: 0.5 + 3·e^{x/L} > t ⇔ x > L·ln((t − 0.5)/3); the furthest slab's upstream face.
+    let r = f
+        .runs
+        .iter()
+        .position(|r| r.id.starts_with("004-"))
+        .unwrap();
+    let l = decay(4.0, 5000.0);
+    for s in &f.standoffs[r] {
+        let x = l * ((s.threshold - 0.5) / 3.0).ln();
+        // slab faces are multiples of 0.08 m: the furthest slab whose centre is above x
+        let expected = ((-x - 0.04) / 0.08).floor() * 0.08 + 0.08;
+        assert!(!s.whole_profile);
+        assert!(
+            (s.distance_m - expected).abs() < 1e-9,
+            "t = {}: {} vs {expected}",
+            s.threshold,
+            s.distance_m
+        );
+    }
+    // Older run: no standoff, and it still has its pressures.
+    let old = f
+        .runs
+        .iter()
+        .position(|r| r.id.starts_with("012-"))
+        .unwrap();
+    assert!(f.standoffs[old].is_empty());
+    assert!(f.runs[old].pressure_pa.is_some());
+    // The slope over the top three velocities of the cohesionless runs is that of
+    // ρU²/2 + const: below 2 and rising with U.
+    let s0 = f.slopes.iter().find(|s| s.sigma_coh_pa == 0.0).unwrap();
+    assert_eq!(s0.velocities_mps, vec![6.0, 8.0, 10.0]);
+    assert!(s0.slope > 1.0 && s0.slope < 2.0, "{}", s0.slope);
+}
+
+#[test]
+fn thresholds_and_density_options() {
+    let d = reference_fixture("options");
+    report(&d, &["--thresholds", "1.5,2.5", "--density", "400"]).unwrap();
+    let text = std::fs::read_to_string(d.join("report.md")).unwrap();
+    assert!(text.contains("standoff at 2.5 × median (m)"));
+    assert!(text.contains("ρ = 400 kg/m³ (given with --density)"));
+    let e = report(&d, &["--thresholds", "1,-2"]).unwrap_err();
+    assert!(e.contains("--thresholds") && !e.contains('\n'), "{e}");
+    let e = report(&d, &["--density", "0"]).unwrap_err();
+    assert!(e.contains("--density") && !e.contains('\n'), "{e}");
+}
+
+/// An accuracy sweep: the reference labelled, cases at larger dt and in f32 with known
+/// errors and wall times.
+fn accuracy_fixture() -> PathBuf {
+    let d = folder("accuracy");
+    std::fs::write(
+        d.join("sweep.toml"),
+        "name = \"speed\"\nscene = \"mini-plug\"\nkind = \"accuracy\"\n",
+    )
+    .unwrap();
+    let base = pressures(4.0, 0.0);
+    // (id, label, dt ratio, build, relative error, wall s)
+    let cases = [
+        ("000-ref", Some("reference"), 0.02, "f64", 0.0, 400.0),
+        ("001-dt=0.05", None, 0.05, "f32", 0.005, 150.0),
+        ("002-dt=0.1", None, 0.1, "f32", 0.03, 80.0),
+        ("003-dt=0.1-f64", None, 0.1, "f64", 0.03, 120.0),
+        ("004-dt=0.2", None, 0.2, "f32", 0.12, 40.0),
+    ];
+    let mut lines = Vec::new();
+    for (k, (id, label, dt, build, e, wall)) in cases.iter().enumerate() {
+        let p: Vec<f64> = base.iter().map(|p| p * (1.0 + e)).collect();
+        let s = summary(
+            4.0,
+            0.0,
+            &p,
+            &[
+                ("wall_s", json!(wall)),
+                ("dt_ratio", json!(dt)),
+                ("precision", json!(build)),
+            ],
+        );
+        let mut v: Value = serde_json::from_str(&line(
+            k,
+            id,
+            *label,
+            json!({"run.dt_ratio": dt}),
+            "ok",
+            None,
+            Some(s),
+        ))
+        .unwrap();
+        v["build"] = json!(build);
+        lines.push(v.to_string());
+    }
+    lines.push(line(
+        5,
+        "005-dt=0.5",
+        None,
+        json!({"run.dt_ratio": 0.5}),
+        "refused",
+        Some("dt above the bound"),
+        None,
+    ));
+    std::fs::write(d.join("results.jsonl"), lines.join("\n") + "\n").unwrap();
+    d
+}
+
+#[test]
+fn accuracy_sweep_front_and_recommendation() {
+    let d = accuracy_fixture();
+    report(&d, &[]).unwrap();
+    let text = check_outputs(&d, &["accuracy"]);
+    assert!(text.contains("### Recommendation"));
+    let f = study::analyse(study::load::study(&d).unwrap(), ReportOptions::default());
+    let a = f.accuracy.as_ref().unwrap();
+    assert_eq!(a.reference, "000-ref");
+    let front: Vec<&str> = a
+        .points
+        .iter()
+        .filter(|p| p.on_front)
+        .map(|p| p.id.as_str())
+        .collect();
+    // 003 (same error as 002, dearer) is dominated
+    assert_eq!(front, vec!["001-dt=0.05", "002-dt=0.1", "004-dt=0.2"]);
+    let e2 = a
+        .points
+        .iter()
+        .find(|p| p.id == "002-dt=0.1")
+        .unwrap()
+        .error;
+    assert!((e2 - 0.03).abs() < 1e-12);
+    // noise of the reference: SE_k = 0.3·p_k/√n_eff, n_eff = 0.2 s/(2·0.04/4 s) = 10
+    assert!(
+        (a.noise.unwrap() - 0.3 / 10f64.sqrt()).abs() < 1e-9,
+        "{:?}",
+        a.noise
+    );
+    assert!(a.excluded.iter().any(|(id, _)| id == "005-dt=0.5"));
+}
+
+/// A stability sweep: dt × velocity × cohesion with each class represented.
+fn stability_fixture() -> PathBuf {
+    let d = folder("stability");
+    std::fs::write(
+        d.join("sweep.toml"),
+        "name = \"dt\"\nscene = \"mini-plug\"\nkind = \"stability\"\n",
+    )
+    .unwrap();
+    let mut lines = Vec::new();
+    let mut k = 0;
+    for sigma in [0.0, 5000.0] {
+        for u in [2.0, 4.0, 8.0] {
+            for dt in [0.05, 0.1, 0.2, 0.4] {
+                let id = format!("{k:03}-u={u}-s={sigma}-dt={dt}");
+                let params =
+                    json!({"flow.velocity": u, "contact.sigma_coh": sigma, "run.dt_ratio": dt});
+                let p = pressures(u, sigma);
+                let l = if dt == 0.4 && u == 8.0 {
+                    line(
+                        k,
+                        &id,
+                        None,
+                        params,
+                        "refused",
+                        Some("run.dt 2e-4 s above the bound 1.9e-4 s"),
+                        None,
+                    )
+                } else if dt == 0.4 && u == 4.0 {
+                    let s = summary(
+                        u,
+                        sigma,
+                        &[],
+                        &[("error", json!("overlap 1.02 R")), ("dt_ratio", json!(dt))],
+                    );
+                    line(
+                        k,
+                        &id,
+                        None,
+                        params,
+                        "stopped",
+                        Some("overlap 1.02 R"),
+                        Some(s),
+                    )
+                } else if dt == 0.2 && u == 8.0 && sigma > 0.0 {
+                    // 60 % off the smallest-dt run: wrong, nobody stopped it
+                    let p: Vec<f64> = p.iter().map(|x| 1.6 * x).collect();
+                    line(
+                        k,
+                        &id,
+                        None,
+                        params,
+                        "ok",
+                        None,
+                        Some(summary(u, sigma, &p, &[("dt_ratio", json!(dt))])),
+                    )
+                } else if dt == 0.4 && u == 2.0 && sigma == 0.0 {
+                    let s = summary(
+                        u,
+                        sigma,
+                        &p,
+                        &[
+                            ("dt_ratio", json!(dt)),
+                            ("bulk_density_kg_m3", json!(620.0)),
+                        ],
+                    );
+                    line(k, &id, None, params, "ok", None, Some(s))
+                } else {
+                    let p: Vec<f64> = p.iter().map(|x| x * (1.0 + dt * 0.2)).collect();
+                    line(
+                        k,
+                        &id,
+                        None,
+                        params,
+                        "ok",
+                        None,
+                        Some(summary(u, sigma, &p, &[("dt_ratio", json!(dt))])),
+                    )
+                };
+                lines.push(l);
+                k += 1;
+            }
+        }
+    }
+    std::fs::write(d.join("results.jsonl"), lines.join("\n") + "\n").unwrap();
+    d
+}
+
+#[test]
+fn stability_sweep_classes_and_the_plain_warning() {
+    let d = stability_fixture();
+    report(&d, &[]).unwrap();
+    let text = check_outputs(&d, &["stability"]);
+    assert!(text.contains("**Wrong but not caught: 2 case(s)"), "{text}");
+    let f = study::analyse(study::load::study(&d).unwrap(), ReportOptions::default());
+    let p = f.stability.as_ref().unwrap();
+    let class = |id: &str| p.iter().find(|x| x.id.starts_with(id)).unwrap().class;
+    assert_eq!(class("000-"), Class::Stable); // u=2, σ=0, dt=0.05: the baseline
+    assert_eq!(class("002-"), Class::Stable); // 3 % off the baseline
+    assert_eq!(class("003-"), Class::WrongNotCaught); // bulk density above ρp
+    assert_eq!(class("007-"), Class::StoppedByGuard);
+    assert_eq!(class("011-"), Class::Refused);
+    assert_eq!(class("022-"), Class::WrongNotCaught); // σ=5 kPa, u=8, dt=0.2: 60 % off
+    assert_eq!(
+        p.iter()
+            .filter(|x| x.class == Class::WrongNotCaught)
+            .count(),
+        2
+    );
+}
+
+#[test]
+fn bad_input_is_one_line() {
+    let d = folder("bad");
+    let e = report(&d, &[]).unwrap_err();
+    assert!(
+        e.contains("sweep.toml: not found") && !e.contains('\n'),
+        "{e}"
+    );
+    std::fs::write(
+        d.join("sweep.toml"),
+        "scene = \"mini-plug\"\nkind = \"speed\"\n",
+    )
+    .unwrap();
+    let e = report(&d, &[]).unwrap_err();
+    assert!(
+        e.contains("unknown kind \"speed\"") && !e.contains('\n'),
+        "{e}"
+    );
+    std::fs::write(
+        d.join("sweep.toml"),
+        "scene = \"mini-plug\"\nkind = \"reference\"\n",
+    )
+    .unwrap();
+    let e = report(&d, &[]).unwrap_err();
+    assert!(
+        e.contains("results.jsonl: not found") && !e.contains('\n'),
+        "{e}"
+    );
+    let good = line(
+        0,
+        "000",
+        None,
+        json!({}),
+        "ok",
+        None,
+        Some(summary(4.0, 0.0, &pressures(4.0, 0.0), &[])),
+    );
+    std::fs::write(
+        d.join("results.jsonl"),
+        format!("{good}\n{{\"case\": \"001\", \"index\": 1, \"status\": \"done\"}}\n"),
+    )
+    .unwrap();
+    let e = report(&d, &[]).unwrap_err();
+    assert!(e.contains("results.jsonl:2:") && !e.contains('\n'), "{e}");
+    std::fs::write(d.join("results.jsonl"), "not json\n").unwrap();
+    let e = report(&d, &[]).unwrap_err();
+    assert!(e.contains("results.jsonl:1:") && !e.contains('\n'), "{e}");
+    let e = report(&d.join("nothing-here"), &[]).unwrap_err();
+    assert!(e.contains("not a folder"), "{e}");
+    assert!(!d.join("report.md").exists());
+}
