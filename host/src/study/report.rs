@@ -367,7 +367,13 @@ fn standoff(s: &mut String, f: &Findings, place: &mut Placer) {
         for (r, st) in rows {
             let v: Vec<String> = st
                 .iter()
-                .map(|x| format!("{} ({} slabs)", fmt_num(x.distance_m), x.slabs))
+                .map(|x| {
+                    if x.whole_profile {
+                        format!("≥ {} (whole profile)", fmt_num(x.distance_m))
+                    } else {
+                        format!("{} ({} slabs)", fmt_num(x.distance_m), x.slabs)
+                    }
+                })
                 .collect();
             let _ = writeln!(
                 s,

@@ -69,6 +69,7 @@ impl Chart for ErrorCost<'_> {
             &mut chart,
             "cost: wall time of the stepping loop (s)",
             "error: relative RMS of the cell pressures vs the reference",
+            [true, true],
         )?;
         if let Some(n) = a.noise.filter(|n| *n > y0) {
             chart
@@ -112,9 +113,11 @@ impl Chart for ErrorCost<'_> {
             } else {
                 format!("{} (identical)", p.label)
             };
+            // front labels above their point, the others below, so neighbours do not collide
+            let offset = if p.on_front { (8, -20) } else { (8, 6) };
             chart
                 .draw_series(std::iter::once(
-                    EmptyElement::at(at) + Text::new(label, (8, -18), super::tick_font()),
+                    EmptyElement::at(at) + Text::new(label, offset, super::tick_font()),
                 ))
                 .map_err(err)?;
         }

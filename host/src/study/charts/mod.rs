@@ -296,23 +296,46 @@ pub fn legend<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Draw the axes, grid and labels of a chart over f64 coordinates (linear or log).
+/// Tick labels of a log axis: only at 1, 2 and 5 × a power of ten (plotters puts a tick
+/// at every integer multiple, whose labels would run into each other).
+#[allow(clippy::trivially_copy_pass_by_ref)] // plotters passes ticks by reference
+pub fn log_tick(v: &f64) -> String {
+    let mantissa = *v / 10f64.powf(v.log10().floor());
+    if [1.0, 2.0, 5.0].iter().any(|m| (mantissa - m).abs() < 1e-6) {
+        fmt_num(*v)
+    } else {
+        String::new()
+    }
+}
+
+/// Draw the axes, grid and labels of a chart over f64 coordinates; `log` says which
+/// axes (x, y) are logarithmic.
 pub fn axes<DB, X, Y>(
     chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
     x_desc: &str,
     y_desc: &str,
+    log: [bool; 2],
 ) -> Result<(), String>
 where
     DB: DrawingBackend,
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
     Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
+    let pick = |is_log: bool| -> &'static dyn Fn(&f64) -> String {
+        if is_log {
+            &log_tick
+        } else {
+            &tick
+        }
+    };
     chart
         .configure_mesh()
         .x_desc(x_desc)
         .y_desc(y_desc)
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
+        .x_labels(10)
+        .y_labels(10)
+        .x_label_formatter(pick(log[0]))
+        .y_label_formatter(pick(log[1]))
         .label_style(tick_font())
         .axis_desc_style(label_font())
         .light_line_style(RGBColor(240, 240, 240))

@@ -132,6 +132,7 @@ impl Chart for PressureVelocity {
             &mut chart,
             "imposed velocity U (m/s)",
             "depth-averaged cell pressure (kPa)",
+            [false, false],
         )?;
         let layers = [
             (
@@ -262,7 +263,7 @@ impl Scatter {
         X: Ranged<ValueType = f64> + ValueFormatter<f64>,
         Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
     {
-        axes(chart, &self.x_desc, &self.y_desc)?;
+        axes(chart, &self.x_desc, &self.y_desc, [self.log_x, self.log_y])?;
         if let Some((y, _)) = &self.reference {
             chart
                 .draw_series(DashedLineSeries::new(
@@ -636,6 +637,7 @@ impl Chart for ForceProfile {
             &mut chart,
             "streamwise position from the leading edge x (m, upstream < 0)",
             "mean normal contact force (N)",
+            [false, false],
         )?;
         chart
             .draw_series(LineSeries::new(
@@ -767,6 +769,7 @@ impl Chart for Profiles {
             &mut left,
             "cell pressure (kPa)",
             "height above the floor (m)",
+            [false, false],
         )?;
         for (k, (_, pts)) in self.series.iter().enumerate() {
             let c = colour(k);
@@ -794,6 +797,7 @@ impl Chart for Profiles {
             &mut right,
             "pressure std / mean",
             "height above the floor (m)",
+            [false, false],
         )?;
         for (k, (_, pts)) in self.series.iter().enumerate() {
             let c = colour(k);

@@ -67,7 +67,7 @@ impl Chart for Section {
         let mut chart = builder(&plot)
             .build_cartesian_2d(self.x.0..self.x.1, self.z.0..self.z.1)
             .map_err(err)?;
-        axes(&mut chart, &self.x_desc, "height z (m)")?;
+        axes(&mut chart, &self.x_desc, "height z (m)", [false, false])?;
         if let Some((a, b, top)) = self.pylon {
             chart
                 .draw_series(std::iter::once(Rectangle::new(

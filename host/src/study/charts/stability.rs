@@ -70,7 +70,12 @@ impl Chart for Stability {
                 )
                 .build_cartesian_2d(xr.clone(), yr.clone())
                 .map_err(err)?;
-            axes(&mut chart, "imposed velocity U (m/s)", "dt / dt_crit")?;
+            axes(
+                &mut chart,
+                "imposed velocity U (m/s)",
+                "dt / dt_crit",
+                [false, false],
+            )?;
             for class in CLASSES {
                 let at = pts.iter().filter(|p| p.2 == class).map(|p| (p.0, p.1));
                 match mark(class) {
