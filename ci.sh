@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The whole test suite, as CI runs it on a fresh machine (see README "Set-up").
-# Installs what it needs (a bare-metal Rust target for the no_std proof), then:
+# Installs what it needs (the chart font, a bare-metal Rust target for the no_std proof), then:
 # format, lints, tests (f32 and f64 builds), docs, the no_std build with and without
 # defmt, a dependency-graph check that nothing turns std on in the kernel, and that the
 # benches build.
@@ -8,6 +8,16 @@ set -euo pipefail
 cd "$(dirname "$0")"
 
 step() { printf '\n== %s\n' "$*"; }
+
+step "chart font (sionne report: DejaVu Sans, Debian fonts-dejavu-core)"
+font=/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf
+if [ ! -f "$font" ]; then
+    (apt-get update -qq && apt-get install -y -qq fonts-dejavu-core) || true
+fi
+if [ ! -f "$font" ]; then
+    # Without it the report tests fail with a one-line message naming the package.
+    echo "WARNING: $font could not be installed (apt-get install -y fonts-dejavu-core)" >&2
+fi
 
 step "format"
 cargo fmt --all -- --check

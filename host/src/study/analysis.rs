@@ -130,7 +130,10 @@ pub fn runs(
                 for (name, absent) in [
                     ("contact_force_median_n", s.contact_force_median_n.is_none()),
                     ("contact_force_peak_n", s.contact_force_peak_n.is_none()),
-                    ("force_profile", s.force_profile.is_none()),
+                    (
+                        "force_profile",
+                        s.force_profile.as_ref().is_none_or(Vec::is_empty),
+                    ),
                     ("bulk_density_kg_m3", s.bulk_density_kg_m3.is_none()),
                     ("bond_number", s.bond_number.is_none()),
                 ] {
@@ -203,8 +206,8 @@ pub fn runs(
         .collect();
     for (name, n) in missing {
         notes.push(format!(
-            "{n} ok run(s) have no `{name}` in their summary (older runs, or no reading): what needs it \
-             is left out for them"
+            "{n} ok run(s) have no `{name}` in their summary (older runs, or no reading — an empty \
+             force profile counts as none): what needs it is left out for them"
         ));
     }
     runs

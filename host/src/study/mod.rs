@@ -11,7 +11,7 @@
 //! - [`accuracy`]: speed against accuracy, the Pareto front;
 //! - [`stability`]: the classification of a time-step sweep;
 //! - [`charts`]: the plotting;
-//! - [`report`]: the report, `report.md`.
+//! - [`mod@report`]: the report, `report.md`.
 //!
 //! Every definition is in the module docs (with units) and repeated in the report.
 
@@ -32,7 +32,7 @@ use std::path::{Path, PathBuf};
 /// The default thresholds of the mobilized domain, multiples of the median force.
 pub const DEFAULT_THRESHOLDS: [f64; 4] = [1.0, 1.5, 2.0, 3.0];
 
-/// Options of [`report`].
+/// Options of [`report()`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReportOptions {
     /// Thresholds of the mobilized domain, multiples of the median contact force; the
@@ -52,7 +52,7 @@ impl Default for ReportOptions {
     }
 }
 
-/// What [`report`] wrote.
+/// What [`report()`] wrote.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReportOutcome {
     /// The report, `DIR/report.md`.

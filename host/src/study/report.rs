@@ -371,7 +371,12 @@ fn standoff(s: &mut String, f: &Findings, place: &mut Placer) {
                     if x.whole_profile {
                         format!("≥ {} (whole profile)", fmt_num(x.distance_m))
                     } else {
-                        format!("{} ({} slabs)", fmt_num(x.distance_m), x.slabs)
+                        format!(
+                            "{} ({} slab{})",
+                            fmt_num(x.distance_m),
+                            x.slabs,
+                            if x.slabs == 1 { "" } else { "s" }
+                        )
                     }
                 })
                 .collect();

@@ -26,16 +26,19 @@ pub const FONT: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
 fn font() -> Result<(), String> {
     static DONE: OnceLock<Result<(), String>> = OnceLock::new();
     DONE.get_or_init(|| {
-        let bytes = std::fs::read(FONT).map_err(|e| {
-            format!(
-                "charts need the font {FONT} ({e}): install the Debian package fonts-dejavu-core"
-            )
-        })?;
-        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+        let bytes = read_font(FONT)?;
         plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
             .map_err(|_| format!("{FONT}: not a TrueType font (reinstall fonts-dejavu-core)"))
     })
     .clone()
+}
+
+/// The font file's bytes, kept for the life of the process (plotters wants `'static`).
+fn read_font(path: &str) -> Result<&'static [u8], String> {
+    let bytes = std::fs::read(path).map_err(|e| {
+        format!("charts need the font {path} ({e}): install the Debian package fonts-dejavu-core")
+    })?;
+    Ok(Box::leak(bytes.into_boxed_slice()))
 }
 
 /// A chart: its pixel size and how to draw it on any backend.
@@ -376,5 +379,27 @@ pub fn draw(
         super::load::Kind::Reference => reference::all(f, w, notes),
         super::load::Kind::Accuracy => accuracy::all(f, w, notes),
         super::load::Kind::Stability => stability::all(f, w, notes),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_font_names_the_package() {
+        let e = read_font("/nonexistent/DejaVuSans.ttf").unwrap_err();
+        assert!(e.contains("fonts-dejavu-core") && !e.contains('\n'), "{e}");
+    }
+
+    #[test]
+    fn log_ticks_only_at_one_two_five() {
+        assert_eq!(log_tick(&20.0), "20");
+        assert_eq!(log_tick(&0.5), "0.5");
+        assert_eq!(log_tick(&30.0), "");
+        assert_eq!(tick(&-2.2e-16), "0");
+        let r = log_range([3.0, 7.0]);
+        assert_eq!(r.start, 1.0);
+        assert!(r.end >= 9.0);
     }
 }

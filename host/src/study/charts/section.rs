@@ -1,7 +1,7 @@
 //! The force-chain section: the contacts of a thin vertical slice through the pylon's
 //! centre line (a case's `force_chains.csv`), drawn in the x–z plane as segments from
 //! particle centre to partner centre (or to the foot point on a wall), with line width
-//! and darkness proportional to the normal force; the pylon's section (tip to back, floor
+//! proportional to the normal force and darker for stronger ones; the pylon's section (tip to back, floor
 //! to flow surface) in grey. x is measured from the leading edge when the case's scene
 //! gives it, else it is the scene's own x.
 
@@ -30,9 +30,11 @@ struct Section {
 }
 
 impl Section {
+    /// Colour and width of a contact: width ∝ force (1–6 px), darkness ∝ √force (so that
+    /// the many contacts near the median stay visible beside the few strong chains).
     fn shade(&self, force: f64) -> (RGBColor, u32) {
         let s = (force / self.max_force).clamp(0.0, 1.0);
-        let g = (215.0 * (1.0 - s)) as u8;
+        let g = (215.0 * (1.0 - s.sqrt())) as u8;
         (RGBColor(g, g, g), 1 + (5.0 * s).round() as u32)
     }
 }
@@ -163,8 +165,9 @@ fn draw_case(
     let data_x = segments.iter().flat_map(|s| [s.0, s.2]);
     let data_z = segments.iter().flat_map(|s| [s.1, s.3]);
     let x = if let (Some((_, back, _)), Some(h)) = (pylon, h) {
-        // in front of the pylon: up to 2 flow depths (at least 1.5 m) upstream
-        (-(2.0 * h).max(1.5), back + 0.3)
+        // in front of the pylon: the data, but at most 2 flow depths (at least 1.5 m) upstream
+        let first = data_x.fold(0.0, f64::min);
+        ((first - 0.1).max(-(2.0 * h).max(1.5)), back + 0.3)
     } else {
         let r = linear_range(data_x, false);
         (r.start, r.end)
@@ -203,7 +206,7 @@ fn draw_case(
         title: format!("Force chains in the centre-line section, case {}", r.id),
         caption: format!(
             "Contacts of a thin vertical slice through the pylon's centre line at the end of the run; line width \
-             and darkness ∝ normal force (strongest {} N).{}",
+             ∝ normal force, darker for stronger (strongest {} N).{}",
             fmt_num(max_force),
             if r.facts.outline.is_some() {
                 " Grey: the pylon's section."
