@@ -38,7 +38,6 @@ pub fn features(name: &str) -> Option<&'static str> {
         "f32" => Some(""),
         "f64" => Some("f64"),
         "f32-approx" => Some("approx-math"),
-        "f64-approx" => Some("f64,approx-math"),
         _ => None,
     }
 }
