@@ -210,8 +210,22 @@ fn reference_fixture(name: &str) -> PathBuf {
         Some("walls mode: the upstream wall would reach the pylon"),
         None,
     ));
+    with_results(d, &lines)
+}
+
+/// Write `lines` as the folder's `results.jsonl`; returns the folder.
+fn with_results(d: PathBuf, lines: &[String]) -> PathBuf {
     std::fs::write(d.join("results.jsonl"), lines.join("\n") + "\n").unwrap();
     d
+}
+
+/// `sionne report DIR` succeeds with `charts` all there (see `check_outputs`); the
+/// report's text and the numbers behind it.
+fn reported(dir: &Path, charts: &[&str]) -> (String, study::Findings) {
+    report(dir, &[]).unwrap();
+    let text = check_outputs(dir, charts);
+    let f = study::analyse(study::load::study(dir).unwrap(), ReportOptions::default());
+    (text, f)
 }
 
 fn report(dir: &Path, extra: &[&str]) -> Result<(), String> {
@@ -248,10 +262,8 @@ fn check_outputs(dir: &Path, names: &[&str]) -> String {
 
 #[test]
 fn reference_sweep_numbers_charts_and_report() {
-    let d = reference_fixture("reference");
-    report(&d, &[]).unwrap();
-    let text = check_outputs(
-        &d,
+    let (text, f) = reported(
+        &reference_fixture("reference"),
         &[
             "pressure_velocity_plug",
             "pressure_bond",
@@ -283,9 +295,7 @@ fn reference_sweep_numbers_charts_and_report() {
     );
 
     // The numbers, through the library.
-    let study = study::load::study(&d).unwrap();
-    assert_eq!(study.sweep.kind, Kind::Reference);
-    let f = study::analyse(study, ReportOptions::default());
+    assert_eq!(f.study.sweep.kind, Kind::Reference);
     let at = |u: f64, s: f64| {
         f.decomposition
             .iter()
@@ -340,10 +350,8 @@ fn thresholds_and_density_options() {
     let text = std::fs::read_to_string(d.join("report.md")).unwrap();
     assert!(text.contains("standoff at 2.5 × median (m)"));
     assert!(text.contains("ρ = 400 kg/m³ (given with --density)"));
-    let e = report(&d, &["--thresholds", "1,-2"]).unwrap_err();
-    assert!(e.contains("--thresholds") && !e.contains('\n'), "{e}");
-    let e = report(&d, &["--density", "0"]).unwrap_err();
-    assert!(e.contains("--density") && !e.contains('\n'), "{e}");
+    refused(&d, &["--thresholds", "1,-2"], "--thresholds");
+    refused(&d, &["--density", "0"], "--density");
 }
 
 /// An accuracy sweep: the reference labelled, cases at larger dt and in f32 with known
@@ -399,17 +407,13 @@ fn accuracy_fixture() -> PathBuf {
         Some("dt above the bound"),
         None,
     ));
-    std::fs::write(d.join("results.jsonl"), lines.join("\n") + "\n").unwrap();
-    d
+    with_results(d, &lines)
 }
 
 #[test]
 fn accuracy_sweep_front_and_recommendation() {
-    let d = accuracy_fixture();
-    report(&d, &[]).unwrap();
-    let text = check_outputs(&d, &["accuracy"]);
+    let (text, f) = reported(&accuracy_fixture(), &["accuracy"]);
     assert!(text.contains("### Recommendation"));
-    let f = study::analyse(study::load::study(&d).unwrap(), ReportOptions::default());
     let a = f.accuracy.as_ref().unwrap();
     assert_eq!(a.reference, "000-ref");
     let front: Vec<&str> = a
@@ -427,14 +431,14 @@ fn accuracy_sweep_front_and_recommendation() {
         .unwrap()
         .error;
     assert!((e2 - 0.03).abs() < 1e-12);
-    // noise of the reference: SE_k = 0.3·p_k/√n_eff, n_eff = 0.2 s/(2·0.04/4 s) = 10
-    assert!(
-        (a.noise.unwrap() - 0.3 / 10f64.sqrt()).abs() < 1e-9,
-        "{:?}",
-        a.noise
-    );
+    // noise of the reference: SE_k = 0.3·p_k/√n_eff, n_eff = T/τ = 0.2 s/(2·0.04 m/3.6 m/s) = 9
+    // (the probe reads 0.9 U = 3.6 m/s)
+    assert!((a.noise.unwrap() - 0.1).abs() < 1e-9, "{:?}", a.noise);
     assert!(a.excluded.iter().any(|(id, _)| id == "005-dt=0.5"));
 }
+
+/// A synthetic run: its cell pressures and other summary fields.
+type Run = (Vec<f64>, Vec<(&'static str, Value)>);
 
 /// A stability sweep: dt × velocity × cohesion with each class represented.
 fn stability_fixture() -> PathBuf {
@@ -452,84 +456,48 @@ fn stability_fixture() -> PathBuf {
                 let id = format!("{k:03}-u={u}-s={sigma}-dt={dt}");
                 let params =
                     json!({"flow.velocity": u, "contact.sigma_coh": sigma, "run.dt_ratio": dt});
-                let p = pressures(u, sigma);
-                let l = if dt == 0.4 && u == 8.0 {
-                    line(
-                        k,
-                        &id,
-                        None,
-                        params,
-                        "refused",
-                        Some("run.dt 2e-4 s above the bound 1.9e-4 s"),
-                        None,
-                    )
-                } else if dt == 0.4 && u == 4.0 {
-                    let s = summary(
-                        u,
-                        sigma,
-                        &[],
-                        &[("error", json!("overlap 1.02 R")), ("dt_ratio", json!(dt))],
-                    );
-                    line(
-                        k,
-                        &id,
-                        None,
-                        params,
-                        "stopped",
-                        Some("overlap 1.02 R"),
-                        Some(s),
-                    )
-                } else if dt == 0.2 && u == 8.0 && sigma > 0.0 {
-                    // 60 % off the smallest-dt run: wrong, nobody stopped it
-                    let p: Vec<f64> = p.iter().map(|x| 1.6 * x).collect();
-                    line(
-                        k,
-                        &id,
-                        None,
-                        params,
-                        "ok",
-                        None,
-                        Some(summary(u, sigma, &p, &[("dt_ratio", json!(dt))])),
-                    )
-                } else if dt == 0.4 && u == 2.0 && sigma == 0.0 {
-                    let s = summary(
-                        u,
-                        sigma,
-                        &p,
-                        &[
-                            ("dt_ratio", json!(dt)),
-                            ("bulk_density_kg_m3", json!(620.0)),
-                        ],
-                    );
-                    line(k, &id, None, params, "ok", None, Some(s))
-                } else {
-                    let p: Vec<f64> = p.iter().map(|x| x * (1.0 + dt * 0.2)).collect();
-                    line(
-                        k,
-                        &id,
-                        None,
-                        params,
-                        "ok",
-                        None,
-                        Some(summary(u, sigma, &p, &[("dt_ratio", json!(dt))])),
-                    )
-                };
+                let ok = pressures(u, sigma);
+                let dt_ratio = ("dt_ratio", json!(dt));
+                // (status, error, cell pressures, other summary fields); None: no summary
+                let (status, error, run): (&str, Option<&str>, Option<Run>) =
+                    if dt == 0.4 && u == 8.0 {
+                        (
+                            "refused",
+                            Some("run.dt 2e-4 s above the bound 1.9e-4 s"),
+                            None,
+                        )
+                    } else if dt == 0.4 && u == 4.0 {
+                        let e = ("error", json!("overlap 1.02 R"));
+                        (
+                            "stopped",
+                            Some("overlap 1.02 R"),
+                            Some((vec![], vec![e, dt_ratio])),
+                        )
+                    } else if dt == 0.2 && u == 8.0 && sigma > 0.0 {
+                        // 60 % off the smallest-dt run: wrong, nobody stopped it
+                        let p = ok.iter().map(|x| 1.6 * x).collect();
+                        ("ok", None, Some((p, vec![dt_ratio])))
+                    } else if dt == 0.4 && u == 2.0 && sigma == 0.0 {
+                        let dense = ("bulk_density_kg_m3", json!(620.0));
+                        ("ok", None, Some((ok, vec![dt_ratio, dense])))
+                    } else {
+                        let p = ok.iter().map(|x| x * (1.0 + dt * 0.2)).collect();
+                        ("ok", None, Some((p, vec![dt_ratio])))
+                    };
+                let summary = run.map(|(p, extra)| summary(u, sigma, &p, &extra));
+                let l = line(k, &id, None, params, status, error, summary);
                 lines.push(l);
                 k += 1;
             }
         }
     }
-    std::fs::write(d.join("results.jsonl"), lines.join("\n") + "\n").unwrap();
-    d
+    with_results(d, &lines)
 }
 
 #[test]
 fn stability_sweep_classes_and_the_plain_warning() {
-    let d = stability_fixture();
-    report(&d, &[]).unwrap();
-    let text = check_outputs(&d, &["stability"]);
+    let (text, f) = reported(&stability_fixture(), &["stability"]);
     assert!(text.contains("**Wrong but not caught: 2 case(s)"), "{text}");
-    let f = study::analyse(study::load::study(&d).unwrap(), ReportOptions::default());
     let p = f.stability.as_ref().unwrap();
     let class = |id: &str| p.iter().find(|x| x.id.starts_with(id)).unwrap().class;
     assert_eq!(class("000-"), Class::Stable); // u=2, σ=0, dt=0.05: the baseline
@@ -546,54 +514,35 @@ fn stability_sweep_classes_and_the_plain_warning() {
     );
 }
 
+/// `sionne report DIR` fails with one line that contains `needle`.
+fn refused(dir: &Path, extra: &[&str], needle: &str) {
+    let e = report(dir, extra).unwrap_err();
+    assert!(e.contains(needle) && !e.contains('\n'), "{e}");
+}
+
 #[test]
 fn bad_input_is_one_line() {
     let d = folder("bad");
-    let e = report(&d, &[]).unwrap_err();
-    assert!(
-        e.contains("sweep.toml: not found") && !e.contains('\n'),
-        "{e}"
-    );
+    refused(&d, &[], "sweep.toml: not found");
     std::fs::write(
         d.join("sweep.toml"),
         "scene = \"mini-plug\"\nkind = \"speed\"\n",
     )
     .unwrap();
-    let e = report(&d, &[]).unwrap_err();
-    assert!(
-        e.contains("unknown kind \"speed\"") && !e.contains('\n'),
-        "{e}"
-    );
+    refused(&d, &[], "unknown kind \"speed\"");
     std::fs::write(
         d.join("sweep.toml"),
         "scene = \"mini-plug\"\nkind = \"reference\"\n",
     )
     .unwrap();
-    let e = report(&d, &[]).unwrap_err();
-    assert!(
-        e.contains("results.jsonl: not found") && !e.contains('\n'),
-        "{e}"
-    );
-    let good = line(
-        0,
-        "000",
-        None,
-        json!({}),
-        "ok",
-        None,
-        Some(summary(4.0, 0.0, &pressures(4.0, 0.0), &[])),
-    );
-    std::fs::write(
-        d.join("results.jsonl"),
-        format!("{good}\n{{\"case\": \"001\", \"index\": 1, \"status\": \"done\"}}\n"),
-    )
-    .unwrap();
-    let e = report(&d, &[]).unwrap_err();
-    assert!(e.contains("results.jsonl:2:") && !e.contains('\n'), "{e}");
+    refused(&d, &[], "results.jsonl: not found");
+    let summary = summary(4.0, 0.0, &pressures(4.0, 0.0), &[]);
+    let good = line(0, "000", None, json!({}), "ok", None, Some(summary));
+    let bad = "{\"case\": \"001\", \"index\": 1, \"status\": \"done\"}";
+    std::fs::write(d.join("results.jsonl"), format!("{good}\n{bad}\n")).unwrap();
+    refused(&d, &[], "results.jsonl:2:");
     std::fs::write(d.join("results.jsonl"), "not json\n").unwrap();
-    let e = report(&d, &[]).unwrap_err();
-    assert!(e.contains("results.jsonl:1:") && !e.contains('\n'), "{e}");
-    let e = report(&d.join("nothing-here"), &[]).unwrap_err();
-    assert!(e.contains("not a folder"), "{e}");
+    refused(&d, &[], "results.jsonl:1:");
+    refused(&d.join("nothing-here"), &[], "not a folder");
     assert!(!d.join("report.md").exists());
 }

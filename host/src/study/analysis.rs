@@ -9,9 +9,10 @@
 //!   sampled at the cell heights), Pa;
 //! - **fluctuation** at a height: std/mean of that cell's pressure samples;
 //! - **standard error** of a cell mean: SE_k = std_k/√n_eff, n_eff = clamp(T/τ, 1, n)
-//!   with n the samples, T = n/rate the window length and τ = 2·r̄/u(z_k) the time a
-//!   grain takes to pass its own diameter at the imposed velocity at the cell height (the
-//!   correlation time of the contact forces); SE(p̄) = √(Σ SE_k²)/K;
+//!   with n the samples, T = n/rate the window length and τ = 2·r̄/|u_k| the time a
+//!   grain takes to pass its own diameter (the correlation time of the contact forces),
+//!   u_k the mean probe velocity at the cell height (the flow slows in front of the
+//!   pylon), or the imposed velocity there when the probe has none; SE(p̄) = √(Σ SE_k²)/K;
 //! - **decomposition** at velocity U (cells matched by height between a run and the
 //!   cohesionless run at the same profile and U): inertial_k = ρ·u(z_k)²/2 with u(z) the
 //!   imposed profile (plug: U; shear: U·z/h at the cell height) and ρ the measured bulk
@@ -153,11 +154,17 @@ pub fn runs(
                     };
                     let std = sensor.pressure_std_pa.unwrap_or(f64::NAN);
                     let n = sensor.samples.unwrap_or(0) as f64;
-                    let u = match (f.profile, f.velocity_mps, f.flow_height_m) {
+                    // the grains' speed at the cell: the probe's (the flow slows in front of
+                    // the pylon), else the imposed profile's
+                    let imposed = match (f.profile, f.velocity_mps, f.flow_height_m) {
                         (Some(pr), Some(u), Some(h)) => pr.velocity_at(u, h, z),
                         (_, Some(u), _) => u,
                         _ => f64::NAN,
                     };
+                    let u = sensor
+                        .velocity_mean_mps
+                        .filter(|v| v.is_finite() && v.abs() > 0.0)
+                        .unwrap_or(imposed);
                     let n_eff = effective_samples(n, f.rate_hz, f.radius_mean_m, u);
                     Some(Height {
                         height_m: z,

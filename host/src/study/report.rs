@@ -538,8 +538,9 @@ fn definitions(s: &mut String, f: &Findings) {
          heights.",
         "**Fluctuation**: std/mean of a cell's pressure samples over the window.",
         "**Standard error** of a cell mean (Pa): SE_k = std_k/√n_eff with n_eff = clamp(T/τ, 1, n): n samples, \
-         window T = n/rate (s), correlation time τ = 2·r̄/u(z_k) (s) — the time a grain of mean radius r̄ takes to \
-         pass its own diameter at the imposed velocity at the cell height. SE(p̄) = √(Σ SE_k²)/K.",
+         window T = n/rate (s), correlation time τ = 2·r̄/|u_k| (s) — the time a grain of mean radius r̄ takes to \
+         pass its own diameter at u_k, the mean probe velocity at the cell height (the flow slows in front of the \
+         pylon), or the imposed velocity there when the probe reports none. SE(p̄) = √(Σ SE_k²)/K.",
         "**Froude number** Fr = U/√(g·h), U the imposed velocity (surface value for shear), h the flow height. \
          **Bond number** Bo = σ_coh/σzz, σzz the vertical stress at mid-depth upstream (Christoffersen average). \
          **Bulk density** (kg/m³): solid fraction × particle density in control spheres of 5 r̄ at mid-depth \

@@ -347,6 +347,30 @@ where
         .map_err(err)
 }
 
+/// Draw `pts` as a line of `colour` (when there are two or more) with a dot of `dot` px
+/// at each point.
+pub fn polyline<DB, X, Y>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
+    pts: &[(f64, f64)],
+    colour: RGBColor,
+    dot: u32,
+) -> Result<(), String>
+where
+    DB: DrawingBackend,
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
+    if pts.len() > 1 {
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(2)))
+            .map_err(err)?;
+    }
+    chart
+        .draw_series(pts.iter().map(|&p| Circle::new(p, dot, colour.filled())))
+        .map_err(err)?;
+    Ok(())
+}
+
 /// A chart builder on `area` with room for tick labels and axis descriptions.
 pub fn builder<'b, DB: DrawingBackend>(area: &DrawingArea<DB, Shift>) -> ChartBuilder<'_, 'b, DB> {
     let mut b = ChartBuilder::on(area);

@@ -7,12 +7,14 @@
 //!   `force_chains.csv` (else the first run that has one).
 
 use super::{
-    axes, builder, colour, err, frame, linear_range, log_range, Chart, Figure, Mark, Writer,
+    axes, builder, colour, err, frame, linear_range, log_range, polyline, Chart, Figure, Mark,
+    Writer,
 };
 use crate::study::analysis::{self, fmt_num, Decomposition, GridKey, Run};
 use crate::study::facts::Profile;
 use crate::study::{load, Findings, Notes};
 use plotters::coord::ranged1d::ValueFormatter;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::collections::BTreeMap;
@@ -162,13 +164,7 @@ impl Chart for PressureVelocity {
                 .map_err(err)?;
         }
         for (k, (_, pts)) in self.series.iter().enumerate() {
-            let c = colour(k);
-            chart
-                .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
-                .map_err(err)?;
-            chart
-                .draw_series(pts.iter().map(|&p| Circle::new(p, 5, c.filled())))
-                .map_err(err)?;
+            polyline(&mut chart, pts, colour(k), 5)?;
         }
         Ok(())
     }
@@ -246,9 +242,8 @@ struct Scatter {
     y_desc: String,
     log_x: bool,
     log_y: bool,
-    /// (legend, points); points of a series are joined in x order when `lines`.
+    /// (legend, points); the points of a series are joined in x order.
     series: Vec<(String, Points)>,
-    lines: bool,
     /// A dashed horizontal reference line (value, legend).
     reference: Option<(f64, String)>,
 }
@@ -275,17 +270,9 @@ impl Scatter {
                 .map_err(err)?;
         }
         for (k, (_, pts)) in self.series.iter().enumerate() {
-            let c = colour(k);
-            if self.lines && pts.len() > 1 {
-                let mut sorted = pts.clone();
-                sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
-                chart
-                    .draw_series(LineSeries::new(sorted, c.stroke_width(2)))
-                    .map_err(err)?;
-            }
-            chart
-                .draw_series(pts.iter().map(|&p| Circle::new(p, 5, c.filled())))
-                .map_err(err)?;
+            let mut sorted = pts.clone();
+            sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
+            polyline(chart, &sorted, colour(k), 5)?;
         }
         Ok(())
     }
@@ -297,16 +284,7 @@ impl Chart for Scatter {
             .series
             .iter()
             .enumerate()
-            .map(|(k, (l, _))| {
-                (
-                    l.clone(),
-                    if self.lines {
-                        Mark::Line(colour(k))
-                    } else {
-                        Mark::Dot(colour(k))
-                    },
-                )
-            })
+            .map(|(k, (l, _))| (l.clone(), Mark::Line(colour(k))))
             .collect();
         if let Some((_, l)) = &self.reference {
             entries.push((l.clone(), Mark::Dashed(BLACK)));
@@ -445,7 +423,6 @@ fn pressure_bond(
         log_x: true,
         log_y: false,
         series,
-        lines: true,
         reference: None,
     };
     w.write("pressure_bond", &chart)?;
@@ -494,7 +471,6 @@ fn amplification(
         log_x: true,
         log_y: false,
         series,
-        lines: true,
         reference: Some((1.0, "no amplification".into())),
     };
     w.write("amplification", &chart)?;
@@ -544,7 +520,6 @@ fn standoff_froude(
         log_x: false,
         log_y: false,
         series,
-        lines: true,
         reference: None,
     };
     w.write("standoff_froude", &chart)?;
@@ -586,7 +561,6 @@ fn standoff_threshold(
         log_x: false,
         log_y: false,
         series,
-        lines: true,
         reference: None,
     };
     w.write("standoff_threshold", &chart)?;
@@ -647,12 +621,7 @@ impl Chart for ForceProfile {
             .map_err(err)?;
         for (k, (_, pts, level)) in self.series.iter().enumerate() {
             let c = colour(k);
-            chart
-                .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
-                .map_err(err)?;
-            chart
-                .draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled())))
-                .map_err(err)?;
+            polyline(&mut chart, pts, c, 3)?;
             if let Some(l) = level {
                 chart
                     .draw_series(DashedLineSeries::new(
@@ -754,67 +723,66 @@ impl Chart for Profiles {
             .collect();
         let plot = frame(root, &self.title, 220, &entries)?;
         let panels = plot.split_evenly((1, 2));
-        let zs = || self.series.iter().flat_map(|s| s.1.iter().map(|p| p.0));
-        let pr = linear_range(
-            self.series
-                .iter()
-                .flat_map(|s| s.1.iter().flat_map(|p| [p.1 - p.2, p.1 + p.2])),
-            true,
-        );
-        let mut left = builder(&panels[0])
-            .caption("mean ± std", super::label_font())
-            .build_cartesian_2d(pr, linear_range(zs(), true))
-            .map_err(err)?;
-        axes(
-            &mut left,
+        let heights = || self.series.iter().flat_map(|s| s.1.iter().map(|p| p.0));
+        let spread = self
+            .series
+            .iter()
+            .flat_map(|s| s.1.iter().flat_map(|p| [p.1 - p.2, p.1 + p.2]));
+        let mut left = height_panel(
+            &panels[0],
+            "mean ± std",
+            spread,
+            heights(),
             "cell pressure (kPa)",
-            "height above the floor (m)",
-            [false, false],
         )?;
         for (k, (_, pts)) in self.series.iter().enumerate() {
             let c = colour(k);
-            left.draw_series(LineSeries::new(
-                pts.iter().map(|p| (p.1, p.0)),
-                c.stroke_width(2),
-            ))
-            .map_err(err)?;
             left.draw_series(pts.iter().filter(|p| p.2.is_finite()).map(|p| {
                 ErrorBar::new_horizontal(p.0, p.1 - p.2, p.1, p.1 + p.2, c.stroke_width(2), 8)
             }))
             .map_err(err)?;
-            left.draw_series(pts.iter().map(|p| Circle::new((p.1, p.0), 4, c.filled())))
-                .map_err(err)?;
+            let mean: Points = pts.iter().map(|p| (p.1, p.0)).collect();
+            polyline(&mut left, &mean, c, 4)?;
         }
-        let fr = linear_range(
-            self.series.iter().flat_map(|s| s.1.iter().map(|p| p.3)),
-            true,
-        );
-        let mut right = builder(&panels[1])
-            .caption("fluctuation", super::label_font())
-            .build_cartesian_2d(fr, linear_range(zs(), true))
-            .map_err(err)?;
-        axes(
-            &mut right,
+        let ratios = self.series.iter().flat_map(|s| s.1.iter().map(|p| p.3));
+        let mut right = height_panel(
+            &panels[1],
+            "fluctuation",
+            ratios,
+            heights(),
             "pressure std / mean",
-            "height above the floor (m)",
-            [false, false],
         )?;
         for (k, (_, pts)) in self.series.iter().enumerate() {
-            let c = colour(k);
-            let v: Vec<(f64, f64)> = pts
+            let v: Points = pts
                 .iter()
                 .filter(|p| p.3.is_finite())
                 .map(|p| (p.3, p.0))
                 .collect();
-            right
-                .draw_series(LineSeries::new(v.iter().copied(), c.stroke_width(2)))
-                .map_err(err)?;
-            right
-                .draw_series(v.iter().map(|&p| Circle::new(p, 4, c.filled())))
-                .map_err(err)?;
+            polyline(&mut right, &v, colour(k), 4)?;
         }
         Ok(())
     }
+}
+
+/// A panel with `x` values across and heights up (both from 0).
+fn height_panel<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    caption: &str,
+    x: impl IntoIterator<Item = f64>,
+    heights: impl IntoIterator<Item = f64>,
+    x_desc: &str,
+) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, String> {
+    let mut chart = builder(area)
+        .caption(caption, super::label_font())
+        .build_cartesian_2d(linear_range(x, true), linear_range(heights, true))
+        .map_err(err)?;
+    axes(
+        &mut chart,
+        x_desc,
+        "height above the floor (m)",
+        [false, false],
+    )?;
+    Ok(chart)
 }
 
 fn pressure_profiles(
