@@ -196,7 +196,7 @@ pub fn recommendation(a: &Accuracy) -> String {
         a.reference_wall_s
             .filter(|w| *w > 0.0)
             .map_or(String::new(), |w| {
-                format!(", {}× faster than the reference", fmt_num(w / p.wall_s))
+                format!(", {}× faster than the reference", fmt_sig(w / p.wall_s, 3))
             })
     };
     let mut s = String::new();
@@ -225,7 +225,7 @@ pub fn recommendation(a: &Accuracy) -> String {
         let _ = write!(
             s,
             "The cheapest setting whose error is within the reference's own noise ({}) is {} ({}): its error \
-             is not resolved, so it is as good as the reference at this window length{}.",
+             is not resolved: at this window length it cannot be told from the reference{}.",
             pct(noise),
             p.id,
             p.label,

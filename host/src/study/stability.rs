@@ -14,7 +14,7 @@
 //!   p̄ (see [`super::analysis`]); the baseline itself is stable;
 //! - **wrong but not caught**: ok but implausible, or outside that agreement.
 
-use super::analysis::{fmt_num, Run};
+use super::analysis::{fmt_num, fmt_sig, Run};
 use super::load::Status;
 use std::collections::BTreeMap;
 
@@ -158,11 +158,12 @@ fn agreement(r: &Run, base: Option<&Run>) -> (Class, String) {
     let tol = (SIGMAS * se).max(AGREEMENT * pb.abs());
     let diff = p - pb;
     let text = format!(
-        "p̄ = {} Pa vs {} Pa at baseline {} ({:+} %, tolerance {} Pa)",
+        "p̄ = {} Pa vs {} Pa at baseline {} ({}{} %, tolerance {} Pa)",
         fmt_num(p),
         fmt_num(pb),
         b.id,
-        fmt_num(100.0 * diff / pb),
+        if diff > 0.0 { "+" } else { "" },
+        fmt_sig(100.0 * diff / pb, 3),
         fmt_num(tol)
     );
     if diff.abs() <= tol {
