@@ -599,4 +599,74 @@ fn the_ci_plug_sweep_runs_pylon_scenes() {
     }
     // The cases shared one settled packing (DIR/packings).
     assert!(out.join("packings").is_dir());
+    // The sweep ended with its study report: every reference chart, from real runs.
+    assert_charts(
+        &out,
+        &[
+            "pressure_velocity_plug",
+            "pressure_bond",
+            "amplification",
+            "standoff_froude",
+            "standoff_threshold",
+            "force_profile_plug",
+            "pressure_profiles_plug",
+            "force_chains",
+        ],
+    );
+    for r in &rows {
+        let profile = r["summary"]["force_profile"].as_array().expect("profile");
+        assert!(!profile.is_empty(), "{r}");
+        assert!(
+            profile
+                .iter()
+                .all(|x| x["median_force_n"].as_f64() >= Some(0.0)),
+            "{r}"
+        );
+        assert!(out
+            .join("cases")
+            .join(r["case"].as_str().unwrap())
+            .join("force_chains.csv")
+            .is_file());
+    }
+}
+
+/// Each chart as SVG and PNG (with the PNG signature) and referenced by report.md.
+#[track_caller]
+fn assert_charts(out: &Path, names: &[&str]) {
+    let report = read(&out.join("report.md"));
+    for n in names {
+        let svg = read(&out.join(format!("charts/{n}.svg")));
+        assert!(svg.contains("<svg"), "charts/{n}.svg");
+        let png = std::fs::read(out.join(format!("charts/{n}.png"))).unwrap_or_default();
+        assert!(png.starts_with(b"\x89PNG\r\n\x1a\n"), "charts/{n}.png");
+        assert!(
+            report.contains(&format!("charts/{n}.png")),
+            "report lacks {n}"
+        );
+    }
+}
+
+#[test]
+fn the_ci_accuracy_and_stability_sweeps_chart_their_findings() {
+    let dir = Scratch::new("ci-kinds");
+    let out = dir.path("accuracy");
+    let o = sionne(&["sweep", "ci-accuracy", "--out", s(&out), "--quiet"], &[]);
+    assert_ok(&o);
+    assert!(results(&out).iter().all(|r| r["status"] == "ok"));
+    assert_charts(&out, &["accuracy"]);
+    let report = read(&out.join("report.md"));
+    assert!(report.contains("Recommendation"), "{report}");
+
+    let out = dir.path("stability");
+    let o = sionne(&["sweep", "ci-stability", "--out", s(&out), "--quiet"], &[]);
+    assert_ok(&o);
+    let rows = results(&out);
+    assert_eq!(rows.len(), 6);
+    // The smallest step runs at both velocities (the baselines of the classification).
+    for r in rows.iter().filter(|r| r["params"]["run.dt_ratio"] == 0.1) {
+        assert_eq!(r["status"], "ok", "{r}");
+    }
+    assert_charts(&out, &["stability"]);
+    let report = read(&out.join("report.md"));
+    assert!(report.contains("rong but not caught"), "{report}");
 }

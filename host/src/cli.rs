@@ -193,28 +193,13 @@ pub fn execute(cli: Cli) -> Result<(), String> {
             count: args.count,
             once: args.once,
         }),
-        Command::Report(args) => {
-            let outcome = crate::study::report(
-                &args.dir,
-                &crate::study::ReportOptions {
-                    thresholds: args.thresholds,
-                    density_kg_m3: args.density,
-                },
-            )?;
-            println!(
-                "{}: {} charts in {}",
-                outcome.report.display(),
-                outcome.charts.len() / 2,
-                args.dir.join("charts").display()
-            );
-            if outcome.wrong_not_caught > 0 {
-                println!(
-                    "{} case(s) are wrong but not caught (see the report)",
-                    outcome.wrong_not_caught
-                );
-            }
-            Ok(())
-        }
+        Command::Report(args) => report_command(
+            &args.dir,
+            &crate::study::ReportOptions {
+                thresholds: args.thresholds,
+                density_kg_m3: args.density,
+            },
+        ),
         Command::Inspect(args) => match crate::inspect::inspect(&args.file) {
             Ok(text) => {
                 print!("{text}");
@@ -242,6 +227,25 @@ pub fn main() -> std::process::ExitCode {
     }
 }
 
+/// Write the study report of sweep folder `dir` and say where it went.
+fn report_command(dir: &std::path::Path, opts: &crate::study::ReportOptions) -> Result<(), String> {
+    let outcome = crate::study::report(dir, opts)?;
+    println!(
+        "{}: {} charts in {}",
+        outcome.report.display(),
+        outcome.charts.len() / 2,
+        dir.join("charts").display()
+    );
+    if outcome.wrong_not_caught > 0 {
+        println!(
+            "{} case(s) are wrong but not caught (see the report)",
+            outcome.wrong_not_caught
+        );
+    }
+    Ok(())
+}
+
+/// Run a sweep; a local run that finished every case ends with its study report.
 fn sweep_command(args: &SweepArgs) -> Result<(), String> {
     use crate::sweep::Action;
     if args.jobs == Some(0) {
@@ -256,12 +260,23 @@ fn sweep_command(args: &SweepArgs) -> Result<(), String> {
     } else {
         Action::Local { jobs: args.jobs }
     };
+    let whole = matches!(action, Action::Local { .. } | Action::Collect);
     crate::sweep::sweep(&crate::sweep::SweepOptions {
         sweep: args.sweep.clone(),
         out: args.out.clone(),
         action,
         quiet: args.quiet,
-    })
+    })?;
+    if whole && !crate::interrupt::requested() {
+        report_command(
+            &args.out,
+            &crate::study::ReportOptions {
+                thresholds: crate::study::DEFAULT_THRESHOLDS.to_vec(),
+                density_kg_m3: None,
+            },
+        )?;
+    }
+    Ok(())
 }
 
 fn run_command(args: &RunArgs) -> Result<(), String> {

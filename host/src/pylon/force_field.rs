@@ -23,6 +23,11 @@ pub struct ProfileSlab {
     pub x_m: f64,
     /// Mean normal contact force magnitude of the slab's contacts over the window, N.
     pub mean_force_n: f64,
+    /// Median normal contact force magnitude of the slab's contacts, mean over the
+    /// samples in which the slab had contacts, N (what the mobilized domain compares with
+    /// the control volume's median: the force distribution is skewed, its mean exceeds its
+    /// median everywhere).
+    pub median_force_n: f64,
     /// Mean number of contacts in the slab per sample.
     pub contacts: f64,
 }
@@ -41,6 +46,8 @@ pub struct ForceField {
     force_sum: Vec<f64>,
     /// Σ over samples of the slab's contacts.
     contact_sum: Vec<f64>,
+    /// Σ over the samples with contacts of the slab's median force, N, and their number.
+    slab_median_sum: Vec<(f64, u64)>,
     /// One force per contact of the last sample, N.
     scratch: Vec<Real>,
     /// Samples taken.
@@ -53,7 +60,7 @@ pub struct ForceField {
 
 impl ForceField {
     /// The control volume of a run of `duration` s (None when the room upstream of the
-    /// pylon that stays clear of the drive all run is shorter than [`MIN_SLABS`] slabs).
+    /// pylon that stays clear of the drive all run is shorter than three slabs).
     #[must_use]
     pub fn new(ps: &PylonScene, duration: f64) -> Option<ForceField> {
         let width = SLAB_RADII * ps.grains.radius_mean;
@@ -74,6 +81,7 @@ impl ForceField {
             slabs: vec![ForceSlab::ZERO; count],
             force_sum: vec![0.0; count],
             contact_sum: vec![0.0; count],
+            slab_median_sum: vec![(0.0, 0); count],
             scratch: Vec::new(),
             samples: 0,
             median_sum: 0.0,
@@ -106,6 +114,10 @@ impl ForceField {
         for (k, s) in self.slabs.iter().enumerate() {
             self.force_sum[k] += s.mean * f64::from(s.contacts);
             self.contact_sum[k] += f64::from(s.contacts);
+            if s.contacts > 0 {
+                self.slab_median_sum[k].0 += s.median;
+                self.slab_median_sum[k].1 += 1;
+            }
             self.peak = self.peak.max(s.max);
         }
         let forces = &mut self.scratch[..used];
@@ -134,6 +146,10 @@ impl ForceField {
                     self.force_sum[k] / self.contact_sum[k]
                 } else {
                     0.0
+                },
+                median_force_n: match self.slab_median_sum[k] {
+                    (_, 0) => 0.0,
+                    (sum, samples) => sum / samples as f64,
                 },
                 contacts: self.contact_sum[k] / n,
             })

@@ -435,7 +435,9 @@ mod tests {
 
     #[test]
     fn shear_segments_move_with_the_profile_at_their_mid_height() {
-        let s = scene::load("vdls-shear").unwrap().pylon.unwrap();
+        // vdls-shear's geometry in walls mode (the preset runs recirculating).
+        let mut s = scene::load("vdls-shear").unwrap().pylon.unwrap();
+        s.flow.mode = Mode::Walls;
         let (walls, pylon) = walls(&s, true).unwrap();
         assert_eq!(pylon, walls.len() - 1);
         // Floor, 25 segments upstream (the outflow is open), the pylon.

@@ -102,8 +102,20 @@ pub struct Slab {
     pub x_m: Option<f64>,
     /// Time-averaged mean normal contact force magnitude of the contacts in the slab, N.
     pub mean_force_n: Option<f64>,
+    /// Time-averaged median normal contact force magnitude of the slab's contacts, N.
+    pub median_force_n: Option<f64>,
     /// Mean number of contacts in the slab per sample.
     pub contacts: Option<f64>,
+}
+
+impl Slab {
+    /// The slab's force compared with the threshold × the control volume's median, N: its
+    /// median (like with like: the force distribution is skewed, so a slab's mean exceeds
+    /// the median everywhere), or its mean for summaries that have no median.
+    #[must_use]
+    pub fn force(&self) -> Option<f64> {
+        self.median_force_n.or(self.mean_force_n)
+    }
 }
 
 /// The `sionne run --summary` object of a case, every field optional.
@@ -276,7 +288,8 @@ fn sweep(dir: &Path) -> Result<Sweep, String> {
     });
     let scene = string("scene")?.unwrap_or_default();
     let kind = match string("kind")?.as_deref() {
-        Some("reference") => Kind::Reference,
+        // The sweep's default kind.
+        Some("reference") | None => Kind::Reference,
         Some("accuracy") => Kind::Accuracy,
         Some("stability") => Kind::Stability,
         Some(other) => {
@@ -284,7 +297,6 @@ fn sweep(dir: &Path) -> Result<Sweep, String> {
                 "{p}: unknown kind \"{other}\" (reference, accuracy or stability)"
             ))
         }
-        None => return Err(format!("{p}: no `kind` (reference, accuracy or stability)")),
     };
     let mut set = BTreeMap::new();
     match root.get("set") {

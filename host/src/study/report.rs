@@ -557,7 +557,7 @@ fn definitions(s: &mut String, f: &Findings) {
         "**Slope**: the least-squares slope of ln p̄ against ln U over the highest velocities of each profile and \
          cohesion.",
         "**Mobilized domain** at threshold t: the streamwise slabs of the force profile contiguous from the pylon's \
-         leading edge (starting at the slab touching it, walking upstream) whose time-averaged mean normal contact \
+         leading edge (starting at the slab touching it, walking upstream) whose time-averaged median normal contact \
          force exceeds t × the median contact force; empty when the slab at the edge does not. **Standoff \
          distance** (m): its furthest upstream extent from the leading edge, to the upstream face of its furthest \
          slab (w/2 − x, x the slab centre, w the slab width = the median spacing of the slab centres); 0 when \

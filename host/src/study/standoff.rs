@@ -1,12 +1,12 @@
 //! The mobilized domain in front of the pylon and its standoff distance.
 //!
 //! From a run's `force_profile` (slabs of width w, upstream to downstream, the last one
-//! ending at the leading edge; each with the time-averaged mean normal contact force of
-//! its contacts) and its `contact_force_median_n` (the median normal contact force of the
-//! control volume, N):
+//! ending at the leading edge; each with the time-averaged median normal contact force of
+//! its contacts, [`Slab::force`]) and its `contact_force_median_n` (the median normal
+//! contact force of the control volume, N):
 //! - the **mobilized domain** at threshold t is the set of slabs contiguous from the
 //!   leading edge — starting at the slab that touches it and walking upstream — whose
-//!   mean force exceeds t × median; it is empty when the slab at the edge does not;
+//!   median force exceeds t × median; it is empty when the slab at the edge does not;
 //! - the **standoff distance** is its furthest upstream extent from the leading edge: the
 //!   distance from the edge to the upstream face of the furthest slab of the set,
 //!   w/2 − x (x the slab centre, negative upstream), m; 0 for an empty domain; when
@@ -31,14 +31,14 @@ pub struct Standoff {
     pub whole_profile: bool,
 }
 
-/// The slabs with a centre, ordered upstream to downstream, as (x_m, mean_force_n);
+/// The slabs with a centre, ordered upstream to downstream, as (x_m, force);
 /// a slab without a force counts as no force.
 fn slabs(profile: &[Slab]) -> Vec<(f64, f64)> {
     let mut s: Vec<(f64, f64)> = profile
         .iter()
         .filter_map(|s| {
             let x = s.x_m.filter(|x| x.is_finite())?;
-            Some((x, s.mean_force_n.filter(|f| f.is_finite()).unwrap_or(0.0)))
+            Some((x, s.force().filter(|f| f.is_finite()).unwrap_or(0.0)))
         })
         .collect();
     s.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -99,7 +99,9 @@ mod tests {
             .enumerate()
             .map(|(k, &f)| Slab {
                 x_m: Some(-0.04 - 0.08 * (n - 1 - k) as f64),
-                mean_force_n: Some(f),
+                // The median is what counts; a mean far above it changes nothing.
+                mean_force_n: Some(10.0 * f),
+                median_force_n: Some(f),
                 contacts: Some(10.0),
             })
             .collect()
@@ -135,7 +137,9 @@ mod tests {
         assert!((standoff(&p, 1.0, 1.0).unwrap().distance_m - 0.16).abs() < 1e-12);
         let one = [Slab {
             x_m: Some(-0.05),
+            // A summary without slab medians: the mean stands in.
             mean_force_n: Some(5.0),
+            median_force_n: None,
             contacts: None,
         }];
         assert!((standoff(&one, 1.0, 1.0).unwrap().distance_m - 0.1).abs() < 1e-12);

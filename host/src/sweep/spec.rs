@@ -35,6 +35,26 @@ const SHIPPED: &[(&str, &str, &str)] = &[
         include_str!("../../sweeps/ci-plug.toml"),
     ),
     (
+        "ci-accuracy",
+        "speed against accuracy at the ci-plug size: 3 time steps and a wider box (CI, seconds)",
+        include_str!("../../sweeps/ci-accuracy.toml"),
+    ),
+    (
+        "ci-stability",
+        "stability map at the ci-plug size, recirculating: 2 velocities x 3 time steps (CI, seconds)",
+        include_str!("../../sweeps/ci-stability.toml"),
+    ),
+    (
+        "accuracy-plug",
+        "speed against accuracy of mini-plug's cell pressures: dt, radius, box, mode, f32/f64/approx (13 runs)",
+        include_str!("../../sweeps/accuracy-plug.toml"),
+    ),
+    (
+        "stability-plug",
+        "stability map: dt/dt_crit 0.05-1.4 x velocity 2-16 m/s x sigma_coh 0, 15.6 kPa (56 small runs)",
+        include_str!("../../sweeps/stability-plug.toml"),
+    ),
+    (
         "mini-plug",
         "mini-plug: velocity 2-8 m/s x sigma_coh 0-20 kPa (16 runs of about a minute)",
         include_str!("../../sweeps/mini-plug.toml"),
@@ -715,7 +735,7 @@ label = "fine"
             assert_eq!(s.origin, format!("sweep:{name}"));
             let cases = super::super::case::prepare(&s, Path::new("/nowhere/out"))
                 .unwrap_or_else(|e| panic!("{name}: {e}"));
-            assert!(cases.len() == 4 || cases.len() == 16, "{name}");
+            assert!(!cases.is_empty(), "{name}");
             for c in &cases {
                 let ps = c.scene.pylon.as_ref().expect("pylon scenes");
                 if ps.flow.mode == crate::pylon::Mode::Walls {

@@ -654,7 +654,7 @@ fn force_profile(
         };
         let pts: Vec<(f64, f64)> = profile
             .iter()
-            .filter_map(|s| Some((s.x_m?, s.mean_force_n?)))
+            .filter_map(|s| Some((s.x_m?, s.force()?)))
             .collect();
         if pts.is_empty() {
             continue;
@@ -689,7 +689,7 @@ fn force_profile(
         stem,
         title: format!("Contact force against streamwise position ({} flow, U = {speed} m/s)", p.name()),
         caption: format!(
-            "Time-averaged mean normal contact force per slab, one line per cohesion; dashed: {} × each run's \
+            "Time-averaged median normal contact force per slab, one line per cohesion; dashed: {} × each run's \
              median force (the mobilized domain is where the line stays above it, from x = 0 upstream).",
             fmt_num(t0)
         ),
