@@ -112,10 +112,12 @@ pub fn build(scene: &Scene, particles: &[ParticleInit]) -> Result<Built, String>
         .collect();
     let mut capacity = Capacity::for_particles(particles.len(), params.walls.len());
     capacity.bonds = params.bond.is_some();
-    if capacity.bonds {
-        // Bonded pairs stay listed up to the bond's breaking stretch: more pairs in reach.
-        capacity.pairs = particles.len() * 16 + 64;
-    }
+    capacity.pairs = pair_capacity(
+        particles.len(),
+        scene.run.skin_ratio,
+        capacity.bonds,
+        capacity.pairs,
+    );
     // The grid spans the domain's periodic axes and at most the domain on the others.
     let r_max = particles.iter().map(|p| p.radius).fold(0.0, f64::max);
     let cutoff = 2.0 * r_max + f64::from(params.skin);
@@ -128,4 +130,37 @@ pub fn build(scene: &Scene, particles: &[ParticleInit]) -> Result<Built, String>
         spheres,
         capacity,
     })
+}
+
+/// Pair-table capacity for `particles` with a neighbour skin of `skin_ratio` mean radii,
+/// at least `floor`. The pairs in reach grow with the cube of the reach 2r̄ + skin: a
+/// packing near random close packing (φ ≈ 0.64) has φ·((2r̄ + skin)/r̄)³ neighbour
+/// centres within it, half as many pairs per particle; bonded pairs stay listed up to the
+/// bond's breaking stretch, so a cohesive run keeps at least 16 per particle.
+#[must_use]
+pub fn pair_capacity(particles: usize, skin_ratio: f64, bonds: bool, floor: usize) -> usize {
+    let reach = 2.0 + skin_ratio.max(0.0);
+    let per_particle = (0.5 * 0.64 * reach * reach * reach).ceil() as usize;
+    let per_particle = if bonds {
+        per_particle.max(16)
+    } else {
+        per_particle
+    };
+    floor.max(particles * per_particle + 64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pair_capacity;
+
+    #[test]
+    fn pair_capacity_grows_with_the_skin() {
+        // Measured: a pylon tile of 5 061 settling particles with skin_ratio 2 had 81 046
+        // pairs in reach (16.0 per particle), over the 8 per particle of the default.
+        assert!(pair_capacity(5061, 2.0, false, 0) >= 81_046);
+        // The defaults are kept where they were enough: 8 (+64) per particle at the bed's
+        // skin 0.4, 16 with bonds.
+        assert_eq!(pair_capacity(1000, 0.4, false, 8 * 1000 + 64), 8 * 1000 + 64);
+        assert_eq!(pair_capacity(1000, 1.0, true, 0), 16 * 1000 + 64);
+    }
 }

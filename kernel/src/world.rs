@@ -448,7 +448,9 @@ impl<'a> World<'a> {
         }
         self.dt_crit = self.critical_step(params);
         let max_dt = f64::from(params.dt_safety) * self.dt_crit;
-        if f64::from(params.dt) > max_dt {
+        // A step set to the bound itself passes: `dt` and `dt_safety` are stored in `Real`,
+        // whose rounding can put their ratio one unit above it.
+        if f64::from(params.dt) > max_dt * (1.0 + 2.0 * f64::from(Real::EPSILON)) {
             return Err(Error::TimeStepTooLarge {
                 dt: f64::from(params.dt),
                 max_dt,

@@ -145,6 +145,8 @@ fn settle(
     generated: &[ParticleInit],
 ) -> Result<(Vec<ParticleInit>, f64), String> {
     let mut capacity = sionne_kernel::Capacity::for_particles(generated.len(), params.walls.len());
+    capacity.pairs =
+        crate::build::pair_capacity(generated.len(), scene.run.skin_ratio, false, capacity.pairs);
     capacity.cells = capacity.cells.max(cell_count(params, ps.grains.radius_max));
     let mut arena = Arena::new(capacity);
     let mut world = arena.world().map_err(|e| e.to_string())?;
