@@ -160,7 +160,10 @@ mod tests {
         assert!(pair_capacity(5061, 2.0, false, 0) >= 81_046);
         // The defaults are kept where they were enough: 8 (+64) per particle at the bed's
         // skin 0.4, 16 with bonds.
-        assert_eq!(pair_capacity(1000, 0.4, false, 8 * 1000 + 64), 8 * 1000 + 64);
+        assert_eq!(
+            pair_capacity(1000, 0.4, false, 8 * 1000 + 64),
+            8 * 1000 + 64
+        );
         assert_eq!(pair_capacity(1000, 1.0, true, 0), 16 * 1000 + 64);
     }
 }
