@@ -264,16 +264,7 @@ fn check_outputs(dir: &Path, names: &[&str]) -> String {
 fn reference_sweep_numbers_charts_and_report() {
     let (text, f) = reported(
         &reference_fixture("reference"),
-        &[
-            "pressure_velocity_plug",
-            "pressure_bond",
-            "amplification",
-            "standoff_froude",
-            "standoff_threshold",
-            "force_profile_plug",
-            "pressure_profiles_plug",
-            "force_chains",
-        ],
+        sionne_tests::PLUG_REFERENCE_CHARTS,
     );
     for section in [
         "## Pressure decomposition",

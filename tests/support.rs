@@ -132,3 +132,15 @@ impl Drop for Scratch {
         let _ = std::fs::remove_dir_all(&self.0);
     }
 }
+
+/// The charts of a reference sweep's report (plug flow), `charts/<name>.svg|png`.
+pub const PLUG_REFERENCE_CHARTS: &[&str] = &[
+    "pressure_velocity_plug",
+    "pressure_bond",
+    "amplification",
+    "standoff_froude",
+    "standoff_threshold",
+    "force_profile_plug",
+    "pressure_profiles_plug",
+    "force_chains",
+];

@@ -600,19 +600,7 @@ fn the_ci_plug_sweep_runs_pylon_scenes() {
     // The cases shared one settled packing (DIR/packings).
     assert!(out.join("packings").is_dir());
     // The sweep ended with its study report: every reference chart, from real runs.
-    assert_charts(
-        &out,
-        &[
-            "pressure_velocity_plug",
-            "pressure_bond",
-            "amplification",
-            "standoff_froude",
-            "standoff_threshold",
-            "force_profile_plug",
-            "pressure_profiles_plug",
-            "force_chains",
-        ],
-    );
+    assert_charts(&out, sionne_tests::PLUG_REFERENCE_CHARTS);
     for r in &rows {
         let profile = r["summary"]["force_profile"].as_array().expect("profile");
         assert!(!profile.is_empty(), "{r}");

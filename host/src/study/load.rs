@@ -13,27 +13,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// What a sweep was run for; decides which analyses and charts the report has.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Kind {
-    /// The parametric study: velocity × cohesion (decomposition, standoff, slopes).
-    Reference,
-    /// Speed against accuracy: every case compared to a reference case.
-    Accuracy,
-    /// Time step against imposed velocity: where runs stay stable, stop or go wrong.
-    Stability,
-}
-
-impl Kind {
-    /// The spelling in `sweep.toml`.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Kind::Reference => "reference",
-            Kind::Accuracy => "accuracy",
-            Kind::Stability => "stability",
-        }
-    }
-}
+pub use crate::sweep::spec::Kind;
 
 /// The sweep's spec (`DIR/sweep.toml`), as far as the report needs it.
 #[derive(Clone, Debug, PartialEq)]
@@ -50,28 +30,7 @@ pub struct Sweep {
 }
 
 /// How a case ended (`status` of its results line).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Status {
-    /// Ran to its end.
-    Ok,
-    /// Stopped during the flow by a run-time guard (overlap, drift, non-finite, …).
-    Stopped,
-    /// Refused before stepping (e.g. a time step above the stability bound).
-    Refused,
-}
-
-impl Status {
-    /// The spelling in `results.jsonl`.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Status::Ok => "ok",
-            Status::Stopped => "stopped",
-            Status::Refused => "refused",
-        }
-    }
-}
+pub use crate::sweep::results::Status;
 
 /// One sensor height of a summary (`sensors[]`).
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
@@ -287,17 +246,11 @@ fn sweep(dir: &Path) -> Result<Sweep, String> {
             .map_or_else(|| "sweep".to_owned(), |n| n.to_string_lossy().into_owned())
     });
     let scene = string("scene")?.unwrap_or_default();
-    let kind = match string("kind")?.as_deref() {
-        // The sweep's default kind.
-        Some("reference") | None => Kind::Reference,
-        Some("accuracy") => Kind::Accuracy,
-        Some("stability") => Kind::Stability,
-        Some(other) => {
-            return Err(format!(
-                "{p}: unknown kind \"{other}\" (reference, accuracy or stability)"
-            ))
-        }
-    };
+    // The sweep's default kind is reference.
+    let kind_name = string("kind")?.unwrap_or_else(|| Kind::Reference.name().to_owned());
+    let kind = Kind::from_name(&kind_name).ok_or_else(|| {
+        format!("{p}: unknown kind \"{kind_name}\" (reference, accuracy or stability)")
+    })?;
     let mut set = BTreeMap::new();
     match root.get("set") {
         None => {}

@@ -26,8 +26,9 @@ pub const SWEEP_COPY: &str = "sweep.toml";
 /// The expanded case list.
 pub const CASES_JSON: &str = "cases.json";
 
-/// How a run ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// How a run ended (`status` of its results line).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Status {
     /// It ran to the end.
     Ok,

@@ -94,6 +94,9 @@ pub enum Kind {
 }
 
 impl Kind {
+    /// Every kind.
+    pub const ALL: [Kind; 3] = [Kind::Reference, Kind::Accuracy, Kind::Stability];
+
     /// The sweep-file spelling.
     #[must_use]
     pub fn name(self) -> &'static str {
@@ -102,6 +105,12 @@ impl Kind {
             Kind::Accuracy => "accuracy",
             Kind::Stability => "stability",
         }
+    }
+
+    /// The kind spelled `name` in a sweep file (None: no such kind).
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Kind> {
+        Kind::ALL.into_iter().find(|k| k.name() == name)
     }
 }
 
@@ -248,16 +257,12 @@ pub fn parse(text: &str, origin: &str, dir: &Path, default_name: &str) -> Result
         format!("{origin}: scene: missing (required): a preset name or a scene file")
     })?;
     let scene = resolve_scene(scene_name, origin, dir)?;
-    let kind = match string("kind")?.unwrap_or("reference") {
-        "reference" => Kind::Reference,
-        "accuracy" => Kind::Accuracy,
-        "stability" => Kind::Stability,
-        other => {
-            return Err(format!(
-                "{origin}: kind: unknown kind \"{other}\" (expected \"reference\", \"accuracy\" or \"stability\")"
-            ))
-        }
-    };
+    let kind_name = string("kind")?.unwrap_or("reference");
+    let kind = Kind::from_name(kind_name).ok_or_else(|| {
+        format!(
+            "{origin}: kind: unknown kind \"{kind_name}\" (expected \"reference\", \"accuracy\" or \"stability\")"
+        )
+    })?;
     let threads = match root.get("threads") {
         None => 1,
         Some(Value::Integer(t)) if (1..=1024).contains(t) => *t as usize,

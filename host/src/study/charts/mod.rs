@@ -85,25 +85,13 @@ impl Writer {
     pub fn write(&mut self, stem: &str, chart: &impl Chart) -> Result<String, String> {
         let size = chart.size();
         let svg = self.dir.join(format!("{stem}.svg"));
-        {
-            let root = SVGBackend::new(&svg, size).into_drawing_area();
-            root.fill(&WHITE).map_err(err)?;
-            chart
-                .draw(&root)
-                .map_err(|e| format!("{}: {e}", svg.display()))?;
-            root.present()
-                .map_err(|e| format!("{}: {e}", svg.display()))?;
-        }
+        render(SVGBackend::new(&svg, size).into_drawing_area(), chart, &svg)?;
         let png = self.dir.join(format!("{stem}.png"));
-        {
-            let root = BitMapBackend::new(&png, size).into_drawing_area();
-            root.fill(&WHITE).map_err(err)?;
-            chart
-                .draw(&root)
-                .map_err(|e| format!("{}: {e}", png.display()))?;
-            root.present()
-                .map_err(|e| format!("{}: {e}", png.display()))?;
-        }
+        render(
+            BitMapBackend::new(&png, size).into_drawing_area(),
+            chart,
+            &png,
+        )?;
         self.written.push(stem.to_owned());
         Ok(format!("charts/{stem}.png"))
     }
@@ -112,6 +100,18 @@ impl Writer {
 /// Any plotters error as text.
 pub fn err<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
+}
+
+/// Fill `root` white, draw `chart` on it and write it out to `path` (for the messages).
+fn render<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    chart: &impl Chart,
+    path: &Path,
+) -> Result<(), String> {
+    let named = |e: String| format!("{}: {e}", path.display());
+    root.fill(&WHITE).map_err(err)?;
+    chart.draw(&root).map_err(named)?;
+    root.present().map_err(|e| named(e.to_string()))
 }
 
 /// A categorical colour by index: Tableau 10, then the same ten darker (20 distinct).

@@ -83,7 +83,11 @@ pub fn u_star(grid: &BTreeMap<GridKey, &Run>, p: Profile) -> i64 {
 }
 
 /// The runs of a profile at velocity key `u`, by increasing cohesion.
-fn at_velocity<'a>(grid: &BTreeMap<GridKey, &'a Run>, p: Profile, u: i64) -> Vec<&'a Run> {
+pub(super) fn at_velocity<'a>(
+    grid: &BTreeMap<GridKey, &'a Run>,
+    p: Profile,
+    u: i64,
+) -> Vec<&'a Run> {
     grid.iter()
         .filter(|(k, _)| k.0 == p && k.1 == u)
         .map(|(_, r)| *r)

@@ -103,12 +103,8 @@ pub fn chains_figure(
     w: &mut Writer,
     notes: &mut Notes,
 ) -> Result<Option<Figure>, String> {
-    let mut candidates: Vec<&Run> = grid
-        .iter()
-        .filter(|(k, _)| k.0 == p && k.1 == u)
-        .map(|(_, r)| *r)
-        .rev()
-        .collect();
+    let mut candidates = super::reference::at_velocity(grid, p, u);
+    candidates.reverse();
     candidates.extend(f.runs.iter().filter(|r| r.usable()));
     for r in candidates {
         match load::chains(&f.study.dir, &r.id) {
