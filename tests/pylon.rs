@@ -156,6 +156,12 @@ fn mini_plug_runs_inside_its_limits() {
         assert!(f(c, "samples") > 100.0);
         assert!(f(c, "pressure_std_pa") > 0.0);
         assert!(f(c, "velocity_mean_mps").is_finite());
+        // The approach flow beside the pylon carries most of the wall's 4 m/s (the mini-plug
+        // sweep measured 0.68-0.92 U), never more than the wall drives it, and more than
+        // the probe just in front of the leading edge, where the jammed zone slows it.
+        let approach = f(c, "approach_velocity_mps");
+        assert!(approach > 2.0 && approach < 4.4, "{c}");
+        assert!(approach > f(c, "velocity_mean_mps"), "{c}");
     }
     // Inside the limits, with room to spare.
     assert!(f(&s, "max_overlap_ratio_seen") < 0.8);
@@ -191,7 +197,16 @@ fn mini_shear_runs_inside_its_limits() {
     for c in sensors {
         assert!(f(c, "pressure_mean_pa") > 0.0);
         assert!(f(c, "samples") > 100.0);
+        // The approach flow follows the imposed shear u(z) = U z / h (15 m/s at h = 1.2 m)
+        // from below: the forcing band drives it, the bed and the pylon hold it back.
+        let u_z = 15.0 * f(c, "height_m") / 1.2;
+        let approach = f(c, "approach_velocity_mps");
+        assert!(approach > 0.5 * u_z && approach < 1.1 * u_z, "{c}");
     }
+    assert!(
+        f(&sensors[1], "approach_velocity_mps") > f(&sensors[0], "approach_velocity_mps"),
+        "the approach flow is sheared: {sensors:?}"
+    );
 }
 
 #[test]

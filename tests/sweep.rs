@@ -479,6 +479,9 @@ fn bad_sweep_files_give_one_line_and_run_nothing() {
         "ci-plug",
         "mini-plug",
         "mini-shear",
+        "mini-shear-stiff",
+        "accuracy-plug",
+        "stability-plug",
         "vdls-plug",
         "vdls-shear",
     ] {

@@ -1108,7 +1108,11 @@ pub(crate) fn run_spec(s: &Section, dt: f64, d: RunDefaults) -> Result<RunSpec, 
         "skin_ratio",
         s.f64_opt("skin_ratio")?.unwrap_or(d.skin_ratio),
     )?;
-    let dt_safety = s.positive("dt_safety", s.f64_opt("dt_safety")?.unwrap_or(0.2))?;
+    let dt_safety = s.positive(
+        "dt_safety",
+        s.f64_opt("dt_safety")?
+            .unwrap_or(sionne_kernel::DEFAULT_DT_SAFETY),
+    )?;
     let max_overlap_ratio = s
         .f64_opt("max_overlap_ratio")?
         .unwrap_or(d.max_overlap_ratio);

@@ -30,8 +30,8 @@ pub use error::{Cause, Error};
 pub use exec::{Executor, Serial, MAX_CHUNKS};
 pub use math::Real;
 pub use params::{
-    Bond, ContactLaw, Domain, Forcing, Params, Profile, Reform, Shape, Wall, MAX_PRISM_VERTICES,
-    MAX_WALLS,
+    Bond, ContactLaw, Domain, Forcing, Params, Profile, Reform, Shape, Wall, DEFAULT_DT_SAFETY,
+    MAX_PRISM_VERTICES, MAX_WALLS,
 };
 pub use samples::{ParticleRecord, PressureSample, RunStatus, VelocitySample, MAX_CELLS};
 pub use sensor::{PressureCell, ProbeReading, VelocityProbe, MAX_PROBES};

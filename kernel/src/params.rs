@@ -9,6 +9,13 @@ pub const MAX_WALLS: usize = 64;
 /// Largest number of vertices of a prism's cross-section.
 pub const MAX_PRISM_VERTICES: usize = 8;
 
+/// The default `dt_safety`: a step may be at most this fraction of the critical step.
+/// The stability map (`sionne sweep stability-plug`, `recordings/study/stability-plug`)
+/// measures the margin: every run up to 1.0 × the critical step agrees with the smallest
+/// step's (largest overlap within 8 %), and the first wrong results that no run-time
+/// guard stops are at 1.4 ×: a margin of five.
+pub const DEFAULT_DT_SAFETY: f64 = 0.2;
+
 /// The linear spring–dashpot contact with Coulomb friction, in one of two conventions.
 ///
 /// For overlap δ > 0 along the unit normal n (from `j` to `i`), relative velocity
@@ -462,7 +469,7 @@ pub struct Params {
     /// Neighbour-list skin, m: pairs closer than R₁+R₂+skin are listed; the list is rebuilt
     /// when some particle may have moved more than half of it. Default: 0.4 × mean radius.
     pub skin: Real,
-    /// `dt` may be at most `dt_safety` × the critical step (default 0.2).
+    /// `dt` may be at most `dt_safety` × the critical step (default [`DEFAULT_DT_SAFETY`]).
     pub dt_safety: Real,
     /// Stop when an overlap exceeds this fraction of the smaller radius (default 0.5).
     pub max_overlap_ratio: Real,

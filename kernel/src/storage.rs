@@ -346,7 +346,7 @@ mod tests {
             },
             walls: heapless::Vec::new(),
             skin: 0.01,
-            dt_safety: 0.2,
+            dt_safety: crate::params::DEFAULT_DT_SAFETY as Real,
             max_overlap_ratio: 0.5,
             bond: None,
             forcing: None,

@@ -52,6 +52,9 @@ pub struct SensorReport {
     pub samples: u64,
     /// Samples in which the probe held no particle.
     pub empty_probe_samples: u64,
+    /// Mean streamwise velocity of the approach flow at this height (beside the pylon,
+    /// upstream, see `geometry::approach_probes`), m/s; `None` without samples.
+    pub approach_velocity_mps: Option<f64>,
 }
 
 /// The pylon scene's part of the summary.
@@ -461,6 +464,8 @@ fn report(
             velocity_std_mps: inst.velocity[k].std(),
             samples: inst.pressure[k].n,
             empty_probe_samples: inst.empty_probe[k],
+            approach_velocity_mps: (inst.approach_velocity[k].n > 0)
+                .then(|| inst.approach_velocity[k].mean()),
         })
         .collect();
     PylonReport {
@@ -509,15 +514,17 @@ pub fn format_report(r: &PylonReport) -> String {
         "{} {} flow, U = {} m/s, h = {} m, sigma_coh = {} Pa, {:.3} s of flow\n",
         r.mode, r.profile, r.imposed_velocity_mps, r.flow_height_m, r.sigma_coh_pa, r.flow_time_s
     );
-    s.push_str("  height_m  p_mean_kPa  p_std_kPa  u_mean_m/s  samples\n");
+    s.push_str("  height_m  p_mean_kPa  p_std_kPa  u_mean_m/s  u_approach_m/s  samples\n");
     for c in r.sensors.iter().rev() {
         let _ = writeln!(
             s,
-            "  {:>8.2}  {:>10.3}  {:>9.3}  {:>10.3}  {:>7}",
+            "  {:>8.2}  {:>10.3}  {:>9.3}  {:>10.3}  {:>14}  {:>7}",
             c.height_m,
             c.pressure_mean_pa / 1e3,
             c.pressure_std_pa / 1e3,
             c.velocity_mean_mps,
+            c.approach_velocity_mps
+                .map_or_else(|| "n/a".to_owned(), |u| format!("{u:.3}")),
             c.samples
         );
     }

@@ -384,6 +384,37 @@ pub fn upstream_start(s: &PylonScene, t: f64) -> f64 {
     }
 }
 
+/// The reference region's streamwise extent at time `t` after the flow start, m: from
+/// 0.2 m downstream of the drive (the upstream wall or the forcing band) to 0.2 m upstream
+/// of the pylon's leading edge; `None` when that is shorter than a grain diameter.
+#[must_use]
+pub fn reference_x(s: &PylonScene, t: f64) -> Option<(f64, f64)> {
+    let x0 = upstream_start(s, t) + 0.2;
+    let x1 = s.pylon.x - 0.2;
+    (x1 - x0 >= 2.0 * s.grains.radius_max).then_some((x0, x1))
+}
+
+/// The approach-flow probes at time `t`: per cell height (in [`cell_heights`] order) two
+/// boxes, `probe_height` tall, over the reference region's streamwise extent and the two
+/// outer quarters of the width (the flow beside, not in front of, the pylon); empty when
+/// the region is too short (see [`reference_x`]).
+#[must_use]
+pub fn approach_probes(s: &PylonScene, t: f64) -> Vec<VelocityProbe> {
+    let Some((x0, x1)) = reference_x(s, t) else {
+        return Vec::new();
+    };
+    let (w, dz) = (s.flow.width, 0.5 * s.sensors.probe_height);
+    cell_heights(s)
+        .iter()
+        .flat_map(|&z| {
+            [(0.0, 0.25 * w), (0.75 * w, w)].map(|(y0, y1)| VelocityProbe {
+                lo: [x0, y0, z - dz].map(|c| c as Real),
+                hi: [x1, y1, z + dz].map(|c| c as Real),
+            })
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -431,6 +462,35 @@ mod tests {
         let full = scene::load("vdls-plug").unwrap().pylon.unwrap();
         assert_eq!(cell_heights(&full), vec![0.5, 1.5, 2.5, 3.5]);
         assert_eq!(tile(&full).n, [5, 4]);
+    }
+
+    #[test]
+    fn approach_probes_flank_the_pylon_upstream_and_follow_the_wall() {
+        let s = mini();
+        let corners = pylon_corners(&s);
+        let (y_lo, y_hi) = corners.iter().fold((f64::MAX, f64::MIN), |(lo, hi), c| {
+            (lo.min(c[1]), hi.max(c[1]))
+        });
+        for t in [0.0, 0.2] {
+            let (x0, x1) = reference_x(&s, t).unwrap();
+            let probes = approach_probes(&s, t);
+            assert_eq!(probes.len(), 2 * cell_heights(&s).len());
+            for (k, p) in probes.iter().enumerate() {
+                let z = cell_heights(&s)[k / 2];
+                assert_eq!([p.lo[0], p.hi[0]], [x0 as Real, x1 as Real]);
+                assert!(f64::from(p.hi[0]) <= s.pylon.x - 0.2 + 1e-6);
+                // beside the pylon's width, inside the domain
+                let (a, b) = (f64::from(p.lo[1]), f64::from(p.hi[1]));
+                assert!(a >= 0.0 && b <= s.flow.width + 1e-6 && (b <= y_lo || a >= y_hi));
+                assert!((f64::from(p.lo[2] + p.hi[2]) / 2.0 - z).abs() < 1e-6);
+            }
+        }
+        // walls mode: the region starts 0.2 m behind the moving wall
+        let (x_start, _) = reference_x(&s, 0.0).unwrap();
+        let (x_later, _) = reference_x(&s, 0.2).unwrap();
+        assert!(x_later > x_start);
+        // no region once the wall is within 0.2 m + a grain of the pylon's 0.2 m margin
+        assert!(approach_probes(&s, 10.0).is_empty());
     }
 
     #[test]

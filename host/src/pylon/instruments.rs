@@ -70,6 +70,9 @@ pub struct Instruments {
     pub velocity: Vec<Stats>,
     /// Samples in which a probe was empty, per probe.
     pub empty_probe: Vec<u64>,
+    /// Mean streamwise velocity of the approach flow per cell height (the
+    /// [`geometry::approach_probes`]), over the diagnostic samples that found particles, m/s.
+    pub approach_velocity: Vec<Stats>,
     /// σzz at mid-depth in the reference region, Pa.
     pub sigma_zz: Stats,
     /// Bulk density at mid-depth in the reference region, kg/m³.
@@ -97,6 +100,7 @@ impl Instruments {
             pressure: vec![Stats::default(); n],
             velocity: vec![Stats::default(); n],
             empty_probe: vec![0; n],
+            approach_velocity: vec![Stats::default(); n],
             sigma_zz: Stats::default(),
             bulk_density: Stats::default(),
             force_field: ForceField::new(ps, duration),
@@ -154,16 +158,14 @@ impl Instruments {
         }))
     }
 
-    /// σzz and bulk density at mid-depth in the reference region: the half of the width
-    /// away from the pylon, downstream of the drive (wall or forcing band) and upstream
-    /// of the pylon by 0.2 m, within ±10 % of the flow height around h/2.
+    /// σzz and bulk density at mid-depth in the reference region (the half of the width
+    /// away from the pylon, over [`geometry::reference_x`], within ±10 % of the flow height
+    /// around h/2), and the approach flow's velocity per cell height.
     fn diagnose(&mut self, world: &World<'_>, params: &Params, ps: &PylonScene, time_s: f64) {
         let (h, w) = (ps.flow.height, ps.flow.width);
-        let x0 = geometry::upstream_start(ps, time_s) + 0.2;
-        let x1 = ps.pylon.x - 0.2;
-        if x1 - x0 < 2.0 * ps.grains.radius_max {
+        let Some((x0, x1)) = geometry::reference_x(ps, time_s) else {
             return;
-        }
+        };
         let region = Region::Box {
             lo: [x0, 0.75 * w, 0.4 * h].map(|c| c as Real),
             hi: [x1, 1.25 * w, 0.6 * h].map(|c| c as Real),
@@ -179,5 +181,25 @@ impl Instruments {
             rho += world.bulk_density(params, center, radius as Real);
         }
         self.bulk_density.add(rho / f64::from(spheres));
+        self.approach(world, ps, time_s);
+    }
+
+    /// One sample of the approach velocity per cell height: the count-weighted mean of
+    /// its probes.
+    fn approach(&mut self, world: &World<'_>, ps: &PylonScene, time_s: f64) {
+        let probes = geometry::approach_probes(ps, time_s);
+        let per_height = probes.len() / self.heights.len().max(1);
+        if per_height == 0 {
+            return;
+        }
+        let mut readings = vec![ProbeReading::default(); probes.len()];
+        world.probe_velocities(&probes, &mut readings);
+        for (k, r) in readings.chunks(per_height).enumerate() {
+            let count: u32 = r.iter().map(|p| p.count).sum();
+            if count > 0 {
+                let sum: f64 = r.iter().map(|p| p.velocity * f64::from(p.count)).sum();
+                self.approach_velocity[k].add(sum / f64::from(count));
+            }
+        }
     }
 }

@@ -49,6 +49,11 @@ pub struct Height {
     pub n_eff: f64,
     /// Mean streamwise probe velocity, m/s (NaN when not reported).
     pub velocity_mean_mps: f64,
+    /// The imposed profile's velocity at this height, m/s (NaN when unknown).
+    pub imposed_velocity_mps: f64,
+    /// Mean streamwise velocity of the approach flow at this height, m/s (NaN when not
+    /// reported).
+    pub approach_velocity_mps: f64,
 }
 
 /// One case, as the tables and charts need it.
@@ -174,6 +179,8 @@ pub fn runs(
                         standard_error_pa: std / n_eff.sqrt(),
                         n_eff,
                         velocity_mean_mps: sensor.velocity_mean_mps.unwrap_or(f64::NAN),
+                        imposed_velocity_mps: imposed,
+                        approach_velocity_mps: sensor.approach_velocity_mps.unwrap_or(f64::NAN),
                     })
                 })
                 .collect();
@@ -285,6 +292,11 @@ pub struct HeightParts {
     pub frictional_pa: f64,
     /// p(σ) − p(σ=0), Pa.
     pub cohesive_pa: f64,
+    /// The cohesionless run's measured approach velocity at that height, m/s (NaN when
+    /// not measured).
+    pub approach_u_mps: f64,
+    /// ρ·u_a²/2 with that approach velocity, Pa (NaN when not measured).
+    pub inertial_approach_pa: f64,
 }
 
 /// The decomposition of one run's pressure.
@@ -308,6 +320,9 @@ pub struct Decomposition {
     pub cohesionless_pa: f64,
     /// Depth-averaged inertial part, Pa.
     pub inertial_pa: f64,
+    /// The inertial part again with the measured approach velocity of the cohesionless
+    /// run instead of the imposed one, depth-averaged, Pa (NaN when not measured).
+    pub inertial_approach_pa: f64,
     /// Depth-averaged frictional part, Pa.
     pub frictional_pa: f64,
     /// Depth-averaged cohesive part, Pa.
@@ -372,6 +387,7 @@ pub fn decompose(
                     .find(|b| (b.height_m - a.height_m).abs() < 1e-6)?;
                 let uz = profile.velocity_at(u, h, a.height_m);
                 let inertial = 0.5 * rho * uz * uz;
+                let ua = b.approach_velocity_mps;
                 Some(HeightParts {
                     height_m: a.height_m,
                     u_mps: uz,
@@ -379,6 +395,8 @@ pub fn decompose(
                     inertial_pa: inertial,
                     frictional_pa: b.pressure_mean_pa - inertial,
                     cohesive_pa: a.pressure_mean_pa - b.pressure_mean_pa,
+                    approach_u_mps: ua,
+                    inertial_approach_pa: 0.5 * rho * ua * ua,
                 })
             })
             .collect();
@@ -393,6 +411,7 @@ pub fn decompose(
             |f: fn(&HeightParts) -> f64| heights.iter().map(f).sum::<f64>() / heights.len() as f64;
         let p = mean(|x| x.pressure_pa);
         let inertial = mean(|x| x.inertial_pa);
+        let inertial_approach = mean(|x| x.inertial_approach_pa);
         let frictional = mean(|x| x.frictional_pa);
         let cohesive = mean(|x| x.cohesive_pa);
         let p0 = inertial + frictional;
@@ -406,6 +425,7 @@ pub fn decompose(
             pressure_pa: p,
             cohesionless_pa: p0,
             inertial_pa: inertial,
+            inertial_approach_pa: inertial_approach,
             frictional_pa: frictional,
             cohesive_pa: cohesive,
             amplification: if p0 == 0.0 { f64::NAN } else { p / p0 },
@@ -592,6 +612,8 @@ mod tests {
         let b = d.iter().find(|x| x.id == "b").unwrap();
         // ρ = 300 (the cohesionless run's), U = 4: inertial 2400 at every height.
         assert!((b.inertial_pa - 2400.0).abs() < 1e-9);
+        // the same from the cohesionless run's approach velocity, 0.75 U in the fixture
+        assert!((b.inertial_approach_pa - 0.75f64.powi(2) * 2400.0).abs() < 1e-9);
         assert!((b.frictional_pa - (4000.0 - 2400.0)).abs() < 1e-9);
         assert!((b.cohesive_pa - 3000.0).abs() < 1e-9);
         assert!((b.amplification - 7000.0 / 4000.0).abs() < 1e-12);

@@ -50,6 +50,9 @@ pub struct Sensor {
     pub samples: Option<u64>,
     /// Samples in which the probe held no particle.
     pub empty_probe_samples: Option<u64>,
+    /// Mean streamwise velocity of the approach flow at this height, m/s (beside the
+    /// pylon, upstream; absent in summaries from before it was measured).
+    pub approach_velocity_mps: Option<f64>,
 }
 
 /// One streamwise slab of the contact-force profile in front of the pylon

@@ -298,6 +298,9 @@ pub(crate) mod fixture {
                     standard_error_pa: 0.0,
                     n_eff: 1.0,
                     velocity_mean_mps: u,
+                    imposed_velocity_mps: u,
+                    // the approach flow at three quarters of the imposed velocity
+                    approach_velocity_mps: 0.75 * u,
                 })
                 .collect(),
             force_median_n: None,

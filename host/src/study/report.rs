@@ -170,15 +170,17 @@ fn per_run(s: &mut String, f: &Findings) {
 fn per_height(s: &mut String, f: &Findings) {
     s.push_str(
         "## Pressure per cell height\n\nFluctuation = std/mean of the cell's samples; SE = the standard error of \
-         the mean with n_eff effective samples (Definitions).\n\n\
-         | case | z (m) | p mean (kPa) | p std (kPa) | fluctuation | SE (kPa) | n_eff | probe u (m/s) |\n\
-         |---|---|---|---|---|---|---|---|\n",
+         the mean with n_eff effective samples (Definitions). Velocities: u(z) imposed by the drive, the \
+         approach flow's (beside the pylon, upstream; n/a in runs from before it was measured) and the probe's \
+         (just in front of the leading edge).\n\n\
+         | case | z (m) | p mean (kPa) | p std (kPa) | fluctuation | SE (kPa) | n_eff | u(z) (m/s) | approach u (m/s) | probe u (m/s) |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in f.runs.iter().filter(|r| r.status == Status::Ok) {
         for h in &r.heights {
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 cell(&r.id),
                 fmt_num(h.height_m),
                 fmt_num(h.pressure_mean_pa * 1e-3),
@@ -186,6 +188,8 @@ fn per_height(s: &mut String, f: &Findings) {
                 fmt_num(h.fluctuation),
                 fmt_num(h.standard_error_pa * 1e-3),
                 fmt_num(h.n_eff),
+                fmt_num(h.imposed_velocity_mps),
+                fmt_num(h.approach_velocity_mps),
                 fmt_num(h.velocity_mean_mps)
             );
         }
@@ -204,14 +208,17 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
         s,
         "## Pressure decomposition\n\nDepth-averaged over the cell heights both runs have; inertial = ρ·u(z)²/2 \
          with {density} and u(z) the imposed velocity at the cell height (plug: U; shear: U·z/h); frictional = \
-         p̄(σ_coh = 0) − inertial; cohesive = p̄(σ_coh) − p̄(σ_coh = 0). Pressures in kPa.\n\n\
-         | profile | U (m/s) | σ_coh (kPa) | case | p̄ | p̄(σ=0) | inertial | frictional | cohesive | p̄/p̄(σ=0) | Bo \
-         | Fr | Bo/Fr | ρ (kg/m³) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+         p̄(σ_coh = 0) − inertial; cohesive = p̄(σ_coh) − p̄(σ_coh = 0). Pressures in kPa. *Inertial (approach)* \
+         is ρ·u_a²/2 with u_a the approach velocity the cohesionless run measured beside the pylon at the cell \
+         height (n/a when not measured): the drive does not deliver all of u(z) to the pylon, so this is the \
+         inertial part the flow actually brings.\n\n\
+         | profile | U (m/s) | σ_coh (kPa) | case | p̄ | p̄(σ=0) | inertial | inertial (approach) | frictional | cohesive \
+         | p̄/p̄(σ=0) | Bo | Fr | Bo/Fr | ρ (kg/m³) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     );
     for d in &f.decomposition {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             d.profile.name(),
             fmt_num(d.velocity_mps),
             fmt_num(d.sigma_coh_pa * 1e-3),
@@ -219,6 +226,7 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
             fmt_num(d.pressure_pa * 1e-3),
             fmt_num(d.cohesionless_pa * 1e-3),
             fmt_num(d.inertial_pa * 1e-3),
+            fmt_num(d.inertial_approach_pa * 1e-3),
             fmt_num(d.frictional_pa * 1e-3),
             fmt_num(d.cohesive_pa * 1e-3),
             fmt_num(d.amplification),
@@ -234,19 +242,21 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
         );
     }
     s.push_str(
-        "\n### Per height\n\n| case | z (m) | u(z) (m/s) | p (kPa) | inertial (kPa) | frictional (kPa) | cohesive (kPa) \
-         |\n|---|---|---|---|---|---|---|\n",
+        "\n### Per height\n\n| case | z (m) | u(z) (m/s) | approach u (m/s) | p (kPa) | inertial (kPa) | inertial, approach \
+         (kPa) | frictional (kPa) | cohesive (kPa) |\n|---|---|---|---|---|---|---|---|---|\n",
     );
     for d in &f.decomposition {
         for h in &d.heights {
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 cell(&d.id),
                 fmt_num(h.height_m),
                 fmt_num(h.u_mps),
+                fmt_num(h.approach_u_mps),
                 fmt_num(h.pressure_pa * 1e-3),
                 fmt_num(h.inertial_pa * 1e-3),
+                fmt_num(h.inertial_approach_pa * 1e-3),
                 fmt_num(h.frictional_pa * 1e-3),
                 fmt_num(h.cohesive_pa * 1e-3)
             );
@@ -494,6 +504,24 @@ fn stability(s: &mut String, f: &Findings, place: &mut Placer) {
             wrong.len(),
             ids.join(", ")
         );
+        let bound = sionne_kernel::DEFAULT_DT_SAFETY;
+        let beyond = wrong
+            .iter()
+            .filter(|p| p.dt_ratio.is_some_and(|d| d > bound))
+            .count();
+        let _ = write!(
+            s,
+            "Of these, {beyond} lie above the default bound dt ≤ {} dt_crit, which refuses such a run before it \
+             steps unless `run.dt_safety` is raised (as this map does, to test the run-time guards); {} lie within \
+             it{}.\n\n",
+            fmt_num(bound),
+            wrong.len() - beyond,
+            if beyond == wrong.len() {
+                ""
+            } else {
+                ": those are wrong with the default settings"
+            }
+        );
     }
     let counts: Vec<String> = [
         Class::Stable,
@@ -571,8 +599,8 @@ fn definitions(s: &mut String, f: &Findings) {
          on both cost and error. The reference's noise: √(Σ SE_k² / Σ p_ref,k²).",
         "**Stability classes**: *refused* — refused before stepping; *stopped by guard* — a run-time guard \
          stopped it; *stable* — ran to the end with plausible numbers and |p̄ − p̄_b| ≤ max(3·√(SE² + SE_b²), \
-         25 % of |p̄_b|), b the smallest-dt plausible run at the same velocity and cohesion (which is stable \
-         itself); *wrong but not caught* — ran to the end but outside that agreement, or with implausible numbers \
+         25 % of |p̄_b|) and largest overlap seen within 10 % of δ_b, b the smallest-dt plausible run at the same \
+         velocity and cohesion (which is stable itself); *wrong but not caught* — ran to the end but outside either agreement, or with implausible numbers \
          (a non-finite or missing cell pressure, bulk density above the particle density, largest overlap beyond \
          1 radius).",
     ];

@@ -9,19 +9,30 @@
 //!   largest overlap seen exceeds 1 (a centre past its partner's surface);
 //! - **baseline**: of the plausible ok runs at the same velocity and cohesion, the one
 //!   with the smallest dt/dt_crit (then the first listed);
-//! - **stable**: ok, plausible, and its depth-averaged pressure p̄ agrees with the
-//!   baseline's: |p̄ − p̄_b| ≤ max(3·√(SE² + SE_b²), 0.25·|p̄_b|), SE the standard errors of
-//!   p̄ (see [`super::analysis`]); the baseline itself is stable;
-//! - **wrong but not caught**: ok but implausible, or outside that agreement.
+//! - **stable**: ok, plausible, and agreeing with the baseline in the depth-averaged
+//!   pressure p̄, |p̄ − p̄_b| ≤ max(3·√(SE² + SE_b²), 0.25·|p̄_b|), SE the standard errors
+//!   of p̄ (see [`super::analysis`]), and in the largest overlap seen,
+//!   |δ − δ_b| ≤ 0.10·δ_b; the baseline itself is stable;
+//! - **wrong but not caught**: ok but implausible, or outside either agreement.
+//!
+//! The pressure test alone has little power: p̄'s standard error is tens of percent in a
+//! short window. The largest overlap is the step's own error made visible (a contact
+//! that overshoots), and it is a low-noise number: in the stability map run here
+//! (`recordings/study/stability-plug`, 0.4 s windows) the runs within the default bound
+//! (dt ≤ 0.2 dt_crit) differ from their baseline by at most 2.9 %, those up to 1.0 dt_crit
+//! by at most 8 %; hence 10 %.
 
 use super::analysis::{fmt_num, fmt_sig, Run};
 use super::load::Status;
 use std::collections::BTreeMap;
+use std::fmt::Write as _;
 
 /// Relative agreement always accepted between a run and its baseline.
 pub const AGREEMENT: f64 = 0.25;
 /// Standard errors of the difference always accepted.
 pub const SIGMAS: f64 = 3.0;
+/// Relative agreement of the largest overlap seen with the baseline's.
+pub const OVERLAP_AGREEMENT: f64 = 0.10;
 
 /// The class of a stability case.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -157,20 +168,41 @@ fn agreement(r: &Run, base: Option<&Run>) -> (Class, String) {
         (r.pressure_se_pa.unwrap_or(0.0).powi(2) + b.pressure_se_pa.unwrap_or(0.0).powi(2)).sqrt();
     let tol = (SIGMAS * se).max(AGREEMENT * pb.abs());
     let diff = p - pb;
-    let text = format!(
-        "p̄ = {} Pa vs {} Pa at baseline {} ({}{} %, tolerance {} Pa)",
+    let mut text = format!(
+        "p̄ = {} Pa vs {} Pa at baseline {} ({} %, tolerance {} Pa)",
         fmt_num(p),
         fmt_num(pb),
         b.id,
-        if diff > 0.0 { "+" } else { "" },
-        fmt_sig(100.0 * diff / pb, 3),
+        signed_percent(diff / pb),
         fmt_num(tol)
     );
-    if diff.abs() <= tol {
+    let mut agrees = diff.abs() <= tol;
+    if let (Some(o), Some(ob)) = (r.max_overlap_ratio, b.max_overlap_ratio) {
+        let rel = (o - ob) / ob;
+        let _ = write!(
+            text,
+            "; largest overlap {} R vs {} R ({} %, tolerance {} %)",
+            fmt_sig(o, 3),
+            fmt_sig(ob, 3),
+            signed_percent(rel),
+            fmt_num(100.0 * OVERLAP_AGREEMENT)
+        );
+        agrees &= rel.abs() <= OVERLAP_AGREEMENT;
+    }
+    if agrees {
         (Class::Stable, text)
     } else {
         (Class::WrongNotCaught, text)
     }
+}
+
+/// A ratio as a signed percentage, 3 significant digits.
+fn signed_percent(ratio: f64) -> String {
+    format!(
+        "{}{}",
+        if ratio > 0.0 { "+" } else { "" },
+        fmt_sig(100.0 * ratio, 3)
+    )
 }
 
 #[cfg(test)]
@@ -190,10 +222,11 @@ mod tests {
             run("refuse", Profile::Plug, 4.0, 0.0, &[]),
             run("noisy", Profile::Plug, 8.0, 0.0, &[(0.5, 1000.0)]),
             run("noisy2", Profile::Plug, 8.0, 0.0, &[(0.5, 1400.0)]),
+            run("overshoot", Profile::Plug, 4.0, 0.0, &[(0.5, 1000.0)]),
         ];
         for (r, dt) in runs
             .iter_mut()
-            .zip([0.05, 0.1, 0.2, 0.3, 0.4, 0.6, 0.05, 0.2])
+            .zip([0.05, 0.1, 0.2, 0.3, 0.4, 0.6, 0.05, 0.2, 1.5])
         {
             r.facts.dt_ratio = Some(dt);
         }
@@ -207,6 +240,11 @@ mod tests {
         // large standard errors widen the agreement beyond 25 %: 3·√(100² + 100²) = 424 Pa
         runs[6].pressure_se_pa = Some(100.0);
         runs[7].pressure_se_pa = Some(100.0);
+        // the largest overlap: within 10 % of the baseline's passes, beyond fails even
+        // with the pressure in agreement
+        runs[0].max_overlap_ratio = Some(0.30);
+        runs[1].max_overlap_ratio = Some(0.32);
+        runs[8].max_overlap_ratio = Some(0.34);
         let c = classify(&runs);
         let class: Vec<Class> = c.iter().map(|p| p.class).collect();
         assert_eq!(
@@ -220,9 +258,15 @@ mod tests {
                 Class::Refused,
                 Class::Stable,
                 Class::Stable,
+                Class::WrongNotCaught,
             ]
         );
         assert!(c[3].reason.contains("bulk density"), "{}", c[3].reason);
+        assert!(
+            c[8].reason.contains("+13.3 %, tolerance 10 %"),
+            "{}",
+            c[8].reason
+        );
         assert_eq!(c[4].reason, "scene.toml: overlap 1.2 R");
         // an overlap beyond 1 is caught as implausible
         runs[1].max_overlap_ratio = Some(1.3);

@@ -51,7 +51,7 @@ const SHIPPED: &[(&str, &str, &str)] = &[
     ),
     (
         "stability-plug",
-        "stability map: dt/dt_crit 0.05-1.4 x velocity 2-16 m/s x sigma_coh 0, 15.6 kPa (56 small runs)",
+        "stability map: dt/dt_crit 0.05-2.5 x velocity 2-16 m/s x sigma_coh 0, 15.6 kPa (80 small runs)",
         include_str!("../../sweeps/stability-plug.toml"),
     ),
     (
@@ -63,6 +63,11 @@ const SHIPPED: &[(&str, &str, &str)] = &[
         "mini-shear",
         "mini-shear: velocity 15-40 m/s x sigma_coh 0-20 kPa (16 runs of about a minute)",
         include_str!("../../sweeps/mini-shear.toml"),
+    ),
+    (
+        "mini-shear-stiff",
+        "mini-shear with E = 1e7 Pa, so 30 and 40 m/s run: velocity 15-40 m/s x sigma_coh 0-20 kPa (16 runs)",
+        include_str!("../../sweeps/mini-shear-stiff.toml"),
     ),
     (
         "vdls-plug",
