@@ -400,9 +400,13 @@ pub fn reference_x(s: &PylonScene, t: f64) -> Option<(f64, f64)> {
 /// the region is too short (see [`reference_x`]).
 #[must_use]
 pub fn approach_probes(s: &PylonScene, t: f64) -> Vec<VelocityProbe> {
-    let Some((x0, x1)) = reference_x(s, t) else {
-        return Vec::new();
-    };
+    reference_x(s, t).map_or_else(Vec::new, |x| approach_probes_over(s, x))
+}
+
+/// The approach-flow probes of [`approach_probes`] over the streamwise extent
+/// `(x0, x1)`, m (the reference region's, already known to the caller).
+#[must_use]
+pub fn approach_probes_over(s: &PylonScene, (x0, x1): (f64, f64)) -> Vec<VelocityProbe> {
     let (w, dz) = (s.flow.width, 0.5 * s.sensors.probe_height);
     cell_heights(s)
         .iter()

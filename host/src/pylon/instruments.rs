@@ -81,6 +81,7 @@ pub struct Instruments {
     pub force_field: Option<ForceField>,
     pressure_now: Vec<f64>,
     velocity_now: Vec<ProbeReading>,
+    approach_now: Vec<ProbeReading>,
 }
 
 impl Instruments {
@@ -106,6 +107,7 @@ impl Instruments {
             force_field: ForceField::new(ps, duration),
             pressure_now: vec![0.0; n],
             velocity_now: vec![ProbeReading::default(); n],
+            approach_now: Vec::new(),
             heights,
         }
     }
@@ -181,20 +183,22 @@ impl Instruments {
             rho += world.bulk_density(params, center, radius as Real);
         }
         self.bulk_density.add(rho / f64::from(spheres));
-        self.approach(world, ps, time_s);
+        self.approach(world, ps, (x0, x1));
     }
 
     /// One sample of the approach velocity per cell height: the count-weighted mean of
     /// its probes.
-    fn approach(&mut self, world: &World<'_>, ps: &PylonScene, time_s: f64) {
-        let probes = geometry::approach_probes(ps, time_s);
+    /// `x` is the reference region's streamwise extent, m.
+    fn approach(&mut self, world: &World<'_>, ps: &PylonScene, x: (f64, f64)) {
+        let probes = geometry::approach_probes_over(ps, x);
         let per_height = probes.len() / self.heights.len().max(1);
         if per_height == 0 {
             return;
         }
-        let mut readings = vec![ProbeReading::default(); probes.len()];
-        world.probe_velocities(&probes, &mut readings);
-        for (k, r) in readings.chunks(per_height).enumerate() {
+        self.approach_now
+            .resize(probes.len(), ProbeReading::default());
+        world.probe_velocities(&probes, &mut self.approach_now);
+        for (k, r) in self.approach_now.chunks(per_height).enumerate() {
             let count: u32 = r.iter().map(|p| p.count).sum();
             if count > 0 {
                 let sum: f64 = r.iter().map(|p| p.velocity * f64::from(p.count)).sum();
