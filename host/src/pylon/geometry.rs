@@ -123,15 +123,21 @@ pub fn distance_to_pylon(s: &PylonScene, p: [f64; 2]) -> f64 {
     }
 }
 
+/// The room above the flow for the run-up at the pylon, m: twice u²/2g (the height of a
+/// grain thrown up at √2·U), at least a metre.
+#[must_use]
+pub fn headroom(s: &PylonScene) -> f64 {
+    let u = s.flow.velocity;
+    (u * u / 9.81).max(1.0)
+}
+
 /// The box of the flow phase lasting `duration` (s): in walls mode the snow travels
-/// downstream with the walls; above the flow there is room for the run-up at the pylon
-/// (twice u²/2g, at least a metre). The grid only spans where particles are, so empty
-/// room costs nothing.
+/// downstream with the walls; above the flow there is [`headroom`]. The grid only spans
+/// where particles are, so empty room costs nothing.
 #[must_use]
 pub fn flow_domain(s: &PylonScene, duration: f64) -> Box3 {
     let u = s.flow.velocity;
-    let headroom = (u * u / 9.81).max(1.0);
-    let z_hi = s.flow.height + headroom;
+    let z_hi = s.flow.height + headroom(s);
     match s.flow.mode {
         Mode::Walls => Box3 {
             lo: [-0.5, 0.0, 0.0],

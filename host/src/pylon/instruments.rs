@@ -162,7 +162,10 @@ impl Instruments {
 
     /// σzz and bulk density at mid-depth in the reference region (the half of the width
     /// away from the pylon, over [`geometry::reference_x`], within ±10 % of the flow height
-    /// around h/2), and the approach flow's velocity per cell height.
+    /// around h/2), and the approach flow's velocity per cell height. The stress box spans
+    /// y = 0.75 w … 1.25 w: the width is periodic, so its contact points are the images of
+    /// those in the two outer quarters [0, 0.25 w) and [0.75 w, w), the quarters that
+    /// the approach probes use.
     fn diagnose(&mut self, world: &World<'_>, params: &Params, ps: &PylonScene, time_s: f64) {
         let (h, w) = (ps.flow.height, ps.flow.width);
         let Some((x0, x1)) = geometry::reference_x(ps, time_s) else {

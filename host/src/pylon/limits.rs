@@ -8,7 +8,7 @@
 //! physics of such a contact is no longer that of two spheres touching. A smaller time
 //! step does not reduce it; a stiffer contact or a slower flow does.
 
-use super::{geometry, PylonScene};
+use super::{geometry, Mode, PylonScene};
 use crate::scene::{ContactSpec, Scene};
 use sionne_kernel::{Cause, Error, Params, World};
 
@@ -98,14 +98,23 @@ pub fn explain(
              the integration is unstable: fix with a smaller time step (run.dt_ratio, now dt = {:.3e} s)",
             params.dt
         ),
-        Error::LeftDomain { step, particle } => format!(
-            "{o}: limit crossed: particle id {particle} left the flow domain {when} (step {step}){}; \
-             the domain has u²/g = {:.2} m of headroom above the flow for the run-up at the pylon: \
-             a particle thrown higher or further means a violent impact: fix with a slower flow \
-             ([flow] velocity) or a stiffer, more dissipative contact",
-            at(particle),
-            (ps.flow.velocity * ps.flow.velocity / 9.81).max(1.0)
-        ),
+        Error::LeftDomain { step, particle } => {
+            let start = if ps.flow.mode == Mode::Recirculating && ps.flow.ramp_time <= 0.0 {
+                "; the recirculating flow starts at full speed against the pylon, and that \
+                 impact splashes (grains thrown up at up to 1.5 U): a ramped start \
+                 (flow.ramp_time, 0.05 s or more) removes the splash"
+            } else {
+                ""
+            };
+            format!(
+                "{o}: limit crossed: particle id {particle} left the flow domain {when} (step {step}){}; \
+                 the domain has u²/g = {:.2} m of headroom above the flow for the run-up at the pylon: \
+                 a particle thrown higher or further means a violent impact: fix with a slower flow \
+                 ([flow] velocity) or a stiffer, more dissipative contact{start}",
+                at(particle),
+                geometry::headroom(ps)
+            )
+        }
         ref other => format!("{o}: {when}: {other}"),
     }
 }

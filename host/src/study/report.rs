@@ -553,7 +553,65 @@ fn stability(s: &mut String, f: &Findings, place: &mut Placer) {
         );
     }
     s.push('\n');
+    what_the_velocities_test(s, f);
     place.place(s, "stability");
+}
+
+/// What each imposed velocity of a stability map puts on the integrator: the approach
+/// flow the runs that ended actually had (mean over the cell heights, over U) and their
+/// largest overlap. A small box can jam, so that the imposed U is met only at the start.
+fn what_the_velocities_test(s: &mut String, f: &Findings) {
+    let mut velocities: Vec<f64> = f.runs.iter().filter_map(|r| r.facts.velocity_mps).collect();
+    velocities.sort_by(f64::total_cmp);
+    velocities.dedup();
+    if velocities.is_empty() {
+        return;
+    }
+    s.push_str(
+        "What each imposed velocity tests, over the runs that ended: the approach flow (mean over the cell \
+         heights of the velocity beside the pylon upstream, over U) and the largest overlap seen.\n\n\
+         | U (m/s) | runs | approach u / U | largest overlap (R) |\n|---|---|---|---|\n",
+    );
+    let range = |xs: &[f64]| -> String {
+        let lo = xs.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        if xs.is_empty() {
+            "–".to_owned()
+        } else if (hi - lo).abs() < 5e-3 {
+            format!("{lo:.2}")
+        } else {
+            format!("{lo:.2}–{hi:.2}")
+        }
+    };
+    for u in velocities {
+        let ended: Vec<&Run> = f
+            .runs
+            .iter()
+            .filter(|r| r.status == Status::Ok && r.facts.velocity_mps == Some(u))
+            .collect();
+        let approach: Vec<f64> = ended
+            .iter()
+            .filter_map(|r| {
+                let a: Vec<f64> = r
+                    .heights
+                    .iter()
+                    .map(|h| h.approach_velocity_mps)
+                    .filter(|a| a.is_finite())
+                    .collect();
+                (!a.is_empty() && u > 0.0).then(|| a.iter().sum::<f64>() / a.len() as f64 / u)
+            })
+            .collect();
+        let overlap: Vec<f64> = ended.iter().filter_map(|r| r.max_overlap_ratio).collect();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} |",
+            fmt_num(u),
+            ended.len(),
+            range(&approach),
+            range(&overlap)
+        );
+    }
+    s.push('\n');
 }
 
 fn definitions(s: &mut String, f: &Findings) {

@@ -1,7 +1,8 @@
 //! Running cases: one subprocess of the build's binary per case
 //! (`BIN run cases/<id>/scene.toml --summary cases/<id>/summary.json --quiet --threads T`,
 //! from the output folder, so that nothing it writes names this machine's paths), a job
-//! queue over a few worker threads, resume (a case with a `result.json` is skipped), one
+//! queue over a few worker threads, resume (a case with a `result.json` is skipped, also
+//! one that a `--task K` run finished after this sweep started), one
 //! progress bar, and Ctrl-C (no new case starts; running cases are stopped and stay
 //! pending, every finished result is kept).
 
@@ -44,6 +45,9 @@ pub enum Outcome {
     Finished(Status, String),
     /// Ctrl-C stopped it: nothing recorded, the case stays pending.
     Interrupted,
+    /// Another process (a `--task K` run) finished it after this sweep listed it as
+    /// pending: its stored result line; nothing was run.
+    FoundDone(String),
 }
 
 /// The executables of every build the cases name, resolved before anything runs.
@@ -127,6 +131,25 @@ pub fn run_case(out: &Path, case: &Case, binary: &Path, threads: usize) -> Resul
     let (status, text) =
         results::result_line(case, exit_code, summary.as_ref(), &stderr, died.as_deref());
     finish(&dir, status, text)
+}
+
+/// Run `case` as [`run_case`] does, unless it has a result by now: a sweep lists its
+/// pending cases once, at the start, and a `--task K` run may finish one of them
+/// meanwhile.
+///
+/// # Errors
+///
+/// As [`case::stored`] and [`run_case`].
+pub fn run_if_pending(
+    out: &Path,
+    case: &Case,
+    binary: &Path,
+    threads: usize,
+) -> Result<Outcome, String> {
+    match case::stored(out, case)? {
+        Stored::Done(line) => Ok(Outcome::FoundDone(line)),
+        Stored::Pending => run_case(out, case, binary, threads),
+    }
 }
 
 fn finish(dir: &Path, status: Status, text: String) -> Result<Outcome, String> {
@@ -269,7 +292,7 @@ pub fn run_local(
                 let c = &cases[k];
                 let bin = &bins[&c.build].path;
                 let start = Instant::now();
-                let outcome = run_case(out, c, bin, opts.threads);
+                let outcome = run_if_pending(out, c, bin, opts.threads);
                 if tx.send((k, outcome, start.elapsed())).is_err() {
                     break;
                 }
@@ -292,6 +315,24 @@ pub fn run_local(
                         cases[k].id,
                         status.name(),
                         took.as_secs_f64()
+                    ));
+                    if let Some(b) = &bar {
+                        b.inc(1);
+                    }
+                }
+                Ok(Outcome::FoundDone(line)) => {
+                    if let Some(st) = Status::of_line(&line) {
+                        Tally::add(&mut tally.skipped, st);
+                    }
+                    lines[k] = Some(line);
+                    done += 1;
+                    if let Err(e) = results::write_all(out, cases, &lines) {
+                        failure.get_or_insert(e);
+                    }
+                    say(format!(
+                        "[{done}/{}] {}: finished meanwhile by another process: skipped",
+                        cases.len(),
+                        cases[k].id
                     ));
                     if let Some(b) = &bar {
                         b.inc(1);
@@ -350,9 +391,52 @@ pub fn run_task(
     case::lay_out(out, case)?;
     match run_case(out, case, binary, threads)? {
         Outcome::Finished(status, _) => Ok((Some(status), false)),
+        Outcome::FoundDone(line) => Ok((Status::of_line(&line), true)),
         Outcome::Interrupted => Err(format!(
             "case {}: interrupted; run the task again to redo it",
             case.id
         )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::spec;
+
+    /// A case listed as pending that another process finished meanwhile is not run
+    /// again: its stored line comes back, and the (unstartable) binary is never tried.
+    #[test]
+    fn a_case_finished_meanwhile_is_not_run_again() {
+        let root = std::env::temp_dir().join(format!("sionne-runner-{}", std::process::id()));
+        let s = spec::parse(
+            "scene = 'mini-plug'\n[grid]\n'flow.velocity' = [2.0]\n",
+            "s.toml",
+            Path::new("."),
+            "s",
+        )
+        .expect("parses");
+        let cases = case::prepare(&s, &root).expect("prepares");
+        let c = &cases[0];
+        let missing = root.join("no-such-binary");
+        case::lay_out(&root, c).expect("lays out");
+        // Pending: it runs, and the binary that cannot start is reported as such.
+        match run_if_pending(&root, c, &missing, 1) {
+            Ok(Outcome::Finished(_, line)) => assert!(line.contains("cannot start"), "{line}"),
+            other => panic!("expected a run: {other:?}"),
+        }
+        // Finished by someone else after the sweep listed it: found, not run.
+        case::lay_out(&root, c).expect("lays out");
+        let line = "{\"case\":\"by a task\",\"status\":\"ok\"}";
+        std::fs::write(
+            root.join(c.folder()).join(case::RESULT_FILE),
+            format!("{line}\n"),
+        )
+        .expect("write");
+        match run_if_pending(&root, c, &missing, 1) {
+            Ok(Outcome::FoundDone(found)) => assert_eq!(found, line),
+            other => panic!("expected the stored result: {other:?}"),
+        }
+        let _ = std::fs::remove_dir_all(&root);
     }
 }
