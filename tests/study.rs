@@ -260,6 +260,44 @@ fn check_outputs(dir: &Path, names: &[&str]) -> String {
     text
 }
 
+/// A folder where some planned cases have no result yet (a sweep still running, or Slurm
+/// tasks not collected): the report says so at the top and lists them as not run.
+#[test]
+fn an_incomplete_sweep_is_reported_as_such() {
+    let d = reference_fixture("incomplete");
+    let text = std::fs::read_to_string(d.join("results.jsonl")).unwrap();
+    let mut planned: Vec<Value> = text
+        .lines()
+        .map(|l| json!({"case": serde_json::from_str::<Value>(l).unwrap()["case"]}))
+        .collect();
+    let finished = planned.len();
+    let write = |p: &[Value]| {
+        std::fs::write(d.join("cases.json"), serde_json::to_string(p).unwrap()).unwrap();
+    };
+    write(&planned);
+    let (text, f) = reported(&d, sionne_tests::PLUG_REFERENCE_CHARTS);
+    assert!(
+        !text.contains("Incomplete"),
+        "every planned case has a result"
+    );
+    assert!(f.study.not_run().is_empty());
+
+    planned.insert(1, json!({"case": "099-velocity=50-sigma_coh=0"}));
+    write(&planned);
+    let (text, f) = reported(&d, sionne_tests::PLUG_REFERENCE_CHARTS);
+    let head = format!(
+        "**Incomplete: {finished} of {} cases have a result; not run yet: 099-velocity=50-sigma_coh=0.**",
+        finished + 1
+    );
+    assert!(text.contains(&head), "{}", &text[..text.len().min(600)]);
+    assert!(text.contains("| 099-velocity=50-sigma_coh=0 |  |  | not run |  |"));
+    assert_eq!(f.study.not_run(), vec!["099-velocity=50-sigma_coh=0"]);
+
+    std::fs::write(d.join("cases.json"), "{\"case\": 1}").unwrap();
+    let e = report(&d, &[]).expect_err("a malformed cases.json");
+    assert!(e.contains("cases.json: not a list of cases"), "{e}");
+}
+
 #[test]
 fn reference_sweep_numbers_charts_and_report() {
     let (text, f) = reported(

@@ -194,9 +194,24 @@ pub struct Study {
     pub sweep: Sweep,
     /// The cases in file order.
     pub cases: Vec<CaseRecord>,
+    /// The id of every case the sweep has (`DIR/cases.json`), finished or not, in sweep
+    /// order; empty when the folder has no `cases.json`.
+    pub planned: Vec<String>,
 }
 
-/// Read `DIR/sweep.toml` and `DIR/results.jsonl`.
+impl Study {
+    /// The planned cases without a result, in sweep order.
+    #[must_use]
+    pub fn not_run(&self) -> Vec<&str> {
+        self.planned
+            .iter()
+            .filter(|id| !self.cases.iter().any(|c| &c.case == *id))
+            .map(String::as_str)
+            .collect()
+    }
+}
+
+/// Read `DIR/sweep.toml`, `DIR/results.jsonl` and, if present, `DIR/cases.json`.
 ///
 /// # Errors
 ///
@@ -208,11 +223,35 @@ pub fn study(dir: &Path) -> Result<Study, String> {
     }
     let sweep = sweep(dir)?;
     let cases = results(&dir.join("results.jsonl"))?;
+    let planned = planned(&dir.join("cases.json"))?;
     Ok(Study {
         dir: dir.to_path_buf(),
         sweep,
         cases,
+        planned,
     })
+}
+
+/// The case ids of `cases.json` (an array of objects with a `case` string); none when
+/// the file does not exist.
+fn planned(path: &Path) -> Result<Vec<String>, String> {
+    if !path.is_file() {
+        return Ok(Vec::new());
+    }
+    let text = read(path)?;
+    let bad = || format!("{}: not a list of cases with a \"case\" id", path.display());
+    let value: serde_json::Value = serde_json::from_str(&text).map_err(|_| bad())?;
+    value
+        .as_array()
+        .ok_or_else(bad)?
+        .iter()
+        .map(|c| {
+            c.get("case")
+                .and_then(|id| id.as_str())
+                .map(str::to_owned)
+                .ok_or_else(bad)
+        })
+        .collect()
 }
 
 fn read(path: &Path) -> Result<String, String> {

@@ -99,6 +99,17 @@ pub fn markdown(f: &Findings, figures: &[Figure], notes: &Notes) -> String {
         count(Status::Stopped),
         count(Status::Refused)
     );
+    let not_run = f.study.not_run();
+    if !not_run.is_empty() {
+        let _ = writeln!(
+            s,
+            "**Incomplete: {} of {} cases have a result; not run yet: {}.** Every table, chart and \
+             finding below is from the finished cases only.\n",
+            f.study.planned.len() - not_run.len(),
+            f.study.planned.len(),
+            not_run.iter().map(|id| cell(id)).collect::<Vec<_>>().join(", ")
+        );
+    }
     cases(&mut s, f);
     if !notes.0.is_empty() {
         s.push_str("## Notes: what was left out or assumed\n\n");
@@ -134,6 +145,9 @@ fn cases(s: &mut String, f: &Findings) {
             r.status.name(),
             cell(r.error.as_deref().unwrap_or(""))
         );
+    }
+    for id in f.study.not_run() {
+        let _ = writeln!(s, "| {} |  |  | not run |  |", cell(id));
     }
     s.push('\n');
 }
