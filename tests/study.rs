@@ -535,6 +535,15 @@ fn stability_sweep_classes_and_the_plain_warning() {
     assert_eq!(class("007-"), Class::StoppedByGuard);
     assert_eq!(class("011-"), Class::Refused);
     assert_eq!(class("022-"), Class::WrongNotCaught); // σ=5 kPa, u=8, dt=0.2: 60 % off
+                                                      // What each velocity tests: the runs that ended (the fixture's have no approach flow
+                                                      // and a largest overlap of 0.40 R).
+    for row in [
+        "| 2 | 8 | – | 0.40 |",
+        "| 4 | 6 | – | 0.40 |",
+        "| 8 | 6 | – | 0.40 |",
+    ] {
+        assert!(text.contains(row), "{row}");
+    }
     assert_eq!(
         p.iter()
             .filter(|x| x.class == Class::WrongNotCaught)
