@@ -341,9 +341,7 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
                 .map(|h| h.fluctuation)
                 .filter(|x| x.is_finite())
                 .collect();
-            let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            (!v.is_empty()).then(|| {
+            min_max(&v).map(|(lo, hi)| {
                 format!(
                     "{} ({}): {}–{}",
                     cell(&r.id),
@@ -587,14 +585,10 @@ fn what_the_velocities_test(s: &mut String, f: &Findings) {
          | U (m/s) | runs | approach u / U | largest overlap (R) |\n|---|---|---|---|\n",
     );
     let range = |xs: &[f64]| -> String {
-        let lo = xs.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = xs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        if xs.is_empty() {
-            "–".to_owned()
-        } else if (hi - lo).abs() < 5e-3 {
-            format!("{lo:.2}")
-        } else {
-            format!("{lo:.2}–{hi:.2}")
+        match min_max(xs) {
+            None => "–".to_owned(),
+            Some((lo, hi)) if (hi - lo).abs() < 5e-3 => format!("{lo:.2}"),
+            Some((lo, hi)) => format!("{lo:.2}–{hi:.2}"),
         }
     };
     for u in velocities {
@@ -626,6 +620,15 @@ fn what_the_velocities_test(s: &mut String, f: &Findings) {
         );
     }
     s.push('\n');
+}
+
+/// The smallest and largest of `xs` (None when empty).
+fn min_max(xs: &[f64]) -> Option<(f64, f64)> {
+    let first = *xs.first()?;
+    Some(
+        xs.iter()
+            .fold((first, first), |(lo, hi), &x| (lo.min(x), hi.max(x))),
+    )
 }
 
 fn definitions(s: &mut String, f: &Findings) {

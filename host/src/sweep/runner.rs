@@ -301,47 +301,33 @@ pub fn run_local(
         drop(tx);
         let mut done = skipped;
         for (k, outcome, took) in rx {
-            match outcome {
+            let (line, said) = match outcome {
                 Ok(Outcome::Finished(status, line)) => {
                     Tally::add(&mut tally.run, status);
-                    lines[k] = Some(line);
-                    done += 1;
-                    if let Err(e) = results::write_all(out, cases, &lines) {
-                        failure.get_or_insert(e);
-                    }
-                    say(format!(
-                        "[{done}/{}] {}: {} ({:.1} s)",
-                        cases.len(),
-                        cases[k].id,
-                        status.name(),
-                        took.as_secs_f64()
-                    ));
-                    if let Some(b) = &bar {
-                        b.inc(1);
-                    }
+                    let said = format!("{} ({:.1} s)", status.name(), took.as_secs_f64());
+                    (line, said)
                 }
                 Ok(Outcome::FoundDone(line)) => {
                     if let Some(st) = Status::of_line(&line) {
                         Tally::add(&mut tally.skipped, st);
                     }
-                    lines[k] = Some(line);
-                    done += 1;
-                    if let Err(e) = results::write_all(out, cases, &lines) {
-                        failure.get_or_insert(e);
-                    }
-                    say(format!(
-                        "[{done}/{}] {}: finished meanwhile by another process: skipped",
-                        cases.len(),
-                        cases[k].id
-                    ));
-                    if let Some(b) = &bar {
-                        b.inc(1);
-                    }
+                    let said = "finished meanwhile by another process: skipped".to_owned();
+                    (line, said)
                 }
-                Ok(Outcome::Interrupted) => {}
+                Ok(Outcome::Interrupted) => continue,
                 Err(e) => {
                     failure.get_or_insert(e);
+                    continue;
                 }
+            };
+            lines[k] = Some(line);
+            done += 1;
+            if let Err(e) = results::write_all(out, cases, &lines) {
+                failure.get_or_insert(e);
+            }
+            say(format!("[{done}/{}] {}: {said}", cases.len(), cases[k].id));
+            if let Some(b) = &bar {
+                b.inc(1);
             }
         }
     });
