@@ -520,6 +520,16 @@ fn stability_fixture() -> PathBuf {
             }
         }
     }
+    // Two replicas of the first point (u = 2, σ = 0, dt = 0.05), the velocity 0.1 % off:
+    // they join it, and stay out of the velocity table.
+    for u in [2.002, 1.998] {
+        let id = format!("{k:03}-replica-u={u}");
+        let params = json!({"flow.velocity": u, "contact.sigma_coh": 0.0, "run.dt_ratio": 0.05});
+        let p: Vec<f64> = pressures(2.0, 0.0).iter().map(|x| x * 1.01).collect();
+        let s = summary(u, 0.0, &p, &[("dt_ratio", json!(0.05))]);
+        lines.push(line(k, &id, Some("replica"), params, "ok", None, Some(s)));
+        k += 1;
+    }
     with_results(d, &lines)
 }
 
@@ -530,6 +540,9 @@ fn stability_sweep_classes_and_the_plain_warning() {
     let p = f.stability.as_ref().unwrap();
     let class = |id: &str| p.iter().find(|x| x.id.starts_with(id)).unwrap().class;
     assert_eq!(class("000-"), Class::Stable); // u=2, σ=0, dt=0.05: the baseline
+    let base = p.iter().find(|x| x.id.starts_with("000-")).unwrap();
+    assert_eq!(base.runs, 3, "the baseline and its two replicas");
+    assert_eq!(p.len(), 24, "one point per case that is not a replica");
     assert_eq!(class("002-"), Class::Stable); // 3 % off the baseline
     assert_eq!(class("003-"), Class::WrongNotCaught); // bulk density above ρp
     assert_eq!(class("007-"), Class::StoppedByGuard);

@@ -550,16 +550,24 @@ fn stability(s: &mut String, f: &Findings, place: &mut Placer) {
         )
     })
     .collect();
-    let _ = write!(s, "Counts: {}.\n\n", counts.join(", "));
-    s.push_str("Every point that is not stable:\n\n| case | U (m/s) | σ_coh (kPa) | dt/dt_crit | class | reason |\n|---|---|---|---|---|---|\n");
+    let runs: usize = points.iter().map(|p| p.runs).sum();
+    let _ = write!(
+        s,
+        "Counts, over {} points ({runs} runs: a point is a case with its replicas, judged by the mean of its \
+         runs): {}.\n\n",
+        points.len(),
+        counts.join(", ")
+    );
+    s.push_str("Every point that is not stable (runs: the case and its replicas):\n\n| case | U (m/s) | σ_coh (kPa) | dt/dt_crit | runs | class | reason |\n|---|---|---|---|---|---|---|\n");
     for p in points.iter().filter(|p| p.class != Class::Stable) {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} |",
             cell(&p.id),
             opt(p.velocity_mps, 1.0),
             opt(p.sigma_coh_pa, 1e-3),
             opt(p.dt_ratio, 1.0),
+            p.runs,
             p.class.name(),
             cell(&p.reason)
         );
@@ -573,14 +581,15 @@ fn stability(s: &mut String, f: &Findings, place: &mut Placer) {
 /// flow the runs that ended actually had (mean over the cell heights, over U) and their
 /// largest overlap. A small box can jam, so that the imposed U is met only at the start.
 fn what_the_velocities_test(s: &mut String, f: &Findings) {
-    let mut velocities: Vec<f64> = f.runs.iter().filter_map(|r| r.facts.velocity_mps).collect();
+    let cases = || f.runs.iter().filter(|r| !super::stability::is_replica(r));
+    let mut velocities: Vec<f64> = cases().filter_map(|r| r.facts.velocity_mps).collect();
     velocities.sort_by(f64::total_cmp);
     velocities.dedup();
     if velocities.is_empty() {
         return;
     }
     s.push_str(
-        "What each imposed velocity tests, over the runs that ended: the approach flow (mean over the cell \
+        "What each imposed velocity tests, over the runs that ended (replicas aside): the approach flow (mean over the cell \
          heights of the velocity beside the pylon upstream, over U) and the largest overlap seen.\n\n\
          | U (m/s) | runs | approach u / U | largest overlap (R) |\n|---|---|---|---|\n",
     );
@@ -592,9 +601,7 @@ fn what_the_velocities_test(s: &mut String, f: &Findings) {
         }
     };
     for u in velocities {
-        let ended: Vec<&Run> = f
-            .runs
-            .iter()
+        let ended: Vec<&Run> = cases()
             .filter(|r| r.status == Status::Ok && r.facts.velocity_mps == Some(u))
             .collect();
         let approach: Vec<f64> = ended

@@ -1,35 +1,41 @@
-//! Time step against imposed velocity (`kind = "stability"`): each case classified.
+//! Time step against imposed velocity (`kind = "stability"`): each point classified.
 //!
-//! - **refused**: status `refused` — the run was refused before stepping (e.g. dt above
-//!   the stability bound);
-//! - **stopped by guard**: status `stopped` — a run-time guard stopped it (the reason is
-//!   the summary's `error`);
-//! - **implausible** (counted as *wrong but not caught*): status `ok` but a sensor value
-//!   was non-finite or missing, the bulk density exceeds the particle density, or the
-//!   largest overlap seen exceeds 1 (a centre past its partner's surface);
-//! - **baseline**: of the plausible ok runs at the same velocity and cohesion that are
-//!   not replicas, the one with the smallest dt/dt_crit (then the first listed): the
-//!   reference b. Cases labelled `replica` at that velocity and cohesion join it: run at
-//!   a step as converged as b's but not the same (the shipped map: five of 0.052–0.065 against
-//!   0.05 dt_crit), their difference from b is the flow's chaotic noise, not a step error;
-//! - **stable**: ok, plausible, and agreeing with b in the depth-averaged pressure p̄,
-//!   |p̄ − p̄_b| ≤ max(3·√(SE² + SE_b²), 0.25·|p̄_b|, 3·s_p), SE the standard errors of p̄
-//!   (see [`super::analysis`]) and s_p the replicas' sample standard deviation of p̄, and
-//!   in the largest overlap seen, |δ − δ_b| ≤ max(0.10, 3·s_δ)·δ_b, s_δ the replicas'
-//!   relative sample standard deviation of δ (0 without replicas); b is stable, its
-//!   replicas are judged like any other run;
-//! - **wrong but not caught**: ok but implausible, or outside either agreement.
+//! A **point** is a case that is not a replica, with its **replicas**: cases labelled
+//! `replica` at the same cohesion and dt/dt_crit whose imposed velocity lies within
+//! [`REPLICA_VELOCITY`] of the case's (the shipped map changes it by 0.05–0.2 %, which
+//! neither the pressure nor the overlap can resolve, but which sends the chaotic flow down
+//! another path). A point is judged by the mean of its runs; their spread is its noise.
+//!
+//! - **refused**: a run of the point was refused before stepping (e.g. dt above the
+//!   stability bound);
+//! - **stopped by guard**: a run-time guard stopped a run of the point (the reason is the
+//!   summary's `error`, with how many of the point's runs it stopped);
+//! - **implausible** (counted as *wrong but not caught*): a run ended `ok` but a sensor
+//!   value was non-finite or missing, the bulk density exceeds the particle density, or
+//!   the largest overlap seen exceeds 1 (a centre past its partner's surface);
+//! - **baseline**: of the points at the same velocity and cohesion whose runs all ended
+//!   with plausible numbers, the one with the smallest dt/dt_crit (then the first listed);
+//! - **stable**: every run ended with plausible numbers, and the point's means agree with
+//!   the baseline's: in the depth-averaged pressure p̄,
+//!   |p̄ − p̄_b| ≤ max(3·√(SE² + SE_b²), 0.25·|p̄_b|, 3·√(s²/n + s_b²/n_b)), SE the
+//!   standard errors of the two cases' p̄ (see [`super::analysis`]), s the sample standard
+//!   deviation of p̄ over a point's n runs (a single run borrows s_b: its own noise cannot
+//!   be measured); and in the largest overlap seen, |δ − δ_b| ≤ max(0.10, 3·√(r²/n +
+//!   r_b²/n_b))·δ_b with r the relative sample standard deviation of δ;
+//! - **wrong but not caught**: implausible, or outside either agreement.
 //!
 //! The pressure test alone has little power: p̄'s standard error is tens of percent in a
-//! short window. The largest overlap is the step's own error made visible (a contact
-//! that overshoots). Where the start impact sets it (cohesionless runs), it is a
-//! low-noise number: in `recordings/study/stability-plug` it varies by under 1 % over
-//! dt 0.05–1.0 dt_crit at each velocity. Where the flow sets it (cohesive runs, bonds
-//! breaking and re-forming) it is the peak of one sharp collision at a chaotic moment (at
-//! 2 m/s and 15.6 kPa, t = 0.05–0.066 s): its replicas spread by 1.7–1.9 %. Hence 10 %,
-//! widened to three times the measured replica spread where that is larger. (Replicas
-//! with another neighbour skin would not do: the settled packing depends on the skin,
-//! and another packing moves even the cohesionless start impact's overlap by 15–25 %.)
+//! short window. The largest overlap is the step's own error made visible (a contact that
+//! overshoots). Where the start impact sets it (cohesionless runs) it is a low-noise number
+//! (`recordings/study/stability-plug`: under 1 % over dt 0.05–1.0 dt_crit at each
+//! velocity). Where the flow sets it (cohesive runs, bonds breaking and re-forming) it is
+//! the peak of one sharp collision at a chaotic moment (at 2 m/s and 15.6 kPa, t =
+//! 0.05–0.066 s): one run differs from the next by 2.5 % (dt 0.05) to 9 % (dt 1.0 dt_crit),
+//! as much as the step's own effect, so a single run cannot be judged — hence replicas.
+//! Replicas at a slightly different step do not measure that noise: at dt 0.052–0.065 the
+//! runs stay on the 0.05 run's path through that collision (spread 1.9 %, against 2.5 %
+//! from the velocity), and neither does another neighbour skin (the settled packing
+//! depends on it, and another packing moves even the start impact's overlap by 15–25 %).
 
 use super::analysis::{fmt_num, fmt_sig, Run};
 use super::load::Status;
@@ -69,7 +75,7 @@ impl Class {
     }
 }
 
-/// One classified case.
+/// One classified point of the map: a case that is not a replica, with its replicas.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Point {
     /// Case id.
@@ -80,6 +86,8 @@ pub struct Point {
     pub sigma_coh_pa: Option<f64>,
     /// dt/dt_crit.
     pub dt_ratio: Option<f64>,
+    /// Runs of the point: the case and the replicas that joined it.
+    pub runs: usize,
     /// The class.
     pub class: Class,
     /// Why (for every class but a plain stable point, which names its baseline).
@@ -109,104 +117,220 @@ pub fn implausible(r: &Run) -> Option<String> {
     None
 }
 
-type Key = (i64, i64);
+/// The label that makes a case a replica of the case at the same cohesion and step.
+pub const REPLICA_LABEL: &str = "replica";
+
+/// How far (relative) a replica's imposed velocity may lie from its case's.
+pub const REPLICA_VELOCITY: f64 = 0.01;
+
+/// Whether a run is a replica (labelled [`REPLICA_LABEL`]).
+#[must_use]
+pub fn is_replica(r: &Run) -> bool {
+    r.label == REPLICA_LABEL
+}
+
+/// Velocity, cohesion and step of a case, as integers (µm/s, mPa, 1e-9 dt_crit).
+type Key = (i64, i64, i64);
 
 fn key(r: &Run) -> Option<Key> {
     Some((
         (r.facts.velocity_mps? * 1e6).round() as i64,
         (r.facts.sigma_coh_pa? * 1e3).round() as i64,
+        (r.facts.dt_ratio? * 1e9).round() as i64,
     ))
 }
 
-/// The baseline of one velocity and cohesion: its reference run and the spread of it
-/// and its replicas.
+/// The case (key) a replica joins: the same cohesion and step, the nearest imposed
+/// velocity within [`REPLICA_VELOCITY`] of the replica's.
+fn head_of<'a>(r: &Run, heads: impl Iterator<Item = &'a Key>) -> Option<Key> {
+    let (u, sigma, dt) = key(r)?;
+    let distance = |k: &Key| (k.0 - u).abs() as f64;
+    heads
+        .filter(|k| k.1 == sigma && k.2 == dt && distance(k) <= REPLICA_VELOCITY * u.abs() as f64)
+        .min_by(|a, b| distance(a).total_cmp(&distance(b)))
+        .copied()
+}
+
+/// A point's runs and their statistics.
+struct Group<'a> {
+    /// The case that is not a replica.
+    head: &'a Run,
+    /// It and its replicas.
+    members: Vec<&'a Run>,
+}
+
+/// Mean and sample standard deviation (n − 1) of one quantity over a point's runs.
 #[derive(Clone, Copy, Debug)]
-struct Baseline<'a> {
-    /// The first plausible ok run at the smallest dt/dt_crit that is not a replica.
-    reference: &'a Run,
-    /// The reference and its plausible ok replicas.
-    members: usize,
-    /// Their sample standard deviation of p̄, Pa (0 for one run).
-    pressure_spread_pa: f64,
-    /// Their sample standard deviation of the largest overlap over its mean (0 for one).
-    overlap_spread: f64,
+struct Sample {
+    /// Runs with the quantity.
+    n: usize,
+    /// Their mean.
+    mean: f64,
+    /// Their sample standard deviation (0 for one run).
+    spread: f64,
 }
 
-/// Sample standard deviation (n − 1) and mean; (0, mean) for fewer than two values.
-fn spread(xs: &[f64]) -> (f64, f64) {
-    let n = xs.len() as f64;
-    let mean = xs.iter().sum::<f64>() / n.max(1.0);
-    if xs.len() < 2 {
-        return (0.0, mean);
+impl Sample {
+    fn of(xs: &[f64]) -> Option<Sample> {
+        if xs.is_empty() {
+            return None;
+        }
+        let n = xs.len() as f64;
+        let mean = xs.iter().sum::<f64>() / n;
+        let spread = if xs.len() < 2 {
+            0.0
+        } else {
+            (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+        };
+        Some(Sample {
+            n: xs.len(),
+            mean,
+            spread,
+        })
     }
-    let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
-    (var.sqrt(), mean)
+
+    /// The spread over the mean (0 for a zero mean).
+    fn relative_spread(&self) -> f64 {
+        if self.mean == 0.0 {
+            0.0
+        } else {
+            self.spread / self.mean.abs()
+        }
+    }
+
+    /// Three standard errors of the difference of this mean from `base`'s, `spread` each
+    /// one's relative or absolute spread; a single run borrows the base's spread (its own
+    /// noise cannot be measured).
+    fn noise(&self, base: &Sample, spread: impl Fn(&Sample) -> f64) -> f64 {
+        let own = if self.n < 2 {
+            spread(base)
+        } else {
+            spread(self)
+        };
+        SIGMAS * (own * own / self.n as f64 + spread(base).powi(2) / base.n as f64).sqrt()
+    }
 }
 
-/// The label that makes a case a replica of its velocity and cohesion's baseline.
-pub const REPLICA_LABEL: &str = "replica";
+impl Group<'_> {
+    /// One quantity over the point's runs.
+    fn sample(&self, of: impl Fn(&Run) -> Option<f64>) -> Option<Sample> {
+        Sample::of(
+            &self
+                .members
+                .iter()
+                .filter_map(|r| of(r))
+                .collect::<Vec<_>>(),
+        )
+    }
 
-fn baselines(runs: &[Run]) -> BTreeMap<Key, Baseline<'_>> {
-    let plausible = || {
-        runs.iter()
-            .filter(|r| r.status == Status::Ok && implausible(r).is_none())
-            .filter_map(|r| Some((key(r)?, r)))
-    };
-    let dt = |r: &Run| r.facts.dt_ratio.unwrap_or(f64::INFINITY);
-    let replica = |r: &Run| r.label == REPLICA_LABEL;
-    let mut reference: BTreeMap<Key, &Run> = BTreeMap::new();
-    for (k, r) in plausible().filter(|(_, r)| !replica(r)) {
-        match reference.get(&k) {
-            Some(b) if dt(b) <= dt(r) => {}
+    fn pressure(&self) -> Option<Sample> {
+        self.sample(|r| r.pressure_pa)
+    }
+
+    fn overlap(&self) -> Option<Sample> {
+        self.sample(|r| r.max_overlap_ratio)
+    }
+
+    /// The class from the runs' own outcomes, when one decides it: any refused, any
+    /// stopped, any implausible. None when every run ended with plausible numbers.
+    fn outcome(&self) -> Option<(Class, String)> {
+        let n = self.members.len();
+        let of = |k: usize| {
+            if n > 1 {
+                format!(" ({k} of {n} runs)")
+            } else {
+                String::new()
+            }
+        };
+        for (status, class) in [
+            (Status::Refused, Class::Refused),
+            (Status::Stopped, Class::StoppedByGuard),
+        ] {
+            let hit: Vec<&&Run> = self.members.iter().filter(|r| r.status == status).collect();
+            if let Some(first) = hit.first() {
+                return Some((
+                    class,
+                    format!(
+                        "{}{}",
+                        first.error.clone().unwrap_or_default(),
+                        of(hit.len())
+                    ),
+                ));
+            }
+        }
+        let wrong: Vec<String> = self.members.iter().filter_map(|r| implausible(r)).collect();
+        wrong
+            .first()
+            .map(|why| (Class::WrongNotCaught, format!("{why}{}", of(wrong.len()))))
+    }
+}
+
+fn groups(runs: &[Run]) -> Vec<Group<'_>> {
+    let mut heads: BTreeMap<Key, usize> = BTreeMap::new();
+    let mut out: Vec<Group<'_>> = Vec::new();
+    let mut orphans = Vec::new();
+    for r in runs {
+        if is_replica(r) {
+            orphans.push(r);
+            continue;
+        }
+        if let Some(k) = key(r) {
+            heads.entry(k).or_insert(out.len());
+        }
+        out.push(Group {
+            head: r,
+            members: vec![r],
+        });
+    }
+    for r in orphans {
+        match head_of(r, heads.keys()) {
+            Some(k) => out[heads[&k]].members.push(r),
+            // A replica with no case to join is a point of its own.
+            None => out.push(Group {
+                head: r,
+                members: vec![r],
+            }),
+        }
+    }
+    out
+}
+
+/// Classify every point: each case that is not a replica, judged with its replicas.
+#[must_use]
+pub fn classify(runs: &[Run]) -> Vec<Point> {
+    let groups = groups(runs);
+    // The baseline of each velocity and cohesion: the point with the smallest step whose
+    // runs all ended with plausible numbers (the first listed on a tie).
+    let dt = |g: &Group<'_>| g.head.facts.dt_ratio.unwrap_or(f64::INFINITY);
+    let mut baseline: BTreeMap<(i64, i64), usize> = BTreeMap::new();
+    for (i, g) in groups.iter().enumerate() {
+        let Some((u, sigma, _)) = key(g.head) else {
+            continue;
+        };
+        if g.outcome().is_some() {
+            continue;
+        }
+        match baseline.get(&(u, sigma)) {
+            Some(&b) if dt(&groups[b]) <= dt(g) => {}
             _ => {
-                reference.insert(k, r);
+                baseline.insert((u, sigma), i);
             }
         }
     }
-    reference
-        .into_iter()
-        .map(|(k, b)| {
-            let members: Vec<&Run> = std::iter::once(b)
-                .chain(
-                    plausible()
-                        .filter(|(kr, r)| *kr == k && replica(r))
-                        .map(|(_, r)| r),
-                )
-                .collect();
-            let pressures: Vec<f64> = members.iter().filter_map(|r| r.pressure_pa).collect();
-            let overlaps: Vec<f64> = members.iter().filter_map(|r| r.max_overlap_ratio).collect();
-            let (sp, _) = spread(&pressures);
-            let (so, mo) = spread(&overlaps);
-            let base = Baseline {
-                reference: b,
-                members: members.len(),
-                pressure_spread_pa: sp,
-                overlap_spread: if mo > 0.0 { so / mo } else { 0.0 },
-            };
-            (k, base)
-        })
-        .collect()
-}
-
-/// Classify every run.
-#[must_use]
-pub fn classify(runs: &[Run]) -> Vec<Point> {
-    let baseline = baselines(runs);
-    runs.iter()
-        .map(|r| {
-            let (class, reason) = match r.status {
-                Status::Refused => (Class::Refused, r.error.clone().unwrap_or_default()),
-                Status::Stopped => (Class::StoppedByGuard, r.error.clone().unwrap_or_default()),
-                Status::Ok => match implausible(r) {
-                    Some(why) => (Class::WrongNotCaught, why),
-                    None => agreement(r, key(r).and_then(|k| baseline.get(&k).copied())),
-                },
-            };
+    groups
+        .iter()
+        .map(|g| {
+            let base = key(g.head)
+                .and_then(|(u, sigma, _)| baseline.get(&(u, sigma)))
+                .map(|&b| &groups[b]);
+            let (class, reason) = g.outcome().unwrap_or_else(|| agreement(g, base));
+            let r = g.head;
             Point {
                 id: r.id.clone(),
                 velocity_mps: r.facts.velocity_mps,
                 sigma_coh_pa: r.facts.sigma_coh_pa,
                 dt_ratio: r.facts.dt_ratio,
+                runs: g.members.len(),
                 class,
                 reason: super::report::strip_dirs(&reason),
             }
@@ -214,56 +338,68 @@ pub fn classify(runs: &[Run]) -> Vec<Point> {
         .collect()
 }
 
-fn agreement(r: &Run, base: Option<Baseline<'_>>) -> (Class, String) {
+fn agreement(g: &Group<'_>, base: Option<&Group<'_>>) -> (Class, String) {
     let Some(base) = base else {
         return (
             Class::Stable,
             "no velocity or cohesion to compare at".to_owned(),
         );
     };
-    let b = base.reference;
-    let replicas = base.members - 1;
-    if b.id == r.id {
+    let runs = |g: &Group<'_>| {
+        if g.members.len() > 1 {
+            format!(", mean of {} runs", g.members.len())
+        } else {
+            String::new()
+        }
+    };
+    if std::ptr::eq(g.head, base.head) {
         return (
             Class::Stable,
-            format!("the smallest-dt run here (baseline, {replicas} replica(s))"),
+            format!("the smallest-dt point here (baseline{})", runs(g)),
         );
     }
-    let (Some(p), Some(pb)) = (r.pressure_pa, b.pressure_pa) else {
+    let (Some(p), Some(pb)) = (g.pressure(), base.pressure()) else {
         return (Class::WrongNotCaught, "no pressure".to_owned());
     };
-    let se =
-        (r.pressure_se_pa.unwrap_or(0.0).powi(2) + b.pressure_se_pa.unwrap_or(0.0).powi(2)).sqrt();
-    let tol = (SIGMAS * se)
-        .max(AGREEMENT * pb.abs())
-        .max(SIGMAS * base.pressure_spread_pa);
-    let diff = p - pb;
+    let se = |g: &Group<'_>| g.head.pressure_se_pa.unwrap_or(0.0);
+    let tol = (SIGMAS * (se(g).powi(2) + se(base).powi(2)).sqrt())
+        .max(AGREEMENT * pb.mean.abs())
+        .max(p.noise(&pb, |s| s.spread));
+    let diff = p.mean - pb.mean;
     let mut text = format!(
-        "p̄ = {} Pa vs {} Pa at baseline {} ({} %, tolerance {} Pa)",
-        fmt_num(p),
-        fmt_num(pb),
-        b.id,
-        signed_percent(diff / pb),
+        "p̄ = {} Pa{} vs {} Pa at baseline {}{} ({} %, tolerance {} Pa)",
+        fmt_num(p.mean),
+        runs(g),
+        fmt_num(pb.mean),
+        base.head.id,
+        runs(base),
+        signed_percent(diff / pb.mean),
         fmt_num(tol)
     );
     let mut agrees = diff.abs() <= tol;
-    if let (Some(o), Some(ob)) = (r.max_overlap_ratio, b.max_overlap_ratio) {
-        let rel = (o - ob) / ob;
-        let tol = OVERLAP_AGREEMENT.max(SIGMAS * base.overlap_spread);
+    if let (Some(o), Some(ob)) = (g.overlap(), base.overlap()) {
+        let rel = (o.mean - ob.mean) / ob.mean;
+        let tol = OVERLAP_AGREEMENT.max(o.noise(&ob, Sample::relative_spread));
         let _ = write!(
             text,
             "; largest overlap {} R vs {} R ({} %, tolerance {} %",
-            fmt_sig(o, 3),
-            fmt_sig(ob, 3),
+            fmt_sig(o.mean, 3),
+            fmt_sig(ob.mean, 3),
             signed_percent(rel),
             fmt_sig(100.0 * tol, 3)
         );
-        if replicas > 0 {
+        if o.n > 1 {
             let _ = write!(
                 text,
-                ", replica spread {} % over {} runs",
-                fmt_sig(100.0 * base.overlap_spread, 3),
-                base.members
+                ", run-to-run spread {} % here, {} % at the baseline",
+                fmt_sig(100.0 * o.relative_spread(), 3),
+                fmt_sig(100.0 * ob.relative_spread(), 3)
+            );
+        } else if ob.n > 1 {
+            let _ = write!(
+                text,
+                ", one run here: the baseline's run-to-run spread {} % for both",
+                fmt_sig(100.0 * ob.relative_spread(), 3)
             );
         }
         text.push(')');
@@ -353,48 +489,77 @@ mod tests {
         assert_eq!(classify(&runs)[1].class, Class::WrongNotCaught);
     }
 
-    /// Replicas at the smallest step widen the overlap agreement to three times their
-    /// spread: overlaps 0.50, 0.44, 0.56 have a relative sample standard deviation of
-    /// 0.06/0.50 = 12 %, so the tolerance is 36 %.
+    /// Replicas (same step and cohesion, the velocity changed by 0.1 %) make a point the
+    /// mean of its runs and measure its noise. The baseline's overlaps 0.50, 0.44, 0.56
+    /// have a relative sample standard deviation of 12 %: a single run is judged within
+    /// 3·12 %·√(1 + 1/3) = 41.6 %; a point with replicas of its own within three standard
+    /// errors of the difference of the two means.
     #[test]
-    fn replicas_widen_the_agreement_to_their_noise() {
-        let mut runs: Vec<Run> = ["base", "replica", "replica2", "within", "beyond"]
+    fn replicas_make_a_point_a_mean_with_its_own_noise() {
+        let cases = [
+            ("base", 2.0, 0.05, 0.50, ""),
+            ("base-r1", 2.002, 0.05, 0.44, REPLICA_LABEL),
+            ("base-r2", 1.998, 0.05, 0.56, REPLICA_LABEL),
+            ("within", 2.0, 0.2, 0.40, ""),
+            ("beyond", 2.0, 0.4, 0.28, ""),
+            ("tight", 2.0, 0.1, 0.38, ""),
+            ("tight-r1", 2.001, 0.1, 0.38, REPLICA_LABEL),
+            ("tight-r2", 1.999, 0.1, 0.38, REPLICA_LABEL),
+            ("mixed", 2.0, 0.7, 0.50, ""),
+            ("mixed-r1", 2.002, 0.7, 0.50, REPLICA_LABEL),
+            ("far-r", 2.1, 0.2, 0.50, REPLICA_LABEL),
+        ];
+        let mut runs: Vec<Run> = cases
             .iter()
-            .map(|id| run(id, Profile::Plug, 2.0, 15600.0, &[(0.5, 1000.0)]))
+            .map(|(id, u, dt, overlap, label)| {
+                let mut r = run(id, Profile::Plug, *u, 15600.0, &[(0.5, 1000.0)]);
+                r.facts.dt_ratio = Some(*dt);
+                r.max_overlap_ratio = Some(*overlap);
+                r.label = (*label).into();
+                r
+            })
             .collect();
-        for (r, (dt, overlap)) in runs.iter_mut().zip([
-            (0.05, 0.50),
-            (0.055, 0.44),
-            (0.06, 0.56),
-            (0.2, 0.40),
-            (0.4, 0.30),
-        ]) {
-            r.facts.dt_ratio = Some(dt);
-            r.max_overlap_ratio = Some(overlap);
-        }
-        runs[1].label = REPLICA_LABEL.into();
-        runs[2].label = REPLICA_LABEL.into();
+        runs[9].status = Status::Stopped;
+        runs[9].error = Some("overlap 1.0 R".into());
         let c = classify(&runs);
-        let class: Vec<Class> = c.iter().map(|p| p.class).collect();
+        let got: Vec<(&str, usize, Class)> =
+            c.iter().map(|p| (p.id.as_str(), p.runs, p.class)).collect();
         assert_eq!(
-            class,
+            got,
             vec![
-                Class::Stable,
-                Class::Stable,
-                Class::Stable,
-                Class::Stable,
-                Class::WrongNotCaught,
+                ("base", 3, Class::Stable),
+                ("within", 1, Class::Stable),
+                ("beyond", 1, Class::WrongNotCaught),
+                ("tight", 3, Class::WrongNotCaught),
+                ("mixed", 2, Class::StoppedByGuard),
+                // 5 % from the nearest case: a point of its own
+                ("far-r", 1, Class::Stable),
             ]
         );
-        assert!(c[0].reason.contains("2 replica(s)"), "{}", c[0].reason);
+        assert!(c[0].reason.contains("mean of 3 runs"), "{}", c[0].reason);
         assert!(
-            c[3].reason
-                .contains("-20 %, tolerance 36 %, replica spread 12 % over 3 runs"),
+            c[1].reason.contains(
+                "-20 %, tolerance 41.6 %, one run here: the baseline's run-to-run spread 12 % for both"
+            ),
+            "{}",
+            c[1].reason
+        );
+        // Its own three runs agree exactly, so the difference's noise is the baseline's
+        // alone: 3·12 %/√3 = 20.8 %, and −24 % is outside.
+        assert!(
+            c[3].reason.contains("-24 %, tolerance 20.8 %"),
             "{}",
             c[3].reason
         );
-        // Without the replicas the same run is outside the 10 %.
-        let alone = [runs[0].clone(), runs[3].clone()];
-        assert_eq!(classify(&alone)[1].class, Class::WrongNotCaught);
+        assert_eq!(c[4].reason, "overlap 1.0 R (1 of 2 runs)");
+        // Without the replicas the single runs are judged against the 10 % floor.
+        let alone: Vec<Run> = runs
+            .iter()
+            .filter(|r| r.label.is_empty())
+            .cloned()
+            .collect();
+        let c = classify(&alone);
+        assert_eq!(c[1].class, Class::WrongNotCaught);
+        assert_eq!(c[3].class, Class::WrongNotCaught);
     }
 }
