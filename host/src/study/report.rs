@@ -679,12 +679,16 @@ fn definitions(s: &mut String, f: &Findings) {
          are relative differences of the depth-averaged probe velocity and of the bulk density. Cost = the wall \
          time of the stepping loop (s), with the particles. The Pareto front: the cases that no other case beats \
          on both cost and error. The reference's noise: √(Σ SE_k² / Σ p_ref,k²).",
-        "**Stability classes**: *refused* — refused before stepping; *stopped by guard* — a run-time guard \
-         stopped it; *stable* — ran to the end with plausible numbers and |p̄ − p̄_b| ≤ max(3·√(SE² + SE_b²), \
-         25 % of |p̄_b|) and largest overlap seen within 10 % of δ_b, b the smallest-dt plausible run at the same \
-         velocity and cohesion (which is stable itself); *wrong but not caught* — ran to the end but outside either agreement, or with implausible numbers \
-         (a non-finite or missing cell pressure, bulk density above the particle density, largest overlap beyond \
-         1 radius).",
+        "**Stability classes**, per *point*: a case with its *replicas* (cases labelled \"replica\" at the same \
+         cohesion and dt/dt_crit, the imposed velocity within 1 % of the case's), judged by the mean of its runs. \
+         *Refused* — a run was refused before stepping; *stopped by guard* — a run-time guard stopped a run; \
+         *stable* — every run ended with plausible numbers and |p̄ − p̄_b| ≤ max(3·√(SE² + SE_b²), 25 % of |p̄_b|, \
+         3·√(s²/n + s_b²/n_b)) and the largest overlap seen within max(10 %, 3·√(r²/n + r_b²/n_b)) of δ_b, with b \
+         the smallest-dt point at the same velocity and cohesion whose runs all ended plausibly (stable itself), s \
+         and r the sample spreads of p̄ and of the relative largest overlap over a point's n runs (a single run \
+         borrows b's); *wrong but not caught* — outside either agreement, or a run with implausible numbers (a \
+         non-finite or missing cell pressure, bulk density above the particle density, largest overlap beyond 1 \
+         radius).",
     ];
     for i in items {
         let _ = writeln!(s, "- {i}");
