@@ -536,7 +536,10 @@ fn stability_fixture() -> PathBuf {
 #[test]
 fn stability_sweep_classes_and_the_plain_warning() {
     let (text, f) = reported(&stability_fixture(), &["stability"]);
-    assert!(text.contains("**Wrong but not caught: 2 case(s)"), "{text}");
+    assert!(
+        text.contains("**Wrong but not caught: 2 point(s)"),
+        "{text}"
+    );
     let p = f.stability.as_ref().unwrap();
     let class = |id: &str| p.iter().find(|x| x.id.starts_with(id)).unwrap().class;
     assert_eq!(class("000-"), Class::Stable); // u=2, σ=0, dt=0.05: the baseline
@@ -556,6 +559,10 @@ fn stability_sweep_classes_and_the_plain_warning() {
         "| 8 | 6 | – | 0.40 |",
     ] {
         assert!(text.contains(row), "{row}");
+    }
+    // (the per-run tables list the replicas; the velocity table would give each a row)
+    for row in ["| 2.002 | 1 | – | 0.40 |", "| 1.998 | 1 | – | 0.40 |"] {
+        assert!(!text.contains(row), "a replica has a row of its own: {row}");
     }
     assert_eq!(
         p.iter()

@@ -238,7 +238,7 @@ fn report_command(dir: &std::path::Path, opts: &crate::study::ReportOptions) -> 
     );
     if outcome.wrong_not_caught > 0 {
         println!(
-            "{} case(s) are wrong but not caught (see the report)",
+            "{} point(s) are wrong but not caught (see the report)",
             outcome.wrong_not_caught
         );
     }

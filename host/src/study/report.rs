@@ -506,13 +506,13 @@ fn stability(s: &mut String, f: &Findings, place: &mut Placer) {
         .filter(|p| p.class == Class::WrongNotCaught)
         .collect();
     if wrong.is_empty() {
-        s.push_str("**Wrong but not caught: none.** Every case that ran to the end agrees with the smallest-dt run \
+        s.push_str("**Wrong but not caught: none.** Every point whose runs ended agrees with the baseline point \
                     at its velocity and cohesion and has plausible numbers.\n\n");
     } else {
         let ids: Vec<String> = wrong.iter().map(|p| cell(&p.id)).collect();
         let _ = write!(
             s,
-            "**Wrong but not caught: {} case(s) ran to the end with wrong numbers and no guard stopped them: {}.**\n\n",
+            "**Wrong but not caught: {} point(s) ran to the end with wrong numbers and no guard stopped them: {}.**\n\n",
             wrong.len(),
             ids.join(", ")
         );
@@ -680,15 +680,15 @@ fn definitions(s: &mut String, f: &Findings) {
          time of the stepping loop (s), with the particles. The Pareto front: the cases that no other case beats \
          on both cost and error. The reference's noise: √(Σ SE_k² / Σ p_ref,k²).",
         "**Stability classes**, per *point*: a case with its *replicas* (cases labelled \"replica\" at the same \
-         cohesion and dt/dt_crit, the imposed velocity within 1 % of the case's), judged by the mean of its runs. \
-         *Refused* — a run was refused before stepping; *stopped by guard* — a run-time guard stopped a run; \
-         *stable* — every run ended with plausible numbers and |p̄ − p̄_b| ≤ max(3·√(SE² + SE_b²), 25 % of |p̄_b|, \
-         3·√(s²/n + s_b²/n_b)) and the largest overlap seen within max(10 %, 3·√(r²/n + r_b²/n_b)) of δ_b, with b \
-         the smallest-dt point at the same velocity and cohesion whose runs all ended plausibly (stable itself), s \
-         and r the sample spreads of p̄ and of the relative largest overlap over a point's n runs (a single run \
-         borrows b's); *wrong but not caught* — outside either agreement, or a run with implausible numbers (a \
-         non-finite or missing cell pressure, bulk density above the particle density, largest overlap beyond 1 \
-         radius).",
+         cohesion and dt/dt_crit, the imposed velocity within 1 % of the case's), judged by the mean of its runs \
+         that ended. *Refused* — a run was refused before stepping; *stable* — every run ended with plausible \
+         numbers and |p̄ − p̄_b| ≤ max(25 % of |p̄_b|, 3·√(v + v_b)), v the variance of a side's mean (s²/n over its \
+         n runs with replicas, else its SE²), and the largest overlap seen within max(10 %, 3·√(r²/n + r_b²/n_b)) \
+         of δ_b, r the relative spread of a side's runs (a side of one run borrows the other's), b the smallest-dt \
+         point at the same velocity and cohesion whose runs all ended plausibly (stable itself); *stopped by \
+         guard* — a run-time guard stopped a run and the runs that ended agree; *wrong but not caught* — runs \
+         that ended outside either agreement, or with implausible numbers (a non-finite or missing cell \
+         pressure, bulk density above the particle density, largest overlap beyond 1 radius).",
     ];
     for i in items {
         let _ = writeln!(s, "- {i}");

@@ -4,24 +4,29 @@
 //! `replica` at the same cohesion and dt/dt_crit whose imposed velocity lies within
 //! [`REPLICA_VELOCITY`] of the case's (the shipped map changes it by 0.05–0.2 %, which
 //! neither the pressure nor the overlap can resolve, but which sends the chaotic flow down
-//! another path). A point is judged by the mean of its runs; their spread is its noise.
+//! another path; nothing else is compared, so a replica should differ in that alone). A
+//! point is judged by the mean of its runs that ended; their spread is its noise. Replicas
+//! that join no case are points of their own, after the cases.
 //!
 //! - **refused**: a run of the point was refused before stepping (e.g. dt above the
 //!   stability bound);
-//! - **stopped by guard**: a run-time guard stopped a run of the point (the reason is the
-//!   summary's `error`, with how many of the point's runs it stopped);
 //! - **implausible** (counted as *wrong but not caught*): a run ended `ok` but a sensor
 //!   value was non-finite or missing, the bulk density exceeds the particle density, or
 //!   the largest overlap seen exceeds 1 (a centre past its partner's surface);
+//! - **stopped by guard**: a run-time guard stopped a run of the point (the reason is the
+//!   summary's `error`, with how many of the point's runs it stopped), and the runs that
+//!   ended, if any, agree as below — if they do not, the point is *wrong but not caught*:
+//!   the guard missed those;
 //! - **baseline**: of the points at the same velocity and cohesion whose runs all ended
 //!   with plausible numbers, the one with the smallest dt/dt_crit (then the first listed);
 //! - **stable**: every run ended with plausible numbers, and the point's means agree with
-//!   the baseline's: in the depth-averaged pressure p̄,
-//!   |p̄ − p̄_b| ≤ max(3·√(SE² + SE_b²), 0.25·|p̄_b|, 3·√(s²/n + s_b²/n_b)), SE the
-//!   standard errors of the two cases' p̄ (see [`super::analysis`]), s the sample standard
-//!   deviation of p̄ over a point's n runs (a single run borrows s_b: its own noise cannot
-//!   be measured); and in the largest overlap seen, |δ − δ_b| ≤ max(0.10, 3·√(r²/n +
-//!   r_b²/n_b))·δ_b with r the relative sample standard deviation of δ;
+//!   the baseline's: in the depth-averaged pressure p̄, |p̄ − p̄_b| ≤ max(0.25·|p̄_b|,
+//!   3·√(v + v_b)), v the variance of a side's mean: s²/n over its n runs (s their sample
+//!   standard deviation of p̄) when it has replicas, else the square of its case's
+//!   standard error SE (see [`super::analysis`]; conservative, the replicas measure
+//!   0.08–0.55 × SE); and in the largest overlap seen, |δ − δ_b| ≤ max(0.10,
+//!   3·√(r²/n + r_b²/n_b))·δ_b, r the relative sample standard deviation of δ over a
+//!   side's runs (a side of one run borrows the other side's);
 //! - **wrong but not caught**: implausible, or outside either agreement.
 //!
 //! The pressure test alone has little power: p̄'s standard error is tens of percent in a
@@ -42,7 +47,7 @@ use super::load::Status;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-/// Relative agreement always accepted between a run and its baseline.
+/// Relative agreement of p̄ always accepted between a point and its baseline.
 pub const AGREEMENT: f64 = 0.25;
 /// Standard errors of the difference always accepted.
 pub const SIGMAS: f64 = 3.0;
@@ -52,7 +57,7 @@ pub const OVERLAP_AGREEMENT: f64 = 0.10;
 /// The class of a stability case.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Class {
-    /// Ran and agrees with the smallest-dt run.
+    /// Ran, and its runs' means agree with the baseline point's.
     Stable,
     /// Stopped by a run-time guard.
     StoppedByGuard,
@@ -141,12 +146,13 @@ fn key(r: &Run) -> Option<Key> {
 }
 
 /// The case (key) a replica joins: the same cohesion and step, the nearest imposed
-/// velocity within [`REPLICA_VELOCITY`] of the replica's.
+/// velocity, within [`REPLICA_VELOCITY`] of the case's. Nothing else is compared: a replica
+/// should differ from its case in the imposed velocity only.
 fn head_of<'a>(r: &Run, heads: impl Iterator<Item = &'a Key>) -> Option<Key> {
     let (u, sigma, dt) = key(r)?;
     let distance = |k: &Key| (k.0 - u).abs() as f64;
     heads
-        .filter(|k| k.1 == sigma && k.2 == dt && distance(k) <= REPLICA_VELOCITY * u.abs() as f64)
+        .filter(|k| k.1 == sigma && k.2 == dt && distance(k) <= REPLICA_VELOCITY * k.0.abs() as f64)
         .min_by(|a, b| distance(a).total_cmp(&distance(b)))
         .copied()
 }
@@ -198,29 +204,30 @@ impl Sample {
         }
     }
 
-    /// Three standard errors of the difference of this mean from `base`'s, `spread` each
-    /// one's relative or absolute spread; a single run borrows the base's spread (its own
-    /// noise cannot be measured).
-    fn noise(&self, base: &Sample, spread: impl Fn(&Sample) -> f64) -> f64 {
-        let own = if self.n < 2 {
-            spread(base)
-        } else {
-            spread(self)
+    /// Three standard errors of the difference of this mean of a relative quantity from
+    /// `base`'s. A side of one run borrows the other side's spread (its own noise cannot be
+    /// measured); with one run on each side it is 0.
+    fn relative_noise(&self, base: &Sample) -> f64 {
+        let (a, b) = (self.relative_spread(), base.relative_spread());
+        let measured = |n: usize, own: f64, other_n: usize, other: f64| {
+            if n >= 2 {
+                own
+            } else if other_n >= 2 {
+                other
+            } else {
+                0.0
+            }
         };
-        SIGMAS * (own * own / self.n as f64 + spread(base).powi(2) / base.n as f64).sqrt()
+        let own = measured(self.n, a, base.n, b);
+        let theirs = measured(base.n, b, self.n, a);
+        SIGMAS * (own * own / self.n as f64 + theirs * theirs / base.n as f64).sqrt()
     }
 }
 
 impl Group<'_> {
     /// One quantity over the point's runs.
     fn sample(&self, of: impl Fn(&Run) -> Option<f64>) -> Option<Sample> {
-        Sample::of(
-            &self
-                .members
-                .iter()
-                .filter_map(|r| of(r))
-                .collect::<Vec<_>>(),
-        )
+        Sample::of(&self.ended().filter_map(of).collect::<Vec<_>>())
     }
 
     fn pressure(&self) -> Option<Sample> {
@@ -231,37 +238,62 @@ impl Group<'_> {
         self.sample(|r| r.max_overlap_ratio)
     }
 
-    /// The class from the runs' own outcomes, when one decides it: any refused, any
-    /// stopped, any implausible. None when every run ended with plausible numbers.
-    fn outcome(&self) -> Option<(Class, String)> {
-        let n = self.members.len();
-        let of = |k: usize| {
-            if n > 1 {
-                format!(" ({k} of {n} runs)")
-            } else {
-                String::new()
-            }
-        };
-        for (status, class) in [
-            (Status::Refused, Class::Refused),
-            (Status::Stopped, Class::StoppedByGuard),
-        ] {
-            let hit: Vec<&&Run> = self.members.iter().filter(|r| r.status == status).collect();
-            if let Some(first) = hit.first() {
-                return Some((
-                    class,
-                    format!(
-                        "{}{}",
-                        first.error.clone().unwrap_or_default(),
-                        of(hit.len())
-                    ),
-                ));
-            }
+    /// The runs that ran to the end.
+    fn ended(&self) -> impl Iterator<Item = &Run> {
+        self.members
+            .iter()
+            .copied()
+            .filter(|r| r.status == Status::Ok)
+    }
+
+    /// " (k of n runs)" for a point of more than one run.
+    fn of(&self, k: usize) -> String {
+        if self.members.len() > 1 {
+            format!(" ({k} of {} runs)", self.members.len())
+        } else {
+            String::new()
         }
-        let wrong: Vec<String> = self.members.iter().filter_map(|r| implausible(r)).collect();
-        wrong
-            .first()
-            .map(|why| (Class::WrongNotCaught, format!("{why}{}", of(wrong.len()))))
+    }
+
+    /// The class when the runs' own outcomes decide it: any refused; any that ended with
+    /// implausible numbers; every one stopped by a guard. None when runs ended with
+    /// plausible numbers and are to be compared (some may have been stopped).
+    fn outcome(&self) -> Option<(Class, String)> {
+        let refused: Vec<&&Run> = self
+            .members
+            .iter()
+            .filter(|r| r.status == Status::Refused)
+            .collect();
+        if let Some(first) = refused.first() {
+            let why = first.error.clone().unwrap_or_default();
+            return Some((Class::Refused, format!("{why}{}", self.of(refused.len()))));
+        }
+        let wrong: Vec<String> = self.ended().filter_map(implausible).collect();
+        if let Some(why) = wrong.first() {
+            return Some((
+                Class::WrongNotCaught,
+                format!("{why}{}", self.of(wrong.len())),
+            ));
+        }
+        if self.ended().next().is_none() {
+            return Some((Class::StoppedByGuard, self.stopped().unwrap_or_default()));
+        }
+        None
+    }
+
+    /// The first guard's message and how many runs it stopped, when some were.
+    fn stopped(&self) -> Option<String> {
+        let stopped: Vec<&&Run> = self
+            .members
+            .iter()
+            .filter(|r| r.status == Status::Stopped)
+            .collect();
+        let first = stopped.first()?;
+        Some(format!(
+            "{}{}",
+            first.error.clone().unwrap_or_default(),
+            self.of(stopped.len())
+        ))
     }
 }
 
@@ -307,7 +339,7 @@ pub fn classify(runs: &[Run]) -> Vec<Point> {
         let Some((u, sigma, _)) = key(g.head) else {
             continue;
         };
-        if g.outcome().is_some() {
+        if g.outcome().is_some() || g.stopped().is_some() {
             continue;
         }
         match baseline.get(&(u, sigma)) {
@@ -323,7 +355,21 @@ pub fn classify(runs: &[Run]) -> Vec<Point> {
             let base = key(g.head)
                 .and_then(|(u, sigma, _)| baseline.get(&(u, sigma)))
                 .map(|&b| &groups[b]);
-            let (class, reason) = g.outcome().unwrap_or_else(|| agreement(g, base));
+            let (class, reason) = g.outcome().unwrap_or_else(|| {
+                let (class, text) = agreement(g, base);
+                match g.stopped() {
+                    None => (class, text),
+                    // The guard caught some runs; the others are judged as they ended.
+                    Some(why) => (
+                        if class == Class::WrongNotCaught {
+                            class
+                        } else {
+                            Class::StoppedByGuard
+                        },
+                        format!("{why}; the runs that ended: {text}"),
+                    ),
+                }
+            });
             let r = g.head;
             Point {
                 id: r.id.clone(),
@@ -345,12 +391,9 @@ fn agreement(g: &Group<'_>, base: Option<&Group<'_>>) -> (Class, String) {
             "no velocity or cohesion to compare at".to_owned(),
         );
     };
-    let runs = |g: &Group<'_>| {
-        if g.members.len() > 1 {
-            format!(", mean of {} runs", g.members.len())
-        } else {
-            String::new()
-        }
+    let runs = |g: &Group<'_>| match g.ended().count() {
+        1 => String::new(),
+        n => format!(", mean of {n} runs"),
     };
     if std::ptr::eq(g.head, base.head) {
         return (
@@ -361,10 +404,20 @@ fn agreement(g: &Group<'_>, base: Option<&Group<'_>>) -> (Class, String) {
     let (Some(p), Some(pb)) = (g.pressure(), base.pressure()) else {
         return (Class::WrongNotCaught, "no pressure".to_owned());
     };
-    let se = |g: &Group<'_>| g.head.pressure_se_pa.unwrap_or(0.0);
-    let tol = (SIGMAS * (se(g).powi(2) + se(base).powi(2)).sqrt())
-        .max(AGREEMENT * pb.mean.abs())
-        .max(p.noise(&pb, |s| s.spread));
+    // The variance of each side's mean p̄: from its runs' spread when it has replicas,
+    // else its standard error (conservative: the measured spread is 0.08–0.55 × SE).
+    let variance = |g: &Group<'_>, s: &Sample| {
+        if s.n >= 2 {
+            s.spread * s.spread / s.n as f64
+        } else {
+            g.ended()
+                .find_map(|r| r.pressure_se_pa)
+                .unwrap_or(0.0)
+                .powi(2)
+        }
+    };
+    let tol =
+        (SIGMAS * (variance(g, &p) + variance(base, &pb)).sqrt()).max(AGREEMENT * pb.mean.abs());
     let diff = p.mean - pb.mean;
     let mut text = format!(
         "p̄ = {} Pa{} vs {} Pa at baseline {}{} ({} %, tolerance {} Pa)",
@@ -377,9 +430,9 @@ fn agreement(g: &Group<'_>, base: Option<&Group<'_>>) -> (Class, String) {
         fmt_num(tol)
     );
     let mut agrees = diff.abs() <= tol;
-    if let (Some(o), Some(ob)) = (g.overlap(), base.overlap()) {
+    if let (Some(o), Some(ob)) = (g.overlap(), base.overlap().filter(|o| o.mean > 0.0)) {
         let rel = (o.mean - ob.mean) / ob.mean;
-        let tol = OVERLAP_AGREEMENT.max(o.noise(&ob, Sample::relative_spread));
+        let tol = OVERLAP_AGREEMENT.max(o.relative_noise(&ob));
         let _ = write!(
             text,
             "; largest overlap {} R vs {} R ({} %, tolerance {} %",
@@ -414,6 +467,9 @@ fn agreement(g: &Group<'_>, base: Option<&Group<'_>>) -> (Class, String) {
 
 /// A ratio as a signed percentage, 3 significant digits.
 fn signed_percent(ratio: f64) -> String {
+    if !ratio.is_finite() {
+        return "n/a".to_owned();
+    }
     format!(
         "{}{}",
         if ratio > 0.0 { "+" } else { "" },
@@ -507,6 +563,8 @@ mod tests {
             ("tight-r2", 1.999, 0.1, 0.38, REPLICA_LABEL),
             ("mixed", 2.0, 0.7, 0.50, ""),
             ("mixed-r1", 2.002, 0.7, 0.50, REPLICA_LABEL),
+            ("mixed-wrong", 2.0, 1.0, 0.20, ""),
+            ("mixed-wrong-r1", 2.002, 1.0, 0.50, REPLICA_LABEL),
             ("far-r", 2.1, 0.2, 0.50, REPLICA_LABEL),
         ];
         let mut runs: Vec<Run> = cases
@@ -519,8 +577,10 @@ mod tests {
                 r
             })
             .collect();
-        runs[9].status = Status::Stopped;
-        runs[9].error = Some("overlap 1.0 R".into());
+        for k in [9, 11] {
+            runs[k].status = Status::Stopped;
+            runs[k].error = Some("overlap 1.0 R".into());
+        }
         let c = classify(&runs);
         let got: Vec<(&str, usize, Class)> =
             c.iter().map(|p| (p.id.as_str(), p.runs, p.class)).collect();
@@ -531,7 +591,10 @@ mod tests {
                 ("within", 1, Class::Stable),
                 ("beyond", 1, Class::WrongNotCaught),
                 ("tight", 3, Class::WrongNotCaught),
+                // one run stopped, the other agrees
                 ("mixed", 2, Class::StoppedByGuard),
+                // one run stopped, the other ended wrong: not caught
+                ("mixed-wrong", 2, Class::WrongNotCaught),
                 // 5 % from the nearest case: a point of its own
                 ("far-r", 1, Class::Stable),
             ]
@@ -551,15 +614,26 @@ mod tests {
             "{}",
             c[3].reason
         );
-        assert_eq!(c[4].reason, "overlap 1.0 R (1 of 2 runs)");
-        // Without the replicas the single runs are judged against the 10 % floor.
+        assert!(
+            c[4].reason
+                .starts_with("overlap 1.0 R (1 of 2 runs); the runs that ended: p̄ = 1000 Pa"),
+            "{}",
+            c[4].reason
+        );
+        // Without its own replicas "tight" is one run, judged within the baseline's
+        // borrowed spread (41.6 %): −24 % passes.
+        let untight: Vec<Run> = runs
+            .iter()
+            .filter(|r| !r.id.starts_with("tight-"))
+            .cloned()
+            .collect();
+        assert_eq!(classify(&untight)[3].class, Class::Stable);
+        // Without any replicas the single runs are judged against the 10 % floor.
         let alone: Vec<Run> = runs
             .iter()
             .filter(|r| r.label.is_empty())
             .cloned()
             .collect();
-        let c = classify(&alone);
-        assert_eq!(c[1].class, Class::WrongNotCaught);
-        assert_eq!(c[3].class, Class::WrongNotCaught);
+        assert_eq!(classify(&alone)[1].class, Class::WrongNotCaught);
     }
 }
