@@ -157,11 +157,8 @@ fn head_of<'a>(r: &Run, heads: impl Iterator<Item = &'a Key>) -> Option<Key> {
         .copied()
 }
 
-/// A point's runs and their statistics.
+/// A point's runs: the case that is not a replica first, then its replicas.
 struct Group<'a> {
-    /// The case that is not a replica.
-    head: &'a Run,
-    /// It and its replicas.
     members: Vec<&'a Run>,
 }
 
@@ -208,23 +205,20 @@ impl Sample {
     /// `base`'s. A side of one run borrows the other side's spread (its own noise cannot be
     /// measured); with one run on each side it is 0.
     fn relative_noise(&self, base: &Sample) -> f64 {
-        let (a, b) = (self.relative_spread(), base.relative_spread());
-        let measured = |n: usize, own: f64, other_n: usize, other: f64| {
-            if n >= 2 {
-                own
-            } else if other_n >= 2 {
-                other
-            } else {
-                0.0
-            }
-        };
-        let own = measured(self.n, a, base.n, b);
-        let theirs = measured(base.n, b, self.n, a);
+        let a = (self.n >= 2).then(|| self.relative_spread());
+        let b = (base.n >= 2).then(|| base.relative_spread());
+        let own = a.or(b).unwrap_or(0.0);
+        let theirs = b.or(a).unwrap_or(0.0);
         SIGMAS * (own * own / self.n as f64 + theirs * theirs / base.n as f64).sqrt()
     }
 }
 
 impl Group<'_> {
+    /// The case that is not a replica (or a replica that joined none).
+    fn head(&self) -> &Run {
+        self.members[0]
+    }
+
     /// One quantity over the point's runs.
     fn sample(&self, of: impl Fn(&Run) -> Option<f64>) -> Option<Sample> {
         Sample::of(&self.ended().filter_map(of).collect::<Vec<_>>())
@@ -255,18 +249,24 @@ impl Group<'_> {
         }
     }
 
+    /// The first message of the runs with `status`, with how many they are; None when
+    /// there are none.
+    fn first_with(&self, status: Status) -> Option<String> {
+        let hit: Vec<&&Run> = self.members.iter().filter(|r| r.status == status).collect();
+        let first = hit.first()?;
+        Some(format!(
+            "{}{}",
+            first.error.clone().unwrap_or_default(),
+            self.of(hit.len())
+        ))
+    }
+
     /// The class when the runs' own outcomes decide it: any refused; any that ended with
     /// implausible numbers; every one stopped by a guard. None when runs ended with
     /// plausible numbers and are to be compared (some may have been stopped).
     fn outcome(&self) -> Option<(Class, String)> {
-        let refused: Vec<&&Run> = self
-            .members
-            .iter()
-            .filter(|r| r.status == Status::Refused)
-            .collect();
-        if let Some(first) = refused.first() {
-            let why = first.error.clone().unwrap_or_default();
-            return Some((Class::Refused, format!("{why}{}", self.of(refused.len()))));
+        if let Some(why) = self.first_with(Status::Refused) {
+            return Some((Class::Refused, why));
         }
         let wrong: Vec<String> = self.ended().filter_map(implausible).collect();
         if let Some(why) = wrong.first() {
@@ -276,24 +276,10 @@ impl Group<'_> {
             ));
         }
         if self.ended().next().is_none() {
-            return Some((Class::StoppedByGuard, self.stopped().unwrap_or_default()));
+            let why = self.first_with(Status::Stopped).unwrap_or_default();
+            return Some((Class::StoppedByGuard, why));
         }
         None
-    }
-
-    /// The first guard's message and how many runs it stopped, when some were.
-    fn stopped(&self) -> Option<String> {
-        let stopped: Vec<&&Run> = self
-            .members
-            .iter()
-            .filter(|r| r.status == Status::Stopped)
-            .collect();
-        let first = stopped.first()?;
-        Some(format!(
-            "{}{}",
-            first.error.clone().unwrap_or_default(),
-            self.of(stopped.len())
-        ))
     }
 }
 
@@ -309,19 +295,13 @@ fn groups(runs: &[Run]) -> Vec<Group<'_>> {
         if let Some(k) = key(r) {
             heads.entry(k).or_insert(out.len());
         }
-        out.push(Group {
-            head: r,
-            members: vec![r],
-        });
+        out.push(Group { members: vec![r] });
     }
     for r in orphans {
         match head_of(r, heads.keys()) {
             Some(k) => out[heads[&k]].members.push(r),
             // A replica with no case to join is a point of its own.
-            None => out.push(Group {
-                head: r,
-                members: vec![r],
-            }),
+            None => out.push(Group { members: vec![r] }),
         }
     }
     out
@@ -331,15 +311,20 @@ fn groups(runs: &[Run]) -> Vec<Group<'_>> {
 #[must_use]
 pub fn classify(runs: &[Run]) -> Vec<Point> {
     let groups = groups(runs);
+    // What the runs' own outcomes decide, and the guard's message when some were stopped.
+    let decided: Vec<_> = groups
+        .iter()
+        .map(|g| (g.outcome(), g.first_with(Status::Stopped)))
+        .collect();
     // The baseline of each velocity and cohesion: the point with the smallest step whose
     // runs all ended with plausible numbers (the first listed on a tie).
-    let dt = |g: &Group<'_>| g.head.facts.dt_ratio.unwrap_or(f64::INFINITY);
+    let dt = |g: &Group<'_>| g.head().facts.dt_ratio.unwrap_or(f64::INFINITY);
     let mut baseline: BTreeMap<(i64, i64), usize> = BTreeMap::new();
-    for (i, g) in groups.iter().enumerate() {
-        let Some((u, sigma, _)) = key(g.head) else {
+    for (i, (g, d)) in groups.iter().zip(&decided).enumerate() {
+        let Some((u, sigma, _)) = key(g.head()) else {
             continue;
         };
-        if g.outcome().is_some() || g.stopped().is_some() {
+        if d.0.is_some() || d.1.is_some() {
             continue;
         }
         match baseline.get(&(u, sigma)) {
@@ -351,13 +336,14 @@ pub fn classify(runs: &[Run]) -> Vec<Point> {
     }
     groups
         .iter()
-        .map(|g| {
-            let base = key(g.head)
+        .zip(decided)
+        .map(|(g, (outcome, stopped))| {
+            let base = key(g.head())
                 .and_then(|(u, sigma, _)| baseline.get(&(u, sigma)))
                 .map(|&b| &groups[b]);
-            let (class, reason) = g.outcome().unwrap_or_else(|| {
+            let (class, reason) = outcome.unwrap_or_else(|| {
                 let (class, text) = agreement(g, base);
-                match g.stopped() {
+                match stopped {
                     None => (class, text),
                     // The guard caught some runs; the others are judged as they ended.
                     Some(why) => (
@@ -370,7 +356,7 @@ pub fn classify(runs: &[Run]) -> Vec<Point> {
                     ),
                 }
             });
-            let r = g.head;
+            let r = g.head();
             Point {
                 id: r.id.clone(),
                 velocity_mps: r.facts.velocity_mps,
@@ -395,7 +381,7 @@ fn agreement(g: &Group<'_>, base: Option<&Group<'_>>) -> (Class, String) {
         1 => String::new(),
         n => format!(", mean of {n} runs"),
     };
-    if std::ptr::eq(g.head, base.head) {
+    if std::ptr::eq(g.head(), base.head()) {
         return (
             Class::Stable,
             format!("the smallest-dt point here (baseline{})", runs(g)),
@@ -424,7 +410,7 @@ fn agreement(g: &Group<'_>, base: Option<&Group<'_>>) -> (Class, String) {
         fmt_num(p.mean),
         runs(g),
         fmt_num(pb.mean),
-        base.head.id,
+        base.head().id,
         runs(base),
         signed_percent(diff / pb.mean),
         fmt_num(tol)
