@@ -123,12 +123,17 @@ pub fn distance_to_pylon(s: &PylonScene, p: [f64; 2]) -> f64 {
     }
 }
 
-/// The room above the flow for the run-up at the pylon, m: twice u²/2g (the height of a
-/// grain thrown up at √2·U), at least a metre.
+/// The room above the flow for the run-up and the start splash at the pylon, m: 2u²/g,
+/// the height of a grain thrown straight up at 2·U, at least a metre. A start at full
+/// speed (`flow.ramp_time = 0`) throws grains up at up to 1.5 U in a small recirculating
+/// box; in walls mode with cohesion the jam throws them up at up to 1.75 U (1.9 U in all),
+/// with a ramped start too (README, "A start at full speed splashes"). The room costs no
+/// work: the grid spans only the particles (the cell table is reserved for the whole
+/// domain, 4 bytes a cell).
 #[must_use]
 pub fn headroom(s: &PylonScene) -> f64 {
     let u = s.flow.velocity;
-    (u * u / 9.81).max(1.0)
+    (2.0 * u * u / 9.81).max(1.0)
 }
 
 /// The box of the flow phase lasting `duration` (s): in walls mode the snow travels

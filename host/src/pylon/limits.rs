@@ -99,16 +99,22 @@ pub fn explain(
             params.dt
         ),
         Error::LeftDomain { step, particle } => {
-            let start = if ps.flow.mode == Mode::Recirculating && ps.flow.ramp_time <= 0.0 {
-                "; the recirculating flow starts at full speed against the pylon, and that \
-                 impact splashes (grains thrown up at up to 1.5 U): a ramped start \
-                 (flow.ramp_time, 0.05 s or more) removes the splash"
-            } else {
-                ""
+            let start = match ps.flow.mode {
+                Mode::Recirculating if ps.flow.ramp_time <= 0.0 => {
+                    "; the recirculating flow starts at full speed against the pylon, and that \
+                     impact splashes (grains thrown up at up to 1.5 U): a ramped start \
+                     (flow.ramp_time, 0.05 s or more) removes the splash"
+                }
+                Mode::Walls => {
+                    "; in walls mode the end wall drives the block into the pylon at U whatever \
+                     the jam resists, and the jam throws grains up at up to 1.75 U, with a \
+                     ramped start too (README, \"A start at full speed splashes\")"
+                }
+                Mode::Recirculating => "",
             };
             format!(
                 "{o}: limit crossed: particle id {particle} left the flow domain {when} (step {step}){}; \
-                 the domain has u²/g = {:.2} m of headroom above the flow for the run-up at the pylon: \
+                 the domain has 2u²/g = {:.2} m of headroom above the flow for the run-up at the pylon: \
                  a particle thrown higher or further means a violent impact: fix with a slower flow \
                  ([flow] velocity) or a stiffer, more dissipative contact{start}",
                 at(particle),
