@@ -99,6 +99,8 @@ pub struct Run {
     pub max_overlap_ratio: Option<f64>,
     /// Whether a summary reported non-finite numbers (written as `null`) for sensor values.
     pub non_finite: bool,
+    /// What the case sets: dotted scene keys to values (the sweep's `params`).
+    pub params: BTreeMap<String, serde_json::Value>,
 }
 
 impl Run {
@@ -215,6 +217,7 @@ pub fn runs(
                 particles: s.particles,
                 max_overlap_ratio: s.max_overlap_ratio_seen,
                 non_finite,
+                params: c.params.clone(),
             }
         })
         .collect();

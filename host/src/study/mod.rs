@@ -309,6 +309,11 @@ pub(crate) mod fixture {
             particles: None,
             max_overlap_ratio: None,
             non_finite: false,
+            params: [
+                ("contact.sigma_coh".to_owned(), sigma.into()),
+                ("flow.velocity".to_owned(), u.into()),
+            ]
+            .into(),
         }
     }
 }

@@ -4,7 +4,7 @@
 //! `replica` at the same cohesion and dt/dt_crit whose imposed velocity lies within
 //! [`REPLICA_VELOCITY`] of the case's (the shipped map changes it by 0.05–0.2 %, which
 //! neither the pressure nor the overlap can resolve, but which sends the chaotic flow down
-//! another path; nothing else is compared, so a replica should differ in that alone). A
+//! another path), and everything else the case sets the same, on the same build. A
 //! point is judged by the mean of its runs that ended; their spread is its noise. Replicas
 //! that join no case are points of their own, after the cases.
 //!
@@ -145,16 +145,34 @@ fn key(r: &Run) -> Option<Key> {
     ))
 }
 
+/// The sweep parameter a replica changes.
+const VELOCITY_PARAM: &str = "flow.velocity";
+
+/// Whether `r` sets everything `head` sets, with the same values, but the imposed
+/// velocity, and ran on the same build.
+fn same_but_velocity(r: &Run, head: &Run) -> bool {
+    fn others(run: &Run) -> impl Iterator<Item = (&String, &serde_json::Value)> {
+        run.params
+            .iter()
+            .filter(|(k, _)| k.as_str() != VELOCITY_PARAM)
+    }
+    r.facts.build == head.facts.build && others(r).eq(others(head))
+}
+
 /// The case (key) a replica joins: the same cohesion and step, the nearest imposed
-/// velocity, within [`REPLICA_VELOCITY`] of the case's. Nothing else is compared: a replica
-/// should differ from its case in the imposed velocity only.
-fn head_of<'a>(r: &Run, heads: impl Iterator<Item = &'a Key>) -> Option<Key> {
+/// velocity, within [`REPLICA_VELOCITY`] of the case's, and every other setting the same.
+fn head_of<'a>(r: &Run, heads: impl Iterator<Item = (&'a Key, &'a Run)>) -> Option<Key> {
     let (u, sigma, dt) = key(r)?;
     let distance = |k: &Key| (k.0 - u).abs() as f64;
     heads
-        .filter(|k| k.1 == sigma && k.2 == dt && distance(k) <= REPLICA_VELOCITY * k.0.abs() as f64)
+        .filter(|(k, head)| {
+            k.1 == sigma
+                && k.2 == dt
+                && distance(k) <= REPLICA_VELOCITY * k.0.abs() as f64
+                && same_but_velocity(r, head)
+        })
+        .map(|(k, _)| *k)
         .min_by(|a, b| distance(a).total_cmp(&distance(b)))
-        .copied()
 }
 
 /// A point's runs: the case that is not a replica first, then its replicas.
@@ -298,7 +316,8 @@ fn groups(runs: &[Run]) -> Vec<Group<'_>> {
         out.push(Group { members: vec![r] });
     }
     for r in orphans {
-        match head_of(r, heads.keys()) {
+        let candidates = heads.iter().map(|(k, &g)| (k, out[g].head()));
+        match head_of(r, candidates) {
             Some(k) => out[heads[&k]].members.push(r),
             // A replica with no case to join is a point of its own.
             None => out.push(Group { members: vec![r] }),
@@ -552,6 +571,7 @@ mod tests {
             ("mixed-wrong", 2.0, 1.0, 0.20, ""),
             ("mixed-wrong-r1", 2.002, 1.0, 0.50, REPLICA_LABEL),
             ("far-r", 2.1, 0.2, 0.50, REPLICA_LABEL),
+            ("other-r", 2.001, 0.05, 0.90, REPLICA_LABEL),
         ];
         let mut runs: Vec<Run> = cases
             .iter()
@@ -563,6 +583,8 @@ mod tests {
                 r
             })
             .collect();
+        // It sets another friction coefficient: not a replica of "base".
+        runs[13].params.insert("contact.mu".into(), 0.3.into());
         for k in [9, 11] {
             runs[k].status = Status::Stopped;
             runs[k].error = Some("overlap 1.0 R".into());
@@ -583,6 +605,8 @@ mod tests {
                 ("mixed-wrong", 2, Class::WrongNotCaught),
                 // 5 % from the nearest case: a point of its own
                 ("far-r", 1, Class::Stable),
+                // another setting besides the velocity: a point of its own
+                ("other-r", 1, Class::Stable),
             ]
         );
         assert!(c[0].reason.contains("mean of 3 runs"), "{}", c[0].reason);
