@@ -680,7 +680,8 @@ fn definitions(s: &mut String, f: &Findings) {
          time of the stepping loop (s), with the particles. The Pareto front: the cases that no other case beats \
          on both cost and error. The reference's noise: √(Σ SE_k² / Σ p_ref,k²).",
         "**Stability classes**, per *point*: a case with its *replicas* (cases labelled \"replica\" at the same \
-         cohesion and dt/dt_crit, the imposed velocity within 1 % of the case's), judged by the mean of its runs \
+         cohesion and dt/dt_crit, the imposed velocity within 1 % of the case's, every other setting and the build \
+         the same), judged by the mean of its runs \
          that ended. *Refused* — a run was refused before stepping; *stable* — every run ended with plausible \
          numbers and |p̄ − p̄_b| ≤ max(25 % of |p̄_b|, 3·√(v + v_b)), v the variance of a side's mean (s²/n over its \
          n runs with replicas, else its SE²), and the largest overlap seen within max(10 %, 3·√(r²/n + r_b²/n_b)) \
