@@ -16,6 +16,9 @@ use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::Path;
 
+/// The sweep parameter of the imposed velocity.
+pub const VELOCITY_PARAM: &str = "flow.velocity";
+
 /// Mean particle radius when the scene cannot be read, m.
 pub const DEFAULT_RADIUS_M: f64 = 0.040;
 /// Particle density when the scene cannot be read, kg/m³.
@@ -142,7 +145,7 @@ fn of(c: &CaseRecord, set: &BTreeMap<String, Value>, scene: Option<&PylonScene>)
         profile,
         velocity_mps: s
             .and_then(|s| s.imposed_velocity_mps)
-            .or_else(|| num("flow.velocity"))
+            .or_else(|| num(VELOCITY_PARAM))
             .or(scene.map(|p| p.flow.velocity)),
         sigma_coh_pa: s
             .and_then(|s| s.sigma_coh_pa)

@@ -43,6 +43,7 @@
 //! depends on it, and another packing moves even the start impact's overlap by 15–25 %).
 
 use super::analysis::{fmt_num, fmt_sig, Run};
+use super::facts::VELOCITY_PARAM;
 use super::load::Status;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -144,9 +145,6 @@ fn key(r: &Run) -> Option<Key> {
         (r.facts.dt_ratio? * 1e9).round() as i64,
     ))
 }
-
-/// The sweep parameter a replica changes.
-const VELOCITY_PARAM: &str = "flow.velocity";
 
 /// Whether `r` sets everything `head` sets, with the same values, but the imposed
 /// velocity, and ran on the same build.
