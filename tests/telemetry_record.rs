@@ -557,6 +557,49 @@ fn ctrl_c_finishes_the_recording() {
     assert!(out.contains("finished (summary present)"), "{out}");
 }
 
+/// `inspect --window`: the windows of the shipped recording hold every pressure sample
+/// once, so their sample-weighted means give back each cell's mean over the whole run;
+/// a window that is not a positive number of seconds is one line and exit code 1.
+#[test]
+fn inspect_by_window_adds_up_to_the_whole_recording() {
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../recordings/mini-plug.mcap");
+    let rec = read::read_file(&shipped).expect("the shipped recording reads");
+    let whole = sionne_host::inspect::cell_stats(&rec, true);
+    let windows = sionne_host::inspect::pressure_windows(&rec, 0.02);
+    assert!(windows.len() >= 5, "{} windows", windows.len());
+    for (i, (_, all)) in whole.iter().enumerate() {
+        let n: u64 = windows.iter().map(|(_, c)| c[i].1.n).sum();
+        let sum: f64 = windows
+            .iter()
+            .map(|(_, c)| c[i].1.mean * c[i].1.n as f64)
+            .sum();
+        assert_eq!(n, all.n, "cell {i}: every sample in one window");
+        assert!(
+            (sum / n as f64 - all.mean).abs() <= 1e-9 * all.mean.abs().max(1.0),
+            "cell {i}: {} against {}",
+            sum / n as f64,
+            all.mean
+        );
+    }
+    let (code, out, err) = sionne_output(&["inspect", arg(&shipped), "--window", "0.02"]);
+    assert_eq!(code, 0, "{err}");
+    let table: Vec<&str> = out
+        .lines()
+        .skip_while(|l| !l.starts_with("pressure by window"))
+        .collect();
+    assert_eq!(table.len(), windows.len() + 2, "{out}");
+    for bad in ["0", "-0.1", "nan"] {
+        let flag = format!("--window={bad}");
+        let (code, out, err) = sionne_output(&["inspect", arg(&shipped), &flag]);
+        assert_eq!(code, 1, "{bad}: {out}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(
+            err.contains("must be a positive number of seconds"),
+            "{err}"
+        );
+    }
+}
+
 /// The shipped sample recording (`recordings/mini-plug.mcap`) is what its documented
 /// command produces: the same messages, in order, with the same timestamps (the
 /// wall-clock `steps_per_s` masked; NaN readings of an empty probe compare as NaN).

@@ -113,6 +113,10 @@ pub struct ListenArgs {
 pub struct InspectArgs {
     /// The MCAP recording.
     pub file: PathBuf,
+    /// Also the cell pressures' means over consecutive windows of this many seconds of
+    /// simulated time, s.
+    #[arg(long)]
+    pub window: Option<f64>,
 }
 
 /// Arguments of `sionne run`.
@@ -200,7 +204,7 @@ pub fn execute(cli: Cli) -> Result<(), String> {
                 density_kg_m3: args.density,
             },
         ),
-        Command::Inspect(args) => match crate::inspect::inspect(&args.file) {
+        Command::Inspect(args) => match crate::inspect::inspect(&args.file, args.window) {
             Ok(text) => {
                 print!("{text}");
                 Ok(())

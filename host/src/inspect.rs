@@ -1,5 +1,7 @@
 //! `sionne inspect`: what a recording holds — channels and schemas, message counts, the
-//! time span, attachments, metadata, and per-cell statistics of pressure and velocity.
+//! time span, attachments, metadata, and per-cell statistics of pressure and velocity;
+//! with a window, the cell pressures' means over consecutive windows of simulated time
+//! (whether a run's load is steady, or how it drifts).
 
 use crate::telemetry::read::{self, Event, Recording};
 use crate::telemetry::schema::EPOCH_NS;
@@ -67,6 +69,85 @@ pub fn cell_stats(rec: &Recording, pressure: bool) -> Vec<(f64, Stats)> {
     }
     out.truncate(used);
     out
+}
+
+/// The pressure cells over consecutive windows of `window` s of simulated time, from
+/// t = 0: per window that holds samples, its index k (it spans k·window to
+/// (k+1)·window), and each cell's (height of its last sample, m; statistics of its
+/// samples, Pa). Samples with a non-finite or negative time are left out.
+#[must_use]
+pub fn pressure_windows(rec: &Recording, window: f64) -> Vec<(u64, Vec<(f64, Stats)>)> {
+    let mut windows: BTreeMap<u64, Vec<(f64, Stats)>> = BTreeMap::new();
+    if !(window.is_finite() && window > 0.0) {
+        return Vec::new();
+    }
+    for m in &rec.messages {
+        let Event::Pressure(s) = &m.event else {
+            continue;
+        };
+        if !(s.time_s.is_finite() && s.time_s >= 0.0) {
+            continue;
+        }
+        let k = (s.time_s / window).floor() as u64;
+        let n = (s.count as usize).min(MAX_CELLS);
+        let cells = windows.entry(k).or_default();
+        if cells.len() < n {
+            cells.resize(n, (0.0, Stats::default()));
+        }
+        for (i, cell) in cells.iter_mut().enumerate().take(n) {
+            cell.0 = s.height_m[i];
+            cell.1.add(s.pressure_pa[i]);
+        }
+    }
+    windows.into_iter().collect()
+}
+
+/// The table `sionne inspect --window` adds: per window, its span (s), its samples, the
+/// mean of the cell means (the depth average at the cell heights) and each cell's mean
+/// (Pa).
+#[must_use]
+pub fn window_report(rec: &Recording, window: f64) -> String {
+    let mut s = String::new();
+    let windows = pressure_windows(rec, window);
+    let Some(cells) = windows.iter().map(|(_, c)| c.len()).max() else {
+        let _ = writeln!(s, "pressure by window of {window} s: no pressure samples");
+        return s;
+    };
+    let heights: Vec<String> = (0..cells)
+        .map(|i| {
+            let h = windows
+                .iter()
+                .rev()
+                .find_map(|(_, c)| c.get(i).map(|(h, _)| *h));
+            format!("{:>11}", format!("z={:.2}", h.unwrap_or(0.0)))
+        })
+        .collect();
+    let _ = writeln!(s, "pressure by window of {window} s (Pa):");
+    let _ = writeln!(
+        s,
+        "  {:>10} {:>9} {:>8} {:>12} {}",
+        "from_s",
+        "to_s",
+        "samples",
+        "depth_mean",
+        heights.join(" ")
+    );
+    for (k, c) in &windows {
+        let from = *k as f64 * window;
+        let samples = c.iter().map(|(_, st)| st.n).max().unwrap_or(0);
+        let depth = c.iter().map(|(_, st)| st.mean).sum::<f64>() / c.len().max(1) as f64;
+        let means: Vec<String> = c
+            .iter()
+            .map(|(_, st)| format!("{:>11.4e}", st.mean))
+            .collect();
+        let _ = writeln!(
+            s,
+            "  {from:>10.4} {:>9.4} {samples:>8} {depth:>12.4e} {}",
+            from + window,
+            means.join(" ")
+        );
+    }
+    s
 }
 
 fn seconds(ns: u64) -> f64 {
@@ -157,11 +238,23 @@ pub fn report(name: &str, rec: &Recording) -> String {
     s
 }
 
-/// Inspect the recording at `path`: the report, or `Err` (after printing the report of what
-/// could be read) when the file is cut short, damaged or not MCAP.
-pub fn inspect(path: &Path) -> Result<String, (Option<String>, String)> {
+/// Inspect the recording at `path`: the report (with the pressure by window of `window` s
+/// when given), or `Err` (after printing the report of what could be read) when the file is
+/// cut short, damaged or not MCAP, or the window is not a positive number of seconds.
+pub fn inspect(path: &Path, window: Option<f64>) -> Result<String, (Option<String>, String)> {
+    if let Some(w) = window {
+        if !(w.is_finite() && w > 0.0) {
+            return Err((
+                None,
+                format!("--window {w}: must be a positive number of seconds"),
+            ));
+        }
+    }
     let rec = read::read_file(path).map_err(|e| (None, e))?;
-    let text = report(&path.display().to_string(), &rec);
+    let mut text = report(&path.display().to_string(), &rec);
+    if let Some(w) = window {
+        text.push_str(&window_report(&rec, w));
+    }
     match rec.problem {
         Some(p) => Err((Some(text), format!("{}: {p}", path.display()))),
         None => Ok(text),
@@ -171,6 +264,7 @@ pub fn inspect(path: &Path) -> Result<String, (Option<String>, String)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::telemetry::read::Timed;
 
     #[test]
     fn stats_match_the_closed_form() {
@@ -182,5 +276,74 @@ mod tests {
         assert!((s.mean - 5.0).abs() < 1e-12);
         assert!((s.std() - 2.0).abs() < 1e-12);
         assert_eq!((s.min, s.max), (2.0, 9.0));
+    }
+
+    fn pressure_at(time_s: f64, values: &[f64]) -> Timed {
+        let mut s = sionne_kernel::PressureSample {
+            time_s,
+            step: 0,
+            count: values.len() as u32,
+            pad: 0,
+            pressure_pa: [0.0; MAX_CELLS],
+            height_m: [0.0; MAX_CELLS],
+        };
+        for (i, &v) in values.iter().enumerate() {
+            s.pressure_pa[i] = v;
+            s.height_m[i] = 0.5 + i as f64;
+        }
+        Timed {
+            log_time_ns: EPOCH_NS,
+            topic: "/pylon/pressure".into(),
+            schema: String::new(),
+            bytes: 0,
+            event: Event::Pressure(s),
+        }
+    }
+
+    #[test]
+    fn windows_hold_their_own_samples_and_add_up_to_the_whole() {
+        let rec = Recording {
+            messages: vec![
+                pressure_at(0.00, &[1.0, 10.0]),
+                pressure_at(0.05, &[3.0, 30.0]),
+                pressure_at(0.10, &[5.0, 50.0]),
+                pressure_at(0.15, &[7.0, 70.0]),
+                pressure_at(0.19, &[9.0, 90.0]),
+                pressure_at(0.35, &[2.0, 20.0]),
+                pressure_at(f64::NAN, &[1e9, 1e9]),
+            ],
+            ..Recording::default()
+        };
+        let w = pressure_windows(&rec, 0.1);
+        let got: Vec<(u64, u64, f64, f64)> = w
+            .iter()
+            .map(|(k, c)| (*k, c[0].1.n, c[0].1.mean, c[1].1.mean))
+            .collect();
+        // 0.1 / 0.1 is 1 in binary floating point; the empty window 0.2-0.3 is left out.
+        assert_eq!(
+            got,
+            vec![(0, 2, 2.0, 20.0), (1, 3, 7.0, 70.0), (3, 1, 2.0, 20.0)]
+        );
+        let whole = cell_stats(&rec, true);
+        let n: u64 = w.iter().map(|(_, c)| c[1].1.n).sum();
+        let weighted = w
+            .iter()
+            .map(|(_, c)| c[1].1.mean * c[1].1.n as f64)
+            .sum::<f64>()
+            / n as f64;
+        // The NaN-time sample counts in the whole but in no window.
+        assert_eq!(whole[1].1.n, n + 1);
+        assert!((weighted - 45.0).abs() < 1e-12, "{weighted}");
+        assert_eq!(w[0].1[1].0, 1.5, "the cell's height");
+        let text = window_report(&rec, 0.1);
+        assert_eq!(text.lines().count(), 5, "{text}");
+        assert!(
+            text.lines()
+                .nth(3)
+                .is_some_and(|l| l.contains("3.8500e1") && l.contains("7.0000e1")),
+            "{text}"
+        );
+        assert!(pressure_windows(&rec, 0.0).is_empty());
+        assert!(window_report(&Recording::default(), 0.1).contains("no pressure samples"));
     }
 }
