@@ -94,6 +94,7 @@ fn read_case(bytes: &[u8], case: &str) -> Result<(usize, Option<String>), String
         Ok(rec) => {
             let text = catch_unwind(AssertUnwindSafe(|| {
                 sionne_host::inspect::report(case, &rec)
+                    + &sionne_host::inspect::window_report(&rec, 0.01)
             }))
             .unwrap_or_else(|_| panic!("{case}: the inspect report panicked"));
             assert!(text.contains("channels:"), "{case}");
