@@ -52,23 +52,39 @@ impl Stats {
 /// Per-cell statistics of the pressure (or velocity) samples: (height of the last sample,
 /// statistics), by cell index.
 pub fn cell_stats(rec: &Recording, pressure: bool) -> Vec<(f64, Stats)> {
-    let mut out = vec![(0.0, Stats::default()); MAX_CELLS];
-    let mut used = 0;
+    let mut out = Vec::new();
     for m in &rec.messages {
         let (count, values, heights) = match (&m.event, pressure) {
-            (Event::Pressure(s), true) => (s.count, s.pressure_pa, s.height_m),
-            (Event::Velocity(s), false) => (s.count, s.velocity_mps, s.height_m),
+            (Event::Pressure(s), true) => (s.count, &s.pressure_pa, &s.height_m),
+            (Event::Velocity(s), false) => (s.count, &s.velocity_mps, &s.height_m),
             _ => continue,
         };
-        let n = (count as usize).min(MAX_CELLS);
-        used = used.max(n);
-        for i in 0..n {
-            out[i].0 = heights[i];
-            out[i].1.add(values[i]);
-        }
+        add_sample(&mut out, count, values, heights);
     }
-    out.truncate(used);
     out
+}
+
+/// Add one sample's cells (`count` of them, at most [`MAX_CELLS`]) to `cells`, growing it
+/// to the cells the sample has: each cell's height becomes the sample's.
+fn add_sample(
+    cells: &mut Vec<(f64, Stats)>,
+    count: u32,
+    values: &[f64; MAX_CELLS],
+    heights: &[f64; MAX_CELLS],
+) {
+    let n = (count as usize).min(MAX_CELLS);
+    if cells.len() < n {
+        cells.resize(n, (0.0, Stats::default()));
+    }
+    for (i, cell) in cells.iter_mut().enumerate().take(n) {
+        cell.0 = heights[i];
+        cell.1.add(values[i]);
+    }
+}
+
+/// Whether `window` is a usable window length: a positive number of seconds.
+fn is_window(window: f64) -> bool {
+    window.is_finite() && window > 0.0
 }
 
 /// The pressure cells over consecutive windows of `window` s of simulated time, from
@@ -78,7 +94,7 @@ pub fn cell_stats(rec: &Recording, pressure: bool) -> Vec<(f64, Stats)> {
 #[must_use]
 pub fn pressure_windows(rec: &Recording, window: f64) -> Vec<(u64, Vec<(f64, Stats)>)> {
     let mut windows: BTreeMap<u64, Vec<(f64, Stats)>> = BTreeMap::new();
-    if !(window.is_finite() && window > 0.0) {
+    if !is_window(window) {
         return Vec::new();
     }
     for m in &rec.messages {
@@ -89,15 +105,12 @@ pub fn pressure_windows(rec: &Recording, window: f64) -> Vec<(u64, Vec<(f64, Sta
             continue;
         }
         let k = (s.time_s / window).floor() as u64;
-        let n = (s.count as usize).min(MAX_CELLS);
-        let cells = windows.entry(k).or_default();
-        if cells.len() < n {
-            cells.resize(n, (0.0, Stats::default()));
-        }
-        for (i, cell) in cells.iter_mut().enumerate().take(n) {
-            cell.0 = s.height_m[i];
-            cell.1.add(s.pressure_pa[i]);
-        }
+        add_sample(
+            windows.entry(k).or_default(),
+            s.count,
+            &s.pressure_pa,
+            &s.height_m,
+        );
     }
     windows.into_iter().collect()
 }
@@ -243,7 +256,7 @@ pub fn report(name: &str, rec: &Recording) -> String {
 /// cut short, damaged or not MCAP, or the window is not a positive number of seconds.
 pub fn inspect(path: &Path, window: Option<f64>) -> Result<String, (Option<String>, String)> {
     if let Some(w) = window {
-        if !(w.is_finite() && w > 0.0) {
+        if !is_window(w) {
             return Err((
                 None,
                 format!("--window {w}: must be a positive number of seconds"),
