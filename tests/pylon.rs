@@ -162,6 +162,25 @@ fn mini_plug_runs_inside_its_limits() {
         let approach = f(c, "approach_velocity_mps");
         assert!(approach > 2.0 && approach < 4.4, "{c}");
         assert!(approach > f(c, "velocity_mean_mps"), "{c}");
+        // The window's halves in time partition its samples, about evenly, and pool back
+        // to the whole window's mean and variance.
+        let (a, b) = (&c["first_half"], &c["second_half"]);
+        let (na, nb, n) = (f(a, "samples"), f(b, "samples"), f(c, "samples"));
+        assert_eq!(na + nb, n, "{c}");
+        assert!((na - nb).abs() <= 2.0, "{c}");
+        let (ma, mb, m) = (
+            f(a, "pressure_mean_pa"),
+            f(b, "pressure_mean_pa"),
+            f(c, "pressure_mean_pa"),
+        );
+        assert!(
+            (na * ma + nb * mb - n * m).abs() <= 1e-9 * n * m.abs(),
+            "{c}"
+        );
+        let pooled = na * (f(a, "pressure_std_pa").powi(2) + (ma - m).powi(2))
+            + nb * (f(b, "pressure_std_pa").powi(2) + (mb - m).powi(2));
+        let whole = n * f(c, "pressure_std_pa").powi(2);
+        assert!((pooled - whole).abs() <= 1e-9 * whole, "{c}");
     }
     // Inside the limits, with room to spare.
     assert!(f(&s, "max_overlap_ratio_seen") < 0.8);

@@ -70,9 +70,10 @@ fn summary(u: f64, sigma: f64, pressures: &[f64], extra: &[(&str, Value)]) -> Va
         .iter()
         .zip(pressures)
         .map(|(z, p)| {
+            let half = json!({"pressure_mean_pa": p, "pressure_std_pa": 0.3 * p, "samples": 100});
             json!({"height_m": z, "pressure_mean_pa": p, "pressure_std_pa": 0.3 * p,
                    "velocity_mean_mps": 0.9 * u, "velocity_std_mps": 0.2, "samples": 200,
-                   "empty_probe_samples": 0})
+                   "empty_probe_samples": 0, "first_half": half, "second_half": half})
         })
         .collect();
     let mut s = json!({
@@ -90,6 +91,17 @@ fn summary(u: f64, sigma: f64, pressures: &[f64], extra: &[(&str, Value)]) -> Va
         s[*k] = v.clone();
     }
     s
+}
+
+/// `summary` with a load that climbs through the window: each cell reads `1 − d` of its
+/// mean over the first half and `1 + d` over the second.
+fn drifting(mut summary: Value, d: f64) -> Value {
+    for c in summary["sensors"].as_array_mut().unwrap() {
+        let p = c["pressure_mean_pa"].as_f64().unwrap();
+        c["first_half"]["pressure_mean_pa"] = json!((1.0 - d) * p);
+        c["second_half"]["pressure_mean_pa"] = json!((1.0 + d) * p);
+    }
+    summary
 }
 
 /// The synthetic cell pressures at (U, σ).
@@ -155,7 +167,15 @@ fn reference_fixture(name: &str) -> PathBuf {
                 params,
                 "ok",
                 None,
-                Some(summary(u, sigma, &pressures(u, sigma), &[])),
+                Some({
+                    let s = summary(u, sigma, &pressures(u, sigma), &[]);
+                    // the fastest cohesive case's load climbs through its window
+                    if u == 8.0 && sigma == 15600.0 {
+                        drifting(s, 0.2)
+                    } else {
+                        s
+                    }
+                }),
             ));
             if u == 4.0 {
                 let dir = d.join("cases").join(&id);
@@ -165,8 +185,13 @@ fn reference_fixture(name: &str) -> PathBuf {
             k += 1;
         }
     }
-    // an older run at 10 m/s: no contact-force fields
+    // an older run at 10 m/s: no contact-force fields, no window halves
     let mut old = summary(10.0, 0.0, &pressures(10.0, 0.0), &[]);
+    for c in old["sensors"].as_array_mut().unwrap() {
+        let c = c.as_object_mut().unwrap();
+        c.remove("first_half");
+        c.remove("second_half");
+    }
     for f in [
         "contact_force_median_n",
         "contact_force_peak_n",
@@ -305,6 +330,7 @@ fn reference_sweep_numbers_charts_and_report() {
         sionne_tests::PLUG_REFERENCE_CHARTS,
     );
     for section in [
+        "## Steadiness over the window",
         "## Pressure decomposition",
         "## Slope of log",
         "## Mobilized domain",
@@ -365,6 +391,25 @@ fn reference_sweep_numbers_charts_and_report() {
         .unwrap();
     assert!(f.standoffs[old].is_empty());
     assert!(f.runs[old].pressure_pa.is_some());
+    // Steadiness: the one case whose load climbs by ±20 % about its mean drifts; the
+    // steady ones do not; the older run has no halves and is said to lack them.
+    assert!(
+        text.contains("**1 of 12 run(s) drift** (|z| > 2): 011-velocity=8-sigma_coh=15600; 1 usable run(s) have no halves"),
+        "{}",
+        text.lines().filter(|l| l.contains("drift")).collect::<Vec<_>>().join("\n")
+    );
+    assert!(f.steadiness[old].is_none());
+    for (r, st) in f.runs.iter().zip(&f.steadiness) {
+        let Some(st) = st else { continue };
+        let p = r.pressure_pa.unwrap();
+        if r.id.starts_with("011-") {
+            assert!((st.pressure_pa[0] - 0.8 * p).abs() < 1e-9 * p);
+            assert!((st.change() - 0.5).abs() < 1e-12 && st.drifts(), "{st:?}");
+        } else {
+            assert_eq!(st.pressure_pa, [p, p], "{}", r.id);
+            assert!(!st.drifts(), "{}", r.id);
+        }
+    }
     // The slope over the top three velocities of the cohesionless runs is that of
     // ρU²/2 + const: below 2 and rising with U.
     let s0 = f.slopes.iter().find(|s| s.sigma_coh_pa == 0.0).unwrap();

@@ -13,7 +13,7 @@
 //! 5. a kernel stop is explained by [`super::limits`].
 
 use super::force_field::{self, ForceField, ProfileSlab};
-use super::instruments::{Instruments, Reading};
+use super::instruments::{Instruments, Reading, Stats};
 use super::limits;
 use super::{geometry, settle, Mode, ProfileKind, PylonScene};
 use crate::arena::Arena;
@@ -55,6 +55,32 @@ pub struct SensorReport {
     /// Mean streamwise velocity of the approach flow at this height (beside the pylon,
     /// upstream, see `geometry::approach_probes`), m/s; `None` without samples.
     pub approach_velocity_mps: Option<f64>,
+    /// The cell pressure over the window's first half in time.
+    pub first_half: HalfWindow,
+    /// The cell pressure over the window's second half.
+    pub second_half: HalfWindow,
+}
+
+/// A cell's pressure over one half of the window (split midway in time from
+/// `sensors.start` to the end of the flow): a load that is steady reads the same in both.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct HalfWindow {
+    /// Mean cell pressure, Pa.
+    pub pressure_mean_pa: f64,
+    /// Standard deviation of the cell pressure over the half's samples, Pa.
+    pub pressure_std_pa: f64,
+    /// Samples in the half.
+    pub samples: u64,
+}
+
+impl HalfWindow {
+    fn of(s: &Stats) -> HalfWindow {
+        HalfWindow {
+            pressure_mean_pa: s.mean(),
+            pressure_std_pa: s.std(),
+            samples: s.n,
+        }
+    }
 }
 
 /// The pylon scene's part of the summary.
@@ -466,6 +492,8 @@ fn report(
             empty_probe_samples: inst.empty_probe[k],
             approach_velocity_mps: (inst.approach_velocity[k].n > 0)
                 .then(|| inst.approach_velocity[k].mean()),
+            first_half: HalfWindow::of(&inst.pressure_halves[k][0]),
+            second_half: HalfWindow::of(&inst.pressure_halves[k][1]),
         })
         .collect();
     PylonReport {

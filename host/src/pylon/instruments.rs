@@ -1,6 +1,7 @@
 //! The pylon's instruments during the flow: pressure cells and velocity probes read at
-//! the sampling rate, their statistics over the window after the start time, and the
-//! reference diagnostics of the undisturbed flow (σzz at mid-depth, bulk density).
+//! the sampling rate, their statistics over the window after the start time (and over
+//! each half of it, to tell a steady load from a drifting one), and the reference
+//! diagnostics of the undisturbed flow (σzz at mid-depth, bulk density).
 
 use super::force_field::ForceField;
 use super::{geometry, PylonScene};
@@ -64,8 +65,13 @@ pub struct Instruments {
     pub sample_every: u64,
     diagnostics_every: u64,
     start_s: f64,
+    /// Where the window splits into its halves: midway from the start time to the end of
+    /// the flow, s since the flow started.
+    mid_s: f64,
     /// Pressure statistics per cell, Pa.
     pub pressure: Vec<Stats>,
+    /// Pressure statistics per cell over the window's first and second halves, Pa.
+    pub pressure_halves: Vec<[Stats; 2]>,
     /// Velocity statistics per probe over the samples in which it held particles, m/s.
     pub velocity: Vec<Stats>,
     /// Samples in which a probe was empty, per probe.
@@ -98,7 +104,9 @@ impl Instruments {
             sample_every: every(ps.sensors.rate),
             diagnostics_every: every(ps.sensors.diagnostics_rate),
             start_s: ps.sensors.start,
+            mid_s: ps.sensors.start + 0.5 * (duration - ps.sensors.start).max(0.0),
             pressure: vec![Stats::default(); n],
+            pressure_halves: vec![[Stats::default(); 2]; n],
             velocity: vec![Stats::default(); n],
             empty_probe: vec![0; n],
             approach_velocity: vec![Stats::default(); n],
@@ -141,8 +149,15 @@ impl Instruments {
             .map_err(|e| e.to_string())?;
         world.probe_velocities(&self.probes, &mut self.velocity_now);
         if counted {
-            for (s, &p) in self.pressure.iter_mut().zip(&self.pressure_now) {
+            let half = usize::from(time_s >= self.mid_s);
+            for ((s, halves), &p) in self
+                .pressure
+                .iter_mut()
+                .zip(&mut self.pressure_halves)
+                .zip(&self.pressure_now)
+            {
                 s.add(p);
+                halves[half].add(p);
             }
             for (k, r) in self.velocity_now.iter().enumerate() {
                 if r.count > 0 {

@@ -25,7 +25,7 @@
 //! Several runs at the same profile, U and σ: the one listed first stands for them.
 
 use super::facts::{Facts, Profile};
-use super::load::{CaseRecord, Status};
+use super::load::{CaseRecord, HalfWindow, Status};
 use super::Notes;
 use std::collections::BTreeMap;
 
@@ -54,6 +54,19 @@ pub struct Height {
     /// Mean streamwise velocity of the approach flow at this height, m/s (NaN when not
     /// reported).
     pub approach_velocity_mps: f64,
+    /// The cell's mean and its standard error over the window's first and second halves
+    /// in time (None in summaries from before they were recorded, or when a half has no
+    /// samples).
+    pub halves: Option<[HalfCell; 2]>,
+}
+
+/// A cell's mean over one half of the window.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HalfCell {
+    /// Mean cell pressure over the half, Pa.
+    pub pressure_mean_pa: f64,
+    /// Its standard error (the rule of the whole window's, with the half's samples), Pa.
+    pub standard_error_pa: f64,
 }
 
 /// One case, as the tables and charts need it.
@@ -173,6 +186,22 @@ pub fn runs(
                         .filter(|v| v.is_finite() && v.abs() > 0.0)
                         .unwrap_or(imposed);
                     let n_eff = effective_samples(n, f.rate_hz, f.radius_mean_m, u);
+                    let half = |w: Option<&HalfWindow>| {
+                        let w = w?;
+                        let (Some(p), Some(std), Some(n)) =
+                            (w.pressure_mean_pa, w.pressure_std_pa, w.samples)
+                        else {
+                            return None;
+                        };
+                        let n_eff = effective_samples(n as f64, f.rate_hz, f.radius_mean_m, u);
+                        (n > 0).then(|| HalfCell {
+                            pressure_mean_pa: p,
+                            standard_error_pa: std / n_eff.sqrt(),
+                        })
+                    };
+                    let halves = half(sensor.first_half.as_ref())
+                        .zip(half(sensor.second_half.as_ref()))
+                        .map(|(a, b)| [a, b]);
                     Some(Height {
                         height_m: z,
                         pressure_mean_pa: p,
@@ -183,6 +212,7 @@ pub fn runs(
                         velocity_mean_mps: sensor.velocity_mean_mps.unwrap_or(f64::NAN),
                         imposed_velocity_mps: imposed,
                         approach_velocity_mps: sensor.approach_velocity_mps.unwrap_or(f64::NAN),
+                        halves,
                     })
                 })
                 .collect();

@@ -53,6 +53,23 @@ pub struct Sensor {
     /// Mean streamwise velocity of the approach flow at this height, m/s (beside the
     /// pylon, upstream; absent in summaries from before it was measured).
     pub approach_velocity_mps: Option<f64>,
+    /// The cell pressure over the window's first half in time (absent in summaries from
+    /// before it was recorded).
+    pub first_half: Option<HalfWindow>,
+    /// The cell pressure over the window's second half.
+    pub second_half: Option<HalfWindow>,
+}
+
+/// A cell's pressure over one half of the window (`sensors[].first_half`, `second_half`).
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[serde(default)]
+pub struct HalfWindow {
+    /// Mean cell pressure over the half, Pa.
+    pub pressure_mean_pa: Option<f64>,
+    /// Standard deviation of the cell pressure over the half's samples, Pa.
+    pub pressure_std_pa: Option<f64>,
+    /// Samples in the half.
+    pub samples: Option<u64>,
 }
 
 /// One streamwise slab of the contact-force profile in front of the pylon

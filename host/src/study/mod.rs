@@ -23,6 +23,7 @@ pub mod load;
 pub mod report;
 pub mod stability;
 pub mod standoff;
+pub mod steadiness;
 
 use analysis::{Decomposition, DensityRange, Run, Slope};
 use load::{Kind, Study};
@@ -96,6 +97,9 @@ pub struct Findings {
     /// Per run (same order as `runs`): the standoff at each threshold (empty without a
     /// force profile or a median force).
     pub standoffs: Vec<Vec<standoff::Standoff>>,
+    /// Per run (same order as `runs`): p̄ over the window's halves (None for runs without
+    /// them).
+    pub steadiness: Vec<Option<steadiness::Steadiness>>,
     /// Accuracy sweeps: the comparison.
     pub accuracy: Option<accuracy::Accuracy>,
     /// Stability sweeps: the classification.
@@ -195,6 +199,7 @@ pub fn analyse(study: Study, opts: ReportOptions) -> Findings {
         notes.push("no case ran to the end with pressures: nothing to compare".into());
     }
     let stability = (study.sweep.kind == Kind::Stability).then(|| stability::classify(&runs));
+    let steadiness = runs.iter().map(steadiness::of).collect();
     Findings {
         study,
         opts,
@@ -203,6 +208,7 @@ pub fn analyse(study: Study, opts: ReportOptions) -> Findings {
         slopes,
         densities,
         standoffs,
+        steadiness,
         accuracy,
         stability,
         notes,
@@ -301,6 +307,7 @@ pub(crate) mod fixture {
                     imposed_velocity_mps: u,
                     // the approach flow at three quarters of the imposed velocity
                     approach_velocity_mps: 0.75 * u,
+                    halves: None,
                 })
                 .collect(),
             force_median_n: None,

@@ -6,6 +6,7 @@ use super::analysis::{fmt_num, fmt_sig, lowest_velocity_amplification, Run, SLOP
 use super::charts::Figure;
 use super::load::{Kind, Status};
 use super::stability::Class;
+use super::steadiness::DRIFT_Z;
 use super::{Findings, Notes};
 use std::fmt::Write as _;
 
@@ -120,6 +121,7 @@ pub fn markdown(f: &Findings, figures: &[Figure], notes: &Notes) -> String {
     }
     per_run(&mut s, f);
     per_height(&mut s, f);
+    steadiness(&mut s, f);
     match sw.kind {
         Kind::Reference => reference(&mut s, f, &mut place),
         Kind::Accuracy => accuracy(&mut s, f, &mut place),
@@ -207,6 +209,74 @@ fn per_height(s: &mut String, f: &Findings) {
                 fmt_num(h.velocity_mean_mps)
             );
         }
+    }
+    s.push('\n');
+}
+
+fn steadiness(s: &mut String, f: &Findings) {
+    s.push_str("## Steadiness over the window\n\n");
+    let usable = f.runs.iter().filter(|r| r.usable()).count();
+    let with: Vec<_> = f
+        .runs
+        .iter()
+        .zip(&f.steadiness)
+        .filter_map(|(r, st)| st.map(|st| (r, st)))
+        .collect();
+    if with.is_empty() {
+        let _ = writeln!(
+            s,
+            "No run reports its cell pressures over the window's halves (summaries from before they were \
+             recorded): whether the {usable} usable run(s) read a steady load is not known from here.\n"
+        );
+        return;
+    }
+    let drifting: Vec<_> = with.iter().filter(|(_, st)| st.drifts()).collect();
+    let _ = writeln!(
+        s,
+        "p̄ over the first and the second half of the window in time, each with its SE (Definitions). \
+         **{} of {} run(s) drift** (|z| > {}){}{}.\n",
+        drifting.len(),
+        with.len(),
+        fmt_num(DRIFT_Z),
+        if drifting.is_empty() {
+            String::new()
+        } else {
+            format!(
+                ": {}",
+                drifting
+                    .iter()
+                    .map(|(r, _)| cell(&r.id))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        },
+        if with.len() < usable {
+            format!(
+                "; {} usable run(s) have no halves (summaries from before they were recorded)",
+                usable - with.len()
+            )
+        } else {
+            String::new()
+        }
+    );
+    s.push_str(
+        "| case | varied | p̄ first half (kPa) | SE (kPa) | p̄ second half (kPa) | SE (kPa) | change | z | |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
+    );
+    for (r, st) in &with {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            cell(&r.id),
+            cell(&r.label),
+            fmt_num(st.pressure_pa[0] * 1e-3),
+            fmt_num(st.standard_error_pa[0] * 1e-3),
+            fmt_num(st.pressure_pa[1] * 1e-3),
+            fmt_num(st.standard_error_pa[1] * 1e-3),
+            pct(Some(st.change())),
+            fmt_num(st.z()),
+            if st.drifts() { "drifts" } else { "steady" }
+        );
     }
     s.push('\n');
 }
@@ -694,6 +764,13 @@ fn definitions(s: &mut String, f: &Findings) {
     for i in items {
         let _ = writeln!(s, "- {i}");
     }
+    let _ = writeln!(
+        s,
+        "- **Steadiness**: the window split midway in time from `sensors.start` to the end of the flow; p̄ and \
+         SE(p̄) over each half by the rules above (n_eff from the half's samples); z = (p̄₂ − p̄₁)/√(SE₁² + SE₂²); \
+         a run *drifts* when |z| > {}, and then its window mean is not a steady load.",
+        fmt_num(DRIFT_Z)
+    );
     let _ = writeln!(
         s,
         "- Thresholds used: {}. Scene facts (mean radius, particle density, sampling rate, pylon position) come \
