@@ -296,6 +296,14 @@ fn bad_pylon_scenes_are_refused_with_one_line() {
             "[run]\ndt = 1e-4\ndt_ratio = 0.1\n",
             "either dt or dt_ratio",
         ),
+        (
+            "[run]\ngravity = [0.0, 0.0, 9.81]\n",
+            "[run] gravity: the snow settles and flows on the floor z = 0: gravity must point down",
+        ),
+        (
+            "[run]\ngravity = [9.81, 0.0, 0.0]\n",
+            "gravity must point down",
+        ),
     ] {
         let path = scene("bad", "mini-plug", extra);
         let (result, _) = run("bad", &path, &["--duration", "0.01"]);

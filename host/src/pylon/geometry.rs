@@ -123,7 +123,8 @@ pub fn distance_to_pylon(s: &PylonScene, p: [f64; 2]) -> f64 {
     }
 }
 
-/// The room above the flow for the run-up and the start splash at the pylon, m: 2u²/g,
+/// The room above the flow for the run-up and the start splash at the pylon, m: 2u²/g
+/// (g the downward component of the scene's gravity),
 /// the height of a grain thrown straight up at 2·U, at least a metre. A start at full
 /// speed (`flow.ramp_time = 0`) throws grains up at up to 1.5 U in a small recirculating
 /// box; in walls mode with cohesion the jam throws them up at up to 1.75 U (1.9 U in all),
@@ -133,7 +134,7 @@ pub fn distance_to_pylon(s: &PylonScene, p: [f64; 2]) -> f64 {
 #[must_use]
 pub fn headroom(s: &PylonScene) -> f64 {
     let u = s.flow.velocity;
-    (2.0 * u * u / 9.81).max(1.0)
+    (2.0 * u * u / s.gravity_down_mps2).max(1.0)
 }
 
 /// The box of the flow phase lasting `duration` (s): in walls mode the snow travels
@@ -437,6 +438,20 @@ mod tests {
 
     fn mini() -> PylonScene {
         scene::load("mini-plug").unwrap().pylon.unwrap()
+    }
+
+    #[test]
+    fn the_headroom_is_the_height_of_a_throw_at_twice_the_flow_speed() {
+        let mut s = mini();
+        s.flow.velocity = 8.0;
+        // 2u²/g under the scene's gravity
+        assert!((headroom(&s) - 128.0 / 9.81).abs() < 1e-12);
+        s.gravity_down_mps2 = 1.62;
+        assert!((headroom(&s) - 128.0 / 1.62).abs() < 1e-12);
+        // at least a metre: 2·1²/9.81 = 0.2 m
+        s.gravity_down_mps2 = 9.81;
+        s.flow.velocity = 1.0;
+        assert_eq!(headroom(&s), 1.0);
     }
 
     #[test]

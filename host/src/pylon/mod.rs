@@ -160,4 +160,6 @@ pub struct PylonScene {
     pub dt_ratio: Option<f64>,
     /// Cohesion σ_coh, Pa (0: cohesionless).
     pub sigma_coh: f64,
+    /// Gravity's downward component (−g_z, positive), m/s².
+    pub gravity_down_mps2: f64,
 }

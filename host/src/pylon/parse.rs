@@ -165,6 +165,7 @@ pub fn parse(root: &Table, origin: &str, text: &str, base: &Path) -> Result<Scen
         grains,
         dt_ratio,
         sigma_coh,
+        gravity_down_mps2: -run.gravity[2],
     };
     let fill = super::geometry::fill_region(&pylon_scene);
     let domain = super::geometry::settle_domain(&pylon_scene, &fill);
@@ -387,6 +388,13 @@ fn parse_run(s: &Section) -> Result<(RunSpec, Option<f64>), SceneError> {
             max_overlap_ratio: 1.0,
         },
     )?;
+    if run.gravity[2] >= 0.0 {
+        return Err(s.err(
+            "gravity",
+            "the snow settles and flows on the floor z = 0: gravity must point down (a negative z \
+             component)",
+        ));
+    }
     let ratio = if dt.is_none() {
         Some(ratio.unwrap_or(0.1))
     } else {
