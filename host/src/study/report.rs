@@ -234,7 +234,9 @@ fn steadiness(s: &mut String, f: &Findings) {
     let _ = writeln!(
         s,
         "p̄ over the first and the second half of the window in time, each with its SE (Definitions). \
-         **{} of {} run(s) drift** (|z| > {}){}{}.\n",
+         **{} of {} run(s) drift** (|z| > {}){}{}. Halves that agree within their errors show that no drift \
+         is resolved, not that the load is steady: the test sees a change of about {} × √(SE₁² + SE₂²) or \
+         more.\n",
         drifting.len(),
         with.len(),
         fmt_num(DRIFT_Z),
@@ -257,7 +259,8 @@ fn steadiness(s: &mut String, f: &Findings) {
             )
         } else {
             String::new()
-        }
+        },
+        fmt_num(DRIFT_Z)
     );
     s.push_str(
         "| case | varied | p̄ first half (kPa) | SE (kPa) | p̄ second half (kPa) | SE (kPa) | change | z | |\n\
@@ -275,7 +278,11 @@ fn steadiness(s: &mut String, f: &Findings) {
             fmt_num(st.standard_error_pa[1] * 1e-3),
             pct(Some(st.change())),
             fmt_num(st.z()),
-            if st.drifts() { "drifts" } else { "steady" }
+            if st.drifts() {
+                "drifts"
+            } else {
+                "within errors"
+            }
         );
     }
     s.push('\n');
