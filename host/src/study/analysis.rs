@@ -216,10 +216,12 @@ pub fn runs(
                     })
                 })
                 .collect();
-            let k = heights.len() as f64;
-            let pressure_pa = (!heights.is_empty())
-                .then(|| heights.iter().map(|h| h.pressure_mean_pa).sum::<f64>() / k);
-            let se2: f64 = heights.iter().map(|h| h.standard_error_pa.powi(2)).sum();
+            let (mean, se) = depth_average(
+                heights
+                    .iter()
+                    .map(|h| (h.pressure_mean_pa, h.standard_error_pa)),
+            );
+            let pressure_pa = (!heights.is_empty()).then_some(mean);
             let velocities: Vec<f64> = heights
                 .iter()
                 .map(|h| h.velocity_mean_mps)
@@ -237,7 +239,7 @@ pub fn runs(
                 bulk_density_kg_m3: s.bulk_density_kg_m3,
                 sigma_zz_pa: s.sigma_zz_pa,
                 pressure_pa,
-                pressure_se_pa: (pressure_pa.is_some() && se2.is_finite()).then(|| se2.sqrt() / k),
+                pressure_se_pa: (pressure_pa.is_some() && se.is_finite()).then_some(se),
                 velocity_measured_mps: (!velocities.is_empty())
                     .then(|| velocities.iter().sum::<f64>() / velocities.len() as f64),
                 heights,
@@ -258,6 +260,18 @@ pub fn runs(
         ));
     }
     runs
+}
+
+/// The depth average of cell means and its standard error, from (mean, SE) per cell:
+/// p̄ = Σ p_k / K and SE(p̄) = √(Σ SE_k²) / K (NaN, NaN without cells), Pa.
+pub fn depth_average(cells: impl Iterator<Item = (f64, f64)>) -> (f64, f64) {
+    let (mut sum, mut se2, mut k) = (0.0, 0.0, 0.0);
+    for (p, se) in cells {
+        sum += p;
+        se2 += se * se;
+        k += 1.0;
+    }
+    (sum / k, se2.sqrt() / k)
 }
 
 /// n_eff = clamp(T/τ, 1, n): T = n/rate (s), τ = 2·r̄/u (s).

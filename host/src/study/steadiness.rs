@@ -6,7 +6,7 @@
 //! the jam in front of the pylon is squeezed as the upstream wall approaches, so the load
 //! can climb through the window; this is the check that says so, run by run.
 
-use super::analysis::Run;
+use super::analysis::{depth_average, Run};
 
 /// How many combined standard errors the halves may differ by before the run is said
 /// to drift.
@@ -55,11 +55,12 @@ pub fn of(run: &Run) -> Option<Steadiness> {
     }
     let halves: Option<Vec<_>> = run.heights.iter().map(|h| h.halves).collect();
     let halves = halves?;
-    let k = halves.len() as f64;
     let over = |i: usize| {
-        let mean = halves.iter().map(|h| h[i].pressure_mean_pa).sum::<f64>() / k;
-        let se2: f64 = halves.iter().map(|h| h[i].standard_error_pa.powi(2)).sum();
-        (mean, se2.sqrt() / k)
+        depth_average(
+            halves
+                .iter()
+                .map(|h| (h[i].pressure_mean_pa, h[i].standard_error_pa)),
+        )
     };
     let (first, second) = (over(0), over(1));
     Some(Steadiness {
