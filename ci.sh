@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The whole test suite, as CI runs it on a fresh machine (see README "Set-up").
-# Installs what it needs (the chart font, a bare-metal Rust target for the no_std proof), then:
-# format, lints, tests (f32 and f64 builds), docs, the no_std build with and without
+# Installs what it needs (the chart font, Slurm, a bare-metal Rust target for the no_std
+# proof), then: format, lints, tests (f32 and f64 builds), a sweep's job array on a real
+# one-node Slurm, docs, the no_std build with and without
 # defmt, a dependency-graph check that nothing turns std on in the kernel, and that the
 # benches build.
 set -euo pipefail
@@ -27,6 +28,18 @@ cargo clippy --workspace --all-targets -- -D warnings
 
 step "tests (default f32 build, release)"
 cargo test --workspace --release
+
+step "Slurm: a sweep's job array on a one-node Slurm on localhost (tests/slurm-local.sh)"
+# Installs slurm-wlm and starts the daemons when none answers; about 35 s here. Exit 77
+# means no Slurm could be brought up on this machine: say so loudly, as for the target
+# below, rather than fail the suite on the machine. Any other failure fails the suite.
+slurm_rc=0
+tests/slurm-local.sh --install || slurm_rc=$?
+if [ "$slurm_rc" -eq 77 ]; then
+    echo "WARNING: no Slurm could be brought up here; the job array was NOT checked against Slurm" >&2
+elif [ "$slurm_rc" -ne 0 ]; then
+    exit "$slurm_rc"
+fi
 
 step "tests (f64 build)"
 cargo test --release -p sionne-tests --features sionne-host/f64
