@@ -495,19 +495,25 @@ pub struct Slope {
     pub velocities_mps: Vec<f64>,
     /// d ln p̄ / d ln U.
     pub slope: f64,
+    /// Standard error of the slope from the runs' SE(p̄) (None when a run has none).
+    pub standard_error: Option<f64>,
 }
+
+/// One run in a slope fit: U (m/s), p̄ (Pa), SE(p̄) (Pa).
+type SlopePoint = (f64, f64, Option<f64>);
 
 /// The slope per profile and cohesion over the [`SLOPE_POINTS`] highest velocities with
 /// a positive p̄ (at least two).
 pub fn slopes(grid: &BTreeMap<GridKey, &Run>) -> Vec<Slope> {
-    let mut series: BTreeMap<(Profile, i64), Vec<(f64, f64)>> = BTreeMap::new();
+    let mut series: BTreeMap<(Profile, i64), Vec<SlopePoint>> = BTreeMap::new();
     for (&(profile, uk, sk), r) in grid {
         if let Some(p) = r.pressure_pa.filter(|p| *p > 0.0) {
             if uk > 0 {
-                series
-                    .entry((profile, sk))
-                    .or_default()
-                    .push((uk as f64 * 1e-6, p));
+                series.entry((profile, sk)).or_default().push((
+                    uk as f64 * 1e-6,
+                    p,
+                    r.pressure_se_pa,
+                ));
             }
         }
     }
@@ -516,16 +522,39 @@ pub fn slopes(grid: &BTreeMap<GridKey, &Run>) -> Vec<Slope> {
         .filter_map(|((profile, sk), mut pts)| {
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
             let top = &pts[pts.len().saturating_sub(SLOPE_POINTS)..];
-            let logs: Vec<(f64, f64)> = top.iter().map(|(u, p)| (u.ln(), p.ln())).collect();
+            let logs: Vec<(f64, f64)> = top.iter().map(|(u, p, _)| (u.ln(), p.ln())).collect();
             let slope = fit_slope(&logs)?;
+            // SE(ln p̄) = SE(p̄)/p̄ to first order.
+            let errors: Option<Vec<f64>> = top.iter().map(|(_, p, se)| se.map(|e| e / p)).collect();
+            let xs: Vec<f64> = logs.iter().map(|l| l.0).collect();
             Some(Slope {
                 profile,
                 sigma_coh_pa: sk as f64 * 1e-3,
-                velocities_mps: top.iter().map(|(u, _)| *u).collect(),
+                velocities_mps: top.iter().map(|(u, _, _)| *u).collect(),
                 slope,
+                standard_error: errors.and_then(|e| slope_standard_error(&xs, &e)),
             })
         })
         .collect()
+}
+
+/// Standard error of the least-squares slope of y against x when each y_i carries an
+/// independent error σ_i: √(Σ ((x_i − x̄)/Sxx)² σ_i²), Sxx = Σ (x_i − x̄)² (None for fewer
+/// than two distinct x).
+#[must_use]
+pub fn slope_standard_error(xs: &[f64], sigmas: &[f64]) -> Option<f64> {
+    if xs.len() < 2 || xs.len() != sigmas.len() {
+        return None;
+    }
+    let mx = xs.iter().sum::<f64>() / xs.len() as f64;
+    let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
+    (sxx > 1e-300).then(|| {
+        xs.iter()
+            .zip(sigmas)
+            .map(|(x, s)| ((x - mx) / sxx * s).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    })
 }
 
 /// Least-squares slope of y against x (None for fewer than two distinct x).
@@ -697,6 +726,45 @@ mod tests {
         assert_eq!(s.len(), 1);
         assert!((s[0].slope - 2.0).abs() < 1e-12, "{}", s[0].slope);
         assert_eq!(s[0].velocities_mps, vec![3.0, 4.0, 6.0]);
+        // the fixture's runs carry SE(p̄) = 0: an exact power law, no error
+        assert_eq!(s[0].standard_error, Some(0.0));
+    }
+
+    #[test]
+    fn the_slope_error_propagates_each_runs_relative_error() {
+        // p̄ = 7u² at 3, 4, 6 m/s, each with SE(p̄) = 10 % of p̄: σ(ln p̄) = 0.1 for all,
+        // so SE(slope) = 0.1/√Sxx over x = ln u.
+        let mut runs: Vec<Run> = [3.0, 4.0, 6.0]
+            .iter()
+            .map(|&u| {
+                run(
+                    &format!("u{u}"),
+                    Profile::Plug,
+                    u,
+                    0.0,
+                    &[(0.5, 7.0 * u * u)],
+                )
+            })
+            .collect();
+        for r in &mut runs {
+            r.pressure_se_pa = r.pressure_pa.map(|p| 0.1 * p);
+        }
+        let mut notes = Notes::default();
+        let s = slopes(&grid(&runs, &mut notes));
+        let xs = [3.0f64.ln(), 4.0f64.ln(), 6.0f64.ln()];
+        let mx = xs.iter().sum::<f64>() / 3.0;
+        let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
+        let se = s[0].standard_error.unwrap();
+        assert!((se - 0.1 / sxx.sqrt()).abs() < 1e-12, "{se}");
+        // one point's error alone: its lever arm (x_i − x̄)/Sxx times σ_i
+        let one = slope_standard_error(&xs, &[0.0, 0.0, 0.2]).unwrap();
+        assert!((one - (xs[2] - mx) / sxx * 0.2).abs() < 1e-12, "{one}");
+        // a run without SE(p̄) leaves the slope without an error, not with a wrong one
+        runs[1].pressure_se_pa = None;
+        let s = slopes(&grid(&runs, &mut notes));
+        assert!((s[0].slope - 2.0).abs() < 1e-12);
+        assert_eq!(s[0].standard_error, None);
+        assert_eq!(slope_standard_error(&[1.0, 1.0], &[0.1, 0.1]), None);
     }
 
     #[test]

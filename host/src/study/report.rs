@@ -389,16 +389,19 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
     if f.slopes.is_empty() {
         s.push_str("Fewer than two velocities with a positive p̄ at every cohesion: no slope.\n\n");
     } else {
-        s.push_str("| profile | σ_coh (kPa) | velocities (m/s) | slope |\n|---|---|---|---|\n");
+        s.push_str(
+            "| profile | σ_coh (kPa) | velocities (m/s) | slope | SE |\n|---|---|---|---|---|\n",
+        );
         for sl in &f.slopes {
             let us: Vec<String> = sl.velocities_mps.iter().map(|u| fmt_num(*u)).collect();
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} |",
                 sl.profile.name(),
                 fmt_num(sl.sigma_coh_pa * 1e-3),
                 us.join(", "),
-                fmt_num(sl.slope)
+                fmt_num(sl.slope),
+                opt(sl.standard_error, 1.0)
             );
         }
         s.push('\n');
@@ -742,7 +745,8 @@ fn definitions(s: &mut String, f: &Findings) {
          depth-averaged like p̄. **Cohesive amplification** p̄(σ_coh)/p̄(σ_coh = 0), against Bo/Fr of the \
          cohesive run. Several runs at the same profile, U and σ_coh: the one listed first stands for them.",
         "**Slope**: the least-squares slope of ln p̄ against ln U over the highest velocities of each profile and \
-         cohesion.",
+         cohesion; its SE propagates each run's SE(p̄)/p̄ (the error of ln p̄ to first order) through the fit, \
+         √(Σ ((x_i − x̄)/Sxx)² (SE_i/p̄_i)²) with x = ln U, Sxx = Σ (x_i − x̄)², the runs taken as independent.",
         "**Mobilized domain** at threshold t: the streamwise slabs of the force profile contiguous from the pylon's \
          leading edge (starting at the slab touching it, walking upstream) whose time-averaged median normal contact \
          force exceeds t × the median contact force; empty when the slab at the edge does not. **Standoff \
