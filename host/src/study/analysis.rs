@@ -376,6 +376,9 @@ pub struct Decomposition {
     pub cohesive_pa: f64,
     /// p̄(σ)/p̄(σ=0) (NaN when p̄(σ=0) = 0).
     pub amplification: f64,
+    /// Standard error of the amplification from both runs' SE(p̄) over the matched cells
+    /// (0 for the cohesionless run itself; None when a matched cell has no SE).
+    pub amplification_se: Option<f64>,
     /// Bond number of the run.
     pub bond_number: Option<f64>,
     /// Froude number of the run.
@@ -424,7 +427,8 @@ pub fn decompose(
         };
         let u = uk as f64 * 1e-6;
         let h = run.facts.flow_height_m.unwrap_or(f64::NAN);
-        let heights: Vec<HeightParts> = run
+        // The matched heights, with the two cells' standard errors.
+        let (heights, errors): (Vec<HeightParts>, Vec<(f64, f64)>) = run
             .heights
             .iter()
             .filter_map(|a| {
@@ -435,7 +439,7 @@ pub fn decompose(
                 let uz = profile.velocity_at(u, h, a.height_m);
                 let inertial = 0.5 * rho * uz * uz;
                 let ua = b.approach_velocity_mps;
-                Some(HeightParts {
+                let parts = HeightParts {
                     height_m: a.height_m,
                     u_mps: uz,
                     pressure_pa: a.pressure_mean_pa,
@@ -444,9 +448,10 @@ pub fn decompose(
                     cohesive_pa: a.pressure_mean_pa - b.pressure_mean_pa,
                     approach_u_mps: ua,
                     inertial_approach_pa: 0.5 * rho * ua * ua,
-                })
+                };
+                Some((parts, (a.standard_error_pa, b.standard_error_pa)))
             })
-            .collect();
+            .unzip();
         if heights.is_empty() {
             notes.push(format!(
                 "case {} and its cohesionless partner {} share no cell height: no decomposition",
@@ -462,6 +467,19 @@ pub fn decompose(
         let frictional = mean(|x| x.frictional_pa);
         let cohesive = mean(|x| x.cohesive_pa);
         let p0 = inertial + frictional;
+        let amplification = if p0 == 0.0 { f64::NAN } else { p / p0 };
+        let amplification_se = if run.id == zero.id {
+            Some(0.0)
+        } else {
+            let (_, se) = depth_average(
+                heights
+                    .iter()
+                    .zip(&errors)
+                    .map(|(x, e)| (x.pressure_pa, e.0)),
+            );
+            let (_, se0) = depth_average(errors.iter().map(|e| (0.0, e.1)));
+            ratio_standard_error(amplification, p, se, p0, se0)
+        };
         out.push(Decomposition {
             id: run.id.clone(),
             cohesionless_id: zero.id.clone(),
@@ -475,13 +493,22 @@ pub fn decompose(
             inertial_approach_pa: inertial_approach,
             frictional_pa: frictional,
             cohesive_pa: cohesive,
-            amplification: if p0 == 0.0 { f64::NAN } else { p / p0 },
+            amplification,
+            amplification_se,
             bond_number: run.bond_number,
             froude: run.froude,
             heights,
         });
     }
     out
+}
+
+/// Standard error of a ratio r = a/b of two independent estimates, to first order:
+/// |r|·√((SE_a/a)² + (SE_b/b)²) (None when an input is not finite or a or b is 0).
+#[must_use]
+pub fn ratio_standard_error(r: f64, a: f64, se_a: f64, b: f64, se_b: f64) -> Option<f64> {
+    let se = r.abs() * ((se_a / a).powi(2) + (se_b / b).powi(2)).sqrt();
+    (se.is_finite() && a != 0.0 && b != 0.0).then_some(se)
 }
 
 /// The log–log slope of p̄ against U for one profile and cohesion.
@@ -694,6 +721,12 @@ mod tests {
         assert!((b.cohesive_pa - 3000.0).abs() < 1e-9);
         assert!((b.amplification - 7000.0 / 4000.0).abs() < 1e-12);
         assert_eq!(b.cohesionless_id, "a");
+        // the fixture's cells carry SE 0: the ratio has no error, the cohesionless run's own is 0
+        assert_eq!(b.amplification_se, Some(0.0));
+        assert_eq!(
+            d.iter().find(|x| x.id == "a").unwrap().amplification_se,
+            Some(0.0)
+        );
         // shear: u(1 m) = 10·1/2 = 5 m/s → 0.5·300·25 = 3750.
         let c = d.iter().find(|x| x.id == "c").unwrap();
         assert!((c.inertial_pa - 3750.0).abs() < 1e-9);
@@ -728,6 +761,51 @@ mod tests {
         assert_eq!(s[0].velocities_mps, vec![3.0, 4.0, 6.0]);
         // the fixture's runs carry SE(p̄) = 0: an exact power law, no error
         assert_eq!(s[0].standard_error, Some(0.0));
+    }
+
+    #[test]
+    fn the_amplification_error_combines_both_runs_relative_errors() {
+        let mut runs = [
+            run(
+                "a",
+                Profile::Plug,
+                4.0,
+                0.0,
+                &[(0.5, 5000.0), (1.5, 3000.0)],
+            ),
+            run(
+                "b",
+                Profile::Plug,
+                4.0,
+                1000.0,
+                &[(0.5, 8000.0), (1.5, 6000.0)],
+            ),
+        ];
+        for (r, se) in runs.iter_mut().zip([[500.0, 300.0], [800.0, 600.0]]) {
+            for (h, e) in r.heights.iter_mut().zip(se) {
+                h.standard_error_pa = e;
+            }
+        }
+        let mut notes = Notes::default();
+        let d = decompose(&grid(&runs, &mut notes), None, &mut notes);
+        let b = d.iter().find(|x| x.id == "b").unwrap();
+        // p̄ = 7000 with SE √(800² + 600²)/2 = 500; p̄₀ = 4000 with SE √(500² + 300²)/2
+        let se0 = (500.0f64.powi(2) + 300.0f64.powi(2)).sqrt() / 2.0;
+        let want = 1.75 * ((500.0f64 / 7000.0).powi(2) + (se0 / 4000.0).powi(2)).sqrt();
+        let got = b.amplification_se.unwrap();
+        assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        assert_eq!(
+            d.iter().find(|x| x.id == "a").unwrap().amplification_se,
+            Some(0.0)
+        );
+        // a cell without an SE leaves the ratio without one
+        runs[0].heights[1].standard_error_pa = f64::NAN;
+        let d = decompose(&grid(&runs, &mut notes), None, &mut notes);
+        assert_eq!(
+            d.iter().find(|x| x.id == "b").unwrap().amplification_se,
+            None
+        );
+        assert_eq!(ratio_standard_error(1.0, 0.0, 1.0, 2.0, 1.0), None);
     }
 
     #[test]

@@ -304,12 +304,12 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
          height (n/a when not measured): the drive does not deliver all of u(z) to the pylon, so this is the \
          inertial part the flow actually brings.\n\n\
          | profile | U (m/s) | σ_coh (kPa) | case | p̄ | p̄(σ=0) | inertial | inertial (approach) | frictional | cohesive \
-         | p̄/p̄(σ=0) | Bo | Fr | Bo/Fr | ρ (kg/m³) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+         | p̄/p̄(σ=0) | SE | Bo | Fr | Bo/Fr | ρ (kg/m³) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     );
     for d in &f.decomposition {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             d.profile.name(),
             fmt_num(d.velocity_mps),
             fmt_num(d.sigma_coh_pa * 1e-3),
@@ -321,6 +321,7 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
             fmt_num(d.frictional_pa * 1e-3),
             fmt_num(d.cohesive_pa * 1e-3),
             fmt_num(d.amplification),
+            opt(d.amplification_se, 1.0),
             opt(d.bond_number, 1.0),
             opt(d.froude, 1.0),
             opt(d.bo_over_fr(), 1.0),
@@ -363,17 +364,18 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
         s.push_str("No cohesive run has a decomposition.\n\n");
     } else {
         s.push_str(
-            "At the lowest velocity of each cohesion:\n\n| profile | σ_coh (kPa) | U (m/s) | p̄/p̄(σ=0) | Bo/Fr |\n\
-             |---|---|---|---|---|\n",
+            "At the lowest velocity of each cohesion:\n\n| profile | σ_coh (kPa) | U (m/s) | p̄/p̄(σ=0) | SE | Bo/Fr |\n\
+             |---|---|---|---|---|---|\n",
         );
         for d in low {
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} |",
                 d.profile.name(),
                 fmt_num(d.sigma_coh_pa * 1e-3),
                 fmt_num(d.velocity_mps),
                 fmt_num(d.amplification),
+                opt(d.amplification_se, 1.0),
                 opt(d.bo_over_fr(), 1.0)
             );
         }
@@ -742,8 +744,9 @@ fn definitions(s: &mut String, f: &Findings) {
          same profile and U): inertial_k = ρ·u(z_k)²/2, u(z) the imposed profile (plug: U; shear: U·z/h, at the \
          cell height), ρ the measured bulk density of that cohesionless run unless `--density` gives one; \
          frictional_k = p_k(σ_coh = 0) − inertial_k; cohesive_k = p_k(σ_coh) − p_k(σ_coh = 0); each \
-         depth-averaged like p̄. **Cohesive amplification** p̄(σ_coh)/p̄(σ_coh = 0), against Bo/Fr of the \
-         cohesive run. Several runs at the same profile, U and σ_coh: the one listed first stands for them.",
+         depth-averaged like p̄. **Cohesive amplification** A = p̄(σ_coh)/p̄(σ_coh = 0), against Bo/Fr of the \
+         cohesive run; its SE is A·√((SE(p̄)/p̄)² + (SE(p̄₀)/p̄₀)²) over the matched cells, the two runs taken as \
+         independent. Several runs at the same profile, U and σ_coh: the one listed first stands for them.",
         "**Slope**: the least-squares slope of ln p̄ against ln U over the highest velocities of each profile and \
          cohesion; its SE propagates each run's SE(p̄)/p̄ (the error of ln p̄ to first order) through the fit, \
          √(Σ ((x_i − x̄)/Sxx)² (SE_i/p̄_i)²) with x = ln U, Sxx = Σ (x_i − x̄)², the runs taken as independent.",
