@@ -23,6 +23,8 @@ const KPA: f64 = 1e-3;
 
 /// Data points (x, y).
 type Points = Vec<(f64, f64)>;
+/// Points with a ± error each: (x, y, e).
+type ErrorPoints = Vec<(f64, f64, f64)>;
 /// Per height: (z m, mean kPa, std kPa, std/mean).
 type HeightRow = (f64, f64, f64, f64);
 
@@ -250,6 +252,8 @@ struct Scatter {
     series: Vec<(String, Points)>,
     /// A dashed horizontal reference line (value, legend).
     reference: Option<(f64, String)>,
+    /// Vertical error bars (x, y, ±e) per series, in the series' colour (may be empty).
+    error_bars: Vec<ErrorPoints>,
 }
 
 impl Scatter {
@@ -271,6 +275,16 @@ impl Scatter {
                     6,
                     BLACK.stroke_width(1),
                 ))
+                .map_err(err)?;
+        }
+        for (k, bars) in self.error_bars.iter().enumerate() {
+            let style = colour(k).stroke_width(1);
+            chart
+                .draw_series(
+                    bars.iter()
+                        .filter(|b| b.2.is_finite() && (!self.log_y || b.1 - b.2 > 0.0))
+                        .map(|b| ErrorBar::new_vertical(b.0, b.1 - b.2, b.1, b.1 + b.2, style, 8)),
+                )
                 .map_err(err)?;
         }
         for (k, (_, pts)) in self.series.iter().enumerate() {
@@ -300,6 +314,14 @@ impl Chart for Scatter {
                 .iter()
                 .flat_map(|s| s.1.iter().map(|p| p.1))
                 .chain(self.reference.iter().map(|r| r.0))
+                .chain(
+                    self.error_bars
+                        .iter()
+                        .flatten()
+                        .filter(|b| b.2.is_finite())
+                        .flat_map(|b| [b.1 - b.2, b.1 + b.2])
+                        .filter(|y| !self.log_y || *y > 0.0),
+                )
         };
         let xr = if self.log_x {
             log_range(xs())
@@ -428,6 +450,7 @@ fn pressure_bond(
         log_y: false,
         series,
         reference: None,
+        error_bars: Vec::new(),
     };
     w.write("pressure_bond", &chart)?;
     Ok(Some(Figure {
@@ -443,7 +466,8 @@ fn amplification(
     w: &mut Writer,
     notes: &mut Notes,
 ) -> Result<Option<Figure>, String> {
-    let mut by_u: BTreeMap<(Profile, i64), Vec<(f64, f64)>> = BTreeMap::new();
+    // (Bo/Fr, amplification, its SE) per profile and velocity.
+    let mut by_u: BTreeMap<(Profile, i64), ErrorPoints> = BTreeMap::new();
     for d in f
         .decomposition
         .iter()
@@ -452,7 +476,7 @@ fn amplification(
         if let Some(x) = d.bo_over_fr().filter(|x| *x > 0.0) {
             by_u.entry((d.profile, (d.velocity_mps * 1e6).round() as i64))
                 .or_default()
-                .push((x, d.amplification));
+                .push((x, d.amplification, d.amplification_se.unwrap_or(f64::NAN)));
         }
     }
     if by_u.is_empty() {
@@ -460,11 +484,11 @@ fn amplification(
         return Ok(None);
     }
     let series = by_u
-        .into_iter()
+        .iter()
         .map(|((p, u), v)| {
             (
-                format!("{} U = {} m/s", p.name(), fmt_num(u as f64 * 1e-6)),
-                v,
+                format!("{} U = {} m/s", p.name(), fmt_num(*u as f64 * 1e-6)),
+                v.iter().map(|b| (b.0, b.1)).collect(),
             )
         })
         .collect();
@@ -476,12 +500,16 @@ fn amplification(
         log_y: false,
         series,
         reference: Some((1.0, "no amplification".into())),
+        error_bars: by_u.into_values().collect(),
     };
     w.write("amplification", &chart)?;
     Ok(Some(Figure {
         stem: "amplification".into(),
         title: "Cohesive amplification p̄/p̄₀ against Bo/Fr".into(),
-        caption: "One colour per imposed velocity; Bo and Fr of the cohesive run.".into(),
+        caption:
+            "One colour per imposed velocity; Bo and Fr of the cohesive run; bars: ± one standard \
+                  error of the ratio (Definitions)."
+                .into(),
     }))
 }
 
@@ -525,6 +553,7 @@ fn standoff_froude(
         log_y: false,
         series,
         reference: None,
+        error_bars: Vec::new(),
     };
     w.write("standoff_froude", &chart)?;
     Ok(Some(Figure {
@@ -566,6 +595,7 @@ fn standoff_threshold(
         log_y: false,
         series,
         reference: None,
+        error_bars: Vec::new(),
     };
     w.write("standoff_threshold", &chart)?;
     Ok(Some(Figure {
