@@ -477,7 +477,12 @@ pub fn decompose(
                     .zip(&errors)
                     .map(|(x, e)| (x.pressure_pa, e.0)),
             );
-            let (_, se0) = depth_average(errors.iter().map(|e| (0.0, e.1)));
+            let (_, se0) = depth_average(
+                heights
+                    .iter()
+                    .zip(&errors)
+                    .map(|(x, e)| (x.pressure_pa - x.cohesive_pa, e.1)),
+            );
             ratio_standard_error(amplification, p, se, p0, se0)
         };
         out.push(Decomposition {
