@@ -483,7 +483,7 @@ pub fn decompose(
                     .zip(&errors)
                     .map(|(x, e)| (x.pressure_pa - x.cohesive_pa, e.1)),
             );
-            ratio_standard_error(amplification, p, se, p0, se0)
+            ratio_standard_error(p, se, p0, se0)
         };
         out.push(Decomposition {
             id: run.id.clone(),
@@ -508,11 +508,11 @@ pub fn decompose(
     out
 }
 
-/// Standard error of a ratio r = a/b of two independent estimates, to first order:
-/// |r|·√((SE_a/a)² + (SE_b/b)²) (None when an input is not finite or a or b is 0).
+/// Standard error of the ratio a/b of two independent estimates, to first order:
+/// |a/b|·√((SE_a/a)² + (SE_b/b)²) (None when an input is not finite or a or b is 0).
 #[must_use]
-pub fn ratio_standard_error(r: f64, a: f64, se_a: f64, b: f64, se_b: f64) -> Option<f64> {
-    let se = r.abs() * ((se_a / a).powi(2) + (se_b / b).powi(2)).sqrt();
+pub fn ratio_standard_error(a: f64, se_a: f64, b: f64, se_b: f64) -> Option<f64> {
+    let se = (a / b).abs() * ((se_a / a).powi(2) + (se_b / b).powi(2)).sqrt();
     (se.is_finite() && a != 0.0 && b != 0.0).then_some(se)
 }
 
@@ -575,32 +575,38 @@ pub fn slopes(grid: &BTreeMap<GridKey, &Run>) -> Vec<Slope> {
 /// than two distinct x).
 #[must_use]
 pub fn slope_standard_error(xs: &[f64], sigmas: &[f64]) -> Option<f64> {
-    if xs.len() < 2 || xs.len() != sigmas.len() {
+    if xs.len() != sigmas.len() {
         return None;
     }
-    let mx = xs.iter().sum::<f64>() / xs.len() as f64;
-    let sxx: f64 = xs.iter().map(|x| (x - mx).powi(2)).sum();
-    (sxx > 1e-300).then(|| {
+    let (mx, sxx) = centred(xs.iter().copied())?;
+    Some(
         xs.iter()
             .zip(sigmas)
             .map(|(x, s)| ((x - mx) / sxx * s).powi(2))
             .sum::<f64>()
-            .sqrt()
-    })
+            .sqrt(),
+    )
 }
 
 /// Least-squares slope of y against x (None for fewer than two distinct x).
 #[must_use]
 pub fn fit_slope(pts: &[(f64, f64)]) -> Option<f64> {
-    let n = pts.len() as f64;
-    if pts.len() < 2 {
+    let (mx, sxx) = centred(pts.iter().map(|p| p.0))?;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / pts.len() as f64;
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    Some(sxy / sxx)
+}
+
+/// The mean x̄ and Sxx = Σ (x_i − x̄)² of a fit's abscissae (None for fewer than two
+/// distinct x).
+fn centred(xs: impl Iterator<Item = f64> + Clone) -> Option<(f64, f64)> {
+    let n = xs.clone().count();
+    if n < 2 {
         return None;
     }
-    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
-    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
-    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
-    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-    (sxx > 1e-300).then(|| sxy / sxx)
+    let mx = xs.clone().sum::<f64>() / n as f64;
+    let sxx: f64 = xs.map(|x| (x - mx).powi(2)).sum();
+    (sxx > 1e-300).then_some((mx, sxx))
 }
 
 /// The amplification at the lowest velocity of each profile and cohesion > 0.
@@ -694,9 +700,9 @@ mod tests {
     use super::*;
     use crate::study::fixture::run;
 
-    #[test]
-    fn decomposition_arithmetic_plug_and_shear() {
-        let runs = [
+    /// A cohesionless plug run "a" and a cohesive one "b" at 4 m/s, two cells each.
+    fn plug_pair() -> [Run; 2] {
+        [
             run(
                 "a",
                 Profile::Plug,
@@ -711,8 +717,13 @@ mod tests {
                 1000.0,
                 &[(0.5, 8000.0), (1.5, 6000.0)],
             ),
-            run("c", Profile::Shear, 10.0, 0.0, &[(1.0, 9000.0)]),
-        ];
+        ]
+    }
+
+    #[test]
+    fn decomposition_arithmetic_plug_and_shear() {
+        let [a, b] = plug_pair();
+        let runs = [a, b, run("c", Profile::Shear, 10.0, 0.0, &[(1.0, 9000.0)])];
         let mut notes = Notes::default();
         let g = grid(&runs, &mut notes);
         let d = decompose(&g, None, &mut notes);
@@ -770,22 +781,7 @@ mod tests {
 
     #[test]
     fn the_amplification_error_combines_both_runs_relative_errors() {
-        let mut runs = [
-            run(
-                "a",
-                Profile::Plug,
-                4.0,
-                0.0,
-                &[(0.5, 5000.0), (1.5, 3000.0)],
-            ),
-            run(
-                "b",
-                Profile::Plug,
-                4.0,
-                1000.0,
-                &[(0.5, 8000.0), (1.5, 6000.0)],
-            ),
-        ];
+        let mut runs = plug_pair();
         for (r, se) in runs.iter_mut().zip([[500.0, 300.0], [800.0, 600.0]]) {
             for (h, e) in r.heights.iter_mut().zip(se) {
                 h.standard_error_pa = e;
@@ -810,7 +806,7 @@ mod tests {
             d.iter().find(|x| x.id == "b").unwrap().amplification_se,
             None
         );
-        assert_eq!(ratio_standard_error(1.0, 0.0, 1.0, 2.0, 1.0), None);
+        assert_eq!(ratio_standard_error(0.0, 1.0, 2.0, 1.0), None);
     }
 
     #[test]
