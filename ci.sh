@@ -26,15 +26,15 @@ cargo fmt --all -- --check
 step "lints (clippy pedantic, reasoned allow-list in Cargo.toml)"
 cargo clippy --workspace --all-targets -- -D warnings
 
-step "tests (default f32 build, release)"
-cargo test --workspace --release
+step "tests (default f32 build, the ci profile: release optimisation, no LTO)"
+cargo test --workspace --profile ci
 
 step "Slurm: a sweep's job array on a one-node Slurm on localhost (tests/slurm-local.sh)"
 # Installs slurm-wlm and starts the daemons when none answers; about 35 s here. Exit 77
 # means no Slurm could be brought up on this machine: say so loudly, as for the target
 # below, rather than fail the suite on the machine. Any other failure fails the suite.
 slurm_rc=0
-tests/slurm-local.sh --install || slurm_rc=$?
+PROFILE=ci tests/slurm-local.sh --install || slurm_rc=$?
 if [ "$slurm_rc" -eq 77 ]; then
     echo "WARNING: no Slurm could be brought up here; the job array was NOT checked against Slurm" >&2
 elif [ "$slurm_rc" -ne 0 ]; then
@@ -42,7 +42,7 @@ elif [ "$slurm_rc" -ne 0 ]; then
 fi
 
 step "tests (f64 build)"
-cargo test --release -p sionne-tests --features sionne-host/f64
+cargo test --profile ci -p sionne-tests --features sionne-host/f64
 
 step "docs"
 RUSTDOCFLAGS="-D warnings" cargo doc --no-deps -p sionne-kernel -p sionne-host

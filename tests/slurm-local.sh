@@ -28,6 +28,7 @@ cleanup() {
 trap cleanup EXIT
 
 JOB_TIMEOUT=${JOB_TIMEOUT:-300}
+# PROFILE: the cargo profile of the sionne binary it builds and runs (default release).
 unavailable() {
     echo "slurm-local: no Slurm here: $*" >&2
     exit 77
@@ -97,8 +98,9 @@ if [[ "${1:-}" == "--install" ]] && ! sinfo >/dev/null 2>&1; then
 fi
 sinfo >/dev/null 2>&1 || unavailable "sinfo does not answer; try --install as root"
 
-cargo build --release -p sionne-host
-bin=$PWD/target/release/sionne
+profile=${PROFILE:-release}
+cargo build --profile "$profile" -p sionne-host
+bin=$PWD/target/$profile/sionne
 work=$(mktemp -d)
 cat >"$work/two.toml" <<'EOF'
 name = "slurm-check"

@@ -1,7 +1,7 @@
 //! Shared by the telemetry tests: the `sionne` command run as a child process, scratch
 //! folders and per-test service prefixes.
 //!
-//! The child is this very test binary, re-executed to run only its `child` test with the
+//! The child is this very test binary, re-executed to run only the `child` test below with the
 //! command line in an environment variable: that test then runs `sionne_host::cli` and
 //! exits with the binary's exit code. So the tests need no separately built `sionne`
 //! binary and a child can be interrupted (SIGINT) or killed like the real one.
@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 const CHILD_ARGS: &str = "SIONNE_TEST_CHILD_ARGS";
 
-/// The body of each telemetry test binary's `child` test: runs the command line from the
+/// The body of the `child` test: runs the command line from the
 /// environment as `sionne` would and exits; without it, does nothing.
 pub fn child_main() {
     let Ok(args) = std::env::var(CHILD_ARGS) else {
@@ -41,7 +41,7 @@ pub fn child_main() {
 /// `sionne ARGS…` as a child process (stdout and stderr piped).
 pub fn sionne(args: &[&str]) -> Command {
     let mut c = Command::new(std::env::current_exe().expect("test binary path"));
-    c.args(["--exact", "child", "--nocapture", "--test-threads=1"])
+    c.args(["--exact", "telemetry_common::child", "--nocapture", "--test-threads=1"])
         .env(CHILD_ARGS, args.join("\u{1f}"))
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
@@ -95,4 +95,11 @@ pub use sionne_tests::Scratch;
 /// A path as a `&str` argument.
 pub fn arg(p: &Path) -> &str {
     p.to_str().expect("utf-8 temp path")
+}
+
+/// Not a test of its own: the entry point of a child started by [`sionne`] (it does nothing
+/// when run by the harness without the child's environment variable).
+#[test]
+fn child() {
+    child_main();
 }

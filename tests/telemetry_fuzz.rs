@@ -3,7 +3,7 @@
 //! reader — it is read up to the damage with a one-line reason, or refused with one line —
 //! and the command line exits non-zero with one line on stderr.
 
-mod telemetry_common;
+use crate::telemetry_common;
 
 use sionne_host::replay::{replay, ReplayOptions};
 use sionne_host::telemetry::read;
@@ -14,10 +14,6 @@ use std::path::Path;
 use std::time::Duration;
 use telemetry_common::{arg, prefix, sionne_output, Scratch};
 
-#[test]
-fn child() {
-    telemetry_common::child_main();
-}
 
 /// A small recording of every kind of message, several chunks long.
 fn recording(path: &Path) -> usize {

@@ -3,7 +3,7 @@
 //! gives a subscriber the same samples as the live run; `listen` shows a run and exits
 //! cleanly on Ctrl-C. Every test uses its own service prefix.
 
-mod telemetry_common;
+use crate::telemetry_common;
 
 use sionne_host::replay::{replay, ReplayOptions};
 use sionne_host::telemetry::publish::{Received, Subscribers};
@@ -12,10 +12,6 @@ use std::io::{BufRead, BufReader};
 use std::time::{Duration, Instant};
 use telemetry_common::{arg, interrupt, prefix, sionne, wait_guarded, Scratch};
 
-#[test]
-fn child() {
-    telemetry_common::child_main();
-}
 
 const GUARD: Duration = Duration::from_secs(100);
 

@@ -3,7 +3,7 @@
 //! recorded in process give the same messages (the regeneration check of `recordings/`);
 //! Ctrl-C during `--record` leaves a finished file with a summary.
 
-mod telemetry_common;
+use crate::telemetry_common;
 
 use sionne_host::probe::ProbeOptions;
 use sionne_host::run::{run_with, Length, RunOptions};
@@ -15,10 +15,6 @@ use std::path::Path;
 use std::time::Duration;
 use telemetry_common::{arg, interrupt, sionne, sionne_output, wait_guarded, Scratch};
 
-#[test]
-fn child() {
-    telemetry_common::child_main();
-}
 
 /// Awkward values: thirds, subnormals, negative zero, huge and tiny magnitudes.
 fn value(k: usize, i: usize) -> f64 {
