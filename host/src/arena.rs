@@ -35,6 +35,23 @@ impl Arena {
         }
     }
 
+    /// Bytes allocated for the world's arrays.
+    pub fn bytes(&self) -> u64 {
+        fn of<T>(v: &[T]) -> u64 {
+            std::mem::size_of_val(v) as u64
+        }
+        of(&self.bodies)
+            + of(&self.aux)
+            + of(&self.pairs)
+            + of(&self.bonds)
+            + of(&self.pair_out)
+            + of(&self.pairs_by_j)
+            + of(&self.walls)
+            + of(&self.cells)
+            + of(&self.sorted)
+            + of(&self.index)
+    }
+
     /// A world borrowing this storage.
     pub fn world(&mut self) -> Result<World<'_>, Error> {
         World::new(Storage {
@@ -49,5 +66,33 @@ impl Arena {
             sorted: &mut self.sorted,
             index: &mut self.index,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_capacity_estimate_is_what_the_arena_allocates() {
+        for bonds in [false, true] {
+            let cap = Capacity {
+                bonds,
+                ..Capacity::for_particles(1000, 3)
+            };
+            assert_eq!(Arena::new(cap).bytes(), cap.storage_bytes());
+        }
+    }
+
+    #[test]
+    fn the_estimate_saturates_instead_of_overflowing() {
+        let cap = Capacity {
+            particles: usize::MAX,
+            pairs: usize::MAX,
+            wall_contacts: usize::MAX,
+            cells: usize::MAX,
+            bonds: true,
+        };
+        assert_eq!(cap.storage_bytes(), u64::MAX);
     }
 }

@@ -246,6 +246,33 @@ impl Capacity {
             bonds: false,
         }
     }
+
+    /// Bytes of every array of a [`Storage`] with these capacities (the table above), so a
+    /// host can refuse a scene that would not fit in memory before allocating. Saturates at
+    /// `u64::MAX` instead of overflowing.
+    pub const fn storage_bytes(&self) -> u64 {
+        const fn times(count: usize, size: usize) -> u64 {
+            (count as u64).saturating_mul(size as u64)
+        }
+        let p = self.particles;
+        let pairs = self.pairs;
+        let index = core::mem::size_of::<u32>();
+        let per_particle = times(p, core::mem::size_of::<Body>())
+            .saturating_add(times(p, core::mem::size_of::<Aux>()))
+            .saturating_add(times(p, 2 * index));
+        let per_pair = times(pairs, 2 * core::mem::size_of::<PairSlot>())
+            .saturating_add(times(
+                if self.bonds { pairs } else { 0 },
+                2 * core::mem::size_of::<BondSlot>(),
+            ))
+            .saturating_add(times(pairs, core::mem::size_of::<PairOut>() + index));
+        let walls = times(self.wall_contacts, 2 * core::mem::size_of::<WallSlot>());
+        let cells = times(self.cells.saturating_add(1), index);
+        per_particle
+            .saturating_add(per_pair)
+            .saturating_add(walls)
+            .saturating_add(cells)
+    }
 }
 
 /// Inline storage for a compile-time capacity, all-zero and `const`-constructible, so it
