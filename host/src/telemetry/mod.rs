@@ -3,8 +3,9 @@
 //!
 //! The run loop calls [`Telemetry::open`] once, then one method per sample, then
 //! [`Telemetry::finish`]. Publishing never blocks (safe overflow: a slow subscriber loses
-//! its oldest samples); recording writes JSON messages with JSON Schemas ([`schema`]) on
-//! simulated-time stamps, so the same run gives the same messages. [`read`] decodes a
+//! its oldest samples); recording hands each sample to a writer thread through a bounded
+//! queue that never blocks either ([`record`]), which writes JSON messages with JSON
+//! Schemas ([`schema`]) on simulated-time stamps, so the same run gives the same messages. [`read`] decodes a
 //! recording back into the exact samples (replay, inspect, tests).
 
 pub mod payload;
@@ -133,7 +134,7 @@ impl Telemetry {
     }
 
     /// A run status (the recorder also ends its chunk here, so that a hard kill loses at
-    /// most the samples since the previous status).
+    /// most the samples since the previous status written).
     pub fn status(&mut self, s: &RunStatus) -> Result<(), String> {
         if let Some(p) = self.live.as_mut() {
             p.status(s)?;
@@ -168,12 +169,15 @@ impl Telemetry {
         Ok(())
     }
 
-    /// Close the sinks: the recording gets its summary section; the live services stay up
-    /// for [`LINGER`] more (a subscriber maps a publisher's memory only when it polls, and
-    /// the samples a subscriber has not mapped go with the publisher).
+    /// Close the sinks: the recording gets its summary section; while a subscriber is
+    /// connected the live services stay up for [`LINGER`] more (a subscriber maps a
+    /// publisher's memory only when it polls, and the samples a subscriber has not mapped
+    /// go with the publisher).
     pub fn finish(self) -> Result<(), String> {
         if let Some(live) = self.live {
-            std::thread::sleep(LINGER);
+            if live.subscribers() > 0 {
+                std::thread::sleep(LINGER);
+            }
             drop(live);
         }
         match self.recorder {

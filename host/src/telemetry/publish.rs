@@ -23,6 +23,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
+use iceoryx2::service::port_factory::PortFactory as _;
 use sionne_kernel::{ParticleRecord, PressureSample, RunStatus, VelocitySample};
 use std::fmt::Debug;
 use std::time::Duration;
@@ -139,6 +140,10 @@ fn open_frames(
 /// The publishers of one run or replay.
 pub struct Publishers {
     names: ServiceNames,
+    // The services, for their subscriber counts.
+    pressure_service: PortFactory<Ipc, PressureMsg, ()>,
+    velocity_service: PortFactory<Ipc, VelocityMsg, ()>,
+    status_service: PortFactory<Ipc, StatusMsg, ()>,
     pressure: Publisher<Ipc, PressureMsg, ()>,
     velocity: Publisher<Ipc, VelocityMsg, ()>,
     status: Publisher<Ipc, StatusMsg, ()>,
@@ -168,12 +173,18 @@ impl Publishers {
     pub fn open(prefix: &str) -> Result<Publishers, String> {
         let names = ServiceNames::new(prefix);
         let node = node()?;
-        let pressure = publisher(&open(&node, &names.pressure, SMALL)?, &names.pressure)?;
-        let velocity = publisher(&open(&node, &names.velocity, SMALL)?, &names.velocity)?;
-        let status = publisher(&open(&node, &names.status, SMALL)?, &names.status)?;
+        let pressure_service = open(&node, &names.pressure, SMALL)?;
+        let velocity_service = open(&node, &names.velocity, SMALL)?;
+        let status_service = open(&node, &names.status, SMALL)?;
+        let pressure = publisher(&pressure_service, &names.pressure)?;
+        let velocity = publisher(&velocity_service, &names.velocity)?;
+        let status = publisher(&status_service, &names.status)?;
         let frames = open_frames(&node, &names.particles)?;
         Ok(Publishers {
             names,
+            pressure_service,
+            velocity_service,
+            status_service,
             pressure,
             velocity,
             status,
@@ -181,6 +192,24 @@ impl Publishers {
             particles: None,
             _node: node,
         })
+    }
+
+    /// Subscribers connected now: the most on any one service (the sample services and the
+    /// particle frames).
+    pub fn subscribers(&self) -> usize {
+        [
+            self.pressure_service
+                .dynamic_config()
+                .number_of_subscribers(),
+            self.velocity_service
+                .dynamic_config()
+                .number_of_subscribers(),
+            self.status_service.dynamic_config().number_of_subscribers(),
+            self.frames.dynamic_config().number_of_subscribers(),
+        ]
+        .into_iter()
+        .max()
+        .unwrap_or(0)
     }
 
     /// Publish a pressure sample.

@@ -1,7 +1,10 @@
 //! Reading a recording back: every message decoded to the exact sample that was recorded
 //! (replay, inspect, tests). A file cut short or damaged is read up to the first bad
-//! record, and the reason is kept ([`Recording::problem`]); a file that is not MCAP at all
-//! is an error. Nothing here panics on any input.
+//! record, and the reason is kept ([`Recording::problem`]); a chunk whose CRC does not
+//! match its content (a changed byte) is damage too, and so is an attachment's. A file
+//! that is not MCAP at all, or not a regular file (a FIFO, a device such as `/dev/zero`,
+//! a folder), is an error, refused before anything is read. Nothing here panics on any
+//! input.
 
 use super::schema;
 use mcap::read::Options;
@@ -71,10 +74,34 @@ pub struct Recording {
     pub problem: Option<String>,
 }
 
-/// Read the file at `path`.
+/// Read the file at `path` (a regular file, or a link to one).
 pub fn read_file(path: &Path) -> Result<Recording, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let name = path.display();
+    let meta = std::fs::metadata(path).map_err(|e| format!("{name}: {e}"))?;
+    if !meta.is_file() {
+        return Err(format!(
+            "{name}: not a regular file ({}); give an MCAP recording",
+            kind(&meta.file_type())
+        ));
+    }
+    let bytes = std::fs::read(path).map_err(|e| format!("{name}: {e}"))?;
     read_bytes(&bytes).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// What a file that is not a regular file is, in words.
+fn kind(t: &std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt as _;
+    if t.is_dir() {
+        "a folder"
+    } else if t.is_fifo() {
+        "a FIFO"
+    } else if t.is_char_device() || t.is_block_device() {
+        "a device"
+    } else if t.is_socket() {
+        "a socket"
+    } else {
+        "not a file"
+    }
 }
 
 const MAGIC: &[u8] = b"\x89MCAP0\r\n";
@@ -91,7 +118,10 @@ pub fn read_bytes(bytes: &[u8]) -> Result<Recording, String> {
             rec.channels.insert(*id, channel_info(c));
         }
     }
-    // Top-level records: attachments and metadata.
+    // Top-level records: attachments, metadata, and the chunks' CRCs (the first chunk that
+    // fails its CRC: how many messages come before it, and why).
+    let mut bad_chunk: Option<(usize, String)> = None;
+    let mut messages_before = 0;
     match mcap::read::LinearReader::new_with_options(bytes, Options::IgnoreEndMagic.into()) {
         Ok(reader) => {
             for r in reader {
@@ -101,20 +131,42 @@ pub fn read_bytes(bytes: &[u8]) -> Result<Recording, String> {
                             .push((header.name, header.media_type, data.len()));
                     }
                     Ok(Record::Metadata(m)) => rec.metadata.push((m.name, m.metadata)),
+                    Ok(Record::Chunk { header, data }) if bad_chunk.is_none() => {
+                        if let Some(why) = chunk_damage(&header, &data) {
+                            bad_chunk = Some((messages_before, why));
+                        } else {
+                            messages_before += chunk_messages(header, &data);
+                        }
+                    }
                     Ok(_) => {}
+                    Err(e @ mcap::McapError::BadAttachmentCrc { .. }) => {
+                        rec.problem = Some(format!("damaged: an attachment fails its CRC ({e})"));
+                        break;
+                    }
                     Err(_) => break,
                 }
             }
         }
         Err(e) => return Err(format!("not a readable MCAP file ({e})")),
     }
-    let stream = mcap::MessageStream::new_with_options(bytes, Options::IgnoreEndMagic.into())
-        .map_err(|e| format!("not a readable MCAP file ({e})"))?;
+    let stream = mcap::MessageStream::new_with_options(
+        bytes,
+        Options::IgnoreEndMagic | Options::ValidateChunkCrcs,
+    )
+    .map_err(|e| format!("not a readable MCAP file ({e})"))?;
     for m in stream {
+        if let Some((n, why)) = &bad_chunk {
+            if rec.messages.len() == *n {
+                rec.problem = Some(format!("damaged: {why}, after {n} messages"));
+                break;
+            }
+        }
         let m = match m {
             Ok(m) => m,
             Err(e) => {
-                rec.problem = Some(cut_message(&e, rec.messages.len()));
+                if rec.problem.is_none() {
+                    rec.problem = Some(cut_message(&e, rec.messages.len()));
+                }
                 break;
             }
         };
@@ -154,8 +206,37 @@ pub fn read_bytes(bytes: &[u8]) -> Result<Recording, String> {
     Ok(rec)
 }
 
+/// Why an uncompressed chunk is damaged: its CRC does not match its records (a CRC of 0
+/// means none was written). Compressed chunks are checked while they are decompressed.
+fn chunk_damage(header: &mcap::records::ChunkHeader, data: &[u8]) -> Option<String> {
+    if !header.compression.is_empty() || header.uncompressed_crc == 0 {
+        return None;
+    }
+    let computed = crc32fast::hash(data);
+    (computed != header.uncompressed_crc).then(|| {
+        format!(
+            "a chunk fails its CRC check (saved {:08X}, computed {computed:08X})",
+            header.uncompressed_crc
+        )
+    })
+}
+
+/// Messages in a chunk.
+fn chunk_messages(header: mcap::records::ChunkHeader, data: &[u8]) -> usize {
+    mcap::read::ChunkReader::new(header, data).map_or(0, |records| {
+        records
+            .filter(|r| matches!(r, Ok(Record::Message { .. })))
+            .count()
+    })
+}
+
 fn cut_message(e: &mcap::McapError, n: usize) -> String {
-    format!("cut short or damaged after {n} messages ({e})")
+    match e {
+        mcap::McapError::BadChunkCrc { .. } => {
+            format!("damaged: a chunk fails its CRC check after {n} messages ({e})")
+        }
+        _ => format!("cut short or damaged after {n} messages ({e})"),
+    }
 }
 
 fn channel_info(c: &mcap::Channel<'_>) -> ChannelInfo {
@@ -227,11 +308,11 @@ pub fn decode(topic: &str, data: &[u8]) -> Result<Event, String> {
     })
 }
 
+/// A float field: left out (or `null`, as older recordings wrote it) when it was not finite.
 fn float(v: &Value, key: &str) -> Result<f64, String> {
     match v.get(key) {
-        Some(Value::Null) => Ok(f64::NAN),
+        None | Some(Value::Null) => Ok(f64::NAN),
         Some(x) => x.as_f64().ok_or_else(|| format!("{key}: not a number")),
-        None => Err(format!("no field {key}")),
     }
 }
 

@@ -4,10 +4,22 @@
 //!
 //! Every timestamp (`log_time` = `publish_time`) is the sample's simulated time on the fixed
 //! epoch [`EPOCH_NS`], so a rerun of the same scene writes the same messages (only
-//! `/run/status.steps_per_s`, a wall-clock rate, differs). Chunks are small and uncompressed,
-//! and each status ends the current chunk and flushes the file, so that a hard-killed run
-//! leaves a file that readers stream up to its last status; [`Recorder::finish`] (also run
-//! on Ctrl-C by the run loop) writes the summary section.
+//! `/run/status.steps_per_s`, a wall-clock rate, differs).
+//!
+//! **Off the stepping thread.** The run loop's calls copy the sample into a bounded queue
+//! and return; a writer thread serialises the JSON and writes the file. A full queue never
+//! blocks the step: the sample is dropped and counted, and [`Recorder::finish`] reports the
+//! count (a `recorder` metadata record and a line on stderr). Particle frames travel in
+//! buffers that the writer hands back for reuse, at most [`FRAME_BYTES_IN_FLIGHT`] at a
+//! time.
+//!
+//! **File layout.** Metadata and the scene attachment come first; a channel and its schema
+//! are written just before the channel's first message, so every chunk holds messages and
+//! its index starts at its first message (viewers take the playback range from the chunk
+//! indexes). Chunks are uncompressed, at most [`CHUNK_SIZE`], and each status ends the
+//! current chunk and flushes the file, so a hard-killed run leaves a file that readers
+//! stream up to its last status written; [`Recorder::finish`] (also run on Ctrl-C by the run
+//! loop, and on drop) writes the summary section.
 
 use super::schema::{self, EPOCH_NS};
 use super::RunInfo;
@@ -20,9 +32,234 @@ use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::mpsc::{self, Receiver, Sender, SyncSender, TrySendError};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
 
 /// Target size of a chunk before it is closed, bytes.
 pub const CHUNK_SIZE: u64 = 64 * 1024;
+
+/// Samples the queue to the writer thread holds before the recorder drops one.
+pub const QUEUE: usize = 8192;
+
+/// Bytes of particle frames queued or being written at once (each frame is a copy); one
+/// frame is always let through when none is on its way, however large.
+pub const FRAME_BYTES_IN_FLIGHT: usize = 64 << 20;
+
+/// What the stepping side hands to the writer thread.
+enum Job {
+    Pressure(PressureSample),
+    Velocity(VelocitySample),
+    Status(RunStatus),
+    Particles(f64, u64, Vec<ParticleRecord>),
+    BondBreaks(f64, u64, u64),
+    Geometry(Value),
+}
+
+/// An open recording: the stepping side of the queue.
+pub struct Recorder {
+    path: String,
+    queue: Option<SyncSender<Job>>,
+    writer: Option<JoinHandle<Result<(), String>>>,
+    /// Frame buffers the writer has finished with.
+    spare: Receiver<Vec<ParticleRecord>>,
+    /// Bytes of frames queued or being written.
+    frames_in_flight: Arc<AtomicUsize>,
+    dropped: Arc<AtomicU64>,
+    /// The writer's error, once it has failed.
+    failure: Arc<Mutex<Option<String>>>,
+}
+
+impl Recorder {
+    /// Create the file and write the header, metadata and the scene attachment, start the
+    /// writer thread, and queue the pylon's 3D scene (when given).
+    pub fn create(path: &Path, info: &RunInfo) -> Result<Recorder, String> {
+        let name = format!("--record {}", path.display());
+        let out = open(path, info).map_err(|e| format!("{name}: {e}"))?;
+        let (queue, jobs) = mpsc::sync_channel(QUEUE);
+        let (give_back, spare) = mpsc::channel();
+        let frames_in_flight = Arc::new(AtomicUsize::new(0));
+        let dropped = Arc::new(AtomicU64::new(0));
+        let failure = Arc::new(Mutex::new(None));
+        let worker = Worker {
+            out,
+            channels: BTreeMap::new(),
+            buf: Vec::new(),
+            scratch: Vec::new(),
+            give_back,
+            frames_in_flight: Arc::clone(&frames_in_flight),
+            dropped: Arc::clone(&dropped),
+        };
+        let fail = Arc::clone(&failure);
+        let label = name.clone();
+        let writer = std::thread::Builder::new()
+            .name("sionne-recorder".into())
+            .spawn(move || {
+                let r = worker.run(&jobs).map_err(|e| format!("{label}: {e}"));
+                if let Err(e) = &r {
+                    if let Ok(mut f) = fail.lock() {
+                        *f = Some(e.clone());
+                    }
+                }
+                r
+            })
+            .map_err(|e| format!("{name}: cannot start the writer thread: {e}"))?;
+        let mut r = Recorder {
+            path: name,
+            queue: Some(queue),
+            writer: Some(writer),
+            spare,
+            frames_in_flight,
+            dropped,
+            failure,
+        };
+        if let Some(g) = &info.geometry {
+            r.send(Job::Geometry(schema::scene_update_json(g)))?;
+        }
+        Ok(r)
+    }
+
+    /// Queue a job; a full queue drops it (counted), a failed writer is an error.
+    fn send(&mut self, job: Job) -> Result<(), String> {
+        let Some(q) = self.queue.as_ref() else {
+            return Err(format!("{}: already finished", self.path));
+        };
+        match q.try_send(job) {
+            Ok(()) => Ok(()),
+            Err(TrySendError::Full(job)) => {
+                self.dropped.fetch_add(1, Ordering::Relaxed);
+                if let Job::Particles(_, _, buf) = job {
+                    self.frames_in_flight
+                        .fetch_sub(frame_bytes(&buf), Ordering::Relaxed);
+                }
+                Ok(())
+            }
+            Err(TrySendError::Disconnected(_)) => Err(self.failed()),
+        }
+    }
+
+    fn failed(&self) -> String {
+        self.failure
+            .lock()
+            .ok()
+            .and_then(|f| f.clone())
+            .unwrap_or_else(|| format!("{}: the writer thread stopped", self.path))
+    }
+
+    /// Record a pressure sample.
+    pub fn pressure(&mut self, s: &PressureSample) -> Result<(), String> {
+        self.send(Job::Pressure(*s))
+    }
+
+    /// Record a velocity sample.
+    pub fn velocity(&mut self, s: &VelocitySample) -> Result<(), String> {
+        self.send(Job::Velocity(*s))
+    }
+
+    /// Record a run status (the writer then ends the chunk and flushes the file).
+    pub fn status(&mut self, s: &RunStatus) -> Result<(), String> {
+        self.send(Job::Status(*s))
+    }
+
+    /// Record a particle frame (copied into a reused buffer; dropped and counted when
+    /// it would take the frames on their way past [`FRAME_BYTES_IN_FLIGHT`]).
+    pub fn particles(
+        &mut self,
+        time_s: f64,
+        step: u64,
+        p: &[ParticleRecord],
+    ) -> Result<(), String> {
+        let bytes = frame_bytes(p);
+        let queued = self.frames_in_flight.load(Ordering::Relaxed);
+        if queued > 0 && queued + bytes > FRAME_BYTES_IN_FLIGHT {
+            self.dropped.fetch_add(1, Ordering::Relaxed);
+            return Ok(());
+        }
+        let mut buf = self.spare.try_recv().unwrap_or_default();
+        buf.clear();
+        buf.extend_from_slice(p);
+        self.frames_in_flight.fetch_add(bytes, Ordering::Relaxed);
+        self.send(Job::Particles(time_s, step, buf))
+    }
+
+    /// Record a bond breakage event.
+    pub fn bond_breaks(&mut self, time_s: f64, step: u64, count: u64) -> Result<(), String> {
+        self.send(Job::BondBreaks(time_s, step, count))
+    }
+
+    /// Messages dropped so far because the writer fell behind.
+    pub fn dropped(&self) -> u64 {
+        self.dropped.load(Ordering::Relaxed)
+    }
+
+    /// Let the writer take what is queued, write the summary section and close the file.
+    pub fn finish(mut self) -> Result<(), String> {
+        self.close()
+    }
+
+    fn close(&mut self) -> Result<(), String> {
+        drop(self.queue.take());
+        match self.writer.take() {
+            Some(w) => w
+                .join()
+                .map_err(|_| format!("{}: the writer thread panicked", self.path))?,
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for Recorder {
+    /// A recorder left without [`Recorder::finish`] (a run that stopped on an error) still
+    /// finishes its file.
+    fn drop(&mut self) {
+        let _ = self.close();
+    }
+}
+
+/// The size of a frame's copy, bytes.
+fn frame_bytes(p: &[ParticleRecord]) -> usize {
+    std::mem::size_of_val(p)
+}
+
+/// Create the file with its header, metadata and the scene attachment.
+fn open(path: &Path, info: &RunInfo) -> Result<Writer<BufWriter<File>>, String> {
+    let file = File::create(path).map_err(|e| e.to_string())?;
+    let opts = WriteOptions::new()
+        .compression(None)
+        .profile("")
+        .chunk_size(Some(CHUNK_SIZE));
+    let mut out = opts
+        .create(BufWriter::new(file))
+        .map_err(|e| e.to_string())?;
+    let program = BTreeMap::from([
+        ("name".to_owned(), "sionne".to_owned()),
+        ("version".to_owned(), env!("CARGO_PKG_VERSION").to_owned()),
+        ("precision".to_owned(), crate::run::precision().to_owned()),
+        ("scene".to_owned(), info.scene_origin.clone()),
+        ("epoch_ns".to_owned(), EPOCH_NS.to_string()),
+    ]);
+    let io = |e: mcap::McapError| e.to_string();
+    out.write_metadata(&Metadata {
+        name: "sionne".to_owned(),
+        metadata: program,
+    })
+    .map_err(io)?;
+    out.write_metadata(&Metadata {
+        name: "scene".to_owned(),
+        metadata: info.metadata.iter().cloned().collect(),
+    })
+    .map_err(io)?;
+    out.attach(&Attachment {
+        log_time: EPOCH_NS,
+        create_time: EPOCH_NS,
+        name: "scene.toml".to_owned(),
+        media_type: "application/toml".to_owned(),
+        data: Cow::Borrowed(info.scene_text.as_bytes()),
+    })
+    .map_err(io)?;
+    Ok(out)
+}
 
 /// A channel and its message counter.
 #[derive(Clone, Copy, Debug)]
@@ -31,125 +268,96 @@ struct Channel {
     sequence: u32,
 }
 
-/// An open recording.
-pub struct Recorder {
+/// The writer thread's state.
+struct Worker {
     out: Writer<BufWriter<File>>,
-    path: String,
-    pressure: Channel,
-    velocity: Channel,
-    status: Channel,
-    particles: Channel,
-    bonds: Channel,
+    /// Channels written so far, by topic.
+    channels: BTreeMap<&'static str, Channel>,
+    /// The message being written.
+    buf: Vec<u8>,
+    /// A frame's bytes before base64.
+    scratch: Vec<u8>,
+    give_back: Sender<Vec<ParticleRecord>>,
+    frames_in_flight: Arc<AtomicUsize>,
+    dropped: Arc<AtomicU64>,
 }
 
-impl Recorder {
-    /// Create the file and write the header, schemas, channels, metadata, the scene
-    /// attachment and (when given) the pylon's 3D scene.
-    pub fn create(path: &Path, info: &RunInfo) -> Result<Recorder, String> {
-        let name = format!("--record {}", path.display());
-        let file = File::create(path).map_err(|e| format!("{name}: {e}"))?;
-        let opts = WriteOptions::new()
-            .compression(None)
-            .profile("")
-            .chunk_size(Some(CHUNK_SIZE));
-        let mut out = opts
-            .create(BufWriter::new(file))
-            .map_err(|e| format!("{name}: {e}"))?;
-        let io = |e: mcap::McapError| format!("{name}: {e}");
-        let channel = |out: &mut Writer<_>, topic: &str, schema_name: &str, schema: &Value| {
-            let data = serde_json::to_vec(schema).map_err(|e| format!("{name}: {e}"))?;
-            let sid = out
-                .add_schema(schema_name, "jsonschema", &data)
-                .map_err(io)?;
-            let id = out
-                .add_channel(sid, topic, "json", &BTreeMap::new())
-                .map_err(io)?;
-            Ok::<_, String>(Channel { id, sequence: 0 })
-        };
-        let pressure = channel(
-            &mut out,
-            schema::PRESSURE_TOPIC,
-            schema::PRESSURE_SCHEMA,
-            &schema::pressure_schema(),
-        )?;
-        let velocity = channel(
-            &mut out,
-            schema::VELOCITY_TOPIC,
-            schema::VELOCITY_SCHEMA,
-            &schema::velocity_schema(),
-        )?;
-        let status = channel(
-            &mut out,
-            schema::STATUS_TOPIC,
-            schema::STATUS_SCHEMA,
-            &schema::status_schema(),
-        )?;
-        let particles = channel(
-            &mut out,
-            schema::PARTICLES_TOPIC,
-            schema::POINT_CLOUD_SCHEMA,
-            &schema::point_cloud_schema(),
-        )?;
-        let bonds = channel(
-            &mut out,
-            schema::BONDS_TOPIC,
-            schema::BONDS_SCHEMA,
-            &schema::bonds_schema(),
-        )?;
-        let geometry = match &info.geometry {
-            Some(_) => Some(channel(
-                &mut out,
-                schema::GEOMETRY_TOPIC,
-                schema::SCENE_UPDATE_SCHEMA,
-                &schema::scene_update_schema(),
-            )?),
-            None => None,
-        };
-
-        let program = BTreeMap::from([
-            ("name".to_owned(), "sionne".to_owned()),
-            ("version".to_owned(), env!("CARGO_PKG_VERSION").to_owned()),
-            ("precision".to_owned(), crate::run::precision().to_owned()),
-            ("scene".to_owned(), info.scene_origin.clone()),
-            ("epoch_ns".to_owned(), EPOCH_NS.to_string()),
-        ]);
-        out.write_metadata(&Metadata {
-            name: "sionne".to_owned(),
-            metadata: program,
-        })
-        .map_err(io)?;
-        out.write_metadata(&Metadata {
-            name: "scene".to_owned(),
-            metadata: info.metadata.iter().cloned().collect(),
-        })
-        .map_err(io)?;
-        out.attach(&Attachment {
-            log_time: EPOCH_NS,
-            create_time: EPOCH_NS,
-            name: "scene.toml".to_owned(),
-            media_type: "application/toml".to_owned(),
-            data: Cow::Borrowed(info.scene_text.as_bytes()),
-        })
-        .map_err(io)?;
-
-        let mut r = Recorder {
-            out,
-            path: name,
-            pressure,
-            velocity,
-            status,
-            particles,
-            bonds,
-        };
-        if let (Some(g), Some(mut ch)) = (&info.geometry, geometry) {
-            r.write(&mut ch, 0.0, &schema::scene_update_json(g))?;
+impl Worker {
+    /// Write every job until the stepping side closes the queue, then the summary.
+    fn run(mut self, jobs: &Receiver<Job>) -> Result<(), String> {
+        let io = |e: mcap::McapError| e.to_string();
+        for job in jobs {
+            self.job(job).map_err(io)?;
         }
-        r.out.flush().map_err(|e| format!("{}: {e}", r.path))?;
-        Ok(r)
+        let dropped = self.dropped.load(Ordering::Relaxed);
+        if dropped > 0 {
+            self.out
+                .write_metadata(&Metadata {
+                    name: "recorder".to_owned(),
+                    metadata: BTreeMap::from([(
+                        "dropped_messages".to_owned(),
+                        dropped.to_string(),
+                    )]),
+                })
+                .map_err(io)?;
+            eprintln!(
+                "sionne: warning: the recording dropped {dropped} messages (the writer fell behind; fewer frames or a larger --sample-every help)"
+            );
+        }
+        self.out.finish().map_err(io)?;
+        let mut file = self.out.into_inner();
+        std::io::Write::flush(&mut file).map_err(|e| e.to_string())
     }
 
-    fn write(&mut self, ch: &mut Channel, time_s: f64, v: &Value) -> Result<(), String> {
-        let data = serde_json::to_vec(v).map_err(|e| format!("{}: {e}", self.path))?;
+    fn job(&mut self, job: Job) -> Result<(), mcap::McapError> {
+        self.buf.clear();
+        match job {
+            Job::Pressure(s) => {
+                schema::write_pressure(&mut self.buf, &s);
+                self.write(Stream::Pressure, s.time_s)
+            }
+            Job::Velocity(s) => {
+                schema::write_velocity(&mut self.buf, &s);
+                self.write(Stream::Velocity, s.time_s)
+            }
+            Job::Status(s) => {
+                schema::write_status(&mut self.buf, &s);
+                self.write(Stream::Status, s.time_s)?;
+                self.out.flush()
+            }
+            Job::Particles(time_s, step, frame) => {
+                schema::write_point_cloud(&mut self.buf, &mut self.scratch, time_s, step, &frame);
+                self.frames_in_flight
+                    .fetch_sub(frame_bytes(&frame), Ordering::Relaxed);
+                let _ = self.give_back.send(frame);
+                self.write(Stream::Particles, time_s)
+            }
+            Job::BondBreaks(time_s, step, count) => {
+                schema::write_bonds(&mut self.buf, time_s, step, count);
+                self.write(Stream::Bonds, time_s)
+            }
+            Job::Geometry(v) => {
+                serde_json::to_writer(&mut self.buf, &v)
+                    .map_err(|e| mcap::McapError::Io(e.into()))?;
+                self.write(Stream::Geometry, 0.0)
+            }
+        }
+    }
+
+    /// Write `self.buf` as the next message of `stream` at simulated time `time_s`,
+    /// creating the channel (and its schema) at its first message.
+    fn write(&mut self, stream: Stream, time_s: f64) -> Result<(), mcap::McapError> {
+        let (topic, schema_name, schema_of) = stream.describe();
+        if !self.channels.contains_key(topic) {
+            let data =
+                serde_json::to_vec(&schema_of()).map_err(|e| mcap::McapError::Io(e.into()))?;
+            let sid = self.out.add_schema(schema_name, "jsonschema", &data)?;
+            let id = self.out.add_channel(sid, topic, "json", &BTreeMap::new())?;
+            self.channels.insert(topic, Channel { id, sequence: 0 });
+        }
+        let Some(ch) = self.channels.get_mut(topic) else {
+            return Ok(());
+        };
         let t = schema::stamp_ns(time_s);
         let header = MessageHeader {
             channel_id: ch.id,
@@ -158,63 +366,55 @@ impl Recorder {
             publish_time: t,
         };
         ch.sequence = ch.sequence.wrapping_add(1);
-        self.out
-            .write_to_known_channel(&header, &data)
-            .map_err(|e| format!("{}: {e}", self.path))
+        self.out.write_to_known_channel(&header, &self.buf)
     }
+}
 
-    /// Record a pressure sample.
-    pub fn pressure(&mut self, s: &PressureSample) -> Result<(), String> {
-        let mut ch = self.pressure;
-        let r = self.write(&mut ch, s.time_s, &schema::pressure_json(s));
-        self.pressure = ch;
-        r
-    }
+/// The recorded streams.
+#[derive(Clone, Copy, Debug)]
+enum Stream {
+    Pressure,
+    Velocity,
+    Status,
+    Particles,
+    Bonds,
+    Geometry,
+}
 
-    /// Record a velocity sample.
-    pub fn velocity(&mut self, s: &VelocitySample) -> Result<(), String> {
-        let mut ch = self.velocity;
-        let r = self.write(&mut ch, s.time_s, &schema::velocity_json(s));
-        self.velocity = ch;
-        r
-    }
-
-    /// Record a run status, then end the chunk and flush the file.
-    pub fn status(&mut self, s: &RunStatus) -> Result<(), String> {
-        let mut ch = self.status;
-        let r = self.write(&mut ch, s.time_s, &schema::status_json(s));
-        self.status = ch;
-        r?;
-        self.out.flush().map_err(|e| format!("{}: {e}", self.path))
-    }
-
-    /// Record a particle frame.
-    pub fn particles(
-        &mut self,
-        time_s: f64,
-        step: u64,
-        p: &[ParticleRecord],
-    ) -> Result<(), String> {
-        let mut ch = self.particles;
-        let r = self.write(&mut ch, time_s, &schema::point_cloud_json(time_s, step, p));
-        self.particles = ch;
-        r
-    }
-
-    /// Record a bond breakage event.
-    pub fn bond_breaks(&mut self, time_s: f64, step: u64, count: u64) -> Result<(), String> {
-        let mut ch = self.bonds;
-        let r = self.write(&mut ch, time_s, &schema::bonds_json(time_s, step, count));
-        self.bonds = ch;
-        r
-    }
-
-    /// Write the summary section and close the file.
-    pub fn finish(mut self) -> Result<(), String> {
-        self.out
-            .finish()
-            .map_err(|e| format!("{}: {e}", self.path))?;
-        let mut w = self.out.into_inner();
-        std::io::Write::flush(&mut w).map_err(|e| format!("{}: {e}", self.path))
+impl Stream {
+    /// Topic, schema name and schema.
+    fn describe(self) -> (&'static str, &'static str, fn() -> Value) {
+        match self {
+            Stream::Pressure => (
+                schema::PRESSURE_TOPIC,
+                schema::PRESSURE_SCHEMA,
+                schema::pressure_schema,
+            ),
+            Stream::Velocity => (
+                schema::VELOCITY_TOPIC,
+                schema::VELOCITY_SCHEMA,
+                schema::velocity_schema,
+            ),
+            Stream::Status => (
+                schema::STATUS_TOPIC,
+                schema::STATUS_SCHEMA,
+                schema::status_schema,
+            ),
+            Stream::Particles => (
+                schema::PARTICLES_TOPIC,
+                schema::POINT_CLOUD_SCHEMA,
+                schema::point_cloud_schema,
+            ),
+            Stream::Bonds => (
+                schema::BONDS_TOPIC,
+                schema::BONDS_SCHEMA,
+                schema::bonds_schema,
+            ),
+            Stream::Geometry => (
+                schema::GEOMETRY_TOPIC,
+                schema::SCENE_UPDATE_SCHEMA,
+                schema::scene_update_schema,
+            ),
+        }
     }
 }

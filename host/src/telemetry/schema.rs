@@ -3,18 +3,24 @@
 //! Samples are JSON objects whose numeric fields plot in Foxglove/Lichtblick by path (for
 //! example `/pylon/pressure.cells[0].pressure_pa`). Floats are written by `serde_json`
 //! (shortest representation that reads back to the same bits, and the host parses with
-//! `float_roundtrip`), so [`super::read`] gives back the exact samples; a non-finite value is
-//! written as `null` and read back as NaN. Array entries at and beyond a sample's `count`
+//! `float_roundtrip`), so [`super::read`] gives back the exact samples; a float that is not
+//! finite is left out of its message (no schema requires a float field) and read back as
+//! NaN. Array entries at and beyond a sample's `count`
 //! are not written (they are zero by the sample types' contract) and come back as zero.
 //! Particle frames are `foxglove.PointCloud` messages whose base64 `data` is the frame's
 //! [`ParticleRecord`]s in their `#[repr(C)]` little-endian layout (32 bytes a point), with
 //! two extra fields, `time_s` and `step`, that viewers ignore. The pylon is a
-//! `foxglove.SceneUpdate` with every field present.
+//! `foxglove.SceneUpdate` with every field present. Both foxglove schemas are the official
+//! ones (`foxglove/*.json`, from `@foxglove/schemas` 2.1.0), embedded as they are.
+//!
+//! Each sample's JSON is written straight into a byte buffer (no `serde_json::Value` on the
+//! way), since the recorder writes thousands of them a second.
 
 use super::{CellGeometry, PylonGeometry};
 use base64::Engine as _;
 use serde_json::{json, Value};
 use sionne_kernel::{ParticleRecord, PressureSample, RunStatus, VelocitySample};
+use std::io::Write as _;
 
 /// Topic of pressure samples.
 pub const PRESSURE_TOPIC: &str = "/pylon/pressure";
@@ -63,8 +69,10 @@ fn time_json(ns: u64) -> Value {
     json!({ "sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000 })
 }
 
+/// A float field: left out of a message when its value is not finite (JSON has no NaN; an
+/// empty velocity probe reads NaN), so no schema requires one.
 fn number(description: &str) -> Value {
-    json!({ "type": "number", "description": description })
+    json!({ "type": "number", "description": format!("{description}; left out when not finite") })
 }
 
 fn integer(description: &str) -> Value {
@@ -82,17 +90,18 @@ fn cells_schema(title: &str, value: &str, value_doc: &str) -> Value {
             "cells": {
                 "type": "array",
                 "items": {
+                    "title": format!("{title}.Cell"),
                     "type": "object",
                     "properties": {
                         "index": integer("cell index"),
                         "height_m": number("height of the cell above the ground, m"),
                         value: number(value_doc),
                     },
-                    "required": ["index", "height_m", value]
+                    "required": ["index"]
                 }
             }
         },
-        "required": ["time_s", "step", "count", "cells"]
+        "required": ["step", "count", "cells"]
     })
 }
 
@@ -125,7 +134,7 @@ pub fn status_schema() -> Value {
             "bonds_broken": integer("bonds broken since the start"),
             "particles": integer("particles"),
         },
-        "required": ["step", "time_s", "steps_per_s", "kinetic_energy_j", "contacts", "bonds", "bonds_broken", "particles"]
+        "required": ["step", "contacts", "bonds", "bonds_broken", "particles"]
     })
 }
 
@@ -139,195 +148,149 @@ pub fn bonds_schema() -> Value {
             "step": integer("step number"),
             "count": integer("bonds broken during this step"),
         },
-        "required": ["time_s", "step", "count"]
+        "required": ["step", "count"]
     })
 }
 
-fn time_schema() -> Value {
-    json!({
-        "type": "object", "title": "time",
-        "properties": {
-            "sec": { "type": "integer", "minimum": 0 },
-            "nsec": { "type": "integer", "minimum": 0, "maximum": 999_999_999 }
-        }
-    })
+/// The official `foxglove.PointCloud` JSON Schema (`@foxglove/schemas` 2.1.0, MIT).
+const FOXGLOVE_POINT_CLOUD: &str = include_str!("foxglove/PointCloud.json");
+/// The official `foxglove.SceneUpdate` JSON Schema (`@foxglove/schemas` 2.1.0, MIT).
+const FOXGLOVE_SCENE_UPDATE: &str = include_str!("foxglove/SceneUpdate.json");
+
+fn official(text: &str) -> Value {
+    // Checked by `official_schemas_parse` below: the text is shipped with the program.
+    serde_json::from_str(text).unwrap_or(Value::Null)
 }
 
-fn vector3_schema() -> Value {
-    json!({
-        "title": "foxglove.Vector3", "type": "object",
-        "properties": { "x": { "type": "number" }, "y": { "type": "number" }, "z": { "type": "number" } }
-    })
-}
-
-fn pose_schema() -> Value {
-    json!({
-        "title": "foxglove.Pose", "type": "object",
-        "properties": {
-            "position": vector3_schema(),
-            "orientation": {
-                "title": "foxglove.Quaternion", "type": "object",
-                "properties": {
-                    "x": { "type": "number" }, "y": { "type": "number" },
-                    "z": { "type": "number" }, "w": { "type": "number" }
-                }
-            }
-        }
-    })
-}
-
-fn color_schema() -> Value {
-    json!({
-        "title": "foxglove.Color", "type": "object",
-        "properties": {
-            "r": { "type": "number" }, "g": { "type": "number" },
-            "b": { "type": "number" }, "a": { "type": "number" }
-        }
-    })
-}
-
-/// JSON Schema of `foxglove.PointCloud` (with sionne's two extra fields).
+/// JSON Schema of `foxglove.PointCloud`: the official schema with sionne's two extra
+/// fields, `time_s` and `step`, which viewers ignore.
 pub fn point_cloud_schema() -> Value {
-    json!({
-        "title": POINT_CLOUD_SCHEMA,
-        "description": "A collection of N-dimensional points, which may contain additional fields with information like normals, intensity, etc.",
-        "type": "object",
-        "properties": {
-            "timestamp": time_schema(),
-            "frame_id": { "type": "string" },
-            "pose": pose_schema(),
-            "point_stride": { "type": "integer", "minimum": 0 },
-            "fields": {
-                "type": "array",
-                "items": {
-                    "title": "foxglove.PackedElementField", "type": "object",
-                    "properties": {
-                        "name": { "type": "string" },
-                        "offset": { "type": "integer", "minimum": 0 },
-                        "type": {
-                            "title": "foxglove.NumericType",
-                            "oneOf": [
-                                { "title": "UNKNOWN", "const": 0 }, { "title": "UINT8", "const": 1 },
-                                { "title": "INT8", "const": 2 }, { "title": "UINT16", "const": 3 },
-                                { "title": "INT16", "const": 4 }, { "title": "UINT32", "const": 5 },
-                                { "title": "INT32", "const": 6 }, { "title": "FLOAT32", "const": 7 },
-                                { "title": "FLOAT64", "const": 8 }
-                            ]
-                        }
-                    }
-                }
-            },
-            "data": { "type": "string", "contentEncoding": "base64" },
-            "time_s": number("sionne: simulated time, s"),
-            "step": integer("sionne: step number")
-        }
-    })
-}
-
-fn primitive_schema(title: &str, extra: &Value) -> Value {
-    let mut props = serde_json::Map::new();
-    props.insert("pose".into(), pose_schema());
-    if let Value::Object(m) = extra {
-        props.extend(m.clone());
+    let mut s = official(FOXGLOVE_POINT_CLOUD);
+    if let Some(Value::Object(props)) = s.get_mut("properties") {
+        props.insert("time_s".into(), number("sionne: simulated time, s"));
+        props.insert("step".into(), integer("sionne: step number"));
     }
-    json!({ "title": title, "type": "object", "properties": Value::Object(props) })
+    s
 }
 
-/// JSON Schema of `foxglove.SceneUpdate`.
+/// JSON Schema of `foxglove.SceneUpdate`: the official schema.
 pub fn scene_update_schema() -> Value {
-    let point = vector3_schema();
-    let cylinder = primitive_schema(
-        "foxglove.CylinderPrimitive",
-        &json!({ "size": vector3_schema(), "bottom_scale": { "type": "number" },
-                 "top_scale": { "type": "number" }, "color": color_schema() }),
-    );
-    let triangles = primitive_schema(
-        "foxglove.TriangleListPrimitive",
-        &json!({ "points": { "type": "array", "items": point }, "color": color_schema(),
-                 "colors": { "type": "array", "items": color_schema() },
-                 "indices": { "type": "array", "items": { "type": "integer", "minimum": 0 } } }),
-    );
-    let text = primitive_schema(
-        "foxglove.TextPrimitive",
-        &json!({ "billboard": { "type": "boolean" }, "font_size": { "type": "number" },
-                 "scale_invariant": { "type": "boolean" }, "color": color_schema(),
-                 "text": { "type": "string" } }),
-    );
-    let any = json!({ "type": "array", "items": { "type": "object" } });
-    json!({
-        "title": SCENE_UPDATE_SCHEMA,
-        "description": "An update to the entities displayed in a 3D scene",
-        "type": "object",
-        "properties": {
-            "deletions": { "type": "array", "items": {
-                "title": "foxglove.SceneEntityDeletion", "type": "object",
-                "properties": { "timestamp": time_schema(), "type": { "type": "integer" }, "id": { "type": "string" } }
-            } },
-            "entities": { "type": "array", "items": {
-                "title": "foxglove.SceneEntity", "type": "object",
-                "properties": {
-                    "timestamp": time_schema(),
-                    "frame_id": { "type": "string" },
-                    "id": { "type": "string" },
-                    "lifetime": { "type": "object", "title": "duration",
-                        "properties": { "sec": { "type": "integer" }, "nsec": { "type": "integer" } } },
-                    "frame_locked": { "type": "boolean" },
-                    "metadata": { "type": "array", "items": { "title": "foxglove.KeyValuePair", "type": "object",
-                        "properties": { "key": { "type": "string" }, "value": { "type": "string" } } } },
-                    "arrows": any, "cubes": any, "spheres": any,
-                    "cylinders": { "type": "array", "items": cylinder },
-                    "lines": any,
-                    "triangles": { "type": "array", "items": triangles },
-                    "texts": { "type": "array", "items": text },
-                    "models": any
-                }
-            } }
+    official(FOXGLOVE_SCENE_UPDATE)
+}
+
+/// A JSON object written straight into a byte buffer (the messages of every sample: no
+/// intermediate `Value`). Keys are sionne's own ASCII names; floats are written as
+/// `serde_json` writes them (shortest form that reads back to the same bits).
+struct Obj<'a> {
+    out: &'a mut Vec<u8>,
+    empty: bool,
+}
+
+impl<'a> Obj<'a> {
+    fn open(out: &'a mut Vec<u8>) -> Obj<'a> {
+        out.push(b'{');
+        Obj { out, empty: true }
+    }
+
+    fn key(&mut self, k: &str) {
+        if !self.empty {
+            self.out.push(b',');
         }
-    })
+        self.empty = false;
+        self.out.push(b'"');
+        self.out.extend_from_slice(k.as_bytes());
+        self.out.extend_from_slice(b"\":");
+    }
+
+    /// `"k":x`, or nothing when `x` is not finite (JSON has no NaN).
+    fn float(&mut self, k: &str, x: f64) -> &mut Self {
+        if x.is_finite() {
+            self.key(k);
+            // Writing into a Vec cannot fail.
+            let _ = serde_json::to_writer(&mut *self.out, &x);
+        }
+        self
+    }
+
+    fn uint(&mut self, k: &str, n: u64) -> &mut Self {
+        self.key(k);
+        let _ = write!(self.out, "{n}");
+        self
+    }
+
+    fn close(&mut self) {
+        self.out.push(b'}');
+    }
 }
 
-fn cells_json(count: u32, heights: &[f64], values: &[f64], key: &str) -> Value {
+fn write_cells(out: &mut Vec<u8>, s: (f64, u64, u32), heights: &[f64], values: &[f64], key: &str) {
+    let (time_s, step, count) = s;
+    let mut o = Obj::open(out);
+    o.float("time_s", time_s)
+        .uint("step", step)
+        .uint("count", u64::from(count));
+    o.key("cells");
+    o.out.push(b'[');
     let n = (count as usize).min(heights.len());
-    Value::Array(
-        (0..n)
-            .map(|i| json!({ "index": i, "height_m": heights[i], key: values[i] }))
-            .collect(),
-    )
+    for i in 0..n {
+        if i > 0 {
+            o.out.push(b',');
+        }
+        Obj::open(o.out)
+            .uint("index", i as u64)
+            .float("height_m", heights[i])
+            .float(key, values[i])
+            .close();
+    }
+    o.out.push(b']');
+    o.close();
 }
 
-/// The JSON of a pressure sample.
-pub fn pressure_json(s: &PressureSample) -> Value {
-    json!({
-        "time_s": s.time_s, "step": s.step, "count": s.count,
-        "cells": cells_json(s.count, &s.height_m, &s.pressure_pa, "pressure_pa"),
-    })
+/// The JSON of a pressure sample, appended to `out`.
+pub fn write_pressure(out: &mut Vec<u8>, s: &PressureSample) {
+    let head = (s.time_s, s.step, s.count);
+    write_cells(out, head, &s.height_m, &s.pressure_pa, "pressure_pa");
 }
 
-/// The JSON of a velocity sample.
-pub fn velocity_json(s: &VelocitySample) -> Value {
-    json!({
-        "time_s": s.time_s, "step": s.step, "count": s.count,
-        "cells": cells_json(s.count, &s.height_m, &s.velocity_mps, "velocity_mps"),
-    })
+/// The JSON of a velocity sample, appended to `out`.
+pub fn write_velocity(out: &mut Vec<u8>, s: &VelocitySample) {
+    let head = (s.time_s, s.step, s.count);
+    write_cells(out, head, &s.height_m, &s.velocity_mps, "velocity_mps");
 }
 
-/// The JSON of a run status.
-pub fn status_json(s: &RunStatus) -> Value {
-    json!({
-        "step": s.step, "time_s": s.time_s, "steps_per_s": s.steps_per_s,
-        "kinetic_energy_j": s.kinetic_energy_j, "contacts": s.contacts, "bonds": s.bonds,
-        "bonds_broken": s.bonds_broken, "particles": s.particles,
-    })
+/// The JSON of a run status, appended to `out`.
+pub fn write_status(out: &mut Vec<u8>, s: &RunStatus) {
+    Obj::open(out)
+        .uint("step", s.step)
+        .float("time_s", s.time_s)
+        .float("steps_per_s", s.steps_per_s)
+        .float("kinetic_energy_j", s.kinetic_energy_j)
+        .uint("contacts", u64::from(s.contacts))
+        .uint("bonds", u64::from(s.bonds))
+        .uint("bonds_broken", s.bonds_broken)
+        .uint("particles", u64::from(s.particles))
+        .close();
 }
 
-/// The JSON of a bond breakage event.
-pub fn bonds_json(time_s: f64, step: u64, count: u64) -> Value {
-    json!({ "time_s": time_s, "step": step, "count": count })
+/// The JSON of a bond breakage event, appended to `out`.
+pub fn write_bonds(out: &mut Vec<u8>, time_s: f64, step: u64, count: u64) {
+    Obj::open(out)
+        .float("time_s", time_s)
+        .uint("step", step)
+        .uint("count", count)
+        .close();
 }
 
 /// A frame's points in their wire layout (little-endian `ParticleRecord`s).
 pub fn particle_bytes(p: &[ParticleRecord]) -> Vec<u8> {
     let mut out = Vec::with_capacity(p.len() * POINT_STRIDE);
+    put_particle_bytes(&mut out, p);
+    out
+}
+
+/// [`particle_bytes`] appended to `out`.
+fn put_particle_bytes(out: &mut Vec<u8>, p: &[ParticleRecord]) {
+    out.reserve(p.len() * POINT_STRIDE);
     for r in p {
         for x in r.position_m {
             out.extend_from_slice(&x.to_le_bytes());
@@ -338,7 +301,6 @@ pub fn particle_bytes(p: &[ParticleRecord]) -> Vec<u8> {
         }
         out.extend_from_slice(&r.id.to_le_bytes());
     }
-    out
 }
 
 /// The inverse of [`particle_bytes`] (None when the length is not a whole number of points).
@@ -370,11 +332,19 @@ fn pose_at(p: [f64; 3], q: [f64; 4]) -> Value {
     })
 }
 
-/// The JSON of a particle frame as `foxglove.PointCloud`.
-pub fn point_cloud_json(time_s: f64, step: u64, p: &[ParticleRecord]) -> Value {
+/// The JSON of a particle frame as `foxglove.PointCloud`, appended to `out`; `scratch`
+/// holds the frame's bytes on the way to base64 (kept between frames, so that a frame
+/// allocates nothing once the buffers have grown).
+pub fn write_point_cloud(
+    out: &mut Vec<u8>,
+    scratch: &mut Vec<u8>,
+    time_s: f64,
+    step: u64,
+    p: &[ParticleRecord],
+) {
     let field =
         |name: &str, offset: usize, ty: u32| json!({ "name": name, "offset": offset, "type": ty });
-    json!({
+    let head = json!({
         "timestamp": time_json(stamp_ns(time_s)),
         "frame_id": "world",
         "pose": identity_pose(),
@@ -383,10 +353,26 @@ pub fn point_cloud_json(time_s: f64, step: u64, p: &[ParticleRecord]) -> Value {
             field("x", 0, 7), field("y", 4, 7), field("z", 8, 7), field("radius", 12, 7),
             field("vx", 16, 7), field("vy", 20, 7), field("vz", 24, 7), field("id", 28, 5),
         ],
-        "data": base64::engine::general_purpose::STANDARD.encode(particle_bytes(p)),
-        "time_s": time_s,
-        "step": step,
-    })
+    });
+    let _ = serde_json::to_writer(&mut *out, &head);
+    out.pop(); // the closing brace: the object goes on
+    let mut o = Obj { out, empty: false };
+    o.float("time_s", time_s).uint("step", step);
+    o.key("data");
+    scratch.clear();
+    put_particle_bytes(scratch, p);
+    let at = o.out.len();
+    o.out.push(b'"');
+    o.out.resize(
+        at + 1 + base64::encoded_len(scratch.len(), true).unwrap_or(0),
+        0,
+    );
+    let n = base64::engine::general_purpose::STANDARD
+        .encode_slice(&scratch[..], &mut o.out[at + 1..])
+        .unwrap_or(0);
+    o.out.truncate(at + 1 + n);
+    o.out.push(b'"');
+    o.close();
 }
 
 /// The rotation taking +z onto the unit vector `n`, as a quaternion `[x, y, z, w]`.
@@ -521,6 +507,60 @@ mod tests {
         assert_eq!(b.len(), POINT_STRIDE);
         assert_eq!(particles_from_bytes(&b).expect("whole points"), p);
         assert!(particles_from_bytes(&b[..31]).is_none());
+    }
+
+    #[test]
+    fn official_schemas_parse() {
+        for (s, title) in [
+            (point_cloud_schema(), POINT_CLOUD_SCHEMA),
+            (scene_update_schema(), SCENE_UPDATE_SCHEMA),
+        ] {
+            assert_eq!(s["title"], title);
+            assert!(s["required"].is_array(), "{title}");
+        }
+        assert_eq!(
+            point_cloud_schema()["properties"]["step"]["type"],
+            "integer"
+        );
+    }
+
+    #[test]
+    fn messages_are_the_json_of_the_sample() {
+        let mut s = VelocitySample {
+            time_s: 0.5,
+            step: 3,
+            count: 2,
+            ..VelocitySample::ZERO
+        };
+        s.velocity_mps[..2].copy_from_slice(&[f64::NAN, 1.0 / 3.0]);
+        s.height_m[..2].copy_from_slice(&[0.25, 1.0]);
+        let mut out = Vec::new();
+        write_velocity(&mut out, &s);
+        let v: Value = serde_json::from_slice(&out).expect("JSON");
+        assert_eq!(
+            v,
+            json!({ "time_s": 0.5, "step": 3, "count": 2, "cells": [
+                { "index": 0, "height_m": 0.25 },
+                { "index": 1, "height_m": 1.0, "velocity_mps": 1.0 / 3.0 }
+            ] })
+        );
+        let p = [ParticleRecord {
+            position_m: [1.0, 2.0, 3.0],
+            radius_m: 0.04,
+            velocity_mps: [0.0; 3],
+            id: 7,
+        }];
+        let (mut out, mut scratch) = (Vec::new(), Vec::new());
+        write_point_cloud(&mut out, &mut scratch, 0.5, 3, &p);
+        let v: Value = serde_json::from_slice(&out).expect("JSON");
+        let data = base64::engine::general_purpose::STANDARD
+            .decode(v["data"].as_str().expect("data"))
+            .expect("base64");
+        assert_eq!(particles_from_bytes(&data).expect("points"), p);
+        assert_eq!(
+            (v["step"].as_u64(), v["point_stride"].as_u64()),
+            (Some(3), Some(32))
+        );
     }
 
     #[test]
