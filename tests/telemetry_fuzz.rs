@@ -14,7 +14,6 @@ use std::path::Path;
 use std::time::Duration;
 use telemetry_common::{arg, prefix, sionne_output, Scratch};
 
-
 /// A small recording of every kind of message, several chunks long.
 fn recording(path: &Path) -> usize {
     let opts = TelemetryOptions {
@@ -242,6 +241,7 @@ fn replay_of_a_cut_file_streams_up_to_the_cut_then_fails() {
             looped: false,
             service_prefix: p.clone(),
             linger: Duration::ZERO,
+            wait_for_subscriber: false,
         };
         let e = replay(&cut, &opts).expect_err("a cut file is reported");
         assert!(e.contains("up to where reading stopped"), "{e}");
@@ -251,5 +251,81 @@ fn replay_of_a_cut_file_streams_up_to_the_cut_then_fails() {
             e.contains(&format!("replayed {readable} messages")),
             "{e} ({readable})"
         );
+    }
+}
+
+/// Issue 19, item 11: a changed digit inside a message (still valid JSON, a plausible
+/// sample) is caught by the chunk's CRC and reported as damage in one line, exit code 1.
+#[test]
+fn a_changed_digit_is_reported_as_damage() {
+    let dir = Scratch::new("digit");
+    let path = dir.path("whole.mcap");
+    recording(&path);
+    let mut bytes = std::fs::read(&path).expect("read");
+    let needle = b"\"pressure_pa\":30.0";
+    let at = bytes
+        .windows(needle.len())
+        .position(|w| w == needle)
+        .expect("sample 30 in the file")
+        + needle.len()
+        - 1;
+    bytes[at] = b'5'; // 30.0 → 30.5, a value no sample has
+
+    let damaged = dir.path("digit.mcap");
+    std::fs::write(&damaged, &bytes).expect("write");
+    let rec = read::read_bytes(&bytes).expect("still MCAP");
+    let problem = rec.problem.expect("the damage is found");
+    assert!(problem.contains("damaged"), "{problem}");
+    assert!(rec.messages.iter().all(|m| match &m.event {
+        read::Event::Pressure(s) => s.pressure_pa[0] != 30.5,
+        _ => true,
+    }));
+    let (code, out, err) = sionne_output(&["inspect", arg(&damaged)]);
+    assert_eq!(code, 1, "{out}");
+    let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("sionne: ")).collect();
+    assert_eq!(lines.len(), 1, "{err}");
+    assert!(lines[0].contains("damaged"), "{err}");
+    let opts = ReplayOptions {
+        speed: 1000.0,
+        looped: false,
+        service_prefix: prefix("digit"),
+        linger: Duration::ZERO,
+        wait_for_subscriber: false,
+    };
+    let e = replay(&damaged, &opts).expect_err("a damaged file is reported");
+    assert!(e.contains("damaged") && !e.contains('\n'), "{e}");
+}
+
+/// Issue 19, item 5: a FIFO, a device or a link to one given to `inspect` or `replay` is
+/// refused in one line at once (it used to block on the FIFO, or read /dev/zero until the
+/// memory ran out).
+#[test]
+fn a_fifo_or_a_device_is_refused_at_once() {
+    let dir = Scratch::new("fifo");
+    let fifo = dir.path("pipe.mcap");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .expect("run mkfifo");
+    assert!(made.success());
+    let link = dir.path("zero.mcap");
+    std::os::unix::fs::symlink("/dev/zero", &link).expect("symlink");
+    let p = prefix("fifo");
+    for f in [arg(&fifo), "/dev/zero", arg(&link), arg(&dir.0)] {
+        for args in [
+            vec!["inspect", f],
+            vec!["replay", f, "--service-prefix", &p, "--no-wait"],
+        ] {
+            let mut child = crate::telemetry_common::sionne(&args)
+                .spawn()
+                .expect("spawn");
+            let status = crate::telemetry_common::wait_guarded(&mut child, Duration::from_secs(20));
+            let mut err = String::new();
+            std::io::Read::read_to_string(child.stderr.as_mut().expect("stderr"), &mut err)
+                .expect("stderr");
+            assert_eq!(status.code(), Some(1), "{args:?}: {err}");
+            assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+            assert!(err.contains("not a regular file"), "{args:?}: {err}");
+        }
     }
 }
