@@ -12,7 +12,6 @@ use std::io::{BufRead, BufReader};
 use std::time::{Duration, Instant};
 use telemetry_common::{arg, interrupt, prefix, sionne, wait_guarded, Scratch};
 
-
 const GUARD: Duration = Duration::from_secs(100);
 
 /// Drain `subs` until a status of step `last` arrived (or the hang guard fires).
@@ -225,6 +224,7 @@ fn replay_gives_the_same_samples_as_the_live_run() {
         looped: false,
         service_prefix: p_replay.clone(),
         linger: Duration::from_millis(200),
+        wait_for_subscriber: true,
     };
     // Replay in a thread while this one receives (a subscriber takes samples as it polls).
     let file_copy = file.clone();
@@ -318,6 +318,15 @@ fn listen_shows_a_run_and_exits_on_ctrl_c() {
     assert!(text.contains("pressure step=0"), "{text}");
     assert!(text.contains("status step="), "{text}");
     assert!(text.contains("height m"), "the profile view: {text}");
+    // One line of each stream (issue 21, defect 6).
+    for stream in ["pressure", "velocity", "status"] {
+        let n = text
+            .lines()
+            // The child harness may print its test name first, on the same line.
+            .filter(|l| l.contains(&format!("{stream} step=")))
+            .count();
+        assert_eq!(n, 1, "{stream}: {text}");
+    }
 
     // A second run after the first one went away is picked up by the same listener.
     let mut run = sionne(&[
@@ -346,4 +355,40 @@ fn listen_shows_a_run_and_exits_on_ctrl_c() {
         .filter(|l| l.starts_with("status step="))
         .count();
     assert_eq!(statuses, 5 + 3, "both runs seen: {text}");
+}
+
+/// Issue 21, defect 6: a replay started before its listener used to be over (0.1 s at the
+/// original speed) before the listener subscribed. It now waits for a subscriber.
+#[test]
+fn a_replay_started_before_listen_waits_for_it() {
+    let p = prefix("replay-first");
+    let dir = Scratch::new("replay-first");
+    let file = dir.path("rec.mcap");
+    crate::telemetry_record::record_in_process("walls-small", 300, 25, 150, &file);
+    let mut player = sionne(&["replay", arg(&file), "--service-prefix", &p])
+        .spawn()
+        .expect("spawn replay");
+    let err = player.stderr.take().expect("replay stderr");
+    let mut lines = BufReader::new(err).lines();
+    let first = lines.next().expect("a line").expect("stderr");
+    assert!(first.contains("waiting for a subscriber"), "{first}");
+    std::thread::spawn(move || lines.for_each(drop));
+    // Well after the replay started: at the original speed it would be over by now.
+    std::thread::sleep(Duration::from_millis(500));
+    let mut once = sionne(&["listen", "--service-prefix", &p, "--once"])
+        .spawn()
+        .expect("spawn listen --once");
+    assert!(wait_guarded(&mut once, GUARD).success());
+    assert!(wait_guarded(&mut player, GUARD).success());
+    let mut text = String::new();
+    std::io::Read::read_to_string(once.stdout.as_mut().expect("stdout"), &mut text).expect("out");
+    for stream in ["pressure", "velocity", "status"] {
+        let n = text
+            .lines()
+            // The child harness may print its test name first, on the same line.
+            .filter(|l| l.contains(&format!("{stream} step=")))
+            .count();
+        assert_eq!(n, 1, "{stream}: {text}");
+    }
+    assert!(text.contains("pressure step=0 "), "from the start: {text}");
 }

@@ -1,7 +1,8 @@
 //! `sionne listen`: a live terminal view of the streams — the pressure and velocity profile
 //! by height and the run status — redrawn in place ten times a second on a terminal. When
 //! stdout is not a terminal, every received sample is printed as one line instead (for
-//! scripts and tests). It waits for a publisher that is not there yet and keeps listening
+//! scripts and tests); with `--once`, the first sample of each stream only, then the
+//! profile view. It waits for a publisher that is not there yet and keeps listening
 //! when one goes away (a new run or replay is picked up); Ctrl-C exits cleanly.
 
 use crate::telemetry::publish::{Received, Subscribers};
@@ -162,6 +163,8 @@ pub fn listen(opts: &ListenOptions) -> Result<(), String> {
     }
     let mut out = std::io::stdout().lock();
     let mut view = View::default();
+    // Whether a line was printed for the pressure, velocity and status stream.
+    let mut shown = [false; 3];
     let mut last_sample = Instant::now();
     let mut last_draw: Option<Instant> = None;
     let io = |e: std::io::Error| format!("stdout: {e}");
@@ -169,27 +172,33 @@ pub fn listen(opts: &ListenOptions) -> Result<(), String> {
         let batch = subs.drain()?;
         let mut done = false;
         for r in &batch {
-            if !tty {
+            let stream = match r {
+                Received::Pressure(s) => {
+                    view.pressure = Some(*s);
+                    0
+                }
+                Received::Velocity(s) => {
+                    view.velocity = Some(*s);
+                    1
+                }
+                Received::Status(s) => {
+                    view.status = Some(*s);
+                    2
+                }
+                Received::Particles(..) => continue,
+            };
+            if !tty && !(opts.once && shown[stream]) {
                 writeln!(out, "{}", line(r)).map_err(io)?;
             }
-            match r {
-                Received::Pressure(s) => view.pressure = Some(*s),
-                Received::Velocity(s) => view.velocity = Some(*s),
-                Received::Status(s) => view.status = Some(*s),
-                Received::Particles(..) => continue,
-            }
+            shown[stream] = true;
             view.received += 1;
-            if opts.count.is_some_and(|n| view.received >= n) {
+            if opts.count.is_some_and(|n| view.received >= n) || (opts.once && shown == [true; 3]) {
                 done = true;
                 break;
             }
         }
         if !batch.is_empty() {
             last_sample = Instant::now();
-        }
-        if opts.once && view.pressure.is_some() && view.velocity.is_some() && view.status.is_some()
-        {
-            done = true;
         }
         let idle = last_sample.elapsed();
         let idle = (idle > Duration::from_secs(1)).then_some(idle);

@@ -1,6 +1,10 @@
 //! `sionne replay`: a recording published back on the live services with its original
 //! timing (scaled by `speed`), so that a subscriber sees what it would have seen live.
 //!
+//! It first waits for a subscriber (a `sionne listen`, a `sionne bridge`, any iceoryx2
+//! subscriber of one of the services), so that a replay started before its viewer is not
+//! over before anyone sees it (it starts [`SETTLE`] after the first subscriber connects);
+//! `wait_for_subscriber: false` (`--no-wait`) starts at once.
 //! Each message is sent when `(log_time − first log_time) / speed` of wall time has passed
 //! since the start. Pressure, velocity, status and particle frames are published; bond
 //! events and the 3D scene have no live service and are skipped. A recording cut short is
@@ -23,7 +27,12 @@ pub struct ReplayOptions {
     /// Wall time to keep the services up after the last message (so that subscribers can
     /// take the last samples before the publisher leaves).
     pub linger: Duration,
+    /// Wait until a subscriber is connected before the first message.
+    pub wait_for_subscriber: bool,
 }
+
+/// How long a replay that waited for a subscriber waits more before its first message.
+pub const SETTLE: Duration = Duration::from_millis(100);
 
 /// What a replay sent.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -49,6 +58,20 @@ pub fn replay(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, String>
     crate::interrupt::install()?;
     let mut live = Publishers::open(&opts.service_prefix)?;
     let mut report = ReplayReport::default();
+    if opts.wait_for_subscriber && live.subscribers() == 0 {
+        eprintln!(
+            "sionne replay: waiting for a subscriber on {}/… (Ctrl-C to quit; --no-wait starts at once)",
+            opts.service_prefix
+        );
+        while live.subscribers() == 0 {
+            if crate::interrupt::requested() {
+                return Ok(report);
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        // A client opens its services one after the other: let it open them all.
+        std::thread::sleep(SETTLE);
+    }
     loop {
         if !play(&rec, &mut live, opts.speed, &mut report)? || !opts.looped {
             break;
