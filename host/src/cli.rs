@@ -30,6 +30,8 @@ pub enum Command {
     Listen(ListenArgs),
     /// Channels, message counts, time span and per-cell statistics of a recording.
     Inspect(InspectArgs),
+    /// Serve the live streams over the Foxglove WebSocket protocol (Foxglove, Lichtblick).
+    Bridge(BridgeArgs),
     /// Run a parametric sweep: a sweep file (or a shipped sweep's name), one run per case.
     Sweep(SweepArgs),
     /// List the shipped sweeps.
@@ -89,6 +91,9 @@ pub struct ReplayArgs {
     /// Start over at the end, until Ctrl-C.
     #[arg(long = "loop")]
     pub looped: bool,
+    /// Start at once instead of waiting for a first subscriber.
+    #[arg(long)]
+    pub no_wait: bool,
     /// First component of the service names.
     #[arg(long, default_value = DEFAULT_PREFIX)]
     pub service_prefix: String,
@@ -106,6 +111,17 @@ pub struct ListenArgs {
     /// Exit once one sample of each stream has been shown.
     #[arg(long)]
     pub once: bool,
+}
+
+/// Arguments of `sionne bridge`.
+#[derive(clap::Args, Debug)]
+pub struct BridgeArgs {
+    /// First component of the service names.
+    #[arg(long, default_value = DEFAULT_PREFIX)]
+    pub service_prefix: String,
+    /// Address to listen on (port 0: any free port).
+    #[arg(long, default_value = "127.0.0.1:8765")]
+    pub listen: std::net::SocketAddr,
 }
 
 /// Arguments of `sionne inspect`.
@@ -189,6 +205,7 @@ pub fn execute(cli: Cli) -> Result<(), String> {
                 looped: args.looped,
                 service_prefix: args.service_prefix,
                 linger: Duration::from_millis(500),
+                wait_for_subscriber: !args.no_wait,
             };
             crate::replay::replay(&args.file, &opts).map(|_| ())
         }
@@ -196,6 +213,10 @@ pub fn execute(cli: Cli) -> Result<(), String> {
             service_prefix: args.service_prefix,
             count: args.count,
             once: args.once,
+        }),
+        Command::Bridge(args) => crate::bridge::bridge(&crate::bridge::BridgeOptions {
+            service_prefix: args.service_prefix,
+            listen: args.listen,
         }),
         Command::Report(args) => report_command(
             &args.dir,

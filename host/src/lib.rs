@@ -6,6 +6,7 @@
 #![cfg_attr(feature = "f64", allow(clippy::useless_conversion))]
 
 pub mod arena;
+pub mod bridge;
 pub mod build;
 pub mod cli;
 pub mod inspect;
