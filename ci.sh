@@ -41,6 +41,11 @@ elif [ "$slurm_rc" -ne 0 ]; then
     exit "$slurm_rc"
 fi
 
+step "viewer compatibility: recordings as Foxglove/Lichtblick open them (tests/viewer/run.sh)"
+PROFILE=ci tests/viewer/run.sh
+step "Python clients against a live run and a recording (examples/python/run.sh)"
+PROFILE=ci examples/python/run.sh
+
 step "tests (f64 build)"
 cargo test --profile ci -p sionne-tests --features sionne-host/f64
 
