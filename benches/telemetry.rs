@@ -3,14 +3,17 @@
 //! 1. **Overhead ratios**, printed first: whole runs of a preset (default `bed`, 1 000 steps,
 //!    2 threads) without telemetry, with `--publish --record` at the default rates
 //!    (`--sample-every 100`, no particle frames) and with the heavy settings (`--publish
-//!    --record --sample-every 10 --particles-every 100`), alternating in rounds in one
-//!    process; the medians of each variant's stepping-loop time (`wall_s`) and of its whole
-//!    `run_with` call (set-up, the recorder's last writes and the summary included) give
-//!    the ratios against the plain run. Settings: `SIONNE_BENCH_SCENE`, `SIONNE_BENCH_STEPS`,
+//!    --record --sample-every 10 --particles-every 100`), in rounds in one process, the
+//!    order rotating from round to round; the medians (and the fastest) of each variant's
+//!    stepping-loop time (`wall_s`) and of its whole `run_with` call (set-up, the
+//!    recorder's last writes and the summary included) give the ratios against the plain
+//!    run; so does the median CPU time each run consumed (every thread, the writer's
+//!    included), which a shared machine disturbs far less than wall time. Settings: `SIONNE_BENCH_SCENE`, `SIONNE_BENCH_STEPS`,
 //!    `SIONNE_BENCH_THREADS`, `SIONNE_BENCH_ROUNDS` (default 5; 0 skips this part).
 //! 2. **Where it goes** (criterion): the JSON of one pressure sample and of one particle
 //!    frame of 45 000 particles (the writer thread's work), the stepping side's hand-off of
-//!    each to the recorder's queue, and the publish-to-receive latency of one pressure sample
+//!    each to the recorder's queue, the fixed cost of opening and closing a run's telemetry,
+//!    and the publish-to-receive latency of one pressure sample
 //!    through iceoryx2 shared memory.
 //!
 //! `cargo bench -p sionne-benches --bench telemetry`
@@ -28,6 +31,24 @@ fn env<T: std::str::FromStr>(key: &str, default: T) -> T {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(default)
+}
+
+/// CPU time of this process so far (every thread, user and system), s, from
+/// `/proc/self/stat` (clock ticks of 10 ms); NaN where there is no such file. On a shared
+/// machine the CPU a run consumes varies far less than its wall time.
+fn cpu_s() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = stat.rsplit_once(')').map_or("", |(_, r)| r);
+    let f: Vec<f64> = rest
+        .split_whitespace()
+        .skip(11)
+        .take(2)
+        .filter_map(|x| x.parse().ok())
+        .collect();
+    f.iter().sum::<f64>() / 100.0
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -79,27 +100,40 @@ fn overhead_ratios() {
     ];
     let mut stepping = vec![Vec::new(); variants.len()];
     let mut whole = vec![Vec::new(); variants.len()];
+    let mut cpu = vec![Vec::new(); variants.len()];
     for round in 0..rounds {
-        for (k, (_, probe)) in variants.iter().enumerate() {
-            let start = Instant::now();
+        // The order rotates from round to round, so that no variant always runs first.
+        for j in 0..variants.len() {
+            let k = (j + round) % variants.len();
+            let probe = &variants[k].1;
+            let (start, cpu0) = (Instant::now(), cpu_s());
             let summary = run_with(&scene, &opts, probe.as_ref()).expect("run");
             whole[k].push(start.elapsed().as_secs_f64());
+            cpu[k].push(cpu_s() - cpu0);
             assert_eq!(summary.error, None);
             stepping[k].push(summary.wall_s);
         }
         eprintln!("telemetry overhead: round {} of {rounds} done", round + 1);
     }
     let _ = std::fs::remove_file(&file);
+    let fastest = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
     let base = (median(&mut stepping[0]), median(&mut whole[0]));
+    let base_min = (fastest(&stepping[0]), fastest(&whole[0]));
+    let base_cpu = median(&mut cpu[0]);
     println!(
-        "telemetry overhead on {preset}, {steps} steps, {threads} thread(s), medians of {rounds} alternating rounds:"
+        "telemetry overhead on {preset}, {steps} steps, {threads} thread(s), {rounds} rounds in rotating order; median (and fastest) against plain:"
     );
     for (k, (name, _)) in variants.iter().enumerate() {
         let (s, w) = (median(&mut stepping[k]), median(&mut whole[k]));
+        let (s_min, w_min) = (fastest(&stepping[k]), fastest(&whole[k]));
+        let c = median(&mut cpu[k]);
         println!(
-            "  {name:<68} stepping {s:>8.3} s ({:.3}x)   whole run {w:>8.3} s ({:.3}x)",
+            "  {name:<68} stepping {s:>7.3} s {:.3}x ({:.3}x)   whole run {w:>7.3} s {:.3}x ({:.3}x)   CPU {c:>7.2} s {:.3}x",
             s / base.0,
-            w / base.1
+            s_min / base_min.0,
+            w / base.1,
+            w_min / base_min.1,
+            c / base_cpu
         );
     }
 }
@@ -178,6 +212,19 @@ fn serialise(c: &mut Criterion) {
             },
             BatchSize::PerIteration,
         );
+    });
+    // The fixed cost of a run's telemetry: the iceoryx2 node and services (their shared
+    // memory), the file and the writer thread, and closing them (no subscriber: no linger).
+    let both = TelemetryOptions {
+        publish: true,
+        service_prefix: format!("sionne-bench-open-{}", std::process::id()),
+        ..opts.clone()
+    };
+    c.bench_function("telemetry_open_and_finish_publish_record", |b| {
+        b.iter(|| {
+            let t = Telemetry::open(&both, &RunInfo::default()).expect("open");
+            t.finish().expect("finish");
+        });
     });
     let _ = std::fs::remove_file(file);
 }

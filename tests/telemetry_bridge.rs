@@ -3,7 +3,7 @@
 //! channels, subscribes to the pressure channel and receives a live run's samples — the
 //! recording's JSON, stamped with the simulated time.
 
-use crate::telemetry_common::{prefix, sionne, wait_guarded};
+use crate::telemetry_common::{prefix, published_run, sionne, wait_guarded};
 use serde_json::Value;
 use sionne_host::bridge::{accept_key, frame_header, parse_frame, SUBPROTOCOL};
 use std::io::{BufRead, BufReader, Read, Write};
@@ -58,7 +58,7 @@ impl Viewer {
     }
 
     fn fill(&mut self) {
-        let mut buf = [0u8; 65536];
+        let mut buf = [0u8; 16384];
         match self.stream.read(&mut buf) {
             Ok(0) => panic!("the bridge closed the connection"),
             Ok(n) => self.inbox.extend_from_slice(&buf[..n]),
@@ -141,20 +141,7 @@ fn a_websocket_client_subscribes_to_pressure_and_receives_a_live_run() {
     // Let the bridge take the subscription before the run starts.
     std::thread::sleep(Duration::from_millis(300));
 
-    let mut run = sionne(&[
-        "run",
-        "bed-small",
-        "--steps",
-        "200",
-        "--sample-every",
-        "20",
-        "--quiet",
-        "--publish",
-        "--service-prefix",
-        &p,
-    ])
-    .spawn()
-    .expect("spawn run");
+    let mut run = published_run("bed-small", 200, 20, &p);
     let mut steps = Vec::new();
     while steps.last() != Some(&200) {
         let (op, data) = viewer.frame();

@@ -54,6 +54,26 @@ pub fn sionne(args: &[&str]) -> Command {
     c
 }
 
+/// `sionne run PRESET --steps STEPS --sample-every EVERY --quiet --publish
+/// --service-prefix PREFIX` as a child process, started.
+pub fn published_run(preset: &str, steps: u64, every: u64, prefix: &str) -> Child {
+    let (steps, every) = (steps.to_string(), every.to_string());
+    sionne(&[
+        "run",
+        preset,
+        "--steps",
+        &steps,
+        "--sample-every",
+        &every,
+        "--quiet",
+        "--publish",
+        "--service-prefix",
+        prefix,
+    ])
+    .spawn()
+    .expect("spawn run")
+}
+
 /// Run `sionne ARGS…` to completion: (exit code, stdout, stderr).
 pub fn sionne_output(args: &[&str]) -> (i32, String, String) {
     let out = sionne(args).output().expect("spawn the child");

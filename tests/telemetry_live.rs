@@ -10,7 +10,7 @@ use sionne_host::telemetry::publish::{Received, Subscribers};
 use sionne_host::telemetry::read::{self, Event};
 use std::io::{BufRead, BufReader};
 use std::time::{Duration, Instant};
-use telemetry_common::{arg, interrupt, prefix, sionne, wait_guarded, Scratch};
+use telemetry_common::{arg, interrupt, prefix, published_run, sionne, wait_guarded, Scratch};
 
 const GUARD: Duration = Duration::from_secs(100);
 
@@ -275,6 +275,23 @@ fn replay_gives_the_same_samples_as_the_live_run() {
     }
 }
 
+/// The output of a `listen --once` child, once it exited successfully: it holds one line of
+/// each stream (issue 21, defect 6: it used to print every queued sample).
+fn once_output(once: &mut std::process::Child) -> String {
+    assert!(wait_guarded(once, GUARD).success());
+    let mut text = String::new();
+    std::io::Read::read_to_string(once.stdout.as_mut().expect("stdout"), &mut text).expect("out");
+    for stream in ["pressure", "velocity", "status"] {
+        let n = text
+            .lines()
+            // The child harness may print its test name first, on the same line.
+            .filter(|l| l.contains(&format!("{stream} step=")))
+            .count();
+        assert_eq!(n, 1, "{stream}: {text}");
+    }
+    text
+}
+
 /// Wait until a `listen` child says on stderr that it has subscribed.
 fn subscribed(listener: &mut std::process::Child) {
     let err = listener.stderr.take().expect("listener stderr");
@@ -297,52 +314,14 @@ fn listen_shows_a_run_and_exits_on_ctrl_c() {
     // The listeners wait for a publisher that is not there yet.
     subscribed(&mut once);
     subscribed(&mut forever);
-    let mut run = sionne(&[
-        "run",
-        "bed-small",
-        "--steps",
-        "200",
-        "--sample-every",
-        "50",
-        "--quiet",
-        "--publish",
-        "--service-prefix",
-        &p,
-    ])
-    .spawn()
-    .expect("spawn run");
+    let mut run = published_run("bed-small", 200, 50, &p);
     assert!(wait_guarded(&mut run, GUARD).success());
-    assert!(wait_guarded(&mut once, GUARD).success());
-    let mut text = String::new();
-    std::io::Read::read_to_string(once.stdout.as_mut().expect("stdout"), &mut text).expect("out");
+    let text = once_output(&mut once);
     assert!(text.contains("pressure step=0"), "{text}");
-    assert!(text.contains("status step="), "{text}");
     assert!(text.contains("height m"), "the profile view: {text}");
-    // One line of each stream (issue 21, defect 6).
-    for stream in ["pressure", "velocity", "status"] {
-        let n = text
-            .lines()
-            // The child harness may print its test name first, on the same line.
-            .filter(|l| l.contains(&format!("{stream} step=")))
-            .count();
-        assert_eq!(n, 1, "{stream}: {text}");
-    }
 
     // A second run after the first one went away is picked up by the same listener.
-    let mut run = sionne(&[
-        "run",
-        "bed-small",
-        "--steps",
-        "100",
-        "--sample-every",
-        "50",
-        "--quiet",
-        "--publish",
-        "--service-prefix",
-        &p,
-    ])
-    .spawn()
-    .expect("spawn second run");
+    let mut run = published_run("bed-small", 100, 50, &p);
     assert!(wait_guarded(&mut run, GUARD).success());
     interrupt(&forever);
     let status = wait_guarded(&mut forever, GUARD);
@@ -378,17 +357,7 @@ fn a_replay_started_before_listen_waits_for_it() {
     let mut once = sionne(&["listen", "--service-prefix", &p, "--once"])
         .spawn()
         .expect("spawn listen --once");
-    assert!(wait_guarded(&mut once, GUARD).success());
+    let text = once_output(&mut once);
     assert!(wait_guarded(&mut player, GUARD).success());
-    let mut text = String::new();
-    std::io::Read::read_to_string(once.stdout.as_mut().expect("stdout"), &mut text).expect("out");
-    for stream in ["pressure", "velocity", "status"] {
-        let n = text
-            .lines()
-            // The child harness may print its test name first, on the same line.
-            .filter(|l| l.contains(&format!("{stream} step=")))
-            .count();
-        assert_eq!(n, 1, "{stream}: {text}");
-    }
     assert!(text.contains("pressure step=0 "), "from the start: {text}");
 }

@@ -187,7 +187,8 @@ pub fn listen(opts: &ListenOptions) -> Result<(), String> {
                 }
                 Received::Particles(..) => continue,
             };
-            if !tty && !(opts.once && shown[stream]) {
+            let repeat = opts.once && shown[stream];
+            if !(tty || repeat) {
                 writeln!(out, "{}", line(r)).map_err(io)?;
             }
             shown[stream] = true;

@@ -81,7 +81,7 @@ pub fn read_file(path: &Path) -> Result<Recording, String> {
     if !meta.is_file() {
         return Err(format!(
             "{name}: not a regular file ({}); give an MCAP recording",
-            kind(&meta.file_type())
+            kind(meta.file_type())
         ));
     }
     let bytes = std::fs::read(path).map_err(|e| format!("{name}: {e}"))?;
@@ -89,7 +89,7 @@ pub fn read_file(path: &Path) -> Result<Recording, String> {
 }
 
 /// What a file that is not a regular file is, in words.
-fn kind(t: &std::fs::FileType) -> &'static str {
+fn kind(t: std::fs::FileType) -> &'static str {
     use std::os::unix::fs::FileTypeExt as _;
     if t.is_dir() {
         "a folder"
