@@ -220,11 +220,37 @@ fn serialise(c: &mut Criterion) {
         service_prefix: format!("sionne-bench-open-{}", std::process::id()),
         ..opts.clone()
     };
-    c.bench_function("telemetry_open_and_finish_publish_record", |b| {
-        b.iter(|| {
-            let t = Telemetry::open(&both, &RunInfo::default()).expect("open");
-            t.finish().expect("finish");
+    let publish_only = TelemetryOptions {
+        record: None,
+        ..both.clone()
+    };
+    for (name, o) in [
+        ("telemetry_open_and_finish_publish_record", &both),
+        ("telemetry_open_and_finish_publish", &publish_only),
+        ("telemetry_open_and_finish_record", &opts),
+    ] {
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                let t = Telemetry::open(o, &RunInfo::default()).expect("open");
+                t.finish().expect("finish");
+            });
         });
+    }
+    // Publishing's fixed cost, open and close apart.
+    let prefix = format!("sionne-bench-services-{}", std::process::id());
+    c.bench_function("iceoryx2_open_the_four_services", |b| {
+        b.iter_batched(
+            || (),
+            |()| Publishers::open(&prefix).expect("open"),
+            BatchSize::PerIteration,
+        );
+    });
+    c.bench_function("iceoryx2_close_the_four_services", |b| {
+        b.iter_batched(
+            || Publishers::open(&prefix).expect("open"),
+            drop,
+            BatchSize::PerIteration,
+        );
     });
     let _ = std::fs::remove_file(file);
 }
