@@ -14,7 +14,7 @@ use sionne_kernel::{ParticleRecord, PressureSample, RunStatus, VelocitySample, M
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// A decoded message.
+/// A message of a recording: decoded by the reader, or on its way to the recorder's writer.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Event {
     /// `/pylon/pressure`.

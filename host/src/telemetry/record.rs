@@ -21,6 +21,7 @@
 //! stream up to its last status written; [`Recorder::finish`] (also run on Ctrl-C by the run
 //! loop, and on drop) writes the summary section.
 
+use super::read::Event;
 use super::schema::{self, EPOCH_NS};
 use super::RunInfo;
 use mcap::records::{MessageHeader, Metadata};
@@ -47,15 +48,9 @@ pub const QUEUE: usize = 8192;
 /// frame is always let through when none is on its way, however large.
 pub const FRAME_BYTES_IN_FLIGHT: usize = 64 << 20;
 
-/// What the stepping side hands to the writer thread.
-enum Job {
-    Pressure(PressureSample),
-    Velocity(VelocitySample),
-    Status(RunStatus),
-    Particles(f64, u64, Vec<ParticleRecord>),
-    BondBreaks(f64, u64, u64),
-    Geometry(Value),
-}
+/// What the stepping side hands to the writer thread: a message of the recording, as the
+/// reader gives it back (`Other` is the pylon's 3D scene).
+type Job = Event;
 
 /// An open recording: the stepping side of the queue.
 pub struct Recorder {
@@ -115,7 +110,7 @@ impl Recorder {
             failure,
         };
         if let Some(g) = &info.geometry {
-            r.send(Job::Geometry(schema::scene_update_json(g)))?;
+            r.send(Job::Other(schema::scene_update_json(g)))?;
         }
         Ok(r)
     }
@@ -336,7 +331,7 @@ impl Worker {
                 schema::write_bonds(&mut self.buf, time_s, step, count);
                 self.write(Stream::Bonds, time_s)
             }
-            Job::Geometry(v) => {
+            Job::Other(v) => {
                 serde_json::to_writer(&mut self.buf, &v)
                     .map_err(|e| mcap::McapError::Io(e.into()))?;
                 self.write(Stream::Geometry, 0.0)
