@@ -41,12 +41,37 @@ pub fn child_main() {
 /// `sionne ARGS…` as a child process (stdout and stderr piped).
 pub fn sionne(args: &[&str]) -> Command {
     let mut c = Command::new(std::env::current_exe().expect("test binary path"));
-    c.args(["--exact", "telemetry_common::child", "--nocapture", "--test-threads=1"])
-        .env(CHILD_ARGS, args.join("\u{1f}"))
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
+    c.args([
+        "--exact",
+        "telemetry_common::child",
+        "--nocapture",
+        "--test-threads=1",
+    ])
+    .env(CHILD_ARGS, args.join("\u{1f}"))
+    .stdin(Stdio::null())
+    .stdout(Stdio::piped())
+    .stderr(Stdio::piped());
     c
+}
+
+/// `sionne run PRESET --steps STEPS --sample-every EVERY --quiet --publish
+/// --service-prefix PREFIX` as a child process, started.
+pub fn published_run(preset: &str, steps: u64, every: u64, prefix: &str) -> Child {
+    let (steps, every) = (steps.to_string(), every.to_string());
+    sionne(&[
+        "run",
+        preset,
+        "--steps",
+        &steps,
+        "--sample-every",
+        &every,
+        "--quiet",
+        "--publish",
+        "--service-prefix",
+        prefix,
+    ])
+    .spawn()
+    .expect("spawn run")
 }
 
 /// Run `sionne ARGS…` to completion: (exit code, stdout, stderr).

@@ -10,8 +10,7 @@ use sionne_host::telemetry::publish::{Received, Subscribers};
 use sionne_host::telemetry::read::{self, Event};
 use std::io::{BufRead, BufReader};
 use std::time::{Duration, Instant};
-use telemetry_common::{arg, interrupt, prefix, sionne, wait_guarded, Scratch};
-
+use telemetry_common::{arg, interrupt, prefix, published_run, sionne, wait_guarded, Scratch};
 
 const GUARD: Duration = Duration::from_secs(100);
 
@@ -225,6 +224,7 @@ fn replay_gives_the_same_samples_as_the_live_run() {
         looped: false,
         service_prefix: p_replay.clone(),
         linger: Duration::from_millis(200),
+        wait_for_subscriber: true,
     };
     // Replay in a thread while this one receives (a subscriber takes samples as it polls).
     let file_copy = file.clone();
@@ -275,6 +275,23 @@ fn replay_gives_the_same_samples_as_the_live_run() {
     }
 }
 
+/// The output of a `listen --once` child, once it exited successfully: it holds one line of
+/// each stream (issue 21, defect 6: it used to print every queued sample).
+fn once_output(once: &mut std::process::Child) -> String {
+    assert!(wait_guarded(once, GUARD).success());
+    let mut text = String::new();
+    std::io::Read::read_to_string(once.stdout.as_mut().expect("stdout"), &mut text).expect("out");
+    for stream in ["pressure", "velocity", "status"] {
+        let n = text
+            .lines()
+            // The child harness may print its test name first, on the same line.
+            .filter(|l| l.contains(&format!("{stream} step=")))
+            .count();
+        assert_eq!(n, 1, "{stream}: {text}");
+    }
+    text
+}
+
 /// Wait until a `listen` child says on stderr that it has subscribed.
 fn subscribed(listener: &mut std::process::Child) {
     let err = listener.stderr.take().expect("listener stderr");
@@ -297,43 +314,14 @@ fn listen_shows_a_run_and_exits_on_ctrl_c() {
     // The listeners wait for a publisher that is not there yet.
     subscribed(&mut once);
     subscribed(&mut forever);
-    let mut run = sionne(&[
-        "run",
-        "bed-small",
-        "--steps",
-        "200",
-        "--sample-every",
-        "50",
-        "--quiet",
-        "--publish",
-        "--service-prefix",
-        &p,
-    ])
-    .spawn()
-    .expect("spawn run");
+    let mut run = published_run("bed-small", 200, 50, &p);
     assert!(wait_guarded(&mut run, GUARD).success());
-    assert!(wait_guarded(&mut once, GUARD).success());
-    let mut text = String::new();
-    std::io::Read::read_to_string(once.stdout.as_mut().expect("stdout"), &mut text).expect("out");
+    let text = once_output(&mut once);
     assert!(text.contains("pressure step=0"), "{text}");
-    assert!(text.contains("status step="), "{text}");
     assert!(text.contains("height m"), "the profile view: {text}");
 
     // A second run after the first one went away is picked up by the same listener.
-    let mut run = sionne(&[
-        "run",
-        "bed-small",
-        "--steps",
-        "100",
-        "--sample-every",
-        "50",
-        "--quiet",
-        "--publish",
-        "--service-prefix",
-        &p,
-    ])
-    .spawn()
-    .expect("spawn second run");
+    let mut run = published_run("bed-small", 100, 50, &p);
     assert!(wait_guarded(&mut run, GUARD).success());
     interrupt(&forever);
     let status = wait_guarded(&mut forever, GUARD);
@@ -346,4 +334,30 @@ fn listen_shows_a_run_and_exits_on_ctrl_c() {
         .filter(|l| l.starts_with("status step="))
         .count();
     assert_eq!(statuses, 5 + 3, "both runs seen: {text}");
+}
+
+/// Issue 21, defect 6: a replay started before its listener used to be over (0.1 s at the
+/// original speed) before the listener subscribed. It now waits for a subscriber.
+#[test]
+fn a_replay_started_before_listen_waits_for_it() {
+    let p = prefix("replay-first");
+    let dir = Scratch::new("replay-first");
+    let file = dir.path("rec.mcap");
+    crate::telemetry_record::record_in_process("walls-small", 300, 25, 150, &file);
+    let mut player = sionne(&["replay", arg(&file), "--service-prefix", &p])
+        .spawn()
+        .expect("spawn replay");
+    let err = player.stderr.take().expect("replay stderr");
+    let mut lines = BufReader::new(err).lines();
+    let first = lines.next().expect("a line").expect("stderr");
+    assert!(first.contains("waiting for a subscriber"), "{first}");
+    std::thread::spawn(move || lines.for_each(drop));
+    // Well after the replay started: at the original speed it would be over by now.
+    std::thread::sleep(Duration::from_millis(500));
+    let mut once = sionne(&["listen", "--service-prefix", &p, "--once"])
+        .spawn()
+        .expect("spawn listen --once");
+    let text = once_output(&mut once);
+    assert!(wait_guarded(&mut player, GUARD).success());
+    assert!(text.contains("pressure step=0 "), "from the start: {text}");
 }
