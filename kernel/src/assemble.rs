@@ -168,12 +168,19 @@ pub(crate) fn assemble(
     let end = (job.start as usize + job.bodies.len()) as u32;
     let pair_base = job.pair_base as usize;
 
-    // (a) Sums start with the cross contributions as j, in pair order.
+    // (a) Sums start with the cross contributions as j, in pair order. The first range has
+    // none (every pair of its particles has its `i` in it too), so its sums start at zero
+    // without reading the transpose index.
     for a in job.aux.iter_mut() {
         let mut force = Vec3::ZERO;
         let mut lever = Vec3::ZERO;
         let mut moment = Vec3::ZERO;
-        for &q in &pairs_by_j[a.pairs_as_j.0 as usize..a.pairs_as_j.1 as usize] {
+        let as_j = if pair_base == 0 {
+            &[][..]
+        } else {
+            &pairs_by_j[a.pairs_as_j.0 as usize..a.pairs_as_j.1 as usize]
+        };
+        for &q in as_j {
             if (q as usize) >= pair_base {
                 break;
             }
@@ -211,14 +218,19 @@ pub(crate) fn assemble(
             if let Some((force, lever, moment)) =
                 pair_total(slot, bond, a, b, shared, &mut stats.pairs, &mut stats.bonds)
             {
+                // Without cohesion the moment is zero and its sums stay +0: skip them.
                 let ai = &mut job.aux[p];
                 ai.force += force;
                 ai.torque += lever;
-                ai.moment += moment;
+                if with_bonds {
+                    ai.moment += moment;
+                }
                 let aj = &mut job.aux[j];
                 aj.force -= force;
                 aj.torque += lever;
-                aj.moment -= moment;
+                if with_bonds {
+                    aj.moment -= moment;
+                }
             }
         }
         close(job, p, shared, &mut stats);

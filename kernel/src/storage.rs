@@ -13,8 +13,11 @@
 
 use crate::math::{Real, Vec3};
 
-/// Hot per-particle state: everything the pair kernel reads of a particle.
+/// Hot per-particle state: everything the pair kernel reads of a particle. In `f32` it is
+/// exactly one 64-byte cache line and aligned to one, so the pair kernel's gather of a
+/// partner `j` costs one line, not two.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(not(feature = "f64"), repr(C, align(64)))]
 pub struct Body {
     /// Position, m.
     pub(crate) x: Vec3,
@@ -32,6 +35,10 @@ pub struct Body {
     pub(crate) inv_inertia: Real,
 }
 
+// The cache-line layout above, checked at compile time.
+#[cfg(not(feature = "f64"))]
+const _: () = assert!(core::mem::size_of::<Body>() == 64 && core::mem::size_of::<Aux>() == 128);
+
 impl Body {
     /// An all-zero record (an empty pool slot).
     pub const ZERO: Body = Body {
@@ -46,7 +53,14 @@ impl Body {
 }
 
 /// Cold per-particle state: loads, neighbour-list bookkeeping and the stable id.
+///
+/// Grouped by phase in `f32` (two aligned 64-byte cache lines): the first line holds what
+/// the pair sweep accumulates for a partner `j` (force, lever sum, bond moment) and what
+/// the drift reads (force, torque, carried rounding error), so the sweep's scattered
+/// updates and the drift touch one line of it; the second holds what only the particle's
+/// own closing and the rebuild read.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(not(feature = "f64"), repr(C, align(64)))]
 pub struct Aux {
     /// Force of the last step, N.
     pub(crate) force: Vec3,
@@ -54,10 +68,10 @@ pub struct Aux {
     pub(crate) torque: Vec3,
     /// Bond moments summed during the assembly, N·m.
     pub(crate) moment: Vec3,
-    /// Position at the last neighbour-list build, m.
-    pub(crate) x_ref: Vec3,
     /// Rounding error carried by the compensated drift (position = x − x_err), m.
     pub(crate) x_err: Vec3,
+    /// Position at the last neighbour-list build, m.
+    pub(crate) x_ref: Vec3,
     /// External load applied every step (besides gravity and contacts), N.
     pub(crate) load: Vec3,
     /// This particle's pairs (as `i`) in the active pair table: `pairs.0 .. pairs.1`
@@ -77,8 +91,8 @@ impl Aux {
         force: Vec3::ZERO,
         torque: Vec3::ZERO,
         moment: Vec3::ZERO,
-        x_ref: Vec3::ZERO,
         x_err: Vec3::ZERO,
+        x_ref: Vec3::ZERO,
         load: Vec3::ZERO,
         pairs: (0, 0),
         pairs_as_j: (0, 0),
