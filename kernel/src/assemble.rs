@@ -18,7 +18,7 @@
 //!
 //! With one range there are no cross pairs and this is exactly the serial sweep.
 
-use crate::bond::{self, BondEvents, BondLaw};
+use crate::bond::{self, BondEvents, BondLaw, BreakLog};
 use crate::contact::{self, Law, PairStats};
 use crate::integrate;
 use crate::math::{self, Real, Vec3};
@@ -59,6 +59,10 @@ pub(crate) struct Shared<'a> {
     pub history_dt: Real,
     /// Whether to take the closing half kick.
     pub kick: bool,
+    /// Whether the assembly also takes the step's kick-drift (only with a single range:
+    /// each particle is drifted just before the first pair that reads it; with several
+    /// ranges the drift is a phase of its own, since cross pairs read other ranges).
+    pub fused_drift: bool,
     /// The bond law, when the run has cohesion.
     pub bond: Option<BondLaw>,
     /// The forcing band, when the flow is driven by one.
@@ -69,6 +73,10 @@ pub(crate) struct Shared<'a> {
 pub(crate) struct CrossJob<'a> {
     /// End (exclusive) of the range's particles; pairs with `j >= end` are cross pairs.
     pub end: u32,
+    /// Pair number of the range's first row.
+    pub pair_base: u32,
+    /// The bonds this pass broke.
+    pub breaks: BreakLog,
     pub slots: &'a mut [PairSlot],
     /// The rows' bonds (empty without cohesion).
     pub bonds: &'a mut [BondSlot],
@@ -126,7 +134,11 @@ pub(crate) fn cross_pairs(job: &mut CrossJob<'_>, bodies: &[Body], shared: &Shar
         } else {
             None
         };
-        *out = match pair_total(slot, bond, a, b, shared, &mut stats, &mut events) {
+        let before = events.broken;
+        let total = pair_total(slot, bond, a, b, shared, &mut stats, &mut events);
+        job.breaks
+            .note(job.pair_base as usize + k, before, &events);
+        *out = match total {
             Some((force, lever, moment)) => PairOut {
                 force,
                 lever,
@@ -154,6 +166,8 @@ pub(crate) struct AssembleJob<'a> {
     pub bonds: &'a mut [BondSlot],
     pub walls: &'a mut [WallSlot],
     pub stats: AssembleStats,
+    /// The bonds this range's internal pairs broke.
+    pub breaks: BreakLog,
 }
 
 /// Sum, close and kick every particle of the range.
@@ -171,33 +185,57 @@ pub(crate) fn assemble(
     // (a) Sums start with the cross contributions as j, in pair order. The first range has
     // none (every pair of its particles has its `i` in it too), so its sums start at zero
     // without reading the transpose index.
-    for a in job.aux.iter_mut() {
-        let mut force = Vec3::ZERO;
-        let mut lever = Vec3::ZERO;
-        let mut moment = Vec3::ZERO;
-        let as_j = if pair_base == 0 {
-            &[][..]
-        } else {
-            &pairs_by_j[a.pairs_as_j.0 as usize..a.pairs_as_j.1 as usize]
-        };
-        for &q in as_j {
-            if (q as usize) >= pair_base {
-                break;
+    // (With the fused drift the sums are zeroed as each particle drifts.)
+    if !shared.fused_drift {
+        for a in job.aux.iter_mut() {
+            let mut force = Vec3::ZERO;
+            let mut lever = Vec3::ZERO;
+            let mut moment = Vec3::ZERO;
+            let as_j = if pair_base == 0 {
+                &[][..]
+            } else {
+                &pairs_by_j[a.pairs_as_j.0 as usize..a.pairs_as_j.1 as usize]
+            };
+            for &q in as_j {
+                if (q as usize) >= pair_base {
+                    break;
+                }
+                let out = &cross_out[q as usize];
+                force -= out.force;
+                lever += out.lever;
+                moment -= out.moment;
             }
-            let out = &cross_out[q as usize];
-            force -= out.force;
-            lever += out.lever;
-            moment -= out.moment;
+            a.force = force;
+            a.torque = lever;
+            a.moment = moment;
         }
-        a.force = force;
-        a.torque = lever;
-        a.moment = moment;
     }
     let with_bonds = !job.bonds.is_empty();
 
+    // With the fused drift: particles `..drifted` have moved (and their sums are zeroed).
+    let mut drifted = 0usize;
+    let n = job.bodies.len();
+
     // (b) Rows in order; (c) each particle closed right after its own row.
-    for p in 0..job.bodies.len() {
+    for p in 0..n {
         let (lo, hi) = job.aux[p].pairs;
+        if shared.fused_drift {
+            // Row `p` reads particles up to its last partner (rows are sorted by `j`).
+            let last = if hi > lo {
+                (job.slots[hi as usize - 1 - pair_base].j as usize + 1).saturating_sub(start)
+            } else {
+                0
+            };
+            let upto = last.max(p + 1).min(n);
+            while drifted < upto {
+                let (b, a) = (&mut job.bodies[drifted], &mut job.aux[drifted]);
+                integrate::kick_drift_one(b, a, shared.gravity, shared.dt);
+                a.force = Vec3::ZERO;
+                a.torque = Vec3::ZERO;
+                a.moment = Vec3::ZERO;
+                drifted += 1;
+            }
+        }
         for k in lo as usize..hi as usize {
             let slot = &mut job.slots[k - pair_base];
             if slot.j >= end {
@@ -215,9 +253,10 @@ pub(crate) fn assemble(
             } else {
                 None
             };
-            if let Some((force, lever, moment)) =
-                pair_total(slot, bond, a, b, shared, &mut stats.pairs, &mut stats.bonds)
-            {
+            let before = stats.bonds.broken;
+            let total = pair_total(slot, bond, a, b, shared, &mut stats.pairs, &mut stats.bonds);
+            job.breaks.note(k, before, &stats.bonds);
+            if let Some((force, lever, moment)) = total {
                 // Without cohesion the moment is zero and its sums stay +0: skip them.
                 let ai = &mut job.aux[p];
                 ai.force += force;

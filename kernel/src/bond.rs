@@ -50,6 +50,29 @@ impl BondEvents {
     }
 }
 
+/// Breakages one range logs in a step before its log counts as overflowed.
+pub(crate) const BREAK_LOG: usize = 32;
+
+/// Pair numbers (in the active pair table, ascending) of the bonds one range broke this
+/// step, so that listing them does not need a pass over the whole table.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct BreakLog {
+    /// The pair numbers, in the order the range evaluated them.
+    pub pairs: heapless::Vec<u32, BREAK_LOG>,
+    /// Whether more broke than the log holds (then the table is scanned instead).
+    pub overflow: bool,
+}
+
+impl BreakLog {
+    /// Log pair `pair` when the bond counter shows a breakage since `before`.
+    #[inline(always)]
+    pub(crate) fn note(&mut self, pair: usize, before: u32, events: &BondEvents) {
+        if events.broken != before && self.pairs.push(pair as u32).is_err() {
+            self.overflow = true;
+        }
+    }
+}
+
 /// The bond law with its per-run constants resolved.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct BondLaw {

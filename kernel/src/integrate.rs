@@ -16,22 +16,29 @@ pub(crate) struct DriftJob<'a> {
 
 /// Half kick with the last step's loads, then drift.
 pub(crate) fn kick_drift(job: &mut DriftJob<'_>, gravity: Vec3, dt: Real) {
-    let half = 0.5 * dt;
     for (b, a) in job.bodies.iter_mut().zip(job.aux.iter_mut()) {
-        if b.inv_mass == 0.0 {
-            continue;
-        }
-        b.v += (a.force * b.inv_mass + gravity) * half;
-        // Compensated (Kahan) drift: in f32 a slow particle's step v·dt is a few ulps of
-        // its position, and plain rounding would bias its path by up to half an ulp per
-        // step, always the same way; the carried error keeps the trajectory exact to
-        // rounding of the sum instead.
-        let y = b.v * dt - a.x_err;
-        let t = b.x + y;
-        a.x_err = (t - b.x) - y;
-        b.x = t;
-        b.w += a.torque * (b.inv_inertia * half);
+        kick_drift_one(b, a, gravity, dt);
     }
+}
+
+/// [`kick_drift`] of one particle (the assembly of a single range calls it just ahead of
+/// the pairs that need the particle, while its record is in cache).
+#[inline(always)]
+pub(crate) fn kick_drift_one(b: &mut Body, a: &mut Aux, gravity: Vec3, dt: Real) {
+    if b.inv_mass == 0.0 {
+        return;
+    }
+    let half = 0.5 * dt;
+    b.v += (a.force * b.inv_mass + gravity) * half;
+    // Compensated (Kahan) drift: in f32 a slow particle's step v·dt is a few ulps of its
+    // position, and plain rounding would bias its path by up to half an ulp per step,
+    // always the same way; the carried error keeps the trajectory exact to rounding of the
+    // sum instead.
+    let y = b.v * dt - a.x_err;
+    let t = b.x + y;
+    a.x_err = (t - b.x) - y;
+    b.x = t;
+    b.w += a.torque * (b.inv_inertia * half);
 }
 
 /// The closing half kick of one particle with its new loads.

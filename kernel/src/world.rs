@@ -2,7 +2,7 @@
 //! of contents of a time step.
 
 use crate::assemble::{self, AssembleJob, AssembleStats, CrossJob, Shared};
-use crate::bond::{BondBreak, BondEvents, BondLaw, MAX_BREAKS};
+use crate::bond::{BondBreak, BondEvents, BondLaw, BreakLog, MAX_BREAKS};
 use crate::contact::{Law, PairStats};
 use crate::error::{Cause, Error};
 use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
@@ -466,7 +466,7 @@ impl<'a> World<'a> {
     pub fn prime<E: Executor>(&mut self, params: &Params, exec: &E) -> Result<StepStats, Error> {
         self.check(params)?;
         self.refresh_lists(params, exec, true)?;
-        let mut stats = self.evaluate(params, exec, false)?;
+        let mut stats = self.evaluate(params, exec, false, false)?;
         stats.rebuilt = true;
         self.primed = true;
         self.last = stats;
@@ -494,7 +494,7 @@ impl<'a> World<'a> {
         if self.list_key.is_none() {
             self.refresh_lists(params, exec, true)?;
         }
-        self.evaluate(params, exec, false)
+        self.evaluate(params, exec, false, false)
     }
 
     /// Phase API: the kick-drift alone (no forces, no time advance).
@@ -517,11 +517,14 @@ impl<'a> World<'a> {
         }
         let rebuilt = self.refresh_lists(params, exec, false)?;
 
-        let gravity = math::vec3(params.gravity);
-        self.run_drift(exec, gravity, params.dt);
+        // With one range the assembly takes the kick-drift itself (see `Shared::fused_drift`).
+        let fused_drift = exec.chunks().clamp(1, MAX_CHUNKS) == 1;
+        if !fused_drift {
+            self.run_drift(exec, math::vec3(params.gravity), params.dt);
+        }
         self.time += f64::from(params.dt);
 
-        let mut stats = self.evaluate(params, exec, true)?;
+        let mut stats = self.evaluate(params, exec, true, fused_drift)?;
         self.step += 1;
         stats.rebuilt = rebuilt;
         self.last = stats;
@@ -641,12 +644,20 @@ impl World<'_> {
 
     /// Loads at the current positions (see [`crate::assemble`]), with the closing kick
     /// when `kick`; without it, and without advancing the shear histories, when priming.
+    /// `fused_drift` (a single range only) takes the step's kick-drift inside the assembly.
     fn evaluate<E: Executor>(
         &mut self,
         params: &Params,
         exec: &E,
         kick: bool,
+        fused_drift: bool,
     ) -> Result<StepStats, Error> {
+        let chunks = exec.chunks();
+        let single_range = chunks.clamp(1, MAX_CHUNKS) == 1;
+        if fused_drift && !single_range {
+            self.run_drift(exec, math::vec3(params.gravity), params.dt);
+        }
+        let fused_drift = fused_drift && single_range;
         let law = Law::new(params.contact);
         let images = neighbor::image_shifts(&params.domain);
         let walls_now: heapless::Vec<WallNow, MAX_WALLS> = params
@@ -662,6 +673,7 @@ impl World<'_> {
             dt: params.dt,
             history_dt: if kick { params.dt } else { 0.0 },
             kick,
+            fused_drift,
             bond: params.bond.map(|b| BondLaw::new(b, &params.contact)),
             forcing: params.forcing.map(|f| Forcing {
                 profile: f
@@ -680,7 +692,7 @@ impl World<'_> {
         // Ranges of particles with about equal numbers of pair rows (the work is in the
         // pairs, and they are denser at the bottom of a bed), and the rows and wall slots
         // they own.
-        let bounds = balanced_bounds(&self.aux[..n], pair_count, exec.chunks());
+        let bounds = balanced_bounds(&self.aux[..n], pair_count, chunks);
         let row_bounds: heapless::Vec<usize, { MAX_CHUNKS + 1 }> = bounds
             .iter()
             .map(|&b| {
@@ -705,6 +717,10 @@ impl World<'_> {
         let mut pair_stats = PairStats::default();
         let mut bond_events = BondEvents::default();
 
+        // The bonds each range's cross pairs broke (empty logs with a single range).
+        let mut cross_breaks: heapless::Vec<BreakLog, MAX_CHUNKS> =
+            (0..ranges).map(|_| BreakLog::default()).collect();
+
         // 1. Cross pairs (none with a single range).
         if ranges > 1 {
             let slots = split_at_bounds(
@@ -720,6 +736,8 @@ impl World<'_> {
                 .enumerate()
                 .map(|(t, ((slots, out), bonds))| CrossJob {
                     end: bounds[t + 1] as u32,
+                    pair_base: row_bounds[t] as u32,
+                    breaks: BreakLog::default(),
                     slots,
                     bonds,
                     out,
@@ -731,9 +749,10 @@ impl World<'_> {
             exec.run(&mut jobs, &|job| {
                 assemble::cross_pairs(job, bodies, &shared);
             });
-            for job in &jobs {
+            for (job, log) in jobs.iter().zip(cross_breaks.iter_mut()) {
                 pair_stats.merge(&job.stats);
                 bond_events.merge(&job.events);
+                *log = job.breaks.clone();
             }
         }
 
@@ -767,6 +786,7 @@ impl World<'_> {
                     bonds,
                     walls,
                     stats: AssembleStats::default(),
+                    breaks: BreakLog::default(),
                 },
             )
             .collect();
@@ -776,6 +796,7 @@ impl World<'_> {
             assemble::assemble(job, cross_out, by_j, &shared);
         });
 
+        let broken_pairs = broken_pairs(&cross_breaks, jobs.iter().map(|j| &j.breaks));
         let mut g = AssembleStats::default();
         for job in &jobs {
             let s = &job.stats;
@@ -811,7 +832,7 @@ impl World<'_> {
                 cause: Cause::NonFinite,
             });
         }
-        self.record_breaks(params, bond_events.broken, kick);
+        self.record_breaks(params, bond_events.broken, kick, broken_pairs.as_deref());
         self.bonds_broken += u64::from(bond_events.broken);
         self.bonds_formed += u64::from(bond_events.formed);
         Ok(StepStats {
@@ -860,6 +881,47 @@ fn balanced_bounds(
     out
 }
 
+/// The pair numbers of every bond broken this step, ascending (the pair-table order), from
+/// each range's logs of its cross pairs and its internal pairs; `None` when a log
+/// overflowed or they are more than [`MAX_BREAKS`] (then the table is scanned instead).
+fn broken_pairs<'l>(
+    cross: &[BreakLog],
+    internal: impl Iterator<Item = &'l BreakLog>,
+) -> Option<heapless::Vec<u32, MAX_BREAKS>> {
+    let mut out = heapless::Vec::new();
+    for (c, i) in cross.iter().zip(internal) {
+        if c.overflow || i.overflow {
+            return None;
+        }
+        // Both logs are ascending and belong to the same rows: merge them.
+        let (mut a, mut b) = (c.pairs.iter().peekable(), i.pairs.iter().peekable());
+        loop {
+            let next = match (a.peek(), b.peek()) {
+                (Some(&&x), Some(&&y)) => {
+                    if x < y {
+                        a.next();
+                        x
+                    } else {
+                        b.next();
+                        y
+                    }
+                }
+                (Some(&&x), None) => {
+                    a.next();
+                    x
+                }
+                (None, Some(&&y)) => {
+                    b.next();
+                    y
+                }
+                (None, None) => break,
+            };
+            out.push(next).ok()?;
+        }
+    }
+    Some(out)
+}
+
 /// The bond slices of the ranges' rows, or empty slices without cohesion.
 fn bond_chunks<'b>(
     bonds: &'b mut [BondSlot],
@@ -900,7 +962,10 @@ impl World<'_> {
 impl World<'_> {
     /// List the bonds that broke this step: a serial pass over the pair table in pair order
     /// (the same for any thread count), only when some broke; at most `MAX_BREAKS` kept.
-    fn record_breaks(&mut self, params: &Params, broken: u32, kick: bool) {
+    ///
+    /// `listed`, when given, holds the pair numbers of every bond broken this step in
+    /// ascending order, and only those pairs are visited (the same records, fewer reads).
+    fn record_breaks(&mut self, params: &Params, broken: u32, kick: bool, listed: Option<&[u32]>) {
         self.breaks.clear();
         self.breaks_dropped = 0;
         if broken == 0 || self.bonds.is_empty() {
@@ -910,10 +975,16 @@ impl World<'_> {
         let images = neighbor::image_shifts(&params.domain);
         let base = self.lists.pair_half * (self.pairs.len() / 2);
         let count = self.lists.pair_count;
-        for (slot, bond) in self.pairs[base..base + count]
-            .iter()
-            .zip(self.bonds[base..base + count].iter_mut())
-        {
+        let all = 0..count as u32;
+        let visit: &mut dyn Iterator<Item = u32> = match listed {
+            Some(pairs) => &mut pairs.iter().copied(),
+            None => &mut all.into_iter(),
+        };
+        for k in visit {
+            let (slot, bond) = (
+                &self.pairs[base + k as usize],
+                &mut self.bonds[base + k as usize],
+            );
             if bond.state != crate::bond::JUST_BROKEN {
                 continue;
             }
