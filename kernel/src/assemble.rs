@@ -20,6 +20,7 @@
 
 use crate::bond::{self, BondEvents, BondLaw, BreakLog};
 use crate::contact::{self, Law, PairStats};
+use crate::exec::MAX_CHUNKS;
 use crate::integrate;
 use crate::math::{self, Real, Vec3};
 use crate::params::Forcing;
@@ -59,14 +60,84 @@ pub(crate) struct Shared<'a> {
     pub history_dt: Real,
     /// Whether to take the closing half kick.
     pub kick: bool,
-    /// Whether the assembly also takes the step's kick-drift (only with a single range:
-    /// each particle is drifted just before the first pair that reads it; with several
-    /// ranges the drift is a phase of its own, since cross pairs read other ranges).
+    /// Whether this evaluation also takes the step's kick-drift: the particles cross pairs
+    /// read ([`Span`]) in a phase before the cross pairs, every other one inside the
+    /// assembly just before the first pair that reads it, while its record is in cache.
     pub fused_drift: bool,
     /// The bond law, when the run has cohesion.
     pub bond: Option<BondLaw>,
     /// The forcing band, when the flow is driven by one.
     pub forcing: Option<Forcing>,
+}
+
+/// Where a range of particles `[start, end)` meets the cross pairs: `[start, head)` holds
+/// every particle that is `j` of a cross pair of an earlier range, `[tail, end)` every row
+/// with a cross pair of its own (`head = start`, `tail = end` when there are none). Fixed
+/// between list builds for a given cut.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Span {
+    pub head: u32,
+    pub tail: u32,
+}
+
+/// The [`Span`] of every range of the cut `bounds` for the pair table `pairs` (sorted by
+/// `i`), into `out`.
+pub(crate) fn cross_spans(
+    pairs: &[PairSlot],
+    bounds: &[usize],
+    out: &mut heapless::Vec<Span, MAX_CHUNKS>,
+) {
+    out.clear();
+    for w in bounds.windows(2) {
+        let _ = out.push(Span {
+            head: w[0] as u32,
+            tail: w[1] as u32,
+        });
+    }
+    if out.len() < 2 {
+        return;
+    }
+    let mut t = 0;
+    for slot in pairs {
+        let (i, j) = (slot.i as usize, slot.j as usize);
+        while t + 1 < out.len() && i >= bounds[t + 1] {
+            t += 1;
+        }
+        if j >= bounds[t + 1] {
+            // The range holding `j`: the last one starting at or before it.
+            let u = (bounds.partition_point(|&b| b <= j) - 1).min(out.len() - 1);
+            out[t].tail = out[t].tail.min(i as u32);
+            out[u].head = out[u].head.max(j as u32 + 1);
+        }
+    }
+}
+
+/// The particles of one range that drift before the cross pairs: its head (their sums are
+/// then set from the cross contributions) and its tail (sums zeroed here).
+pub(crate) struct PreDrift<'a> {
+    pub head_bodies: &'a mut [Body],
+    pub head_aux: &'a mut [Aux],
+    pub tail_bodies: &'a mut [Body],
+    pub tail_aux: &'a mut [Aux],
+}
+
+/// Kick-drift the head and tail of a range; zero the tail's sums.
+pub(crate) fn pre_drift(job: &mut PreDrift<'_>, gravity: Vec3, dt: Real) {
+    for (b, a) in job.head_bodies.iter_mut().zip(job.head_aux.iter_mut()) {
+        integrate::kick_drift_one(b, a, gravity, dt);
+    }
+    for (b, a) in job.tail_bodies.iter_mut().zip(job.tail_aux.iter_mut()) {
+        integrate::kick_drift_one(b, a, gravity, dt);
+        zero_sums(a);
+    }
+}
+
+/// Start a particle's sums at zero.
+#[inline(always)]
+fn zero_sums(a: &mut Aux) {
+    a.force = Vec3::ZERO;
+    a.torque = Vec3::ZERO;
+    a.moment = Vec3::ZERO;
 }
 
 /// One range for the cross-pair pass: its rows, and every particle (read-only).
@@ -155,6 +226,8 @@ pub(crate) fn cross_pairs(job: &mut CrossJob<'_>, bodies: &[Body], shared: &Shar
 pub(crate) struct AssembleJob<'a> {
     /// First particle (storage index).
     pub start: u32,
+    /// Where the range meets the cross pairs (used with the fused drift).
+    pub span: Span,
     /// First pair of the range's rows.
     pub pair_base: u32,
     /// First wall slot of the range.
@@ -185,9 +258,16 @@ pub(crate) fn assemble(
     // (a) Sums start with the cross contributions as j, in pair order. The first range has
     // none (every pair of its particles has its `i` in it too), so its sums start at zero
     // without reading the transpose index.
-    // (With the fused drift the sums are zeroed as each particle drifts.)
-    if !shared.fused_drift {
-        for a in job.aux.iter_mut() {
+    // With the fused drift only the head can have cross contributions: the tail's sums
+    // were zeroed by the pre-drift, the rest are zeroed as each particle drifts.
+    let n = job.bodies.len();
+    let head = (job.span.head as usize).saturating_sub(start).min(n);
+    let front_end = (job.span.tail as usize)
+        .saturating_sub(start)
+        .clamp(head, n);
+    let summed = if shared.fused_drift { head } else { n };
+    {
+        for a in job.aux[..summed].iter_mut() {
             let mut force = Vec3::ZERO;
             let mut lever = Vec3::ZERO;
             let mut moment = Vec3::ZERO;
@@ -212,9 +292,9 @@ pub(crate) fn assemble(
     }
     let with_bonds = !job.bonds.is_empty();
 
-    // With the fused drift: particles `..drifted` have moved (and their sums are zeroed).
-    let mut drifted = 0usize;
-    let n = job.bodies.len();
+    // With the fused drift: particles `head..drifted` have moved (and their sums are
+    // zeroed); the head and `front_end..` moved in the pre-drift.
+    let mut drifted = head;
 
     // (b) Rows in order; (c) each particle closed right after its own row.
     for p in 0..n {
@@ -226,13 +306,11 @@ pub(crate) fn assemble(
             } else {
                 0
             };
-            let upto = last.max(p + 1).min(n);
+            let upto = last.max(p + 1).min(front_end);
             while drifted < upto {
                 let (b, a) = (&mut job.bodies[drifted], &mut job.aux[drifted]);
                 integrate::kick_drift_one(b, a, shared.gravity, shared.dt);
-                a.force = Vec3::ZERO;
-                a.torque = Vec3::ZERO;
-                a.moment = Vec3::ZERO;
+                zero_sums(a);
                 drifted += 1;
             }
         }

@@ -1,7 +1,7 @@
 //! The world: particle state in caller-owned storage, and `step`, which reads as the table
 //! of contents of a time step.
 
-use crate::assemble::{self, AssembleJob, AssembleStats, CrossJob, Shared};
+use crate::assemble::{self, AssembleJob, AssembleStats, CrossJob, PreDrift, Shared, Span};
 use crate::bond::{BondBreak, BondEvents, BondLaw, BreakLog, MAX_BREAKS};
 use crate::contact::{Law, PairStats};
 use crate::error::{Cause, Error};
@@ -105,6 +105,9 @@ pub struct World<'a> {
     time: f64,
     generation: u64,
     lists: Lists,
+    /// Completed or attempted list builds (a rebuild renumbers the tables).
+    list_builds: u64,
+    spans: SpanCache,
     list_key: Option<ListKey>,
     built_time: f64,
     primed: bool,
@@ -169,6 +172,8 @@ impl<'a> World<'a> {
             time: 0.0,
             generation: 0,
             lists: Lists::default(),
+            list_builds: 0,
+            spans: SpanCache::default(),
             list_key: None,
             built_time: 0.0,
             primed: false,
@@ -517,14 +522,9 @@ impl<'a> World<'a> {
         }
         let rebuilt = self.refresh_lists(params, exec, false)?;
 
-        // With one range the assembly takes the kick-drift itself (see `Shared::fused_drift`).
-        let fused_drift = exec.chunks().clamp(1, MAX_CHUNKS) == 1;
-        if !fused_drift {
-            self.run_drift(exec, math::vec3(params.gravity), params.dt);
-        }
+        // The kick-drift is taken inside the evaluation (see `Shared::fused_drift`).
         self.time += f64::from(params.dt);
-
-        let mut stats = self.evaluate(params, exec, true, fused_drift)?;
+        let mut stats = self.evaluate(params, exec, true, true)?;
         self.step += 1;
         stats.rebuilt = rebuilt;
         self.last = stats;
@@ -589,6 +589,7 @@ impl World<'_> {
             .map(|w| WallNow::at(w, self.time, params.ramp_time))
             .collect();
         let bond_reach = self.bond_reach(params);
+        self.list_builds += 1;
         neighbor::rebuild(
             exec,
             Tables {
@@ -644,7 +645,7 @@ impl World<'_> {
 
     /// Loads at the current positions (see [`crate::assemble`]), with the closing kick
     /// when `kick`; without it, and without advancing the shear histories, when priming.
-    /// `fused_drift` (a single range only) takes the step's kick-drift inside the assembly.
+    /// With `fused_drift` it first takes the step's kick-drift (see [`Shared::fused_drift`]).
     fn evaluate<E: Executor>(
         &mut self,
         params: &Params,
@@ -652,12 +653,6 @@ impl World<'_> {
         kick: bool,
         fused_drift: bool,
     ) -> Result<StepStats, Error> {
-        let chunks = exec.chunks();
-        let single_range = chunks.clamp(1, MAX_CHUNKS) == 1;
-        if fused_drift && !single_range {
-            self.run_drift(exec, math::vec3(params.gravity), params.dt);
-        }
-        let fused_drift = fused_drift && single_range;
         let law = Law::new(params.contact);
         let images = neighbor::image_shifts(&params.domain);
         let walls_now: heapless::Vec<WallNow, MAX_WALLS> = params
@@ -692,7 +687,7 @@ impl World<'_> {
         // Ranges of particles with about equal numbers of pair rows (the work is in the
         // pairs, and they are denser at the bottom of a bed), and the rows and wall slots
         // they own.
-        let bounds = balanced_bounds(&self.aux[..n], pair_count, chunks);
+        let bounds = balanced_bounds(&self.aux[..n], pair_count, exec.chunks());
         let row_bounds: heapless::Vec<usize, { MAX_CHUNKS + 1 }> = bounds
             .iter()
             .map(|&b| {
@@ -716,6 +711,12 @@ impl World<'_> {
         let ranges = bounds.len() - 1;
         let mut pair_stats = PairStats::default();
         let mut bond_events = BondEvents::default();
+
+        // The fused drift, part 1: the particles cross pairs read move first.
+        self.refresh_spans(&bounds, pair_base);
+        if fused_drift {
+            self.drift_spans(exec, &bounds, &shared);
+        }
 
         // The bonds each range's cross pairs broke (empty logs with a single range).
         let mut cross_breaks: heapless::Vec<BreakLog, MAX_CHUNKS> =
@@ -756,7 +757,8 @@ impl World<'_> {
             }
         }
 
-        // 2. Rows, walls, closing kick.
+        // 2. Rows, walls, closing kick (and the rest of the fused drift).
+        let spans = self.spans.spans.clone();
         let bodies = split_at_bounds(&mut self.bodies[..n], &bounds);
         let aux = split_at_bounds(&mut self.aux[..n], &bounds);
         let slots = split_at_bounds(
@@ -778,6 +780,7 @@ impl World<'_> {
             .map(
                 |(t, ((((bodies, aux), slots), walls), bonds))| AssembleJob {
                     start: bounds[t] as u32,
+                    span: spans[t],
                     pair_base: row_bounds[t] as u32,
                     wall_base: wall_bounds[t] as u32,
                     bodies,
@@ -844,6 +847,59 @@ impl World<'_> {
             max_overlap_ratio,
             rebuilt: false,
         })
+    }
+}
+
+/// The [`Span`]s of the last cut, and the cut and list build they were found for.
+#[derive(Default)]
+struct SpanCache {
+    spans: heapless::Vec<Span, MAX_CHUNKS>,
+    key: Option<(heapless::Vec<usize, { MAX_CHUNKS + 1 }>, u64)>,
+}
+
+impl World<'_> {
+    /// Find the spans of the cut `bounds` if the lists or the cut changed since they were
+    /// last found (`pair_base`: the active pair table's first slot).
+    fn refresh_spans(&mut self, bounds: &[usize], pair_base: usize) {
+        let key = (
+            bounds.iter().copied().collect::<heapless::Vec<usize, { MAX_CHUNKS + 1 }>>(),
+            self.list_builds,
+        );
+        if self.spans.key.as_ref() != Some(&key) {
+            let pairs = &self.pairs[pair_base..pair_base + self.lists.pair_count];
+            assemble::cross_spans(pairs, bounds, &mut self.spans.spans);
+            self.spans.key = Some(key);
+        }
+    }
+
+    /// The fused drift's first part: kick-drift the particles cross pairs read (the head
+    /// and tail of every range, in parallel over ranges; the spans must be current).
+    fn drift_spans<E: Executor>(&mut self, exec: &E, bounds: &[usize], shared: &Shared<'_>) {
+        if bounds.len() <= 2 {
+            return; // a single range: no cross pairs, everything drifts in the assembly
+        }
+        let n = self.len;
+        let bodies = split_at_bounds(&mut self.bodies[..n], bounds);
+        let aux = split_at_bounds(&mut self.aux[..n], bounds);
+        let mut jobs: heapless::Vec<PreDrift<'_>, MAX_CHUNKS> = heapless::Vec::new();
+        for (t, (b, a)) in bodies.into_iter().zip(aux).enumerate() {
+            let span = self.spans.spans[t];
+            let len = b.len();
+            let head = (span.head as usize).saturating_sub(bounds[t]).min(len);
+            let tail = (span.tail as usize).saturating_sub(bounds[t]).clamp(head, len);
+            let (head_bodies, rest) = b.split_at_mut(head);
+            let tail_bodies = &mut rest[tail - head..];
+            let (head_aux, rest) = a.split_at_mut(head);
+            let tail_aux = &mut rest[tail - head..];
+            let _ = jobs.push(PreDrift {
+                head_bodies,
+                head_aux,
+                tail_bodies,
+                tail_aux,
+            });
+        }
+        let (gravity, dt) = (shared.gravity, shared.dt);
+        exec.run(&mut jobs, &|job| assemble::pre_drift(job, gravity, dt));
     }
 }
 
