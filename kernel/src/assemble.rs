@@ -207,8 +207,7 @@ pub(crate) fn cross_pairs(job: &mut CrossJob<'_>, bodies: &[Body], shared: &Shar
         };
         let before = events.broken;
         let total = pair_total(slot, bond, a, b, shared, &mut stats, &mut events);
-        job.breaks
-            .note(job.pair_base as usize + k, before, &events);
+        job.breaks.note(job.pair_base as usize + k, before, &events);
         *out = match total {
             Some((force, lever, moment)) => PairOut {
                 force,

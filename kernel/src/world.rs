@@ -862,7 +862,10 @@ impl World<'_> {
     /// last found (`pair_base`: the active pair table's first slot).
     fn refresh_spans(&mut self, bounds: &[usize], pair_base: usize) {
         let key = (
-            bounds.iter().copied().collect::<heapless::Vec<usize, { MAX_CHUNKS + 1 }>>(),
+            bounds
+                .iter()
+                .copied()
+                .collect::<heapless::Vec<usize, { MAX_CHUNKS + 1 }>>(),
             self.list_builds,
         );
         if self.spans.key.as_ref() != Some(&key) {
@@ -886,7 +889,9 @@ impl World<'_> {
             let span = self.spans.spans[t];
             let len = b.len();
             let head = (span.head as usize).saturating_sub(bounds[t]).min(len);
-            let tail = (span.tail as usize).saturating_sub(bounds[t]).clamp(head, len);
+            let tail = (span.tail as usize)
+                .saturating_sub(bounds[t])
+                .clamp(head, len);
             let (head_bodies, rest) = b.split_at_mut(head);
             let tail_bodies = &mut rest[tail - head..];
             let (head_aux, rest) = a.split_at_mut(head);
@@ -1088,6 +1093,136 @@ impl World<'_> {
             if self.breaks.push(record).is_err() {
                 self.breaks_dropped += 1;
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::params::{Bond, ContactLaw, Domain};
+    use crate::storage::{Aux, Body, BondSlot, PairOut, PairSlot, WallSlot};
+    use crate::{Executor, Sphere};
+    use std::vec;
+    use std::vec::Vec;
+
+    /// `k` chunks run on the calling thread in reverse order (any schedule must do).
+    struct Reversed(usize);
+
+    impl Executor for Reversed {
+        fn chunks(&self) -> usize {
+            self.0
+        }
+        fn run<C: Send>(&self, chunks: &mut [C], work: &(dyn Fn(&mut C) + Sync)) {
+            for c in chunks.iter_mut().rev() {
+                work(c);
+            }
+        }
+    }
+
+    /// A periodic box of jittered spheres with pseudo-random velocities, stepped 300 times
+    /// with `chunks` ranges; the bits of every position, velocity, force and spin, and the
+    /// listed bond breakages.
+    fn run(chunks: usize, bond: Option<Bond>) -> (Vec<u32>, Vec<BondBreak>) {
+        let (n, pairs) = (8 * 8 * 8, 8 * 8 * 8 * 8);
+        let mut bodies = vec![Body::ZERO; n];
+        let mut aux = vec![Aux::ZERO; n];
+        let mut slots = vec![PairSlot::ZERO; 2 * pairs];
+        let mut bonds = vec![BondSlot::ZERO; 2 * pairs];
+        let mut out = vec![PairOut::ZERO; pairs];
+        let mut by_j = vec![0; pairs];
+        let mut walls = vec![WallSlot::ZERO; 2];
+        let mut cells = vec![0; 2 * n + 1];
+        let (mut sorted, mut index) = (vec![0; n], vec![0; n]);
+        let mut world = World::new(Storage {
+            bodies: &mut bodies,
+            aux: &mut aux,
+            pairs: &mut slots,
+            bonds: &mut bonds,
+            pair_out: &mut out,
+            pairs_by_j: &mut by_j,
+            walls: &mut walls,
+            cells: &mut cells,
+            sorted: &mut sorted,
+            index: &mut index,
+        })
+        .unwrap();
+        let mut seed = 12_345u32;
+        let mut random = move || {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (seed >> 8) as Real / (1u32 << 24) as Real - 0.5
+        };
+        for k in 0..n {
+            let c = [k % 8, (k / 8) % 8, k / 64].map(|c| c as Real * 0.08 + 0.04);
+            let mut s = Sphere::at_rest(
+                [c[0] + 0.004 * random(), c[1] + 0.004 * random(), c[2]],
+                0.041 + 0.004 * random(),
+                500.0,
+            );
+            s.velocity = [random(), random(), random()];
+            world.spawn(s).unwrap();
+        }
+        let params = Params {
+            dt: 1e-4,
+            gravity: [0.0; 3],
+            contact: ContactLaw::Hooke {
+                kn: 6283.0,
+                kt: 2513.0,
+                gamma_n: 20.0,
+                gamma_t: 10.0,
+                mu: 0.5,
+            },
+            domain: Domain {
+                lo: [0.0; 3],
+                hi: [0.64; 3],
+                periodic: [true; 3],
+            },
+            walls: heapless::Vec::new(),
+            skin: 0.004,
+            dt_safety: crate::params::DEFAULT_DT_SAFETY as Real,
+            max_overlap_ratio: 0.5,
+            bond,
+            forcing: None,
+            ramp_time: 0.0,
+        };
+        let exec = Reversed(chunks);
+        let mut bits = Vec::new();
+        let mut breaks = Vec::new();
+        let mut rebuilds = 0;
+        for _ in 0..300 {
+            rebuilds += u32::from(world.step(&params, &exec).unwrap().rebuilt);
+            breaks.extend_from_slice(world.bond_breaks());
+        }
+        assert!(rebuilds > 2, "the lists must be rebuilt ({rebuilds})");
+        for id in 0..n {
+            for v in [
+                world.position(id),
+                world.velocity(id),
+                world.omega(id),
+                world.force(id),
+            ] {
+                bits.extend(v.unwrap().map(Real::to_bits).map(|b| b as u32));
+            }
+        }
+        (bits, breaks)
+    }
+
+    #[test]
+    fn the_fused_drift_gives_the_same_bits_for_one_to_four_ranges() {
+        let one = run(1, None);
+        for chunks in 2..=4 {
+            assert!(run(chunks, None) == one, "{chunks} ranges");
+        }
+    }
+
+    #[test]
+    fn bond_breakages_are_listed_alike_for_one_to_four_ranges() {
+        let bond = Some(Bond::from_cohesion(20.0));
+        let one = run(1, bond);
+        assert!(!one.1.is_empty(), "some bonds must break");
+        for chunks in 2..=4 {
+            assert!(run(chunks, bond) == one, "{chunks} ranges");
         }
     }
 }
