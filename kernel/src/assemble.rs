@@ -265,29 +265,27 @@ pub(crate) fn assemble(
         .saturating_sub(start)
         .clamp(head, n);
     let summed = if shared.fused_drift { head } else { n };
-    {
-        for a in job.aux[..summed].iter_mut() {
-            let mut force = Vec3::ZERO;
-            let mut lever = Vec3::ZERO;
-            let mut moment = Vec3::ZERO;
-            let as_j = if pair_base == 0 {
-                &[][..]
-            } else {
-                &pairs_by_j[a.pairs_as_j.0 as usize..a.pairs_as_j.1 as usize]
-            };
-            for &q in as_j {
-                if (q as usize) >= pair_base {
-                    break;
-                }
-                let out = &cross_out[q as usize];
-                force -= out.force;
-                lever += out.lever;
-                moment -= out.moment;
+    for a in &mut job.aux[..summed] {
+        let mut force = Vec3::ZERO;
+        let mut lever = Vec3::ZERO;
+        let mut moment = Vec3::ZERO;
+        let as_j = if pair_base == 0 {
+            &[][..]
+        } else {
+            &pairs_by_j[a.pairs_as_j.0 as usize..a.pairs_as_j.1 as usize]
+        };
+        for &q in as_j {
+            if (q as usize) >= pair_base {
+                break;
             }
-            a.force = force;
-            a.torque = lever;
-            a.moment = moment;
+            let out = &cross_out[q as usize];
+            force -= out.force;
+            lever += out.lever;
+            moment -= out.moment;
         }
+        a.force = force;
+        a.torque = lever;
+        a.moment = moment;
     }
     let with_bonds = !job.bonds.is_empty();
 

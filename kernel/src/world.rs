@@ -1124,7 +1124,7 @@ mod tests {
     /// A periodic box of jittered spheres with pseudo-random velocities, stepped 300 times
     /// with `chunks` ranges; the bits of every position, velocity, force and spin, and the
     /// listed bond breakages.
-    fn run(chunks: usize, bond: Option<Bond>) -> (Vec<u32>, Vec<BondBreak>) {
+    fn run(chunks: usize, bond: Option<Bond>) -> (Vec<u64>, Vec<BondBreak>) {
         let (n, pairs) = (8 * 8 * 8, 8 * 8 * 8 * 8);
         let mut bodies = vec![Body::ZERO; n];
         let mut aux = vec![Aux::ZERO; n];
@@ -1202,7 +1202,7 @@ mod tests {
                 world.omega(id),
                 world.force(id),
             ] {
-                bits.extend(v.unwrap().map(Real::to_bits).map(|b| b as u32));
+                bits.extend(v.unwrap().map(|c| u64::from(c.to_bits())));
             }
         }
         (bits, breaks)
