@@ -538,3 +538,28 @@ impl Params {
         Ok(())
     }
 }
+
+/// The unit tests' parameters: the reference Hooke law (kₙ 6283 N/m, kₜ 2513 N/m, μ 0.5)
+/// with dashpots `gamma` (normal, tangential; 1/s), no gravity, no walls, step 1e-4 s.
+#[cfg(test)]
+pub(crate) fn test_params(domain: Domain, gamma: (Real, Real), skin: Real) -> Params {
+    Params {
+        dt: 1e-4,
+        gravity: [0.0; 3],
+        contact: ContactLaw::Hooke {
+            kn: 6283.0,
+            kt: 2513.0,
+            gamma_n: gamma.0,
+            gamma_t: gamma.1,
+            mu: 0.5,
+        },
+        domain,
+        walls: heapless::Vec::new(),
+        skin,
+        dt_safety: DEFAULT_DT_SAFETY as Real,
+        max_overlap_ratio: 0.5,
+        bond: None,
+        forcing: None,
+        ramp_time: 0.0,
+    }
+}

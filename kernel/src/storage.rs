@@ -357,7 +357,7 @@ impl<const N: usize, const P2: usize, const P: usize, const W2: usize, const C1:
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{ContactLaw, Domain, Params, Serial, Sphere, World};
+    use crate::{Domain, Serial, Sphere, World};
 
     #[test]
     fn inline_storage_runs_a_world_without_a_heap() {
@@ -370,29 +370,12 @@ mod tests {
                 .spawn(Sphere::at_rest([x, 0.5, 0.5], 0.04, 500.0))
                 .unwrap();
         }
-        let params = Params {
-            dt: 1e-4,
-            gravity: [0.0; 3],
-            contact: ContactLaw::Hooke {
-                kn: 6283.0,
-                kt: 2513.0,
-                gamma_n: 0.0,
-                gamma_t: 0.0,
-                mu: 0.5,
-            },
-            domain: Domain {
-                lo: [0.0; 3],
-                hi: [1.0; 3],
-                periodic: [false; 3],
-            },
-            walls: heapless::Vec::new(),
-            skin: 0.01,
-            dt_safety: crate::params::DEFAULT_DT_SAFETY as Real,
-            max_overlap_ratio: 0.5,
-            bond: None,
-            forcing: None,
-            ramp_time: 0.0,
+        let domain = Domain {
+            lo: [0.0; 3],
+            hi: [1.0; 3],
+            periodic: [false; 3],
         };
+        let params = crate::params::test_params(domain, (0.0, 0.0), 0.01);
         let stats = world.step(&params, &Serial).unwrap();
         assert_eq!(stats.contacts, 7, "a touching chain of 8 spheres");
     }

@@ -1101,7 +1101,7 @@ impl World<'_> {
 mod tests {
     extern crate std;
     use super::*;
-    use crate::params::{Bond, ContactLaw, Domain};
+    use crate::params::{Bond, Domain};
     use crate::storage::{Aux, Body, BondSlot, PairOut, PairSlot, WallSlot};
     use crate::{Executor, Sphere};
     use std::vec;
@@ -1163,28 +1163,14 @@ mod tests {
             s.velocity = [random(), random(), random()];
             world.spawn(s).unwrap();
         }
+        let domain = Domain {
+            lo: [0.0; 3],
+            hi: [0.64; 3],
+            periodic: [true; 3],
+        };
         let params = Params {
-            dt: 1e-4,
-            gravity: [0.0; 3],
-            contact: ContactLaw::Hooke {
-                kn: 6283.0,
-                kt: 2513.0,
-                gamma_n: 20.0,
-                gamma_t: 10.0,
-                mu: 0.5,
-            },
-            domain: Domain {
-                lo: [0.0; 3],
-                hi: [0.64; 3],
-                periodic: [true; 3],
-            },
-            walls: heapless::Vec::new(),
-            skin: 0.004,
-            dt_safety: crate::params::DEFAULT_DT_SAFETY as Real,
-            max_overlap_ratio: 0.5,
             bond,
-            forcing: None,
-            ramp_time: 0.0,
+            ..crate::params::test_params(domain, (20.0, 10.0), 0.004)
         };
         let exec = Reversed(chunks);
         let mut bits = Vec::new();
