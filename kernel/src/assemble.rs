@@ -18,8 +18,9 @@
 //!
 //! With one range there are no cross pairs and this is exactly the serial sweep.
 
-use crate::bond::{self, BondEvents, BondLaw};
+use crate::bond::{self, BondEvents, BondLaw, BreakLog};
 use crate::contact::{self, Law, PairStats};
+use crate::exec::MAX_CHUNKS;
 use crate::integrate;
 use crate::math::{self, Real, Vec3};
 use crate::params::Forcing;
@@ -59,16 +60,94 @@ pub(crate) struct Shared<'a> {
     pub history_dt: Real,
     /// Whether to take the closing half kick.
     pub kick: bool,
+    /// Whether this evaluation also takes the step's kick-drift: the particles cross pairs
+    /// read ([`Span`]) in a phase before the cross pairs, every other one inside the
+    /// assembly just before the first pair that reads it, while its record is in cache.
+    pub fused_drift: bool,
     /// The bond law, when the run has cohesion.
     pub bond: Option<BondLaw>,
     /// The forcing band, when the flow is driven by one.
     pub forcing: Option<Forcing>,
 }
 
+/// Where a range of particles `[start, end)` meets the cross pairs: `[start, head)` holds
+/// every particle that is `j` of a cross pair of an earlier range, `[tail, end)` every row
+/// with a cross pair of its own (`head = start`, `tail = end` when there are none). Fixed
+/// between list builds for a given cut.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Span {
+    pub head: u32,
+    pub tail: u32,
+}
+
+/// The [`Span`] of every range of the cut `bounds` for the pair table `pairs` (sorted by
+/// `i`), into `out`.
+pub(crate) fn cross_spans(
+    pairs: &[PairSlot],
+    bounds: &[usize],
+    out: &mut heapless::Vec<Span, MAX_CHUNKS>,
+) {
+    out.clear();
+    for w in bounds.windows(2) {
+        let _ = out.push(Span {
+            head: w[0] as u32,
+            tail: w[1] as u32,
+        });
+    }
+    if out.len() < 2 {
+        return;
+    }
+    let mut t = 0;
+    for slot in pairs {
+        let (i, j) = (slot.i as usize, slot.j as usize);
+        while t + 1 < out.len() && i >= bounds[t + 1] {
+            t += 1;
+        }
+        if j >= bounds[t + 1] {
+            // The range holding `j`: the last one starting at or before it.
+            let u = (bounds.partition_point(|&b| b <= j) - 1).min(out.len() - 1);
+            out[t].tail = out[t].tail.min(i as u32);
+            out[u].head = out[u].head.max(j as u32 + 1);
+        }
+    }
+}
+
+/// The particles of one range that drift before the cross pairs: its head (their sums are
+/// then set from the cross contributions) and its tail (sums zeroed here).
+pub(crate) struct PreDrift<'a> {
+    pub head_bodies: &'a mut [Body],
+    pub head_aux: &'a mut [Aux],
+    pub tail_bodies: &'a mut [Body],
+    pub tail_aux: &'a mut [Aux],
+}
+
+/// Kick-drift the head and tail of a range; zero the tail's sums.
+pub(crate) fn pre_drift(job: &mut PreDrift<'_>, gravity: Vec3, dt: Real) {
+    for (b, a) in job.head_bodies.iter_mut().zip(job.head_aux.iter_mut()) {
+        integrate::kick_drift_one(b, a, gravity, dt);
+    }
+    for (b, a) in job.tail_bodies.iter_mut().zip(job.tail_aux.iter_mut()) {
+        integrate::kick_drift_one(b, a, gravity, dt);
+        zero_sums(a);
+    }
+}
+
+/// Start a particle's sums at zero.
+#[inline(always)]
+fn zero_sums(a: &mut Aux) {
+    a.force = Vec3::ZERO;
+    a.torque = Vec3::ZERO;
+    a.moment = Vec3::ZERO;
+}
+
 /// One range for the cross-pair pass: its rows, and every particle (read-only).
 pub(crate) struct CrossJob<'a> {
     /// End (exclusive) of the range's particles; pairs with `j >= end` are cross pairs.
     pub end: u32,
+    /// Pair number of the range's first row.
+    pub pair_base: u32,
+    /// The bonds this pass broke.
+    pub breaks: BreakLog,
     pub slots: &'a mut [PairSlot],
     /// The rows' bonds (empty without cohesion).
     pub bonds: &'a mut [BondSlot],
@@ -126,7 +205,10 @@ pub(crate) fn cross_pairs(job: &mut CrossJob<'_>, bodies: &[Body], shared: &Shar
         } else {
             None
         };
-        *out = match pair_total(slot, bond, a, b, shared, &mut stats, &mut events) {
+        let before = events.broken;
+        let total = pair_total(slot, bond, a, b, shared, &mut stats, &mut events);
+        job.breaks.note(job.pair_base as usize + k, before, &events);
+        *out = match total {
             Some((force, lever, moment)) => PairOut {
                 force,
                 lever,
@@ -143,6 +225,8 @@ pub(crate) fn cross_pairs(job: &mut CrossJob<'_>, bodies: &[Body], shared: &Shar
 pub(crate) struct AssembleJob<'a> {
     /// First particle (storage index).
     pub start: u32,
+    /// Where the range meets the cross pairs (used with the fused drift).
+    pub span: Span,
     /// First pair of the range's rows.
     pub pair_base: u32,
     /// First wall slot of the range.
@@ -154,6 +238,8 @@ pub(crate) struct AssembleJob<'a> {
     pub bonds: &'a mut [BondSlot],
     pub walls: &'a mut [WallSlot],
     pub stats: AssembleStats,
+    /// The bonds this range's internal pairs broke.
+    pub breaks: BreakLog,
 }
 
 /// Sum, close and kick every particle of the range.
@@ -168,12 +254,27 @@ pub(crate) fn assemble(
     let end = (job.start as usize + job.bodies.len()) as u32;
     let pair_base = job.pair_base as usize;
 
-    // (a) Sums start with the cross contributions as j, in pair order.
-    for a in job.aux.iter_mut() {
+    // (a) Sums start with the cross contributions as j, in pair order. The first range has
+    // none (every pair of its particles has its `i` in it too), so its sums start at zero
+    // without reading the transpose index.
+    // With the fused drift only the head can have cross contributions: the tail's sums
+    // were zeroed by the pre-drift, the rest are zeroed as each particle drifts.
+    let n = job.bodies.len();
+    let head = (job.span.head as usize).saturating_sub(start).min(n);
+    let front_end = (job.span.tail as usize)
+        .saturating_sub(start)
+        .clamp(head, n);
+    let summed = if shared.fused_drift { head } else { n };
+    for a in &mut job.aux[..summed] {
         let mut force = Vec3::ZERO;
         let mut lever = Vec3::ZERO;
         let mut moment = Vec3::ZERO;
-        for &q in &pairs_by_j[a.pairs_as_j.0 as usize..a.pairs_as_j.1 as usize] {
+        let as_j = if pair_base == 0 {
+            &[][..]
+        } else {
+            &pairs_by_j[a.pairs_as_j.0 as usize..a.pairs_as_j.1 as usize]
+        };
+        for &q in as_j {
             if (q as usize) >= pair_base {
                 break;
             }
@@ -188,9 +289,28 @@ pub(crate) fn assemble(
     }
     let with_bonds = !job.bonds.is_empty();
 
+    // With the fused drift: particles `head..drifted` have moved (and their sums are
+    // zeroed); the head and `front_end..` moved in the pre-drift.
+    let mut drifted = head;
+
     // (b) Rows in order; (c) each particle closed right after its own row.
-    for p in 0..job.bodies.len() {
+    for p in 0..n {
         let (lo, hi) = job.aux[p].pairs;
+        if shared.fused_drift {
+            // Row `p` reads particles up to its last partner (rows are sorted by `j`).
+            let last = if hi > lo {
+                (job.slots[hi as usize - 1 - pair_base].j as usize + 1).saturating_sub(start)
+            } else {
+                0
+            };
+            let upto = last.max(p + 1).min(front_end);
+            while drifted < upto {
+                let (b, a) = (&mut job.bodies[drifted], &mut job.aux[drifted]);
+                integrate::kick_drift_one(b, a, shared.gravity, shared.dt);
+                zero_sums(a);
+                drifted += 1;
+            }
+        }
         for k in lo as usize..hi as usize {
             let slot = &mut job.slots[k - pair_base];
             if slot.j >= end {
@@ -208,17 +328,23 @@ pub(crate) fn assemble(
             } else {
                 None
             };
-            if let Some((force, lever, moment)) =
-                pair_total(slot, bond, a, b, shared, &mut stats.pairs, &mut stats.bonds)
-            {
+            let before = stats.bonds.broken;
+            let total = pair_total(slot, bond, a, b, shared, &mut stats.pairs, &mut stats.bonds);
+            job.breaks.note(k, before, &stats.bonds);
+            if let Some((force, lever, moment)) = total {
+                // Without cohesion the moment is zero and its sums stay +0: skip them.
                 let ai = &mut job.aux[p];
                 ai.force += force;
                 ai.torque += lever;
-                ai.moment += moment;
+                if with_bonds {
+                    ai.moment += moment;
+                }
                 let aj = &mut job.aux[j];
                 aj.force -= force;
                 aj.torque += lever;
-                aj.moment -= moment;
+                if with_bonds {
+                    aj.moment -= moment;
+                }
             }
         }
         close(job, p, shared, &mut stats);

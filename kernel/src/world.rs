@@ -1,8 +1,8 @@
 //! The world: particle state in caller-owned storage, and `step`, which reads as the table
 //! of contents of a time step.
 
-use crate::assemble::{self, AssembleJob, AssembleStats, CrossJob, Shared};
-use crate::bond::{BondBreak, BondEvents, BondLaw, MAX_BREAKS};
+use crate::assemble::{self, AssembleJob, AssembleStats, CrossJob, PreDrift, Shared, Span};
+use crate::bond::{BondBreak, BondEvents, BondLaw, BreakLog, MAX_BREAKS};
 use crate::contact::{Law, PairStats};
 use crate::error::{Cause, Error};
 use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
@@ -105,6 +105,9 @@ pub struct World<'a> {
     time: f64,
     generation: u64,
     lists: Lists,
+    /// Completed or attempted list builds (a rebuild renumbers the tables).
+    list_builds: u64,
+    spans: SpanCache,
     list_key: Option<ListKey>,
     built_time: f64,
     primed: bool,
@@ -169,6 +172,8 @@ impl<'a> World<'a> {
             time: 0.0,
             generation: 0,
             lists: Lists::default(),
+            list_builds: 0,
+            spans: SpanCache::default(),
             list_key: None,
             built_time: 0.0,
             primed: false,
@@ -466,7 +471,7 @@ impl<'a> World<'a> {
     pub fn prime<E: Executor>(&mut self, params: &Params, exec: &E) -> Result<StepStats, Error> {
         self.check(params)?;
         self.refresh_lists(params, exec, true)?;
-        let mut stats = self.evaluate(params, exec, false)?;
+        let mut stats = self.evaluate(params, exec, false, false)?;
         stats.rebuilt = true;
         self.primed = true;
         self.last = stats;
@@ -494,7 +499,7 @@ impl<'a> World<'a> {
         if self.list_key.is_none() {
             self.refresh_lists(params, exec, true)?;
         }
-        self.evaluate(params, exec, false)
+        self.evaluate(params, exec, false, false)
     }
 
     /// Phase API: the kick-drift alone (no forces, no time advance).
@@ -517,11 +522,9 @@ impl<'a> World<'a> {
         }
         let rebuilt = self.refresh_lists(params, exec, false)?;
 
-        let gravity = math::vec3(params.gravity);
-        self.run_drift(exec, gravity, params.dt);
+        // The kick-drift is taken inside the evaluation (see `Shared::fused_drift`).
         self.time += f64::from(params.dt);
-
-        let mut stats = self.evaluate(params, exec, true)?;
+        let mut stats = self.evaluate(params, exec, true, true)?;
         self.step += 1;
         stats.rebuilt = rebuilt;
         self.last = stats;
@@ -586,6 +589,7 @@ impl World<'_> {
             .map(|w| WallNow::at(w, self.time, params.ramp_time))
             .collect();
         let bond_reach = self.bond_reach(params);
+        self.list_builds += 1;
         neighbor::rebuild(
             exec,
             Tables {
@@ -641,11 +645,13 @@ impl World<'_> {
 
     /// Loads at the current positions (see [`crate::assemble`]), with the closing kick
     /// when `kick`; without it, and without advancing the shear histories, when priming.
+    /// With `fused_drift` it first takes the step's kick-drift (see [`Shared::fused_drift`]).
     fn evaluate<E: Executor>(
         &mut self,
         params: &Params,
         exec: &E,
         kick: bool,
+        fused_drift: bool,
     ) -> Result<StepStats, Error> {
         let law = Law::new(params.contact);
         let images = neighbor::image_shifts(&params.domain);
@@ -662,6 +668,7 @@ impl World<'_> {
             dt: params.dt,
             history_dt: if kick { params.dt } else { 0.0 },
             kick,
+            fused_drift,
             bond: params.bond.map(|b| BondLaw::new(b, &params.contact)),
             forcing: params.forcing.map(|f| Forcing {
                 profile: f
@@ -705,6 +712,16 @@ impl World<'_> {
         let mut pair_stats = PairStats::default();
         let mut bond_events = BondEvents::default();
 
+        // The fused drift, part 1: the particles cross pairs read move first.
+        self.refresh_spans(&bounds, pair_base);
+        if fused_drift {
+            self.drift_spans(exec, &bounds, &shared);
+        }
+
+        // The bonds each range's cross pairs broke (empty logs with a single range).
+        let mut cross_breaks: heapless::Vec<BreakLog, MAX_CHUNKS> =
+            (0..ranges).map(|_| BreakLog::default()).collect();
+
         // 1. Cross pairs (none with a single range).
         if ranges > 1 {
             let slots = split_at_bounds(
@@ -720,6 +737,8 @@ impl World<'_> {
                 .enumerate()
                 .map(|(t, ((slots, out), bonds))| CrossJob {
                     end: bounds[t + 1] as u32,
+                    pair_base: row_bounds[t] as u32,
+                    breaks: BreakLog::default(),
                     slots,
                     bonds,
                     out,
@@ -731,13 +750,15 @@ impl World<'_> {
             exec.run(&mut jobs, &|job| {
                 assemble::cross_pairs(job, bodies, &shared);
             });
-            for job in &jobs {
+            for (job, log) in jobs.iter().zip(cross_breaks.iter_mut()) {
                 pair_stats.merge(&job.stats);
                 bond_events.merge(&job.events);
+                *log = job.breaks.clone();
             }
         }
 
-        // 2. Rows, walls, closing kick.
+        // 2. Rows, walls, closing kick (and the rest of the fused drift).
+        let spans = self.spans.spans.clone();
         let bodies = split_at_bounds(&mut self.bodies[..n], &bounds);
         let aux = split_at_bounds(&mut self.aux[..n], &bounds);
         let slots = split_at_bounds(
@@ -759,6 +780,7 @@ impl World<'_> {
             .map(
                 |(t, ((((bodies, aux), slots), walls), bonds))| AssembleJob {
                     start: bounds[t] as u32,
+                    span: spans[t],
                     pair_base: row_bounds[t] as u32,
                     wall_base: wall_bounds[t] as u32,
                     bodies,
@@ -767,6 +789,7 @@ impl World<'_> {
                     bonds,
                     walls,
                     stats: AssembleStats::default(),
+                    breaks: BreakLog::default(),
                 },
             )
             .collect();
@@ -776,6 +799,7 @@ impl World<'_> {
             assemble::assemble(job, cross_out, by_j, &shared);
         });
 
+        let broken_pairs = broken_pairs(&cross_breaks, jobs.iter().map(|j| &j.breaks));
         let mut g = AssembleStats::default();
         for job in &jobs {
             let s = &job.stats;
@@ -811,7 +835,7 @@ impl World<'_> {
                 cause: Cause::NonFinite,
             });
         }
-        self.record_breaks(params, bond_events.broken, kick);
+        self.record_breaks(params, bond_events.broken, kick, broken_pairs.as_deref());
         self.bonds_broken += u64::from(bond_events.broken);
         self.bonds_formed += u64::from(bond_events.formed);
         Ok(StepStats {
@@ -823,6 +847,64 @@ impl World<'_> {
             max_overlap_ratio,
             rebuilt: false,
         })
+    }
+}
+
+/// The [`Span`]s of the last cut, and the cut and list build they were found for.
+#[derive(Default)]
+struct SpanCache {
+    spans: heapless::Vec<Span, MAX_CHUNKS>,
+    key: Option<(heapless::Vec<usize, { MAX_CHUNKS + 1 }>, u64)>,
+}
+
+impl World<'_> {
+    /// Find the spans of the cut `bounds` if the lists or the cut changed since they were
+    /// last found (`pair_base`: the active pair table's first slot).
+    fn refresh_spans(&mut self, bounds: &[usize], pair_base: usize) {
+        let key = (
+            bounds
+                .iter()
+                .copied()
+                .collect::<heapless::Vec<usize, { MAX_CHUNKS + 1 }>>(),
+            self.list_builds,
+        );
+        if self.spans.key.as_ref() != Some(&key) {
+            let pairs = &self.pairs[pair_base..pair_base + self.lists.pair_count];
+            assemble::cross_spans(pairs, bounds, &mut self.spans.spans);
+            self.spans.key = Some(key);
+        }
+    }
+
+    /// The fused drift's first part: kick-drift the particles cross pairs read (the head
+    /// and tail of every range, in parallel over ranges; the spans must be current).
+    fn drift_spans<E: Executor>(&mut self, exec: &E, bounds: &[usize], shared: &Shared<'_>) {
+        if bounds.len() <= 2 {
+            return; // a single range: no cross pairs, everything drifts in the assembly
+        }
+        let n = self.len;
+        let bodies = split_at_bounds(&mut self.bodies[..n], bounds);
+        let aux = split_at_bounds(&mut self.aux[..n], bounds);
+        let mut jobs: heapless::Vec<PreDrift<'_>, MAX_CHUNKS> = heapless::Vec::new();
+        for (t, (b, a)) in bodies.into_iter().zip(aux).enumerate() {
+            let span = self.spans.spans[t];
+            let len = b.len();
+            let head = (span.head as usize).saturating_sub(bounds[t]).min(len);
+            let tail = (span.tail as usize)
+                .saturating_sub(bounds[t])
+                .clamp(head, len);
+            let (head_bodies, rest) = b.split_at_mut(head);
+            let tail_bodies = &mut rest[tail - head..];
+            let (head_aux, rest) = a.split_at_mut(head);
+            let tail_aux = &mut rest[tail - head..];
+            let _ = jobs.push(PreDrift {
+                head_bodies,
+                head_aux,
+                tail_bodies,
+                tail_aux,
+            });
+        }
+        let (gravity, dt) = (shared.gravity, shared.dt);
+        exec.run(&mut jobs, &|job| assemble::pre_drift(job, gravity, dt));
     }
 }
 
@@ -858,6 +940,47 @@ fn balanced_bounds(
         let _ = out.push(b);
     }
     out
+}
+
+/// The pair numbers of every bond broken this step, ascending (the pair-table order), from
+/// each range's logs of its cross pairs and its internal pairs; `None` when a log
+/// overflowed or they are more than [`MAX_BREAKS`] (then the table is scanned instead).
+fn broken_pairs<'l>(
+    cross: &[BreakLog],
+    internal: impl Iterator<Item = &'l BreakLog>,
+) -> Option<heapless::Vec<u32, MAX_BREAKS>> {
+    let mut out = heapless::Vec::new();
+    for (c, i) in cross.iter().zip(internal) {
+        if c.overflow || i.overflow {
+            return None;
+        }
+        // Both logs are ascending and belong to the same rows: merge them.
+        let (mut a, mut b) = (c.pairs.iter().peekable(), i.pairs.iter().peekable());
+        loop {
+            let next = match (a.peek(), b.peek()) {
+                (Some(&&x), Some(&&y)) => {
+                    if x < y {
+                        a.next();
+                        x
+                    } else {
+                        b.next();
+                        y
+                    }
+                }
+                (Some(&&x), None) => {
+                    a.next();
+                    x
+                }
+                (None, Some(&&y)) => {
+                    b.next();
+                    y
+                }
+                (None, None) => break,
+            };
+            out.push(next).ok()?;
+        }
+    }
+    Some(out)
 }
 
 /// The bond slices of the ranges' rows, or empty slices without cohesion.
@@ -900,7 +1023,10 @@ impl World<'_> {
 impl World<'_> {
     /// List the bonds that broke this step: a serial pass over the pair table in pair order
     /// (the same for any thread count), only when some broke; at most `MAX_BREAKS` kept.
-    fn record_breaks(&mut self, params: &Params, broken: u32, kick: bool) {
+    ///
+    /// `listed`, when given, holds the pair numbers of every bond broken this step in
+    /// ascending order, and only those pairs are visited (the same records, fewer reads).
+    fn record_breaks(&mut self, params: &Params, broken: u32, kick: bool, listed: Option<&[u32]>) {
         self.breaks.clear();
         self.breaks_dropped = 0;
         if broken == 0 || self.bonds.is_empty() {
@@ -910,10 +1036,16 @@ impl World<'_> {
         let images = neighbor::image_shifts(&params.domain);
         let base = self.lists.pair_half * (self.pairs.len() / 2);
         let count = self.lists.pair_count;
-        for (slot, bond) in self.pairs[base..base + count]
-            .iter()
-            .zip(self.bonds[base..base + count].iter_mut())
-        {
+        let all = 0..count as u32;
+        let visit: &mut dyn Iterator<Item = u32> = match listed {
+            Some(pairs) => &mut pairs.iter().copied(),
+            None => &mut all.into_iter(),
+        };
+        for k in visit {
+            let (slot, bond) = (
+                &self.pairs[base + k as usize],
+                &mut self.bonds[base + k as usize],
+            );
             if bond.state != crate::bond::JUST_BROKEN {
                 continue;
             }
@@ -961,6 +1093,122 @@ impl World<'_> {
             if self.breaks.push(record).is_err() {
                 self.breaks_dropped += 1;
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::params::{Bond, Domain};
+    use crate::storage::{Aux, Body, BondSlot, PairOut, PairSlot, WallSlot};
+    use crate::{Executor, Sphere};
+    use std::vec;
+    use std::vec::Vec;
+
+    /// `k` chunks run on the calling thread in reverse order (any schedule must do).
+    struct Reversed(usize);
+
+    impl Executor for Reversed {
+        fn chunks(&self) -> usize {
+            self.0
+        }
+        fn run<C: Send>(&self, chunks: &mut [C], work: &(dyn Fn(&mut C) + Sync)) {
+            for c in chunks.iter_mut().rev() {
+                work(c);
+            }
+        }
+    }
+
+    /// A periodic box of jittered spheres with pseudo-random velocities, stepped 300 times
+    /// with `chunks` ranges; the bits of every position, velocity, force and spin, and the
+    /// listed bond breakages.
+    fn run(chunks: usize, bond: Option<Bond>) -> (Vec<u64>, Vec<BondBreak>) {
+        let (n, pairs) = (8 * 8 * 8, 8 * 8 * 8 * 8);
+        let mut bodies = vec![Body::ZERO; n];
+        let mut aux = vec![Aux::ZERO; n];
+        let mut slots = vec![PairSlot::ZERO; 2 * pairs];
+        let mut bonds = vec![BondSlot::ZERO; 2 * pairs];
+        let mut out = vec![PairOut::ZERO; pairs];
+        let mut by_j = vec![0; pairs];
+        let mut walls = vec![WallSlot::ZERO; 2];
+        let mut cells = vec![0; 2 * n + 1];
+        let (mut sorted, mut index) = (vec![0; n], vec![0; n]);
+        let mut world = World::new(Storage {
+            bodies: &mut bodies,
+            aux: &mut aux,
+            pairs: &mut slots,
+            bonds: &mut bonds,
+            pair_out: &mut out,
+            pairs_by_j: &mut by_j,
+            walls: &mut walls,
+            cells: &mut cells,
+            sorted: &mut sorted,
+            index: &mut index,
+        })
+        .unwrap();
+        let mut seed = 12_345u32;
+        let mut random = move || {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (seed >> 8) as Real / (1u32 << 24) as Real - 0.5
+        };
+        for k in 0..n {
+            let c = [k % 8, (k / 8) % 8, k / 64].map(|c| c as Real * 0.08 + 0.04);
+            let mut s = Sphere::at_rest(
+                [c[0] + 0.004 * random(), c[1] + 0.004 * random(), c[2]],
+                0.041 + 0.004 * random(),
+                500.0,
+            );
+            s.velocity = [random(), random(), random()];
+            world.spawn(s).unwrap();
+        }
+        let domain = Domain {
+            lo: [0.0; 3],
+            hi: [0.64; 3],
+            periodic: [true; 3],
+        };
+        let params = Params {
+            bond,
+            ..crate::params::test_params(domain, (20.0, 10.0), 0.004)
+        };
+        let exec = Reversed(chunks);
+        let mut bits = Vec::new();
+        let mut breaks = Vec::new();
+        let mut rebuilds = 0;
+        for _ in 0..300 {
+            rebuilds += u32::from(world.step(&params, &exec).unwrap().rebuilt);
+            breaks.extend_from_slice(world.bond_breaks());
+        }
+        assert!(rebuilds > 2, "the lists must be rebuilt ({rebuilds})");
+        for id in 0..n {
+            for v in [
+                world.position(id),
+                world.velocity(id),
+                world.omega(id),
+                world.force(id),
+            ] {
+                bits.extend(v.unwrap().map(|c| u64::from(c.to_bits())));
+            }
+        }
+        (bits, breaks)
+    }
+
+    #[test]
+    fn the_fused_drift_gives_the_same_bits_for_one_to_four_ranges() {
+        let one = run(1, None);
+        for chunks in 2..=4 {
+            assert!(run(chunks, None) == one, "{chunks} ranges");
+        }
+    }
+
+    #[test]
+    fn bond_breakages_are_listed_alike_for_one_to_four_ranges() {
+        let bond = Some(Bond::from_cohesion(20.0));
+        let one = run(1, bond);
+        assert!(!one.1.is_empty(), "some bonds must break");
+        for chunks in 2..=4 {
+            assert!(run(chunks, bond) == one, "{chunks} ranges");
         }
     }
 }
