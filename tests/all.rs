@@ -8,6 +8,7 @@ mod conservation;
 mod contact;
 mod determinism;
 mod diagnostics;
+mod inputs;
 mod obstacles;
 mod periodic;
 mod properties;

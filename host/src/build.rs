@@ -2,7 +2,8 @@
 
 use crate::scene::{BondReform, ContactSpec, ParticleInit, Scene};
 use sionne_kernel::{
-    heapless, Bond, Capacity, ContactLaw, Domain, Params, Real, Reform, Sphere, Wall,
+    heapless, Bond, Capacity, Cause, ContactLaw, Domain, Error, Params, Real, Reform, Sphere,
+    Wall,
 };
 
 /// What the kernel needs to run a scene.
@@ -110,26 +111,235 @@ pub fn build(scene: &Scene, particles: &[ParticleInit]) -> Result<Built, String>
             fixed: scene.particles.fixed_types.contains(&p.kind),
         })
         .collect();
-    let mut capacity = Capacity::for_particles(particles.len(), params.walls.len());
-    capacity.bonds = params.bond.is_some();
-    capacity.pairs = pair_capacity(
-        particles.len(),
-        scene.run.skin_ratio,
-        capacity.bonds,
-        capacity.pairs,
-    );
-    // The grid spans the domain's periodic axes and at most the domain on the others.
     let r_max = particles.iter().map(|p| p.radius).fold(0.0, f64::max);
-    let cutoff = 2.0 * r_max + f64::from(params.skin);
-    let cells: f64 = (0..3)
-        .map(|a| ((scene.domain.hi[a] - scene.domain.lo[a]) / cutoff).floor() + 1.0)
-        .product();
-    capacity.cells = capacity.cells.max(cells.min(1e9) as usize);
+    let capacity = capacity(scene, particles.len(), params.walls.len(), r_max, mean_radius);
+    check_memory(
+        scene,
+        capacity,
+        particles.len(),
+        0,
+        "the kernel's storage and the particle lists",
+    )?;
     Ok(Built {
         params,
         spheres,
         capacity,
     })
+}
+
+/// Largest neighbour skin a scene may ask for, in mean radii. The list is rebuilt when a
+/// particle may have moved half the skin, so a skin of 8 radii already lets a particle
+/// travel 4 radii between rebuilds — rebuilds are rare long before that — while the pairs
+/// listed grow with the cube of the reach 2 + skin: 320 a particle at 8, forty times the
+/// default's 8. Beyond it the pair table only grows (at 1 000 the table of `bed-small`
+/// alone would need terabytes).
+pub const MAX_SKIN_RATIO: f64 = 8.0;
+
+/// Largest `run.pairs_per_particle` a scene may ask for: the pairs in reach of a particle
+/// at [`MAX_SKIN_RATIO`] are about 320, with bonds kept to their breaking stretch a few more.
+pub const MAX_PAIRS_PER_PARTICLE: u64 = 1024;
+
+/// The storage capacities of `scene` for `particles` particles (largest radius `r_max` and
+/// mean radius `mean_radius`, m; `r_max = 0` when not known yet: the grid then gets the
+/// default cells) touching `walls` walls. A pylon scene's flow touches the floor, the end
+/// walls and the pylon: three wall slots a particle.
+#[must_use]
+pub fn capacity(
+    scene: &Scene,
+    particles: usize,
+    walls: usize,
+    r_max: f64,
+    mean_radius: f64,
+) -> Capacity {
+    // A trillion particles is beyond any machine's memory already; the clamp keeps the
+    // arithmetic below exact (the estimate is then refused, never wrapped).
+    let particles = particles.min(1 << 40);
+    let mut capacity = Capacity::for_particles(particles, walls);
+    if scene.pylon.is_some() {
+        capacity.wall_contacts = particles.saturating_mul(3).saturating_add(64);
+    }
+    capacity.bonds = scene.bond.is_some();
+    let floor = match scene.run.pairs_per_particle {
+        Some(k) => particles
+            .saturating_mul(usize::try_from(k).unwrap_or(usize::MAX))
+            .saturating_add(64),
+        None => capacity.pairs,
+    };
+    capacity.pairs = pair_capacity(particles, scene.run.skin_ratio, capacity.bonds, floor);
+    if r_max > 0.0 {
+        // The grid spans the domain's periodic axes and at most the domain on the others.
+        let skin = (scene.run.skin_ratio * mean_radius) as Real;
+        let cutoff = 2.0 * r_max + f64::from(skin);
+        let cells: f64 = (0..3)
+            .map(|a| ((scene.domain.hi[a] - scene.domain.lo[a]) / cutoff).floor() + 1.0)
+            .product();
+        capacity.cells = capacity.cells.max(cells.min(1e9) as usize);
+    }
+    capacity
+}
+
+/// The host's own bytes per particle beside the kernel's storage: the list read or
+/// generated (and, for a pylon scene, the settled and the placed copies), the labels
+/// naming each particle's file line, and the kernel's spheres built from it.
+#[must_use]
+pub fn host_bytes_per_particle(scene: &Scene) -> u64 {
+    let init = std::mem::size_of::<ParticleInit>() as u64;
+    let lists = if scene.pylon.is_some() { 3 } else { 1 };
+    lists * init + 16 + std::mem::size_of::<Sphere>() as u64
+}
+
+/// Bytes of memory this machine has available for a new allocation: `MemAvailable` of
+/// `/proc/meminfo` (None where that cannot be read).
+#[must_use]
+pub fn available_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib.saturating_mul(1024))
+}
+
+/// Refuse, in one line, a scene whose storage for `particles` particles (capacities
+/// `capacity`, plus `extra` bytes such as a packing file's text) would not fit in the
+/// memory this machine has available, saying how much it needs, how much there is and
+/// which scene keys make it smaller. `what` names what is counted.
+///
+/// # Errors
+///
+/// The message, when the estimate exceeds `MemAvailable` (or overflows 64 bits).
+pub fn check_memory(
+    scene: &Scene,
+    capacity: Capacity,
+    particles: usize,
+    extra: u64,
+    what: &str,
+) -> Result<(), String> {
+    let need = capacity
+        .storage_bytes()
+        .saturating_add((particles as u64).saturating_mul(host_bytes_per_particle(scene)))
+        .saturating_add(extra);
+    let available = available_memory();
+    let fits = match available {
+        Some(a) => need <= a,
+        None => need < u64::MAX,
+    };
+    if fits {
+        return Ok(());
+    }
+    let fewer = if scene.pylon.is_some() {
+        "a smaller flow ([flow] length, width or height)"
+    } else {
+        match scene.particles.source {
+            crate::scene::ParticleSource::Generate(_) => {
+                "fewer particles ([particles.generate] count, or a smaller lo..hi region)"
+            }
+            crate::scene::ParticleSource::Packing(_) => {
+                "a packing with fewer particles ([particles] packing)"
+            }
+        }
+    };
+    let skin = if scene.run.skin_ratio > 1.0 {
+        format!(
+            ", or a smaller [run] skin_ratio (now {}: the pairs in reach grow with the cube of 2 + skin_ratio)",
+            scene.run.skin_ratio
+        )
+    } else {
+        String::new()
+    };
+    let have = available.map_or_else(
+        || "more than 64 bits can count".to_owned(),
+        |a| format!("{} available (MemAvailable)", gigabytes(a)),
+    );
+    Err(format!(
+        "{}: {particles} particles need about {} of memory for {what} ({} pair slots, {} grid cells), \
+         but this machine has {have}: {fewer}{skin}",
+        scene.origin,
+        gigabytes(need),
+        capacity.pairs,
+        capacity.cells,
+    ))
+}
+
+/// The scene key behind a kernel parameter name (`contact.kn` is `[contact] kn`), as the
+/// user wrote it in the scene file.
+#[must_use]
+pub fn scene_key(field: &str) -> String {
+    match field.split_once('.') {
+        Some((table, key)) if !table.contains(' ') => format!("[{table}] {key}"),
+        _ => field.to_owned(),
+    }
+}
+
+/// A kernel refusal or stop of a plain scene as one line a user can act on: the scene
+/// file, what happened, and the scene key to change.
+#[must_use]
+pub fn explain(scene: &Scene, particles: usize, err: &Error) -> String {
+    format!("{}: {}", scene.origin, explain_detail(particles, err))
+}
+
+/// [`explain`] without the scene's name in front; `particles` sizes the advice on a
+/// full table.
+#[must_use]
+pub fn explain_detail(particles: usize, err: &Error) -> String {
+    match *err {
+        Error::PairTableFull { needed, capacity } => {
+            let per = (needed + needed / 4).div_ceil(particles.max(1)) + 1;
+            format!(
+                "the contact table is full: {needed} pairs in reach, room for {capacity}: \
+                 set [run] pairs_per_particle = {} (the packing is denser than the estimate \
+                 from [run] skin_ratio)",
+                per
+            )
+        }
+        Error::GridFull { needed, capacity } => format!(
+            "the neighbour grid needs {needed} cells, room for {capacity}: the particles \
+             spread over more of the domain than expected: a smaller [domain] or a larger \
+             [run] skin_ratio (coarser cells)"
+        ),
+        Error::WallTableFull { needed, capacity } => format!(
+            "the wall-contact table is full: {needed} particle-wall pairs in reach, room \
+             for {capacity}: fewer [[wall]] planes within reach of each particle"
+        ),
+        Error::PeriodicTooShort { axis, length, min } => {
+            let a = ["x", "y", "z"][axis.min(2)];
+            format!(
+                "[domain] periodic axis {a} is {length:.4} m long, shorter than three neighbour \
+                 cells ({min:.4} m: 3 x (2 x the largest radius + the skin)): lengthen [domain] \
+                 lo..hi along {a} or lower [run] skin_ratio"
+            )
+        }
+        Error::InvalidParameter { field } => {
+            format!("{}: invalid value", scene_key(field))
+        }
+        Error::TimeStepTooLarge { dt, max_dt, dt_crit } => format!(
+            "[run] dt = {dt:.4e} s exceeds the stability bound {max_dt:.4e} s \
+             ([run] dt_safety x the critical step {dt_crit:.4e} s): lower [run] dt"
+        ),
+        Error::Unstable {
+            step,
+            particle,
+            cause,
+        } => {
+            let fix = match cause {
+                Cause::NonFinite | Cause::TooFast => {
+                    "lower [run] dt or raise [run] skin_ratio"
+                }
+                Cause::Overlap => {
+                    "stiffen the contact ([contact] kn or modulus), lower [run] dt, or allow \
+                     more with [run] max_overlap_ratio"
+                }
+            };
+            format!("unstable at step {step}, particle id {particle}: {cause}: {fix}")
+        }
+        ref other => other.to_string(),
+    }
+}
+
+/// Bytes as gigabytes for a message ("12.3 GB").
+fn gigabytes(bytes: u64) -> String {
+    if bytes == u64::MAX {
+        return "more than 18 EB".to_owned();
+    }
+    format!("{:.2} GB", bytes as f64 / 1e9)
 }
 
 /// Pair-table capacity for `particles` with a neighbour skin of `skin_ratio` mean radii,
@@ -140,13 +350,14 @@ pub fn build(scene: &Scene, particles: &[ParticleInit]) -> Result<Built, String>
 #[must_use]
 pub fn pair_capacity(particles: usize, skin_ratio: f64, bonds: bool, floor: usize) -> usize {
     let reach = 2.0 + skin_ratio.max(0.0);
+    // `as` saturates: a skin beyond any limit gives usize::MAX, not a wrapped count.
     let per_particle = (0.5 * 0.64 * reach * reach * reach).ceil() as usize;
     let per_particle = if bonds {
         per_particle.max(16)
     } else {
         per_particle
     };
-    floor.max(particles * per_particle + 64)
+    floor.max(particles.saturating_mul(per_particle).saturating_add(64))
 }
 
 #[cfg(test)]

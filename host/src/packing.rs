@@ -26,6 +26,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::scene::{DomainSpec, GenerateSpec, ParticleInit, ParticleSource, Scene, SceneError};
+use sionne_kernel::Real;
 
 /// Gap between neighbouring lattice cells' largest spheres, as a fraction of `radius_max`.
 const GAP_RATIO: f64 = 0.1;
@@ -46,15 +47,58 @@ const AXES: [&str; 3] = ["x", "y", "z"];
 /// packing cannot be read or parsed, or a particle fails validation.
 pub fn load_particles(scene: &Scene) -> Result<Vec<ParticleInit>, SceneError> {
     let (particles, labels) = match &scene.particles.source {
-        ParticleSource::Packing(path) => read_packing(path)?,
+        ParticleSource::Packing(path) => read_packing(path, Some(scene))?,
         ParticleSource::Generate(spec) => {
             let source = format!("{}: [particles.generate]", scene.origin);
-            let particles = generate(spec).map_err(|e| SceneError(format!("{source} {e}")))?;
+            let lattice = Lattice::of(spec).map_err(|e| SceneError(format!("{source} {e}")))?;
+            check_generated_fits(scene, spec, lattice.total)?;
+            let particles =
+                generate_on(spec, &lattice).map_err(|e| SceneError(format!("{source} {e}")))?;
             (particles, Labels::Indexed(source, "particle"))
         }
     };
     check_particles(scene, &particles, &labels)?;
     Ok(particles)
+}
+
+/// Refuse a generated scene whose storage would not fit in memory, before generating:
+/// `count` particles (for a pylon scene, one settling tile's: the flow holds a copy a
+/// tile).
+fn check_generated_fits(scene: &Scene, spec: &GenerateSpec, count: usize) -> Result<(), SceneError> {
+    let (n, walls) = match &scene.pylon {
+        Some(ps) => {
+            let t = crate::pylon::geometry::tile(ps);
+            (count.saturating_mul(t.n[0]).saturating_mul(t.n[1]), 3)
+        }
+        None => (count, scene.walls.len() + usize::from(scene.domain.floor)),
+    };
+    let capacity = crate::build::capacity(scene, n, walls, spec.radius_max, spec.radius_mean);
+    crate::build::check_memory(
+        scene,
+        capacity,
+        n,
+        0,
+        "the kernel's storage and the particle lists",
+    )
+    .map_err(SceneError)
+}
+
+/// Refuse a packing file whose particles (at most `rows`, one a line) would not fit in
+/// memory with the file's `text` bytes, before parsing it.
+fn check_packing_fits(scene: &Scene, rows: usize, text: u64, lammps: bool) -> Result<(), SceneError> {
+    let walls = scene.walls.len() + usize::from(scene.domain.floor);
+    let capacity = crate::build::capacity(scene, rows, walls, 0.0, 0.0);
+    // A LAMMPS file is read into id-sorted maps first (atoms and velocities): a few
+    // hundred bytes a line beside the text.
+    let maps = if lammps { 256 * rows as u64 } else { 0 };
+    crate::build::check_memory(
+        scene,
+        capacity,
+        rows,
+        text.saturating_add(maps),
+        "the packing's text, the kernel's storage and the particle lists",
+    )
+    .map_err(SceneError)
 }
 
 /// Check particles against the scene: positive finite radius and density, finite
@@ -118,6 +162,13 @@ impl Labels {
         }
     }
 
+    /// The particle without the file: `line 5`, `atom 3 (line 9)`, `particle 2`.
+    fn place(&self, i: usize) -> String {
+        let label = self.label(i);
+        let prefix = format!("{}: ", self.source());
+        label.strip_prefix(&prefix).map_or(label.clone(), str::to_owned)
+    }
+
     fn source(&self) -> &str {
         match self {
             Self::Indexed(s, _) | Self::Lines(s, _) | Self::Atoms(s, _) => s,
@@ -146,6 +197,15 @@ fn check_particles(
             if !(rho > 0.0 && rho.is_finite()) {
                 return Err(bad(format!("density must be > 0, found {rho}")));
             }
+        }
+        let rho = p.density.unwrap_or(scene.particles.density);
+        if let Some(what) = beyond_kernel_range(p.radius, rho) {
+            return Err(bad(format!(
+                "radius {:?} m with density {rho} kg/m³ gives {what} beyond the range of the \
+                 kernel's {} arithmetic: give the radius in metres",
+                p.radius,
+                crate::run::precision()
+            )));
         }
         if p.kind == 0 {
             return Err(bad("atom type must be >= 1, found 0".to_owned()));
@@ -182,7 +242,58 @@ fn check_particles(
             }
         }
     }
+    if let Some((a, b)) = coincident(particles) {
+        return Err(SceneError(format!(
+            "{}: has the same centre as {} ({:?} m in the kernel's {} arithmetic; particle ids \
+             {a} and {b}): two particles cannot coincide (their contact has no direction): \
+             remove one or move it",
+            labels.label(b),
+            labels.place(a),
+            particles[b].position,
+            crate::run::precision()
+        )));
+    }
     Ok(())
+}
+
+/// What of a sphere of `radius` (m) and `density` (kg/m³) the kernel's arithmetic cannot
+/// hold: the radius, its mass or its moment of inertia overflowing to infinity or
+/// vanishing to zero in [`Real`].
+fn beyond_kernel_range(radius: f64, density: f64) -> Option<&'static str> {
+    let mass = density * 4.0 / 3.0 * std::f64::consts::PI * radius * radius * radius;
+    let inertia = 0.4 * mass * radius * radius;
+    let held = |x: f64| {
+        let r = x as Real;
+        r.is_finite() && r > 0.0 && f64::from(r).is_normal()
+    };
+    if !held(radius) {
+        Some("a radius")
+    } else if !held(mass) {
+        Some("a mass")
+    } else if !held(inertia) {
+        Some("a moment of inertia")
+    } else {
+        None
+    }
+}
+
+/// The first two particles (lower index first) whose centres are the same in the kernel's
+/// precision, if any.
+fn coincident(particles: &[ParticleInit]) -> Option<(usize, usize)> {
+    let key = |i: usize| particles[i].position.map(|c| c as Real);
+    let mut order: Vec<usize> = (0..particles.len()).collect();
+    order.sort_unstable_by(|&a, &b| {
+        let (ka, kb) = (key(a), key(b));
+        (0..3)
+            .map(|k| ka[k].total_cmp(&kb[k]))
+            .find(|o| o.is_ne())
+            .unwrap_or_else(|| a.cmp(&b))
+    });
+    order
+        .windows(2)
+        .filter(|w| key(w[0]) == key(w[1]))
+        .map(|w| (w[0].min(w[1]), w[0].max(w[1])))
+        .min()
 }
 
 // ---- files ---------------------------------------------------------------------------
@@ -194,20 +305,35 @@ fn check_particles(
 ///
 /// A one-line [`SceneError`] naming the file and line.
 pub fn read_packing_file(path: &Path) -> Result<Vec<ParticleInit>, SceneError> {
-    read_packing(path).map(|(p, _)| p)
+    read_packing(path, None).map(|(p, _)| p)
 }
 
-/// Read a packing file, CSV when the extension is `.csv`, LAMMPS data otherwise.
-fn read_packing(path: &Path) -> Result<(Vec<ParticleInit>, Labels), SceneError> {
+/// Read a packing file, CSV when the extension is `.csv`, LAMMPS data otherwise; with a
+/// scene, refuse first a file whose particles would not fit in memory.
+fn read_packing(path: &Path, scene: Option<&Scene>) -> Result<(Vec<ParticleInit>, Labels), SceneError> {
     let name = path.display().to_string();
-    let text = std::fs::read_to_string(path)
+    let meta = std::fs::metadata(path)
         .map_err(|e| SceneError(format!("{name}: cannot read: {e}")))?;
+    if !meta.is_file() {
+        return Err(SceneError(format!(
+            "{name}: not a regular file (a device, FIFO or folder): a packing is a file"
+        )));
+    }
     let csv = path
         .extension()
         .and_then(std::ffi::OsStr::to_str)
         .is_some_and(|e| e.eq_ignore_ascii_case("csv"));
+    if let Some(scene) = scene {
+        check_packing_fits(scene, 0, meta.len(), !csv)?;
+    }
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| SceneError(format!("{name}: cannot read: {e}")))?;
+    let rows = text.bytes().filter(|&b| b == b'\n').count() + 1;
+    if let Some(scene) = scene {
+        check_packing_fits(scene, rows, meta.len(), !csv)?;
+    }
     if csv {
-        let (particles, lines) = parse_csv(&text, &name)?;
+        let (particles, lines) = parse_csv(&text, &name, rows)?;
         Ok((particles, Labels::Lines(name, lines)))
     } else {
         let (particles, atoms) = parse_lammps_data(&text, &name)?;
@@ -235,7 +361,11 @@ const CSV_COLUMNS: [&str; 12] = [
 ];
 
 /// Parse CSV text; returns the particles and their 1-based line numbers.
-fn parse_csv(text: &str, name: &str) -> Result<(Vec<ParticleInit>, Vec<usize>), SceneError> {
+fn parse_csv(
+    text: &str,
+    name: &str,
+    rows: usize,
+) -> Result<(Vec<ParticleInit>, Vec<usize>), SceneError> {
     let err = |line: usize, msg: String| SceneError(format!("{name}: line {line}: {msg}"));
     let mut lines = text
         .lines()
@@ -284,10 +414,13 @@ fn parse_csv(text: &str, name: &str) -> Result<(Vec<ParticleInit>, Vec<usize>), 
         }
     }
 
-    let mut particles = Vec::new();
-    let mut numbers = Vec::new();
+    // Pre-sized from the line count: a growing vector would briefly hold twice its size.
+    let mut particles = Vec::with_capacity(rows);
+    let mut numbers = Vec::with_capacity(rows);
+    let mut fields: Vec<&str> = Vec::with_capacity(names.len());
     for (ln, line) in lines {
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        fields.clear();
+        fields.extend(line.split(',').map(str::trim));
         if fields.len() != names.len() {
             return Err(err(
                 ln,
@@ -723,62 +856,88 @@ fn build_lammps_text(
 
 // ---- generator -------------------------------------------------------------------------
 
-/// Fill the generator's region with a jittered simple-cubic lattice (see the module
-/// docs). Errors are messages without the scene prefix.
-// Lattice counts are checked against MAX_GENERATED before the casts.
-#[allow(
-    clippy::cast_possible_truncation,
-    clippy::cast_sign_loss,
-    clippy::cast_precision_loss
-)]
-fn generate(spec: &GenerateSpec) -> Result<Vec<ParticleInit>, String> {
-    let (rmin, rmax, mean, std) = (
-        spec.radius_min,
-        spec.radius_max,
-        spec.radius_mean,
-        spec.radius_std,
-    );
-    if !(rmin > 0.0 && rmin <= rmax && rmax.is_finite()) {
-        return Err(format!(
-            "radius_min, radius_max: need 0 < radius_min <= radius_max, found {rmin}, {rmax}"
-        ));
-    }
-    if !(rmin <= mean && mean <= rmax) {
-        return Err(format!(
-            "radius_mean: must lie in [radius_min, radius_max], found {mean}"
-        ));
-    }
-    if !(std >= 0.0 && std.is_finite()) {
-        return Err(format!("radius_std: must be >= 0, found {std}"));
-    }
-    let pitch = rmax * (2.0 + GAP_RATIO);
-    let mut n = [0_usize; 3];
-    let mut cell = [0.0; 3];
-    for k in 0..3 {
-        let len = spec.hi[k] - spec.lo[k];
-        let m = (len / pitch).floor();
-        if !(m >= 1.0 && len.is_finite()) {
+/// The generator's lattice: cells per axis, their size, and the particles it will place.
+#[derive(Clone, Copy)]
+struct Lattice {
+    /// Cells along x, y, z.
+    n: [usize; 3],
+    /// Cell size along each axis, m.
+    cell: [f64; 3],
+    /// Particles to place: every site, or `count` when fewer.
+    total: usize,
+}
+
+impl Lattice {
+    /// The lattice of `spec` (see the module docs), checked against [`MAX_GENERATED`]
+    /// before anything is allocated. Errors are messages without the scene prefix.
+    // Lattice counts are checked against MAX_GENERATED before the casts.
+    #[allow(
+        clippy::cast_possible_truncation,
+        clippy::cast_sign_loss,
+        clippy::cast_precision_loss
+    )]
+    fn of(spec: &GenerateSpec) -> Result<Lattice, String> {
+        let (rmin, rmax, mean, std) = (
+            spec.radius_min,
+            spec.radius_max,
+            spec.radius_mean,
+            spec.radius_std,
+        );
+        if !(rmin > 0.0 && rmin <= rmax && rmax.is_finite()) {
             return Err(format!(
-                "region: {len} m along {} holds no lattice cell of {pitch} m \
-                 (2·radius_max + gap)",
-                AXES[k]
+                "radius_min, radius_max: need 0 < radius_min <= radius_max, found {rmin}, {rmax}"
             ));
         }
-        // Larger counts are refused below anyway; this keeps the cast exact.
-        n[k] = m.min(MAX_GENERATED as f64 + 1.0) as usize;
-        cell[k] = len / m;
+        if !(rmin <= mean && mean <= rmax) {
+            return Err(format!(
+                "radius_mean: must lie in [radius_min, radius_max], found {mean}"
+            ));
+        }
+        if !(std >= 0.0 && std.is_finite()) {
+            return Err(format!("radius_std: must be >= 0, found {std}"));
+        }
+        let pitch = rmax * (2.0 + GAP_RATIO);
+        let mut n = [0_usize; 3];
+        let mut cell = [0.0; 3];
+        for k in 0..3 {
+            let len = spec.hi[k] - spec.lo[k];
+            let m = (len / pitch).floor();
+            if !(m >= 1.0 && len.is_finite()) {
+                return Err(format!(
+                    "region: {len} m along {} holds no lattice cell of {pitch} m \
+                     (2·radius_max + gap)",
+                    AXES[k]
+                ));
+            }
+            // Larger counts are refused below anyway; this keeps the cast exact.
+            n[k] = m.min(MAX_GENERATED as f64 + 1.0) as usize;
+            cell[k] = len / m;
+        }
+        let sites = n[0].saturating_mul(n[1]).saturating_mul(n[2]);
+        let total = spec.count.map_or(sites, |c| c.min(sites));
+        if total > MAX_GENERATED {
+            return Err(format!(
+                "region: would generate {total} particles (limit {MAX_GENERATED}); \
+                 set count or shrink the region"
+            ));
+        }
+        Ok(Lattice { n, cell, total })
     }
-    let sites = n[0].saturating_mul(n[1]).saturating_mul(n[2]);
-    let total = spec.count.map_or(sites, |c| c.min(sites));
-    if total > MAX_GENERATED {
-        return Err(format!(
-            "region: would generate {total} particles (limit {MAX_GENERATED}); \
-             set count or shrink the region"
-        ));
-    }
+}
 
+/// Fill the generator's region with a jittered simple-cubic lattice (see the module
+/// docs). Errors are messages without the scene prefix.
+#[cfg(test)]
+fn generate(spec: &GenerateSpec) -> Result<Vec<ParticleInit>, String> {
+    generate_on(spec, &Lattice::of(spec)?)
+}
+
+/// Place the particles of `spec` on its `lattice`.
+#[allow(clippy::cast_precision_loss)]
+fn generate_on(spec: &GenerateSpec, lattice: &Lattice) -> Result<Vec<ParticleInit>, String> {
+    let Lattice { n, cell, total } = *lattice;
     let mut rng = Rng::new(spec.seed);
-    let mut out = Vec::with_capacity(total.min(1 << 20));
+    let mut out = Vec::with_capacity(total);
     'fill: for k in 0..n[2] {
         for j in 0..n[1] {
             for i in 0..n[0] {
@@ -967,6 +1126,7 @@ mod tests {
                 skin_ratio: 0.4,
                 dt_safety: 0.2,
                 max_overlap_ratio: 0.5,
+                pairs_per_particle: None,
             },
             walls,
             bond: None,
@@ -1336,7 +1496,7 @@ mod tests {
     #[test]
     fn csv_reads_columns_by_name() {
         let text = "# comment\n\nr , z,y,x,vx,vy,vz,type,density\n0.04,0.5,0.4,0.3,1,2,3,2,450\n\n# more\n0.03,0.6,0.5,0.4,0,0,-1,1,500\n";
-        let (p, lines) = parse_csv(text, "p.csv").expect("parses");
+        let (p, lines) = parse_csv(text, "p.csv", 0).expect("parses");
         assert_eq!(lines, [4, 7]);
         assert_eq!(
             p[0],
@@ -1350,7 +1510,7 @@ mod tests {
             }
         );
         assert_eq!(p[1].velocity, [0.0, 0.0, -1.0]);
-        let (p, _) = parse_csv("x,y,z,r,wx,wy,wz\r\n1,2,3,0.1,4,5,6\r\n", "p.csv").expect("crlf");
+        let (p, _) = parse_csv("x,y,z,r,wx,wy,wz\r\n1,2,3,0.1,4,5,6\r\n", "p.csv", 0).expect("crlf");
         assert_eq!(
             (p[0].omega, p[0].density, p[0].kind),
             ([4.0, 5.0, 6.0], None, 1)
@@ -1398,7 +1558,7 @@ mod tests {
             ),
         ];
         for (text, msg) in cases {
-            let e = parse_csv(text, "p.csv").expect_err(msg).0;
+            let e = parse_csv(text, "p.csv", 0).expect_err(msg).0;
             assert!(e.starts_with(msg), "{e:?} does not start with {msg:?}");
             assert!(!e.contains('\n'));
         }

@@ -160,10 +160,10 @@ pub fn run_with(
     let threads = Threads::new(opts.threads)?;
     let mut arena = Arena::new(capacity);
     let mut world = arena.world().map_err(|e| e.to_string())?;
-    for (k, s) in spheres.into_iter().enumerate() {
+    for s in spheres {
         world
             .spawn(s)
-            .map_err(|e| format!("{}: particle id {k}: {e}", scene.origin))?;
+            .map_err(|e| format!("{}: {e}", scene.origin))?;
     }
     let dt = scene.run.dt;
     let steps = match opts.length.or(scene_length(scene)) {
@@ -181,7 +181,7 @@ pub fn run_with(
     let mut stats = match world.prime(&params, &threads) {
         Ok(s) => s,
         Err(e) => {
-            error = Some(format!("{}: {e}", scene.origin));
+            error = Some(build::explain(scene, world.len(), &e));
             sionne_kernel::StepStats::default()
         }
     };
@@ -208,7 +208,7 @@ pub fn run_with(
                 rebuilds += u64::from(s.rebuilt);
             }
             Err(e) => {
-                error = Some(format!("{}: {e}", scene.origin));
+                error = Some(build::explain(scene, world.len(), &e));
                 break;
             }
         }

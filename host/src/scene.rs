@@ -214,6 +214,9 @@ pub struct RunSpec {
     pub dt_safety: f64,
     /// Largest overlap allowed, as a fraction of the smaller radius (default 0.5).
     pub max_overlap_ratio: f64,
+    /// Pair-table slots per particle (default: estimated from the skin, see
+    /// [`crate::build::pair_capacity`]); raise it when a run says the contact table is full.
+    pub pairs_per_particle: Option<u64>,
 }
 
 /// A planar wall.
@@ -279,17 +282,19 @@ const PRESETS: &[(&str, &str, &str)] = &[
     (
         "vdls-shear",
         "cold fast avalanche at the VdlS pylon: shear flow, h = 2.5 m, U = 20 m/s at \
-         the surface, sigma_coh = 1.25 kPa, 10 x 7 m, walls mode (~380k particles; long)",
+         the surface, sigma_coh = 1.25 kPa, 10 x 7 m, recirculating (~370k particles; long)",
         include_str!("../scenes/vdls-shear.toml"),
     ),
     (
         "mini-plug",
-        "vdls-plug physics in a 3 x 1.8 m box, h = 1.5 m, U = 4 m/s (~12k particles, a minute)",
+        "vdls-plug physics in a 3 x 1.8 m box, h = 1.5 m, U = 4 m/s, walls mode \
+         (15 204 particles, a minute)",
         include_str!("../scenes/mini-plug.toml"),
     ),
     (
         "mini-shear",
-        "vdls-shear physics in a 3 x 1.8 m box, h = 1.2 m, U = 15 m/s (~10k particles, a minute)",
+        "vdls-shear physics in a 3 x 1.8 m box, h = 1.2 m, U = 15 m/s, recirculating \
+         (~12k particles, a minute)",
         include_str!("../scenes/mini-shear.toml"),
     ),
     (
@@ -314,9 +319,10 @@ const AXES: [&str; 3] = ["x", "y", "z"];
 /// validate (see [`parse`]), or the name is neither a file nor a preset.
 pub fn load(name_or_path: &str) -> Result<Scene, SceneError> {
     let path = Path::new(name_or_path);
-    if path.is_file() {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| SceneError(format!("{name_or_path}: cannot read: {e}")))?;
+    let preset = PRESETS.iter().any(|p| p.0 == name_or_path);
+    if path.is_file() || (path.exists() && !preset) {
+        let text = read_scene_text(path)
+            .map_err(|e| SceneError(format!("{name_or_path}: {e}")))?;
         let base = match path.parent() {
             Some(p) if !p.as_os_str().is_empty() => p,
             _ => Path::new("."),
@@ -329,6 +335,29 @@ pub fn load(name_or_path: &str) -> Result<Scene, SceneError> {
     Err(SceneError(format!(
         "unknown scene '{name_or_path}': not a file and not a preset (sionne scenes lists them)"
     )))
+}
+
+/// Largest scene file read, bytes: a scene is a few kilobytes, and a file beyond this is
+/// not one (reading it whole would only fill the memory).
+const MAX_SCENE_BYTES: u64 = 4 << 20;
+
+/// The text of a scene file: a regular file (a symlink to one is fine) of at most
+/// [`MAX_SCENE_BYTES`]; a device (`/dev/zero`), FIFO or folder is refused without reading,
+/// so that it can neither fill the memory nor block. Errors are messages without a prefix.
+fn read_scene_text(path: &Path) -> Result<String, String> {
+    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read: {e}"))?;
+    if !meta.is_file() {
+        return Err(
+            "not a regular file (a device, FIFO or folder): a scene is a TOML file".to_owned(),
+        );
+    }
+    if meta.len() > MAX_SCENE_BYTES {
+        return Err(format!(
+            "{} bytes, more than a scene file holds (at most {MAX_SCENE_BYTES}): is this a scene?",
+            meta.len()
+        ));
+    }
+    std::fs::read_to_string(path).map_err(|e| format!("cannot read: {e}"))
 }
 
 /// Names and one-line descriptions of the shipped presets.
@@ -400,6 +429,7 @@ pub fn parse(text: &str, origin: &str, base: &Path) -> Result<Scene, SceneError>
             "skin_ratio",
             "dt_safety",
             "max_overlap_ratio",
+            "pairs_per_particle",
         ],
     )?)?;
     let walls = parse_walls(&top, &domain)?;
@@ -459,8 +489,8 @@ fn base_table(value: &Value, origin: &str, dir: &Path, depth: usize) -> Result<T
         &std::path::absolute(dir.join(name))
             .map_err(|e| SceneError(format!("{origin}: base: cannot resolve '{name}': {e}")))?,
     );
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| SceneError(format!("{origin}: base: cannot read '{name}': {e}")))?;
+    let text = read_scene_text(&path)
+        .map_err(|e| SceneError(format!("{origin}: base '{name}': {e}")))?;
     let file_origin = format!("{origin}: base '{name}'");
     let mut table: Table = text
         .parse()
@@ -608,10 +638,12 @@ impl<'a> Section<'a> {
             None => Ok(None),
             Some(v) => {
                 let x = number(v).ok_or_else(|| self.wrong_type(key, "a number", v))?;
-                if x.is_finite() {
-                    Ok(Some(x))
-                } else {
+                if !x.is_finite() {
                     Err(self.err(key, format!("must be finite, found {x}")))
+                } else if !within_magnitude(x) {
+                    Err(self.err(key, beyond_magnitude(x)))
+                } else {
+                    Ok(Some(x))
                 }
             }
         }
@@ -645,6 +677,9 @@ impl<'a> Section<'a> {
             })?;
             if !x.is_finite() {
                 return Err(self.err(key, format!("must be finite, element {} is {x}", k + 1)));
+            }
+            if !within_magnitude(x) {
+                return Err(self.err(key, format!("element {}: {}", k + 1, beyond_magnitude(x))));
             }
             *o = x;
         }
@@ -730,6 +765,26 @@ impl<'a> Section<'a> {
             Err(self.err(key, format!("must be >= 0, found {x}")))
         }
     }
+}
+
+/// Largest magnitude of a scene number. The kernel computes in `f32` (at most 3.4e38,
+/// smallest normal 1.2e-38), and a step multiplies two scene quantities together (a
+/// stiffness and an overlap, a density and a radius cubed): a number beyond 1e30 or a
+/// non-zero one below 1e-30 overflows or vanishes there, and the kernel then names
+/// whatever derived parameter broke (`run.dt`, a wall's corners) instead of the key. No
+/// quantity of an avalanche in SI units comes near either bound.
+pub const MAX_MAGNITUDE: f64 = 1e30;
+
+/// Whether `x` is 0 or within [1/[`MAX_MAGNITUDE`], [`MAX_MAGNITUDE`]] in size.
+fn within_magnitude(x: f64) -> bool {
+    x == 0.0 || (1.0 / MAX_MAGNITUDE..=MAX_MAGNITUDE).contains(&x.abs())
+}
+
+fn beyond_magnitude(x: f64) -> String {
+    format!(
+        "{x:?} is beyond the range the simulation computes in (0, or 1e-30 to 1e30 in size, \
+         the kernel's f32 arithmetic): give it in SI units"
+    )
 }
 
 /// A TOML number (integer or float) as f64 (integers beyond 2^53 round).
@@ -1108,6 +1163,20 @@ pub(crate) fn run_spec(s: &Section, dt: f64, d: RunDefaults) -> Result<RunSpec, 
         "skin_ratio",
         s.f64_opt("skin_ratio")?.unwrap_or(d.skin_ratio),
     )?;
+    if skin_ratio > crate::build::MAX_SKIN_RATIO {
+        return Err(s.err(
+            "skin_ratio",
+            format!(
+                "must be at most {} (mean radii), found {skin_ratio}: a particle may then move \
+                 {} radii between list rebuilds, and a larger skin only grows the pair table \
+                 (with the cube of 2 + skin_ratio)",
+                crate::build::MAX_SKIN_RATIO,
+                0.5 * crate::build::MAX_SKIN_RATIO
+            ),
+        ));
+    }
+    let pairs_per_particle =
+        s.int_opt("pairs_per_particle", 1, crate::build::MAX_PAIRS_PER_PARTICLE)?;
     let dt_safety = s.positive(
         "dt_safety",
         s.f64_opt("dt_safety")?
@@ -1130,6 +1199,7 @@ pub(crate) fn run_spec(s: &Section, dt: f64, d: RunDefaults) -> Result<RunSpec, 
         skin_ratio,
         dt_safety,
         max_overlap_ratio,
+        pairs_per_particle,
     })
 }
 
@@ -1811,6 +1881,13 @@ dt = 1e-4
                 matches!(s.particles.source, ParticleSource::Generate(_)),
                 "preset {name} must generate its particles"
             );
+            if let Some(ps) = &s.pylon {
+                let mode = ps.flow.mode.name();
+                assert!(
+                    description.contains(mode),
+                    "preset {name} runs {mode} mode, its description says {description:?}"
+                );
+            }
         }
         let bed = load("bed").expect("bed");
         assert_eq!(bed.domain.hi, [2.4, 2.4, 4.27]);
@@ -1903,7 +1980,7 @@ dt = 1e-4
         // Errors name the file and the base.
         let e = parse("base = 'nope.toml'\n", "t.toml", &dir).expect_err("missing");
         assert!(
-            e.0.starts_with("t.toml: base: cannot read 'nope.toml'"),
+            e.0.starts_with("t.toml: base 'nope.toml': cannot read"),
             "{e}"
         );
         std::fs::write(dir.join("loop.toml"), "base = 'loop.toml'\n").expect("write");

@@ -191,6 +191,7 @@ pub fn run(
     };
     let duration = steps as f64 * dt;
     check_wall_travel(scene, ps, duration)?;
+    limits::check_window(scene, ps, dt, steps)?;
     let flow_box = geometry::flow_domain(ps, duration);
     params.domain = domain(&flow_box);
     let Built { mut capacity, .. } = build::build(scene, &settled.particles)?;
@@ -202,7 +203,7 @@ pub fn run(
     let mut world = arena.world().map_err(|e| e.to_string())?;
     params.ramp_time = ps.flow.ramp_time as Real;
     let start_fraction = if ps.flow.ramp_time > 0.0 { 0.0 } else { 1.0 };
-    for (k, p) in settled.particles.iter().enumerate() {
+    for p in &settled.particles {
         let u = start_fraction * geometry::velocity_at(ps, p.position[2]);
         world
             .spawn(Sphere {
@@ -213,7 +214,7 @@ pub fn run(
                 density: p.density.unwrap_or(ps.grains.density) as Real,
                 fixed: false,
             })
-            .map_err(|e| format!("{o}: particle id {k}: {e}"))?;
+            .map_err(|e| format!("{o}: {e}"))?;
     }
     let pylon_wall = params.walls.len() - 1;
     let mut instruments = Instruments::new(ps, pylon_wall, dt, duration);

@@ -217,6 +217,52 @@ pub fn velocity_at(s: &PylonScene, z: f64) -> f64 {
     }
 }
 
+/// Why the walls of a pylon scene cannot be built.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum WallsError {
+    /// Shear flow in walls mode: more segments than the kernel's wall table holds.
+    Segments {
+        /// The segment height, m.
+        height: f64,
+        /// The segments it gives.
+        count: usize,
+        /// The segments that fit.
+        max: usize,
+    },
+    /// The kernel refused the pylon's prism (not convex in its arithmetic).
+    Prism(sionne_kernel::Error),
+}
+
+impl std::fmt::Display for WallsError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            WallsError::Segments { height, count, max } => write!(
+                f,
+                "{height} m gives {count} wall segments over the flow height; at most {max} fit \
+                 (the kernel's wall table): raise [flow] segment_height"
+            ),
+            WallsError::Prism(_) => f.write_str(
+                "the pylon's cross-section is not a convex polygon in the kernel's arithmetic \
+                 (too narrow or too short for its position): make the pylon wider or longer",
+            ),
+        }
+    }
+}
+
+impl From<WallsError> for String {
+    fn from(e: WallsError) -> String {
+        e.to_string()
+    }
+}
+
+/// Cells that fit between `[sensors] lowest` and the flow height at `[sensors] spacing`
+/// (saturating: a spacing of 1e-300 m gives `usize::MAX`).
+#[must_use]
+pub fn cells_below_surface(s: &PylonScene) -> usize {
+    let sn = &s.sensors;
+    (((s.flow.height - sn.lowest) / sn.spacing).floor() as usize).saturating_add(1)
+}
+
 /// The walls and the index of the pylon among them. The floor is first, the pylon last;
 /// in walls mode the ends in between — moving with the profile when `moving`, at rest
 /// while the packing settles: both ends for plug flow, the upstream one (in segments)
@@ -225,7 +271,7 @@ pub fn velocity_at(s: &PylonScene, z: f64) -> f64 {
 /// # Errors
 ///
 /// When the segments do not fit in the kernel's wall table.
-pub fn walls(s: &PylonScene, moving: bool) -> Result<(Vec<Wall>, usize), String> {
+pub fn walls(s: &PylonScene, moving: bool) -> Result<(Vec<Wall>, usize), WallsError> {
     let mut walls = vec![Wall::floor(0.0)];
     if s.flow.mode == Mode::Walls {
         let l = s.flow.length as Real;
@@ -242,13 +288,12 @@ pub fn walls(s: &PylonScene, moving: bool) -> Result<(Vec<Wall>, usize), String>
             }
             ProfileKind::Shear => {
                 let n = (s.flow.height / s.flow.segment_height).ceil().max(1.0) as usize;
-                if n + 2 > MAX_WALLS {
-                    return Err(format!(
-                        "[flow] segment_height = {} m gives {} wall segments; at most {} fit: raise segment_height",
-                        s.flow.segment_height,
-                        n,
-                        MAX_WALLS - 2
-                    ));
+                if n.saturating_add(2) > MAX_WALLS {
+                    return Err(WallsError::Segments {
+                        height: s.flow.segment_height,
+                        count: n,
+                        max: MAX_WALLS - 2,
+                    });
                 }
                 // Only the upstream end: downstream, segments of different speeds would
                 // hold back the faster layers; the outflow is left open (the domain
@@ -281,7 +326,7 @@ pub fn walls(s: &PylonScene, moving: bool) -> Result<(Vec<Wall>, usize), String>
         .iter()
         .map(|c| [c[0] as Real, c[1] as Real])
         .collect();
-    let pylon = Wall::prism(&corners).map_err(|e| format!("[pylon]: {e}"))?;
+    let pylon = Wall::prism(&corners).map_err(WallsError::Prism)?;
     walls.push(pylon);
     Ok((walls.clone(), walls.len() - 1))
 }
@@ -324,8 +369,10 @@ pub fn settle_drag(s: &PylonScene) -> Forcing {
 #[must_use]
 pub fn cell_heights(s: &PylonScene) -> Vec<f64> {
     let sn = &s.sensors;
-    let fits = ((s.flow.height - sn.lowest) / sn.spacing).floor() as usize + 1;
-    let n = sn.count.unwrap_or(fits).min(sionne_kernel::MAX_PROBES);
+    let n = sn
+        .count
+        .unwrap_or_else(|| cells_below_surface(s))
+        .min(sionne_kernel::MAX_CELLS);
     (0..n).map(|k| sn.lowest + k as f64 * sn.spacing).collect()
 }
 

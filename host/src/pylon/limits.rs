@@ -121,8 +121,112 @@ pub fn explain(
                 geometry::headroom(ps)
             )
         }
-        ref other => format!("{o}: {when}: {other}"),
+        ref other => format!("{}, {when}", explain_setup(other, scene, ps, params, false)),
     }
+}
+
+/// A kernel refusal of a pylon scene's set-up (the settling when `settling`, else the
+/// flow) as one line naming the scene file and the key the user wrote: the kernel's own
+/// parameter names are the step's (the settling drag is a forcing band, `dt` comes from
+/// `run.dt_ratio`), not the scene's.
+#[must_use]
+pub fn explain_setup(
+    err: &Error,
+    scene: &Scene,
+    ps: &PylonScene,
+    params: &Params,
+    settling: bool,
+) -> String {
+    let o = &scene.origin;
+    let phase = if settling { "settling" } else { "flow" };
+    let dt = f64::from(params.dt);
+    match *err {
+        Error::InvalidParameter { field } if field.starts_with("flow.forcing_time") => {
+            if settling {
+                format!(
+                    "{o}: [flow] settle_drag_time = {} s is shorter than the settling's time step \
+                     ({dt:.3e} s): the drag must relax over at least a step: raise settle_drag_time",
+                    ps.flow.settle_drag_time
+                )
+            } else {
+                format!(
+                    "{o}: [flow] forcing_time = {} s is shorter than the time step ({dt:.3e} s): \
+                     raise forcing_time or lower [run] dt_ratio",
+                    ps.flow.forcing_time
+                )
+            }
+        }
+        Error::InvalidParameter { field } if field.starts_with("run.dt") => format!(
+            "{o}: {phase}: the time step is {dt:.3e} s, not a positive number the kernel can \
+             step with: check [contact] (modulus or kn) and [run] dt_ratio or dt"
+        ),
+        Error::InvalidParameter { field } if field.starts_with("wall.prism") => format!(
+            "{o}: [pylon] width, length, wedge_half_angle: the pylon's cross-section is not a \
+             convex polygon in the kernel's arithmetic: make the pylon wider or longer"
+        ),
+        Error::TimeStepTooLarge { dt, max_dt, .. } => format!(
+            "{o}: {phase}: [run] dt = {dt:.4e} s exceeds the stability bound {max_dt:.4e} s: \
+             lower [run] dt, or give [run] dt_ratio (below [run] dt_safety) instead"
+        ),
+        ref other => format!(
+            "{o}: {phase}: {}",
+            crate::build::explain_detail(geometry::fill_region(ps).count, other)
+        ),
+    }
+}
+
+
+
+/// The samples each pressure cell and velocity probe takes in the measurement window, from
+/// `[sensors] start` to the end of a flow of `duration` s, sampled at `[sensors] rate` with
+/// time step `dt` (s) as the instruments do (every `round(1/(rate·dt))` steps, after each
+/// step); without `dt` (derived from the particles later) every `1/rate` s.
+///
+/// # Errors
+///
+/// A message naming the scene keys to change when the window holds no sample: a flow
+/// whose summary would otherwise report pressures and velocities never measured.
+#[allow(clippy::cast_precision_loss, clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+pub fn window_samples(ps: &PylonScene, duration: f64, dt: Option<f64>) -> Result<u64, String> {
+    let (rate, start) = (ps.sensors.rate, ps.sensors.start);
+    let (period, last) = match dt {
+        Some(dt) => {
+            let every = ((1.0 / (rate * dt)).round() as u64).max(1);
+            let steps = (duration / dt).round() as u64;
+            (every as f64 * dt, steps / every)
+        }
+        None => (1.0 / rate, (duration * rate * (1.0 + 1e-9)).floor() as u64),
+    };
+    let first = (((start - 1e-12) / period).ceil() as u64).max(1);
+    if last >= first {
+        return Ok(last - first + 1);
+    }
+    let fix = if start >= duration {
+        format!(
+            "[sensors] start = {start} s is not before the end of the {duration} s flow: start the \
+             window earlier or run longer ([run] duration or --duration)"
+        )
+    } else {
+        format!(
+            "[sensors] rate = {rate} Hz samples every {period:.4e} s, and the window from [sensors] \
+             start = {start} s to the end of the {duration} s flow holds no sample: raise the rate \
+             (at least {:.4e} Hz), start earlier or run longer",
+            1.0 / (duration - start).max(f64::MIN_POSITIVE)
+        )
+    };
+    Err(format!("the measurement window is empty: {fix}"))
+}
+
+/// [`window_samples`] for the flow the run is about to step: `steps` of `dt` s.
+///
+/// # Errors
+///
+/// One line naming the scene file and the keys to change, when the window is empty.
+#[allow(clippy::cast_precision_loss)]
+pub fn check_window(scene: &Scene, ps: &PylonScene, dt: f64, steps: u64) -> Result<(), String> {
+    window_samples(ps, steps as f64 * dt, Some(dt))
+        .map(|_| ())
+        .map_err(|e| format!("{}: {e}", scene.origin))
 }
 
 /// Whether the point (x, y) lies inside the pylon's cross-section.

@@ -57,6 +57,7 @@ use crate::scene::{
     self, DomainSpec, GenerateSpec, ParticleSource, ParticleSpec, RunDefaults, RunSpec, Scene,
     SceneError, Section,
 };
+use sionne_kernel::MAX_CELLS;
 use std::path::Path;
 use toml::Table;
 
@@ -154,6 +155,7 @@ pub fn parse(root: &Table, origin: &str, text: &str, base: &Path) -> Result<Scen
             "skin_ratio",
             "dt_safety",
             "max_overlap_ratio",
+            "pairs_per_particle",
         ],
     )?;
     let (run, dt_ratio) = parse_run(&run_s)?;
@@ -167,6 +169,7 @@ pub fn parse(root: &Table, origin: &str, text: &str, base: &Path) -> Result<Scen
         sigma_coh,
         gravity_down_mps2: -run.gravity[2],
     };
+    check_scene(&pylon_scene, &run, &flow_s, &pylon_s, &sensors_s)?;
     let fill = super::geometry::fill_region(&pylon_scene);
     let domain = super::geometry::settle_domain(&pylon_scene, &fill);
     let g = &pylon_scene.grains;
@@ -200,6 +203,70 @@ pub fn parse(root: &Table, origin: &str, text: &str, base: &Path) -> Result<Scen
         source_text: text.to_owned(),
         pylon: Some(pylon_scene),
     })
+}
+
+/// The checks that need more than one table: the end walls and the pylon as the kernel
+/// will build them, the walls mode's clearance, and a measurement window that holds
+/// samples (when the scene gives its length and time step; the run checks it again with
+/// the time step it derives, see [`super::limits::check_window`]).
+fn check_scene(
+    ps: &PylonScene,
+    run: &RunSpec,
+    flow_s: &Section,
+    pylon_s: &Section,
+    sensors_s: &Section,
+) -> Result<(), SceneError> {
+    if let Err(e) = super::geometry::walls(ps, true) {
+        return Err(match e {
+            super::geometry::WallsError::Segments { .. } => flow_s.err("segment_height", e),
+            super::geometry::WallsError::Prism(_) => pylon_s.err("width, length, wedge_half_angle", e),
+        });
+    }
+    if ps.flow.mode == Mode::Walls && ps.pylon.x <= ps.flow.wall_clearance {
+        return Err(flow_s.err(
+            "wall_clearance",
+            format!(
+                "the upstream wall starts at x = 0, already within {} m of the pylon at x = {} m \
+                 ([pylon] x): lower wall_clearance below {} or move the pylon downstream",
+                ps.flow.wall_clearance, ps.pylon.x, ps.pylon.x
+            ),
+        ));
+    }
+    let fits = super::geometry::cells_below_surface(ps);
+    match ps.sensors.count {
+        Some(n) if n > MAX_CELLS => {
+            return Err(sensors_s.err(
+                "count",
+                format!(
+                    "at most {MAX_CELLS}, found {n}: the recording and the live stream carry \
+                     {MAX_CELLS} cells (the kernel's MAX_CELLS)"
+                ),
+            ))
+        }
+        None if fits > MAX_CELLS => {
+            return Err(sensors_s.err(
+                "spacing",
+                format!(
+                    "{} m from lowest = {} m gives {fits} cells below the flow height, more than \
+                     the {MAX_CELLS} the recording and the live stream carry: set [sensors] \
+                     count (at most {MAX_CELLS}) or a larger spacing",
+                    ps.sensors.spacing, ps.sensors.lowest
+                ),
+            ))
+        }
+        _ => {}
+    }
+    let duration = match (run.duration, run.steps) {
+        (Some(d), _) => Some(d),
+        (None, Some(n)) if ps.dt_ratio.is_none() => Some(n as f64 * run.dt),
+        _ => None,
+    };
+    if let Some(duration) = duration {
+        let dt = ps.dt_ratio.is_none().then_some(run.dt);
+        super::limits::window_samples(ps, duration, dt)
+            .map_err(|m| SceneError(format!("{}: {m}", sensors_s.origin)))?;
+    }
+    Ok(())
 }
 
 fn parse_flow(s: &Section) -> Result<FlowSpec, SceneError> {
@@ -304,8 +371,8 @@ fn parse_sensors(
     }
     let spacing = positive("spacing", 1.0)?;
     let count = s
-        .int_opt("count", 1, sionne_kernel::MAX_PROBES as u64)?
-        .map(|c| c as usize);
+        .int_opt("count", 1, u64::MAX)?
+        .map(|c| usize::try_from(c).unwrap_or(usize::MAX));
     let cell_offset = s.f64_opt("cell_offset")?.unwrap_or(0.0);
     if cell_offset.abs() >= 0.5 * pylon.width {
         return Err(s.err(
@@ -354,10 +421,18 @@ fn parse_grains(s: &Section, base: &Path) -> Result<GrainSpec, SceneError> {
         Some(c) if c.trim().is_empty() => {
             return Err(s.err("cache", "must name a folder, found an empty string"))
         }
-        Some(c) => Some(
-            std::path::absolute(base.join(c))
-                .map_err(|e| s.err("cache", format!("cannot resolve {c}: {e}")))?,
-        ),
+        Some(c) => {
+            let dir = std::path::absolute(base.join(c))
+                .map_err(|e| s.err("cache", format!("cannot resolve {c}: {e}")))?;
+            // Refused now rather than after the settling, which it would outlive by minutes.
+            if dir.exists() && !dir.is_dir() {
+                return Err(s.err(
+                    "cache",
+                    format!("{} is not a folder: name a folder for the settled packings", dir.display()),
+                ));
+            }
+            Some(dir)
+        }
     };
     Ok(GrainSpec {
         seed: s.int_opt("seed", 0, u64::MAX)?.unwrap_or(1),

@@ -72,7 +72,7 @@ pub fn settled_packing(
     if let Some(path) = &cache_file {
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir)
-                .map_err(|e| format!("[particles] cache {}: {e}", dir.display()))?;
+                .map_err(|e| format!("{}: [particles] cache {}: {e}", scene.origin, dir.display()))?;
         }
         // Write to a temporary name first: a sweep running cases in parallel never reads
         // a half-written packing.
@@ -83,7 +83,7 @@ pub fn settled_packing(
         };
         packing::write_lammps_data(&tmp, &domain, &settled)
             .and_then(|()| std::fs::rename(&tmp, path))
-            .map_err(|e| format!("[particles] cache {}: {e}", path.display()))?;
+            .map_err(|e| format!("{}: [particles] cache {}: {e}", scene.origin, path.display()))?;
     }
     Ok(Settled {
         particles: place(&settled),
@@ -160,17 +160,17 @@ fn settle(
                 density: ps.grains.density as Real,
                 fixed: false,
             })
-            .map_err(|e| format!("{}: settling: {e}", scene.origin))?;
+            .map_err(|e| super::limits::explain_setup(&e, scene, ps, params, true))?;
     }
     let steps = (ps.flow.settle_time / f64::from(params.dt)).ceil() as u64;
     world
         .prime(params, threads)
-        .map_err(|e| format!("{}: settling: {e}", scene.origin))?;
+        .map_err(|e| super::limits::explain_setup(&e, scene, ps, params, true))?;
     let mut bar = Progress::new(steps, progress);
     for k in 0..steps {
         world
             .step(params, threads)
-            .map_err(|e| format!("{}: settling: {e}", scene.origin))?;
+            .map_err(|e| super::limits::explain_setup(&e, scene, ps, params, true))?;
         bar.set(k + 1);
     }
     bar.finish();
