@@ -245,3 +245,31 @@ fn near_pylon(ps: &PylonScene, p: [f64; 2]) -> bool {
         p[a] >= lo && p[a] <= hi
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::window_samples;
+    use crate::scene;
+
+    #[test]
+    fn the_window_counts_the_samples_the_instruments_take() {
+        let mut ps = scene::load("mini-plug").unwrap().pylon.unwrap();
+        ps.sensors.rate = 1000.0;
+        ps.sensors.start = 0.1;
+        // dt = 1e-4 s: a sample every 10 steps, at 0.1 s (step 1000) … 0.3 s (step 3000).
+        assert_eq!(window_samples(&ps, 0.3, Some(1e-4)), Ok(201));
+        // Without dt, every 1/rate.
+        assert_eq!(window_samples(&ps, 0.3, None), Ok(201));
+        // A window that starts at the end holds the last sample only; after it, none.
+        ps.sensors.start = 0.3;
+        assert_eq!(window_samples(&ps, 0.3, Some(1e-4)), Ok(1));
+        ps.sensors.start = 0.31;
+        let e = window_samples(&ps, 0.3, Some(1e-4)).unwrap_err();
+        assert!(e.contains("[sensors] start = 0.31 s"), "{e}");
+        // A sampling period longer than the flow.
+        ps.sensors.start = 0.0;
+        ps.sensors.rate = 2.0;
+        let e = window_samples(&ps, 0.3, Some(1e-4)).unwrap_err();
+        assert!(e.contains("[sensors] rate = 2 Hz"), "{e}");
+    }
+}
