@@ -1,56 +1,8 @@
-//! Parsing a pylon scene: a scene file with a `[flow]` table.
-//!
-//! ```toml
-//! base = "mini-plug"            # optional: start from a preset, override below
-//!
-//! [flow]
-//! mode = "walls"                # or "recirculating"
-//! profile = "plug"              # or "shear" (u = U·z/h)
-//! velocity = 4.0                # m/s, U (shear: at the surface)
-//! height = 1.5                  # m, flow height
-//! length = 3.0                  # m, streamwise
-//! width = 1.8                   # m, periodic
-//! segment_height = 0.1          # m, moving wall segments in shear flow
-//! forcing_length = 0.5          # m, forcing band (recirculating)
-//! forcing_time = 0.02           # s, its relaxation time
-//! settle_time = 1.0             # s, settling under gravity before the flow
-//! settle_drag_time = 0.3        # s, drag while settling (terminal velocity g·τ)
-//! ramp_time = 0.0               # s, > 0: start at rest, the drive ramps up to U
-//! wall_clearance = 0.6          # m, closest approach of the upstream wall to the pylon
-//!
-//! [pylon]
-//! x = 2.0                       # m, leading edge (default 0.6 × length)
-//! width = 0.60                  # m
-//! length = 0.6                  # m, straight body behind the wedge
-//! wedge_half_angle = 45.0       # degrees (90 = flat face)
-//!
-//! [sensors]
-//! lowest = 0.25                 # m, lowest cell
-//! spacing = 0.5                 # m (1.0 on the real pylon)
-//! count = 3                     # default: every height below the flow height
-//! cell_area = 0.008             # m²
-//! cell_offset = 0.0             # m, lateral offset from the leading edge
-//! rate = 1000.0                 # Hz
-//! start = 0.2                   # s after the flow start: readings before are ignored
-//! probe_length = 0.2            # m
-//! probe_width = 0.2             # m
-//! probe_height = 0.2            # m
-//! probe_gap = 0.0               # m, upstream of the leading edge
-//! diagnostics_rate = 50.0       # Hz, σzz and bulk density
-//!
-//! [particles]
-//! seed = 1
-//! radius_mean = 0.040           # m (and radius_std, radius_min, radius_max)
-//! density = 500.0               # kg/m³
-//! cache = "packings"            # folder for settled packings (optional)
-//!
-//! [contact]                     # as any scene; sigma_coh (Pa) adds the bond
-//!
-//! [run]
-//! dt_ratio = 0.1                # dt as a fraction of the critical step (or dt = …)
-//! duration = 0.6                # s of flow after settling (or steps)
-//! skin_ratio = 1.0              # the neighbour skin over the mean radius
-//! ```
+//! Parsing a pylon scene: a scene file with a `[flow]` table (its `[flow]`, `[pylon]`,
+//! `[sensors]`, `[particles]` and `[run]` keys are written once, in
+//! `docs/scene-format.md`, the [`crate::scene`] module's documentation), and the checks
+//! across its tables: walls the kernel can build, the walls mode's clearance, at most
+//! [`MAX_CELLS`] cells, a measurement window that holds samples.
 
 use super::{FlowSpec, GrainSpec, Mode, ProfileKind, PylonScene, PylonSpec, SensorSpec};
 use crate::scene::{

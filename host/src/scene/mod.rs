@@ -1,60 +1,17 @@
 //! Scene files: the TOML description of a run, resolved to plain data.
 //!
-//! # Format
+//! The module is split along its seams: [`reader`] (the strict TOML reader), [`schema`]
+//! (the resolved types), `tables` (a plain scene's tables), [`presets`] and [`base`]
+//! (`base = …` merging and reading scene files). The format follows, from
+//! `docs/scene-format.md` (the one place it is written; its examples are parsed by this
+//! module's tests).
 //!
-//! ```toml
-//! [domain]
-//! lo = [0.0, 0.0, 0.0]              # m, required
-//! hi = [2.4, 2.4, 4.27]             # m, required, hi > lo on every axis
-//! periodic = [true, true, false]    # default all false
-//! floor = true                      # frictional plane at z = lo.z (default false)
-//!
-//! [particles]
-//! packing = "bed_settled.data"      # LAMMPS/LIGGGHTS data file, or *.csv with x,y,z,r
-//! density = 500.0                   # kg/m³ when the packing has none (default 500)
-//! fixed_types = [2]                 # LAMMPS types that never move (default none)
-//!
-//! # instead of `packing` (exactly one of the two):
-//! # [particles.generate]
-//! # seed = 1                        # default 1
-//! # lo = [...]  hi = [...]          # m, region, default the domain; inside the domain
-//! # radius_mean = 0.040             # m, default 0.040, within [radius_min, radius_max]
-//! # radius_std = 0.004              # m, default 0.004
-//! # radius_min = 0.032              # m, default 0.032
-//! # radius_max = 0.048              # m, default 0.048
-//! # count = 1000                    # at most this many particles (default: all sites)
-//!
-//! [contact]
-//! law = "hooke"                     # LAMMPS gran/hooke/history semantics
-//! kn = 6283.0                       # N/m, > 0
-//! kt = 2513.0                       # N/m, >= 0 (default 2/7·kn, as LAMMPS `NULL`)
-//! gamma_n = 20.0                    # 1/s, >= 0, times the effective mass
-//! gamma_t = 10.0                    # 1/s, >= 0 (default gamma_n/2, as LAMMPS `NULL`)
-//! mu = 0.5                          # >= 0
-//! # or law = "linear" with modulus (Pa, > 0), stiffness_ratio (default 2.5),
-//! # damping_normal (default 0.1), damping_shear (default 0.1), mu.
-//!
-//! [run]
-//! dt = 1.0e-4                       # s, > 0, required
-//! gravity = [0.0, 0.0, -9.81]       # m/s², default as written
-//! steps = 2000                      # optional; or duration (s), not both
-//! skin_ratio = 0.4                  # > 0
-//! dt_safety = 0.2                   # > 0
-//! max_overlap_ratio = 0.5           # in (0, 1]
-//!
-//! [[wall]]                          # any number of planar walls
-//! point = [0.0, 0.0, 0.0]           # m
-//! normal = [1.0, 0.0, 0.0]          # into the particle side, normalised, not zero
-//! velocity = [0.0, 0.0, 0.0]        # m/s, default zero
-//! ```
-//!
-//! Integers are accepted wherever a number is expected. Every error is one line naming
-//! the scene (file path or `preset:NAME`), the table and the key.
+#![doc = include_str!("../../../docs/scene-format.md")]
 
-mod base;
-mod presets;
-mod reader;
-mod schema;
+pub mod base;
+pub mod presets;
+pub mod reader;
+pub mod schema;
 mod tables;
 
 pub use base::normalize;

@@ -705,3 +705,22 @@ fn shipped_file_scene_loads() {
     let s = load(&path.display().to_string()).expect("drop.toml loads");
     assert!(matches!(s.particles.source, ParticleSource::Packing(_)));
 }
+
+#[test]
+fn the_format_doc_examples_parse() {
+    let doc = include_str!("../../../docs/scene-format.md");
+    let blocks: Vec<&str> = doc
+        .split("```toml\n")
+        .skip(1)
+        .map(|b| b.split("```").next().unwrap_or(""))
+        .collect();
+    assert_eq!(blocks.len(), 3, "the base, plain and pylon examples");
+    for b in &blocks {
+        let s = parse(b, "scene-format.md", Path::new(".")).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(s.origin, "scene-format.md");
+    }
+    let plain = parse(blocks[1], "p", Path::new(".")).expect("plain");
+    assert!(plain.pylon.is_none() && plain.walls.len() == 1);
+    let pylon = parse(blocks[2], "q", Path::new(".")).expect("pylon");
+    assert_eq!(pylon.pylon.expect("pylon").sigma_coh, 15600.0);
+}
