@@ -1,7 +1,7 @@
 //! Scene files: the TOML description of a run, resolved to plain data.
 //!
 //! The module is split along its seams: [`reader`] (the strict TOML reader), [`schema`]
-//! (the resolved types), `tables` (a plain scene's tables), [`presets`] and [`base`]
+//! (the resolved types), `tables` (a plain scene's tables), [`mod@presets`] and [`base`]
 //! (`base = …` merging and reading scene files). The format follows, from
 //! `docs/scene-format.md` (the one place it is written; its examples are parsed by this
 //! module's tests).
