@@ -63,7 +63,12 @@ fn a_huge_skin_ratio_is_refused_with_its_limit() {
     let scene = based_on(&dir, "bed-small", "[run]\nskin_ratio = 8\n");
     refused(
         run(&[&scene, "--steps", "2"]),
-        &[&scene, "periodic axis x", "[domain] lo..hi", "[run] skin_ratio"],
+        &[
+            &scene,
+            "periodic axis x",
+            "[domain] lo..hi",
+            "[run] skin_ratio",
+        ],
         &[],
     );
     let scene = based_on(&dir, "bed-small", "[run]\nskin_ratio = 2\n");
@@ -125,7 +130,10 @@ fn a_scene_larger_than_the_memory_is_refused_before_generating() {
         ],
         &[],
     );
-    assert!(msg.contains("MemAvailable") || msg.contains("64 bits"), "{msg}");
+    assert!(
+        msg.contains("MemAvailable") || msg.contains("64 bits"),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -175,7 +183,11 @@ fn a_window_without_samples_is_refused_before_settling() {
     let scene = based_on(&dir, "mini-plug", "[sensors]\nstart = 1.0\n");
     refused(
         run(&[&scene]),
-        &[&scene, "measurement window is empty", "[sensors] start = 1 s"],
+        &[
+            &scene,
+            "measurement window is empty",
+            "[sensors] start = 1 s",
+        ],
         &[],
     );
     // A rate too low to give a sample in the window.
@@ -282,7 +294,12 @@ fn coincident_particles_say_they_coincide_and_which() {
     let scene = text(&dir.write("s.toml", PLAIN));
     refused(
         run(&[&scene, "--steps", "1"]),
-        &["p.csv: line 5", "same centre as line 3", "ids 1 and 3", "coincide"],
+        &[
+            "p.csv: line 5",
+            "same centre as line 3",
+            "ids 1 and 3",
+            "coincide",
+        ],
         &["non-finite", "lower `dt`"],
     );
 }
@@ -298,10 +315,17 @@ fn a_full_contact_table_names_the_key_and_following_it_gets_past() {
         csv += &format!("{},{},{},0.04\n", 0.5 + d, 0.5 - d, 0.5 + 0.5 * d);
     }
     dir.write("p.csv", &csv);
-    let scene = text(&dir.write("s.toml", &PLAIN.replace("dt = 1e-4", "dt = 1e-4\nmax_overlap_ratio = 1.0")));
+    let scene = text(&dir.write(
+        "s.toml",
+        &PLAIN.replace("dt = 1e-4", "dt = 1e-4\nmax_overlap_ratio = 1.0"),
+    ));
     let msg = refused(
         run(&[&scene, "--steps", "1"]),
-        &[&scene, "contact table is full", "set [run] pairs_per_particle = "],
+        &[
+            &scene,
+            "contact table is full",
+            "set [run] pairs_per_particle = ",
+        ],
         &["raise the pair capacity"],
     );
     let k: u64 = msg

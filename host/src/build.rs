@@ -2,8 +2,7 @@
 
 use crate::scene::{BondReform, ContactSpec, ParticleInit, Scene};
 use sionne_kernel::{
-    heapless, Bond, Capacity, Cause, ContactLaw, Domain, Error, Params, Real, Reform, Sphere,
-    Wall,
+    heapless, Bond, Capacity, Cause, ContactLaw, Domain, Error, Params, Real, Reform, Sphere, Wall,
 };
 
 /// What the kernel needs to run a scene.
@@ -112,7 +111,13 @@ pub fn build(scene: &Scene, particles: &[ParticleInit]) -> Result<Built, String>
         })
         .collect();
     let r_max = particles.iter().map(|p| p.radius).fold(0.0, f64::max);
-    let capacity = capacity(scene, particles.len(), params.walls.len(), r_max, mean_radius);
+    let capacity = capacity(
+        scene,
+        particles.len(),
+        params.walls.len(),
+        r_max,
+        mean_radius,
+    );
     check_memory(
         scene,
         capacity,
@@ -310,7 +315,11 @@ pub fn explain_detail(particles: usize, err: &Error) -> String {
         Error::InvalidParameter { field } => {
             format!("{}: invalid value", scene_key(field))
         }
-        Error::TimeStepTooLarge { dt, max_dt, dt_crit } => format!(
+        Error::TimeStepTooLarge {
+            dt,
+            max_dt,
+            dt_crit,
+        } => format!(
             "[run] dt = {dt:.4e} s exceeds the stability bound {max_dt:.4e} s \
              ([run] dt_safety x the critical step {dt_crit:.4e} s): lower [run] dt"
         ),
@@ -320,9 +329,7 @@ pub fn explain_detail(particles: usize, err: &Error) -> String {
             cause,
         } => {
             let fix = match cause {
-                Cause::NonFinite | Cause::TooFast => {
-                    "lower [run] dt or raise [run] skin_ratio"
-                }
+                Cause::NonFinite | Cause::TooFast => "lower [run] dt or raise [run] skin_ratio",
                 Cause::Overlap => {
                     "stiffen the contact ([contact] kn or modulus), lower [run] dt, or allow \
                      more with [run] max_overlap_ratio"

@@ -1,4 +1,3 @@
-
 use super::super::scene::{self, parse, ContactSpec, DomainSpec, RunSpec, WallSpec};
 use super::rng::*;
 use super::*;

@@ -175,8 +175,6 @@ pub fn explain_setup(
     }
 }
 
-
-
 /// The samples each pressure cell and velocity probe takes in the measurement window, from
 /// `[sensors] start` to the end of a flow of `duration` s, sampled at `[sensors] rate` with
 /// time step `dt` (s) as the instruments do (every `round(1/(rate·dt))` steps, after each
@@ -186,7 +184,11 @@ pub fn explain_setup(
 ///
 /// A message naming the scene keys to change when the window holds no sample: a flow
 /// whose summary would otherwise report pressures and velocities never measured.
-#[allow(clippy::cast_precision_loss, clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+#[allow(
+    clippy::cast_precision_loss,
+    clippy::cast_possible_truncation,
+    clippy::cast_sign_loss
+)]
 pub fn window_samples(ps: &PylonScene, duration: f64, dt: Option<f64>) -> Result<u64, String> {
     let (rate, start) = (ps.sensors.rate, ps.sensors.start);
     let (period, last) = match dt {

@@ -171,7 +171,9 @@ fn check_scene(
     if let Err(e) = super::geometry::walls(ps, true) {
         return Err(match e {
             super::geometry::WallsError::Segments { .. } => flow_s.err("segment_height", e),
-            super::geometry::WallsError::Prism(_) => pylon_s.err("width, length, wedge_half_angle", e),
+            super::geometry::WallsError::Prism(_) => {
+                pylon_s.err("width, length, wedge_half_angle", e)
+            }
         });
     }
     if ps.flow.mode == Mode::Walls && ps.pylon.x <= ps.flow.wall_clearance {
@@ -380,7 +382,10 @@ fn parse_grains(s: &Section, base: &Path) -> Result<GrainSpec, SceneError> {
             if dir.exists() && !dir.is_dir() {
                 return Err(s.err(
                     "cache",
-                    format!("{} is not a folder: name a folder for the settled packings", dir.display()),
+                    format!(
+                        "{} is not a folder: name a folder for the settled packings",
+                        dir.display()
+                    ),
                 ));
             }
             Some(dir)

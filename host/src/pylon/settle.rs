@@ -71,8 +71,9 @@ pub fn settled_packing(
     let wall_s = start.elapsed().as_secs_f64();
     if let Some(path) = &cache_file {
         if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| format!("{}: [particles] cache {}: {e}", scene.origin, dir.display()))?;
+            std::fs::create_dir_all(dir).map_err(|e| {
+                format!("{}: [particles] cache {}: {e}", scene.origin, dir.display())
+            })?;
         }
         // Write to a temporary name first: a sweep running cases in parallel never reads
         // a half-written packing.
@@ -83,7 +84,13 @@ pub fn settled_packing(
         };
         packing::write_lammps_data(&tmp, &domain, &settled)
             .and_then(|()| std::fs::rename(&tmp, path))
-            .map_err(|e| format!("{}: [particles] cache {}: {e}", scene.origin, path.display()))?;
+            .map_err(|e| {
+                format!(
+                    "{}: [particles] cache {}: {e}",
+                    scene.origin,
+                    path.display()
+                )
+            })?;
     }
     Ok(Settled {
         particles: place(&settled),
