@@ -5,6 +5,7 @@
 use clap::Parser;
 use sionne_host::cli::{execute, Cli};
 use sionne_tests::Scratch;
+use std::fmt::Write as _;
 use std::path::Path;
 
 /// `sionne run <args...> --quiet`, parsed by clap and executed.
@@ -37,6 +38,10 @@ fn refused(result: Result<(), String>, parts: &[&str], never: &[&str]) -> String
 fn text(p: &Path) -> String {
     p.to_str().expect("utf-8 temp path").to_owned()
 }
+
+/// A plain scene: a 1 m box, a CSV packing `p.csv` beside it, the hooke law.
+const PLAIN: &str = "[domain]\nlo = [0, 0, 0]\nhi = [1, 1, 1]\n[particles]\npacking = 'p.csv'\n\
+                     [contact]\nlaw = 'hooke'\nkn = 1e3\ngamma_n = 0\nmu = 0.5\n[run]\ndt = 1e-4\n";
 
 /// A scene file based on the preset `base` with the extra TOML `tables`.
 fn based_on(dir: &Scratch, base: &str, tables: &str) -> String {
@@ -96,6 +101,16 @@ fn a_base_that_is_a_device_a_symlink_to_one_or_a_fifo_is_refused_without_reading
             &[],
         );
     }
+    // Nor a packing.
+    let scene = text(&dir.write(
+        "packing.toml",
+        &PLAIN.replace("packing = 'p.csv'", "packing = 'zero.toml'"),
+    ));
+    refused(
+        run(&[&scene, "--steps", "1"]),
+        &[&scene, "[particles] packing", "not a regular file"],
+        &["not found"],
+    );
     // The scene itself may not be one either.
     refused(
         run(&[&text(&fifo)]),
@@ -158,15 +173,7 @@ fn a_packing_larger_than_the_memory_is_refused_before_parsing() {
     // that no machine holds, and takes a few.
     let dir = Scratch::new("memory-packing");
     dir.write("p.csv", "x,y,z,r\n0.5,0.5,0.5,0.04\n");
-    let scene = sionne_host::scene::parse(
-        &format!(
-            "[domain]\nlo = [0, 0, 0]\nhi = [1, 1, 1]\n[particles]\npacking = 'p.csv'\n\
-             [contact]\nlaw = 'hooke'\nkn = 1e3\ngamma_n = 0\nmu = 0.5\n[run]\ndt = 1e-4\n"
-        ),
-        "s.toml",
-        &dir.0,
-    )
-    .expect("parses");
+    let scene = sionne_host::scene::parse(PLAIN, "s.toml", &dir.0).expect("parses");
     let many = 1usize << 40;
     let e = check_memory(&scene, capacity(&scene, many, 0, 0.0, 0.0), many, 0, "x")
         .expect_err("a trillion particles do not fit");
@@ -266,11 +273,7 @@ fn a_settle_drag_shorter_than_a_step_names_settle_drag_time() {
 fn a_csv_radius_beyond_the_kernel_names_the_line_once() {
     let dir = Scratch::new("radius");
     dir.write("p.csv", "x,y,z,r\n0.5,0.5,0.5,1e30\n");
-    let scene = text(&dir.write(
-        "s.toml",
-        "[domain]\nlo = [0, 0, 0]\nhi = [1, 1, 1]\n[particles]\npacking = 'p.csv'\n\
-         [contact]\nlaw = 'hooke'\nkn = 1e3\ngamma_n = 0\nmu = 0.5\n[run]\ndt = 1e-4\n",
-    ));
+    let scene = text(&dir.write("s.toml", PLAIN));
     let msg = refused(
         run(&[&scene, "--steps", "1"]),
         &["p.csv: line 2", "radius 1e30 m"],
@@ -280,9 +283,6 @@ fn a_csv_radius_beyond_the_kernel_names_the_line_once() {
 }
 
 // ---- 8: advice a user can follow -------------------------------------------------------
-
-const PLAIN: &str = "[domain]\nlo = [0, 0, 0]\nhi = [1, 1, 1]\n[particles]\npacking = 'p.csv'\n\
-                     [contact]\nlaw = 'hooke'\nkn = 1e3\ngamma_n = 0\nmu = 0.5\n[run]\ndt = 1e-4\n";
 
 #[test]
 fn coincident_particles_say_they_coincide_and_which() {
@@ -312,7 +312,7 @@ fn a_full_contact_table_names_the_key_and_following_it_gets_past() {
     let mut csv = String::from("x,y,z,r\n");
     for k in 0..60 {
         let d = f64::from(k) * 1e-4;
-        csv += &format!("{},{},{},0.04\n", 0.5 + d, 0.5 - d, 0.5 + 0.5 * d);
+        writeln!(csv, "{},{},{},0.04", 0.5 + d, 0.5 - d, 0.5 + 0.5 * d).expect("write");
     }
     dir.write("p.csv", &csv);
     let scene = text(&dir.write(

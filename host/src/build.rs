@@ -290,9 +290,8 @@ pub fn explain_detail(particles: usize, err: &Error) -> String {
             let per = (needed + needed / 4).div_ceil(particles.max(1)) + 1;
             format!(
                 "the contact table is full: {needed} pairs in reach, room for {capacity}: \
-                 set [run] pairs_per_particle = {} (the packing is denser than the estimate \
-                 from [run] skin_ratio)",
-                per
+                 set [run] pairs_per_particle = {per} (the packing is denser than the estimate \
+                 from [run] skin_ratio)"
             )
         }
         Error::GridFull { needed, capacity } => format!(

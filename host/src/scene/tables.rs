@@ -127,6 +127,15 @@ fn resolve_packing(s: &Section, p: &str, base: &Path) -> Result<PathBuf, SceneEr
             format!("cannot resolve {}: {e}", joined.display()),
         )
     })?;
+    if path.exists() && !path.is_file() {
+        return Err(s.err(
+            "packing",
+            format!(
+                "{} is not a regular file (a device, FIFO or folder): a packing is a file",
+                path.display()
+            ),
+        ));
+    }
     if !path.is_file() {
         return Err(s.err("packing", format!("file not found: {}", path.display())));
     }
