@@ -259,7 +259,7 @@ fn a_step_too_long_for_the_skin_stops_with_the_fix() {
     let path = scene(
         "fast",
         "mini-shear",
-        "[run]\nskin_ratio = 0.05\ndt_ratio = 0.19\n",
+        "[run]\nskin_ratio = 0.05\ndt_ratio = 0.19\n[sensors]\nstart = 0.0\n",
     );
     let (result, _) = run("fast", &path, &["--duration", "0.02"]);
     let err = result.expect_err("must stop");
@@ -321,7 +321,13 @@ fn bad_pylon_scenes_are_refused_with_one_line() {
 
 #[test]
 fn same_bits_for_any_thread_count_and_from_the_cache() {
-    let path = scene("det", "mini-plug", "[contact]\nsigma_coh = 2000.0\n");
+    // The window starts with the flow: a 0.03 s run of the preset's 0.1 s start would
+    // have no samples (refused), and the sensors compared below are measured ones.
+    let path = scene(
+        "det",
+        "mini-plug",
+        "[contact]\nsigma_coh = 2000.0\n[sensors]\nstart = 0.0\n",
+    );
     let hash = |threads: &str| {
         let (result, summary) = run("det", &path, &["--duration", "0.03", "--threads", threads]);
         result.unwrap();
