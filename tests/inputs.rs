@@ -177,7 +177,8 @@ fn a_packing_larger_than_the_memory_is_refused_before_parsing() {
     let many = 1usize << 40;
     let e = check_memory(&scene, capacity(&scene, many, 0, 0.0, 0.0), many, 0, "x")
         .expect_err("a trillion particles do not fit");
-    assert!(e.contains("[particles] packing"), "{e}");
+    assert_eq!(e.particles, many);
+    assert!(e.to_string().contains("[particles] packing"), "{e}");
     check_memory(&scene, capacity(&scene, 10, 0, 0.0, 0.0), 10, 0, "x").expect("ten fit");
 }
 

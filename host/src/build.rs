@@ -203,21 +203,87 @@ pub fn available_memory() -> Option<u64> {
     Some(kib.saturating_mul(1024))
 }
 
-/// Refuse, in one line, a scene whose storage for `particles` particles (capacities
-/// `capacity`, plus `extra` bytes such as a packing file's text) would not fit in the
-/// memory this machine has available, saying how much it needs, how much there is and
-/// which scene keys make it smaller. `what` names what is counted.
+/// A scene whose storage would not fit in the memory this machine has available.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OutOfMemory {
+    /// The scene (file path or `preset:NAME`).
+    pub origin: String,
+    /// Particles counted.
+    pub particles: usize,
+    /// Bytes the scene needs (saturated at `u64::MAX`).
+    pub need: u64,
+    /// Bytes available (`MemAvailable`), None where unknown.
+    pub available: Option<u64>,
+    /// Pair-table slots of the estimate.
+    pub pairs: usize,
+    /// Grid cells of the estimate.
+    pub cells: usize,
+    /// What was counted.
+    pub what: &'static str,
+    /// The scene keys that make it smaller.
+    pub fewer: &'static str,
+    /// The skin ratio, when a smaller one would help (above 1).
+    pub skin_ratio: Option<f64>,
+}
+
+impl std::fmt::Display for OutOfMemory {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let have = self.available.map_or_else(
+            || "more than 64 bits can count".to_owned(),
+            |a| format!("{} available (MemAvailable)", gigabytes(a)),
+        );
+        write!(
+            f,
+            "{}: {} particles need about {} of memory for {} ({} pair slots, {} grid cells), \
+             but this machine has {have}: {}",
+            self.origin,
+            self.particles,
+            gigabytes(self.need),
+            self.what,
+            self.pairs,
+            self.cells,
+            self.fewer
+        )?;
+        if let Some(skin) = self.skin_ratio {
+            write!(
+                f,
+                ", or a smaller [run] skin_ratio (now {skin}: the pairs in reach grow with the \
+                 cube of 2 + skin_ratio)"
+            )?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for OutOfMemory {}
+
+impl From<OutOfMemory> for String {
+    fn from(e: OutOfMemory) -> String {
+        e.to_string()
+    }
+}
+
+impl From<OutOfMemory> for crate::scene::SceneError {
+    fn from(e: OutOfMemory) -> Self {
+        crate::scene::SceneError(e.to_string())
+    }
+}
+
+/// Refuse a scene whose storage for `particles` particles (capacities `capacity`, plus
+/// `extra` bytes such as a packing file's text) would not fit in the memory this machine
+/// has available. `what` names what is counted.
 ///
 /// # Errors
 ///
-/// The message, when the estimate exceeds `MemAvailable` (or overflows 64 bits).
+/// [`OutOfMemory`] (how much it needs, how much there is, which scene keys make it
+/// smaller), when the estimate exceeds `MemAvailable` (or overflows 64 bits).
 pub fn check_memory(
     scene: &Scene,
     capacity: Capacity,
     particles: usize,
     extra: u64,
-    what: &str,
-) -> Result<(), String> {
+    what: &'static str,
+) -> Result<(), OutOfMemory> {
     let need = capacity
         .storage_bytes()
         .saturating_add((particles as u64).saturating_mul(host_bytes_per_particle(scene)))
@@ -242,26 +308,17 @@ pub fn check_memory(
             }
         }
     };
-    let skin = if scene.run.skin_ratio > 1.0 {
-        format!(
-            ", or a smaller [run] skin_ratio (now {}: the pairs in reach grow with the cube of 2 + skin_ratio)",
-            scene.run.skin_ratio
-        )
-    } else {
-        String::new()
-    };
-    let have = available.map_or_else(
-        || "more than 64 bits can count".to_owned(),
-        |a| format!("{} available (MemAvailable)", gigabytes(a)),
-    );
-    Err(format!(
-        "{}: {particles} particles need about {} of memory for {what} ({} pair slots, {} grid cells), \
-         but this machine has {have}: {fewer}{skin}",
-        scene.origin,
-        gigabytes(need),
-        capacity.pairs,
-        capacity.cells,
-    ))
+    Err(OutOfMemory {
+        origin: scene.origin.clone(),
+        particles,
+        need,
+        available,
+        pairs: capacity.pairs,
+        cells: capacity.cells,
+        what,
+        fewer,
+        skin_ratio: (scene.run.skin_ratio > 1.0).then_some(scene.run.skin_ratio),
+    })
 }
 
 /// The scene key behind a kernel parameter name (`contact.kn` is `[contact] kn`), as the

@@ -86,7 +86,7 @@ fn check_generated_fits(
         0,
         "the kernel's storage and the particle lists",
     )
-    .map_err(SceneError)
+    .map_err(SceneError::from)
 }
 
 /// Refuse a packing file whose particles (at most `rows`, one a line) would not fit in
@@ -109,7 +109,7 @@ fn check_packing_fits(
         text.saturating_add(maps),
         "the packing's text, the kernel's storage and the particle lists",
     )
-    .map_err(SceneError)
+    .map_err(SceneError::from)
 }
 
 /// Check particles against the scene: positive finite radius and density, finite
