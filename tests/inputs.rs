@@ -101,6 +101,17 @@ fn a_base_that_is_a_device_a_symlink_to_one_or_a_fifo_is_refused_without_reading
             &[],
         );
     }
+    // A regular file far larger than any scene is not read whole either.
+    let big = dir.path("big.toml");
+    std::fs::File::create(&big)
+        .and_then(|f| f.set_len(5 << 20))
+        .expect("a 5 MiB file");
+    let scene = based_on(&dir, "big.toml", "");
+    refused(
+        run(&[&scene]),
+        &[&scene, "base 'big.toml'", "more than a scene file holds"],
+        &[],
+    );
     // Nor a packing.
     let scene = text(&dir.write(
         "packing.toml",
