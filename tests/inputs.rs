@@ -216,6 +216,13 @@ fn a_window_without_samples_is_refused_before_settling() {
         &[&scene, "measurement window is empty", "[sensors] rate"],
         &[],
     );
+    // A --duration shorter than the start, before the settling.
+    let scene = based_on(&dir, "mini-plug", "");
+    refused(
+        run(&[&scene, "--duration", "0.05"]),
+        &[&scene, "measurement window is empty", "0.05 s flow"],
+        &[],
+    );
     // The same for a plain time step given in the scene, counted exactly.
     let scene = based_on(
         &dir,

@@ -163,6 +163,7 @@ pub fn run(
 
     if let Length::Duration(t) = length {
         check_wall_travel(scene, ps, t)?;
+        limits::check_window(scene, ps, t, None)?;
     }
     // Settling: cohesionless, walls at rest.
     let generated = crate::packing::load_particles(scene).map_err(|e| e.to_string())?;
@@ -191,7 +192,7 @@ pub fn run(
     };
     let duration = steps as f64 * dt;
     check_wall_travel(scene, ps, duration)?;
-    limits::check_window(scene, ps, dt, steps)?;
+    limits::check_window(scene, ps, duration, Some(dt))?;
     let flow_box = geometry::flow_domain(ps, duration);
     params.domain = domain(&flow_box);
     let Built { mut capacity, .. } = build::build(scene, &settled.particles)?;

@@ -219,14 +219,20 @@ pub fn window_samples(ps: &PylonScene, duration: f64, dt: Option<f64>) -> Result
     Err(format!("the measurement window is empty: {fix}"))
 }
 
-/// [`window_samples`] for the flow the run is about to step: `steps` of `dt` s.
+/// [`window_samples`] for a flow of `duration` s at time step `dt` (s; None before the
+/// settling, when the step is not known yet): the run checks the length it was given
+/// before settling, and the steps it will take before the flow.
 ///
 /// # Errors
 ///
 /// One line naming the scene file and the keys to change, when the window is empty.
-#[allow(clippy::cast_precision_loss)]
-pub fn check_window(scene: &Scene, ps: &PylonScene, dt: f64, steps: u64) -> Result<(), String> {
-    window_samples(ps, steps as f64 * dt, Some(dt))
+pub fn check_window(
+    scene: &Scene,
+    ps: &PylonScene,
+    duration: f64,
+    dt: Option<f64>,
+) -> Result<(), String> {
+    window_samples(ps, duration, dt)
         .map(|_| ())
         .map_err(|e| format!("{}: {e}", scene.origin))
 }
