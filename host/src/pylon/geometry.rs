@@ -128,7 +128,7 @@ pub fn distance_to_pylon(s: &PylonScene, p: [f64; 2]) -> f64 {
 /// the height of a grain thrown straight up at 2·U, at least a metre. A start at full
 /// speed (`flow.ramp_time = 0`) throws grains up at up to 1.5 U in a small recirculating
 /// box; in walls mode with cohesion the jam throws them up at up to 1.75 U (1.9 U in all),
-/// with a ramped start too (README, "A start at full speed splashes"). The room costs no
+/// with a ramped start too (docs/where-the-method-fails.md, "A start at full speed splashes"). The room costs no
 /// work: the grid spans only the particles (the cell table is reserved for the whole
 /// domain, 4 bytes a cell).
 #[must_use]

@@ -108,7 +108,7 @@ pub fn explain(
                 Mode::Walls => {
                     "; in walls mode the end wall drives the block into the pylon at U whatever \
                      the jam resists, and the jam throws grains up at up to 1.75 U, with a \
-                     ramped start too (README, \"A start at full speed splashes\")"
+                     ramped start too (docs/where-the-method-fails.md, \"A start at full speed splashes\")"
                 }
                 Mode::Recirculating => "",
             };
