@@ -41,11 +41,16 @@ pub fn child_main() {
 /// `sionne ARGS…` as a child process (stdout and stderr piped).
 pub fn sionne(args: &[&str]) -> Command {
     let mut c = Command::new(std::env::current_exe().expect("test binary path"));
-    c.args(["--exact", "telemetry_common::child", "--nocapture", "--test-threads=1"])
-        .env(CHILD_ARGS, args.join("\u{1f}"))
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
+    c.args([
+        "--exact",
+        "telemetry_common::child",
+        "--nocapture",
+        "--test-threads=1",
+    ])
+    .env(CHILD_ARGS, args.join("\u{1f}"))
+    .stdin(Stdio::null())
+    .stdout(Stdio::piped())
+    .stderr(Stdio::piped());
     c
 }
 

@@ -14,7 +14,6 @@ use std::path::Path;
 use std::time::Duration;
 use telemetry_common::{arg, prefix, sionne_output, Scratch};
 
-
 /// A small recording of every kind of message, several chunks long.
 fn recording(path: &Path) -> usize {
     let opts = TelemetryOptions {

@@ -12,7 +12,6 @@ use std::io::{BufRead, BufReader};
 use std::time::{Duration, Instant};
 use telemetry_common::{arg, interrupt, prefix, sionne, wait_guarded, Scratch};
 
-
 const GUARD: Duration = Duration::from_secs(100);
 
 /// Drain `subs` until a status of step `last` arrived (or the hang guard fires).

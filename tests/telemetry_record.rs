@@ -15,7 +15,6 @@ use std::path::Path;
 use std::time::Duration;
 use telemetry_common::{arg, interrupt, sionne, sionne_output, wait_guarded, Scratch};
 
-
 /// Awkward values: thirds, subnormals, negative zero, huge and tiny magnitudes.
 fn value(k: usize, i: usize) -> f64 {
     let v = [

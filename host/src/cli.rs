@@ -1,5 +1,7 @@
 //! The command line.
 
+use crate::error::Error;
+use crate::output::{self, stdout};
 use crate::probe::{ProbeOptions, DEFAULT_SAMPLE_EVERY};
 use crate::run::{self, Length, RunOptions};
 use crate::scene;
@@ -130,7 +132,7 @@ pub struct RunArgs {
     /// Simulated duration, s.
     #[arg(long)]
     pub duration: Option<f64>,
-    /// Worker threads (results are bit-identical for any number).
+    /// Worker threads, 1 to 1024 (results are bit-identical for any number).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
     /// Write a CSV trace here.
@@ -154,7 +156,9 @@ pub struct RunArgs {
     /// Record the samples to this MCAP file.
     #[arg(long)]
     pub record: Option<PathBuf>,
-    /// Steps between pressure, velocity and status samples.
+    /// Steps between run-status samples and, for a scene without instruments, the
+    /// stand-in pressure and velocity samples; a pylon scene's cells and probes are sampled
+    /// at its `[sensors] rate` instead (step 0 included).
     #[arg(long, default_value_t = DEFAULT_SAMPLE_EVERY)]
     pub sample_every: u64,
     /// Steps between particle frames (none by default).
@@ -167,21 +171,15 @@ pub struct RunArgs {
 }
 
 /// Run the parsed command; `Err` is the one-line message for stderr.
-pub fn execute(cli: Cli) -> Result<(), String> {
+///
+/// # Errors
+///
+/// The command's failure, one line.
+pub fn execute(cli: Cli) -> Result<(), Error> {
     match cli.command {
-        Command::Scenes => {
-            for (name, what) in scene::presets() {
-                println!("{name:<12} {what}");
-            }
-            Ok(())
-        }
+        Command::Scenes => stdout::print(&listing(scene::presets())),
         Command::Run(args) => run_command(&args),
-        Command::Sweeps => {
-            for (name, what) in crate::sweep::spec::shipped() {
-                println!("{name:<12} {what}");
-            }
-            Ok(())
-        }
+        Command::Sweeps => stdout::print(&listing(crate::sweep::spec::shipped())),
         Command::Sweep(args) => sweep_command(&args),
         Command::Replay(args) => {
             let opts = crate::replay::ReplayOptions {
@@ -190,13 +188,14 @@ pub fn execute(cli: Cli) -> Result<(), String> {
                 service_prefix: args.service_prefix,
                 linger: Duration::from_millis(500),
             };
-            crate::replay::replay(&args.file, &opts).map(|_| ())
+            crate::replay::replay(&args.file, &opts)?;
+            Ok(())
         }
-        Command::Listen(args) => crate::listen::listen(&crate::listen::ListenOptions {
+        Command::Listen(args) => Ok(crate::listen::listen(&crate::listen::ListenOptions {
             service_prefix: args.service_prefix,
             count: args.count,
             once: args.once,
-        }),
+        })?),
         Command::Report(args) => report_command(
             &args.dir,
             &crate::study::ReportOptions {
@@ -205,52 +204,116 @@ pub fn execute(cli: Cli) -> Result<(), String> {
             },
         ),
         Command::Inspect(args) => match crate::inspect::inspect(&args.file, args.window) {
-            Ok(text) => {
-                print!("{text}");
-                Ok(())
-            }
+            Ok(text) => stdout::print(&text),
             Err((text, e)) => {
                 if let Some(t) = text {
-                    print!("{t}");
+                    stdout::print(&t)?;
                 }
-                Err(e)
+                Err(e.into())
             }
         },
     }
 }
 
-/// Parse the process's arguments, run them, and turn the outcome into the exit code (the
-/// message of a failure on stderr, after `sionne: `).
+/// `name  what` lines of a listing.
+fn listing<'a>(items: impl IntoIterator<Item = (&'a str, &'a str)>) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    for (name, what) in items {
+        let _ = writeln!(s, "{name:<12} {what}");
+    }
+    s
+}
+
+/// A command-line usage error as one line (clap's first line, without its `error: `),
+/// and whether it is help or version text to print as it is instead (exit code 0).
+fn usage_line(e: &clap::Error) -> Option<String> {
+    use clap::error::ErrorKind;
+    if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+        return None;
+    }
+    if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+        return Some(
+            "no command given: try `sionne scenes`, then `sionne run NAME` (see `sionne --help`)"
+                .to_owned(),
+        );
+    }
+    let text = e.to_string();
+    // The first paragraph (a list of missing arguments follows its line), on one line.
+    let first: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .skip_while(|l| l.is_empty())
+        .take_while(|l| !l.is_empty())
+        .collect();
+    let first = first.join(" ");
+    let first = first.strip_prefix("error: ").unwrap_or(&first);
+    // `Usage: sionne run [OPTIONS] <SCENE>` names the command whose help to see.
+    let command: Vec<&str> = text
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("Usage: "))
+        .map(|u| {
+            u.split_whitespace()
+                .take_while(|w| !w.starts_with(['<', '[']))
+                .collect()
+        })
+        .unwrap_or_default();
+    let command = if command.is_empty() {
+        "sionne".to_owned()
+    } else {
+        command.join(" ")
+    };
+    Some(format!("{first} (see `{command} --help`)"))
+}
+
+/// Parse the process's arguments, run them, and turn the outcome into the exit code: 0,
+/// or 1 with one line on stderr after `sionne: ` (a usage error included; nothing for a
+/// closed stdout).
 pub fn main() -> std::process::ExitCode {
-    match execute(Cli::parse()) {
+    // Before any thread starts, so that every thread leaves the stop signals to the
+    // signal thread (which names them).
+    if let Err(e) = crate::interrupt::install() {
+        eprintln!("sionne: {e}");
+        return std::process::ExitCode::FAILURE;
+    }
+    let outcome = match Cli::try_parse() {
+        Ok(cli) => execute(cli),
+        Err(e) => match usage_line(&e) {
+            None => stdout::print(&e.to_string()),
+            Some(line) => Err(Error::Usage(line)),
+        },
+    };
+    match outcome {
         Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(message) => {
-            eprintln!("sionne: {message}");
+        Err(e) => {
+            if !e.is_quiet() {
+                eprintln!("sionne: {e}");
+            }
             std::process::ExitCode::FAILURE
         }
     }
 }
 
 /// Write the study report of sweep folder `dir` and say where it went.
-fn report_command(dir: &std::path::Path, opts: &crate::study::ReportOptions) -> Result<(), String> {
+fn report_command(dir: &std::path::Path, opts: &crate::study::ReportOptions) -> Result<(), Error> {
     let outcome = crate::study::report(dir, opts)?;
-    println!(
-        "{}: {} charts in {}",
+    let mut text = format!(
+        "{}: {} charts in {}\n",
         outcome.report.display(),
         outcome.charts.len() / 2,
         dir.join("charts").display()
     );
     if outcome.wrong_not_caught > 0 {
-        println!(
-            "{} point(s) are wrong but not caught (see the report)",
+        text += &format!(
+            "{} point(s) are wrong but not caught (see the report)\n",
             outcome.wrong_not_caught
         );
     }
-    Ok(())
+    stdout::print(&text)
 }
 
 /// Run a sweep; a local run that finished every case ends with its study report.
-fn sweep_command(args: &SweepArgs) -> Result<(), String> {
+fn sweep_command(args: &SweepArgs) -> Result<(), Error> {
     use crate::sweep::Action;
     if args.jobs == Some(0) {
         return Err("--jobs must be at least 1".into());
@@ -283,16 +346,35 @@ fn sweep_command(args: &SweepArgs) -> Result<(), String> {
     Ok(())
 }
 
-fn run_command(args: &RunArgs) -> Result<(), String> {
+/// The run's inputs that no output may overwrite: the scene file and its packing file.
+fn inputs(args: &RunArgs, scene: &scene::Scene) -> Vec<(String, PathBuf)> {
+    let mut v = Vec::new();
+    let given = std::path::Path::new(&args.scene);
+    if given.is_file() {
+        v.push(("scene file".to_owned(), given.to_path_buf()));
+    }
+    if let scene::ParticleSource::Packing(p) = &scene.particles.source {
+        v.push(("packing file".to_owned(), p.clone()));
+    }
+    v
+}
+
+fn run_command(args: &RunArgs) -> Result<(), Error> {
     if let Some(d) = args.duration {
         if !(d.is_finite() && d > 0.0) {
-            return Err(format!(
-                "--duration {d}: must be a positive number of seconds"
-            ));
+            return Err(format!("--duration {d}: must be a positive number of seconds").into());
         }
     }
     if args.threads == 0 {
         return Err("--threads must be at least 1".into());
+    }
+    if args.threads > crate::threads::MAX_THREADS {
+        return Err(format!(
+            "--threads {}: at most {}",
+            args.threads,
+            crate::threads::MAX_THREADS
+        )
+        .into());
     }
     if args.trace_every == 0 {
         return Err("--trace-every must be at least 1".into());
@@ -308,8 +390,21 @@ fn run_command(args: &RunArgs) -> Result<(), String> {
         return Err(format!(
             "--force-chains: {} is not a pylon scene (no [flow] section)",
             scene.origin
-        ));
+        )
+        .into());
     }
+    // Every output is checked before the first step (and the settling).
+    let named: Vec<(&'static str, &std::path::Path)> = [
+        ("--summary", args.summary.as_deref()),
+        ("--trace", args.trace.as_deref()),
+        ("--record", args.record.as_deref()),
+        ("--force-chains", args.force_chains.as_deref()),
+    ]
+    .into_iter()
+    .filter_map(|(o, p)| p.map(|p| (o, p)))
+    .collect();
+    let checked = output::check(&named, &inputs(args, &scene))?;
+    let summary_path = checked.iter().find(|o| o.option == "--summary");
     let opts = RunOptions {
         length: args
             .steps
@@ -332,29 +427,31 @@ fn run_command(args: &RunArgs) -> Result<(), String> {
         sample_every: args.sample_every,
     });
     let summary = run::run_with(&scene, &opts, probe.as_ref())?;
-    if let Some(path) = &args.summary {
-        let text = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
-        std::fs::write(path, text + "\n")
-            .map_err(|e| format!("--summary {}: {e}", path.display()))?;
+    if let Some(path) = summary_path {
+        path.write_whole(summary.to_json().as_bytes())?;
     }
     if !args.quiet {
+        let mut text = String::new();
         if let Some(report) = &summary.pylon {
-            print!("{}", crate::pylon::flow::format_report(report));
+            text += &crate::pylon::flow::format_report(report);
         }
-        println!(
-            "{}: {} particles, {} steps ({:.4} s simulated) in {:.2} s wall, {:.3e} particle-steps/s, {} thread(s), state {}",
+        text += &format!(
+            "{}: {} particles, {} steps ({:.4} s simulated) in {:.2} s wall, {} particle-steps/s, {} thread(s), state {}\n",
             summary.scene,
             summary.particles,
             summary.steps,
             summary.time_s,
             summary.wall_s,
-            summary.particle_steps_per_s,
+            summary
+                .particle_steps_per_s
+                .map_or_else(|| "n/a".to_owned(), |r| format!("{r:.3e}")),
             summary.threads,
             summary.state_hash
         );
+        stdout::print(&text)?;
     }
     match summary.error {
-        Some(e) => Err(e),
+        Some(e) => Err(e.into()),
         None => Ok(()),
     }
 }

@@ -1,29 +1,79 @@
-//! Ctrl-C as a request to stop: the run loop ends at the next step and finishes its
-//! recording; `listen` and `replay` stop at their next poll. A second Ctrl-C exits at once
-//! (exit code 130).
+//! SIGINT (Ctrl-C), SIGTERM and SIGHUP as a request to stop: the run loop ends at the next
+//! step — in the settling too — and finishes its outputs, and the summary names the signal;
+//! `listen` and `replay` stop at their next poll. A second signal exits at once (exit code
+//! 130).
+//!
+//! [`install`] blocks the three signals in the calling thread (and so in every thread it
+//! starts afterwards: call it before the worker threads exist, as `main` does) and waits
+//! for them on a thread of its own, which is how the signal's name is known. A process
+//! handler (the `ctrlc` crate) also catches them in threads started before; those are
+//! reported as "a signal".
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use nix::sys::signal::{SigSet, Signal};
+use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
 use std::sync::OnceLock;
 
 static REQUESTED: AtomicBool = AtomicBool::new(false);
+/// Which signal: 0 unknown, else an index into [`NAMES`] + 1.
+static WHICH: AtomicU8 = AtomicU8::new(0);
 static INSTALLED: OnceLock<Result<(), String>> = OnceLock::new();
 
-/// Install the SIGINT/SIGTERM handler (once per process; later calls return the first
-/// call's result).
+/// The signals, as the messages name them.
+const NAMES: [(Signal, &str); 3] = [
+    (Signal::SIGINT, "SIGINT (Ctrl-C)"),
+    (Signal::SIGTERM, "SIGTERM"),
+    (Signal::SIGHUP, "SIGHUP"),
+];
+
+fn on_signal(which: u8) {
+    if REQUESTED.load(Ordering::SeqCst) {
+        std::process::exit(130);
+    }
+    WHICH.store(which, Ordering::SeqCst);
+    REQUESTED.store(true, Ordering::SeqCst);
+}
+
+/// Install the handling (once per process; later calls return the first call's result).
+///
+/// # Errors
+///
+/// One line when the handler cannot be installed.
 pub fn install() -> Result<(), String> {
     INSTALLED
         .get_or_init(|| {
-            ctrlc::set_handler(|| {
-                if REQUESTED.swap(true, Ordering::SeqCst) {
-                    std::process::exit(130);
-                }
-            })
-            .map_err(|e| format!("cannot install the Ctrl-C handler: {e}"))
+            let mut set = SigSet::empty();
+            for (s, _) in NAMES {
+                set.add(s);
+            }
+            set.thread_block()
+                .map_err(|e| format!("cannot block the stop signals: {e}"))?;
+            std::thread::Builder::new()
+                .name("sionne-signals".into())
+                .spawn(move || {
+                    while let Ok(s) = set.wait() {
+                        let k = NAMES.iter().position(|(n, _)| *n == s).map_or(0, |k| k + 1);
+                        on_signal(k as u8);
+                    }
+                })
+                .map_err(|e| format!("cannot start the signal thread: {e}"))?;
+            ctrlc::set_handler(|| on_signal(0))
+                .map_err(|e| format!("cannot install the Ctrl-C handler: {e}"))
         })
         .clone()
 }
 
-/// Whether Ctrl-C was pressed since the handler was installed.
+/// Whether a stop was requested since the handler was installed.
 pub fn requested() -> bool {
     REQUESTED.load(Ordering::SeqCst)
+}
+
+/// The signal that requested a stop, by name, if one did.
+pub fn received() -> Option<&'static str> {
+    if !requested() {
+        return None;
+    }
+    Some(match WHICH.load(Ordering::SeqCst) {
+        0 => "a signal",
+        k => NAMES[usize::from(k) - 1].1,
+    })
 }

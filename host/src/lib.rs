@@ -8,9 +8,12 @@
 pub mod arena;
 pub mod build;
 pub mod cli;
+pub mod driver;
+pub mod error;
 pub mod inspect;
 pub mod interrupt;
 pub mod listen;
+pub mod output;
 pub mod packing;
 pub mod probe;
 pub mod progress;

@@ -23,9 +23,12 @@ pub struct ProbeOptions {
     pub sample_every: u64,
 }
 
-/// The run loop's telemetry.
+/// The run loop's telemetry, one of its outputs: the live publishers and the recorder.
 pub struct Probe {
-    telemetry: Telemetry,
+    telemetry: Option<Telemetry>,
+    /// Whether the scenario has instruments (their readings come in the frames); else the
+    /// stand-in samples are sent.
+    instruments: bool,
     sample_every: u64,
     particles_every: Option<u64>,
     domain: Domain,
@@ -53,11 +56,13 @@ pub fn run_info(scene: &Scene) -> RunInfo {
 
 impl Probe {
     /// Open the sinks; Ctrl-C then requests a clean stop ([`crate::interrupt`]).
+    /// `instruments`: the scenario hands its own readings (else the stand-in is sent).
     pub fn open(
         opts: &ProbeOptions,
         info: &RunInfo,
         domain: Domain,
         dt: f64,
+        instruments: bool,
     ) -> Result<Probe, String> {
         if opts.sample_every == 0 {
             return Err("--sample-every must be at least 1".into());
@@ -67,7 +72,8 @@ impl Probe {
         }
         crate::interrupt::install()?;
         Ok(Probe {
-            telemetry: Telemetry::open(&opts.telemetry, info)?,
+            telemetry: Some(Telemetry::open(&opts.telemetry, info)?),
+            instruments,
             sample_every: opts.sample_every,
             particles_every: opts.telemetry.particles_every,
             domain,
@@ -82,8 +88,8 @@ impl Probe {
         let step = world.step_count();
         if step % self.sample_every == 0 {
             let (p, u) = crate::stand_in::stand_in_samples(world, &self.domain, self.dt);
-            self.telemetry.pressure(&p)?;
-            self.telemetry.velocity(&u)?;
+            sink(&mut self.telemetry)?.pressure(&p)?;
+            sink(&mut self.telemetry)?.velocity(&u)?;
         }
         self.observe_run(world, stats)
     }
@@ -97,8 +103,8 @@ impl Probe {
         readings: Option<(&PressureSample, &VelocitySample)>,
     ) -> Result<(), String> {
         if let Some((p, u)) = readings {
-            self.telemetry.pressure(p)?;
-            self.telemetry.velocity(u)?;
+            sink(&mut self.telemetry)?.pressure(p)?;
+            sink(&mut self.telemetry)?.velocity(u)?;
         }
         self.observe_run(world, stats)
     }
@@ -108,8 +114,7 @@ impl Probe {
         let step = world.step_count();
         let time_s = step as f64 * self.dt;
         if stats.bonds_broken > 0 {
-            self.telemetry
-                .bond_breaks(time_s, step, u64::from(stats.bonds_broken))?;
+            sink(&mut self.telemetry)?.bond_breaks(time_s, step, u64::from(stats.bonds_broken))?;
         }
         if step % self.sample_every == 0 {
             let now = Instant::now();
@@ -119,7 +124,7 @@ impl Probe {
             };
             self.last = Some((now, step));
             let (kt, kr) = world.kinetic_energy();
-            self.telemetry.status(&RunStatus {
+            sink(&mut self.telemetry)?.status(&RunStatus {
                 step,
                 time_s,
                 steps_per_s,
@@ -146,13 +151,36 @@ impl Probe {
                     id: id as u32,
                 });
             }
-            self.telemetry.particles(time_s, step, &self.frame)?;
+            sink(&mut self.telemetry)?.particles(time_s, step, &self.frame)?;
         }
         Ok(())
     }
 
-    /// Close the sinks (the recording's summary).
-    pub fn finish(self) -> Result<(), String> {
-        self.telemetry.finish()
+    /// Close the sinks (the recording's summary); later calls do nothing.
+    pub fn finish(&mut self) -> Result<(), String> {
+        match self.telemetry.take() {
+            Some(t) => t.finish(),
+            None => Ok(()),
+        }
+    }
+}
+
+fn sink(t: &mut Option<Telemetry>) -> Result<&mut Telemetry, String> {
+    t.as_mut()
+        .ok_or_else(|| "telemetry already finished".to_owned())
+}
+
+impl crate::driver::Output for Probe {
+    fn write(&mut self, f: &crate::driver::Frame<'_, '_>) -> Result<(), crate::error::Error> {
+        if self.instruments {
+            self.observe_readings(f.world, f.stats, f.samples.map(|(p, u)| (p, u)))?;
+        } else {
+            self.observe(f.world, f.stats)?;
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self, _: &crate::driver::Frame<'_, '_>) -> Result<(), crate::error::Error> {
+        Ok(Probe::finish(self)?)
     }
 }

@@ -37,3 +37,19 @@ impl Progress {
         }
     }
 }
+
+impl crate::driver::Output for Progress {
+    fn start(&mut self, _: &crate::driver::Frame<'_, '_>) -> Result<(), crate::error::Error> {
+        Ok(())
+    }
+
+    fn write(&mut self, f: &crate::driver::Frame<'_, '_>) -> Result<(), crate::error::Error> {
+        self.set(f.world.step_count());
+        Ok(())
+    }
+
+    fn finish(&mut self, _: &crate::driver::Frame<'_, '_>) -> Result<(), crate::error::Error> {
+        Progress::finish(self);
+        Ok(())
+    }
+}

@@ -2,6 +2,11 @@
 
 use sionne_kernel::Executor;
 
+/// The most worker threads a run takes (`--threads`, a sweep's `threads`): far above any
+/// machine this runs on, far below what makes starting the pool itself the cost (a
+/// thread's stack is reserved per worker; 10 000 workers make a 5-step run take 30 s).
+pub const MAX_THREADS: usize = 1024;
+
 /// Runs each phase's chunks on `threads` worker threads.
 pub struct Threads {
     pool: Option<rayon::ThreadPool>,
@@ -13,6 +18,12 @@ impl Threads {
     pub fn new(threads: usize) -> Result<Threads, String> {
         if threads == 0 {
             return Err("--threads must be at least 1".into());
+        }
+        if threads > MAX_THREADS {
+            return Err(format!(
+                "--threads {threads}: at most {MAX_THREADS} (this machine has {} cores)",
+                std::thread::available_parallelism().map_or(1, std::num::NonZero::get)
+            ));
         }
         let pool = if threads > 1 {
             Some(

@@ -1,38 +1,56 @@
-//! The `--trace` CSV: one row per traced step, flushed as it goes so an interrupted or
-//! failed run keeps every row it wrote.
+//! The `--trace` CSV: one row per traced step. Each row is formatted whole and written to
+//! the file with one write, unbuffered, as the run goes: a run that is killed (even by
+//! SIGKILL) or fails leaves every row it wrote, and never half a row.
 
+use crate::driver::{Frame, Output};
+use crate::error::Error;
+use crate::output::OutputPath;
 use sionne_kernel::{StepStats, World};
+use std::fmt::Write as _;
 use std::fs::File;
-use std::io::{BufWriter, Write};
-use std::path::Path;
+use std::io::Write as _;
 
 /// Column names, in order.
 pub const COLUMNS: &str = "step,time_s,ke_translational_j,ke_rotational_j,contacts,wall_contacts,max_overlap_ratio,bonds,bonds_broken,bonds_formed";
 
-/// A CSV trace writer.
+/// A CSV trace writer, an output of the run loop: a row at step 0 and every `every` steps.
 pub struct Trace {
-    out: BufWriter<File>,
-    path: String,
+    out: File,
+    path: OutputPath,
+    every: u64,
+    row: String,
 }
 
 impl Trace {
-    /// Create the file and write the header.
-    pub fn create(path: &Path) -> Result<Trace, String> {
-        let file = File::create(path).map_err(|e| format!("--trace {}: {e}", path.display()))?;
+    /// Create (truncate) the file and write the header; a row every `every` steps.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Write`] naming `--trace`.
+    pub fn create(path: &OutputPath, every: u64) -> Result<Trace, Error> {
         let mut t = Trace {
-            out: BufWriter::new(file),
-            path: path.display().to_string(),
+            out: path.stream()?,
+            path: path.clone(),
+            every: every.max(1),
+            row: String::with_capacity(256),
         };
-        writeln!(t.out, "{COLUMNS}").map_err(|e| t.io(&e))?;
+        t.row.push_str(COLUMNS);
+        t.row.push('\n');
+        t.put()?;
         Ok(t)
     }
 
     /// Append the row of the world's current state; `dt` is the scene's time step (s), so
     /// that the time column is `step · dt` in double precision whatever the kernel's.
-    pub fn row(&mut self, world: &World<'_>, stats: &StepStats, dt: f64) -> Result<(), String> {
+    ///
+    /// # Errors
+    ///
+    /// [`Error::Write`] naming `--trace`.
+    pub fn row(&mut self, world: &World<'_>, stats: &StepStats, dt: f64) -> Result<(), Error> {
         let (kt, kr) = world.kinetic_energy();
-        writeln!(
-            self.out,
+        self.row.clear();
+        let _ = writeln!(
+            self.row,
             "{},{},{},{},{},{},{},{},{},{}",
             world.step_count(),
             world.step_count() as f64 * dt,
@@ -44,16 +62,26 @@ impl Trace {
             stats.bonds,
             world.bond_totals().0,
             world.bond_totals().1
-        )
-        .map_err(|e| self.io(&e))
+        );
+        self.put()
     }
 
-    /// Flush what was written.
-    pub fn flush(&mut self) -> Result<(), String> {
-        self.out.flush().map_err(|e| self.io(&e))
+    fn put(&mut self) -> Result<(), Error> {
+        self.out
+            .write_all(self.row.as_bytes())
+            .map_err(|e| Error::write(self.path.option, &self.path.path, e))
+    }
+}
+
+impl Output for Trace {
+    fn write(&mut self, f: &Frame<'_, '_>) -> Result<(), Error> {
+        if f.world.step_count() % self.every == 0 {
+            self.row(f.world, f.stats, f.dt)?;
+        }
+        Ok(())
     }
 
-    fn io(&self, e: &std::io::Error) -> String {
-        format!("--trace {}: {e}", self.path)
+    fn start(&mut self, f: &Frame<'_, '_>) -> Result<(), Error> {
+        self.row(f.world, f.stats, f.dt)
     }
 }

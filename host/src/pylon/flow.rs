@@ -12,128 +12,75 @@
 //!    `sensors.start`;
 //! 5. a kernel stop is explained by [`super::limits`].
 
-use super::force_field::{self, ForceField, ProfileSlab};
+use super::force_field::{ForceChains, ForceField};
 use super::instruments::{Instruments, Reading, Stats};
 use super::limits;
 use super::{geometry, settle, Mode, ProfileKind, PylonScene};
 use crate::arena::Arena;
 use crate::build::{self, Built};
-use crate::probe::{Probe, ProbeOptions};
-use crate::progress::Progress;
-use crate::run::{Length, RunOptions, Summary};
+use crate::driver::{self, Length, Output, RunOptions, Scenario};
+use crate::error::Error;
+use crate::output::set::{Outputs, TelemetrySetup};
+use crate::output::summary::{HalfWindow, PylonReport, SensorReport, Summary};
+use crate::probe::ProbeOptions;
 use crate::scene::{ParticleInit, Scene};
 use crate::telemetry::{CellGeometry, PylonGeometry, RunInfo};
 use crate::threads::Threads;
-use crate::trace::Trace;
-use serde::Serialize;
 use sionne_kernel::{
-    Domain, Params, PressureSample, Real, Sphere, StepStats, VelocitySample, MAX_CELLS,
+    Domain, Params, PressureSample, Real, Sphere, VelocitySample, World, MAX_CELLS,
 };
 use std::fmt::Write as _;
-use std::time::Instant;
 
 /// Time step of the settling over the critical step (just under the default bound 0.2).
 const SETTLE_DT_RATIO: f64 = 0.19;
 
-/// One sensor height's statistics over the window.
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct SensorReport {
-    /// Height of the cell and probe above the floor, m.
-    pub height_m: f64,
-    /// Mean cell pressure, Pa.
-    pub pressure_mean_pa: f64,
-    /// Standard deviation of the cell pressure over the samples, Pa.
-    pub pressure_std_pa: f64,
-    /// Mean streamwise velocity in the probe, m/s.
-    pub velocity_mean_mps: f64,
-    /// Its standard deviation, m/s.
-    pub velocity_std_mps: f64,
-    /// Samples in the window.
-    pub samples: u64,
-    /// Samples in which the probe held no particle.
-    pub empty_probe_samples: u64,
-    /// Mean streamwise velocity of the approach flow at this height (beside the pylon,
-    /// upstream, see `geometry::approach_probes`), m/s; `None` without samples.
-    pub approach_velocity_mps: Option<f64>,
-    /// The cell pressure over the window's first half in time.
-    pub first_half: HalfWindow,
-    /// The cell pressure over the window's second half.
-    pub second_half: HalfWindow,
-}
-
-/// A cell's pressure over one half of the window (split midway in time from
-/// `sensors.start` to the end of the flow): a load that is steady reads the same in both.
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct HalfWindow {
-    /// Mean cell pressure, Pa.
-    pub pressure_mean_pa: f64,
-    /// Standard deviation of the cell pressure over the half's samples, Pa.
-    pub pressure_std_pa: f64,
-    /// Samples in the half.
-    pub samples: u64,
-}
-
-impl HalfWindow {
-    fn of(s: &Stats) -> HalfWindow {
-        HalfWindow {
-            pressure_mean_pa: s.mean(),
-            pressure_std_pa: s.std(),
-            samples: s.n,
-        }
+fn half_window(s: &Stats) -> HalfWindow {
+    HalfWindow {
+        pressure_mean_pa: s.mean(),
+        pressure_std_pa: s.std(),
+        samples: s.n,
     }
 }
 
-/// The pylon scene's part of the summary.
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct PylonReport {
-    /// Driving mode.
-    pub mode: &'static str,
-    /// Velocity profile.
-    pub profile: &'static str,
-    /// Imposed velocity U (at the surface for shear), m/s.
-    pub imposed_velocity_mps: f64,
-    /// Flow height, m.
-    pub flow_height_m: f64,
-    /// Cohesion, Pa.
-    pub sigma_coh_pa: f64,
-    /// Fr = U/√(g·h).
-    pub froude: f64,
-    /// Bo = σ_coh/σzz (None without a σzz reading).
-    pub bond_number: Option<f64>,
-    /// Mean bulk density at mid-depth in the reference region, kg/m³.
-    pub bulk_density_kg_m3: Option<f64>,
-    /// Mean σzz at mid-depth in the reference region, Pa.
-    pub sigma_zz_pa: Option<f64>,
-    /// Per sensor height, bottom up.
-    pub sensors: Vec<SensorReport>,
-    /// Simulated flow time, s.
-    pub flow_time_s: f64,
-    /// Time step over the critical step.
-    pub dt_ratio: f64,
-    /// Steps between instrument samples.
-    pub sample_every_steps: u64,
-    /// Estimated impact overlap at U over the mean radius (see `limits`).
-    pub impact_overlap_ratio: f64,
-    /// Largest overlap ratio seen during the flow.
-    pub max_overlap_ratio_seen: f64,
-    /// Particles generated before settling.
-    pub particles_generated: usize,
-    /// Whether the settled packing came from the cache.
-    pub packing_from_cache: bool,
-    /// Wall-clock time of the settling, s.
-    pub settle_wall_s: f64,
-    /// Mean particle speed at the end of the settling, m/s (how close to rest it got).
-    pub settle_mean_speed_mps: f64,
-    /// Wall-clock time per simulated second of flow, s/s.
-    pub wall_s_per_simulated_s: f64,
-    /// Median normal contact force in the control volume in front of the pylon, mean
-    /// over the window's samples, N (None without samples; see `force_field`).
-    pub contact_force_median_n: Option<f64>,
-    /// Largest normal contact force seen in the control volume in the window, N.
-    pub contact_force_peak_n: Option<f64>,
-    /// The window's streamwise normal-force profile in the control volume, upstream to
-    /// the leading edge.
-    pub force_profile: Vec<ProfileSlab>,
+/// The flow as a scenario of the run loop: its instruments at their rate (and once at
+/// step 0 for the recording, outside the statistics), and [`limits::explain`] for a stop.
+struct Flow<'a> {
+    scene: &'a Scene,
+    ps: &'a PylonScene,
+    instruments: Instruments,
+    dt: f64,
+}
+
+impl Scenario for Flow<'_> {
+    fn observe(
+        &mut self,
+        world: &World<'_>,
+        params: &Params,
+        step: u64,
+    ) -> Result<Option<(PressureSample, VelocitySample)>, Error> {
+        let time = step as f64 * self.dt;
+        let reading = if step == 0 {
+            Some(self.instruments.read(world, params, step, time)?)
+        } else {
+            self.instruments
+                .after_step(world, params, self.ps, step, time)?
+        };
+        Ok(reading.map(|r| samples(&r, &self.instruments.heights)))
+    }
+
+    fn explain(
+        &self,
+        err: &sionne_kernel::Error,
+        world: &World<'_>,
+        params: &Params,
+        time_s: f64,
+    ) -> String {
+        limits::explain(err, world, self.scene, self.ps, params, time_s)
+    }
+
+    fn phase(&self) -> &'static str {
+        "flow"
+    }
 }
 
 /// Run a pylon scene, with telemetry when asked (the instruments' readings at their rate,
@@ -150,7 +97,7 @@ pub fn run(
     ps: &PylonScene,
     opts: &RunOptions,
     telemetry: Option<&ProbeOptions>,
-) -> Result<Summary, String> {
+) -> Result<Summary, Error> {
     let o = &scene.origin;
     let threads = Threads::new(opts.threads)?;
     let length = opts
@@ -179,7 +126,11 @@ pub fn run(
     // The settling only needs to end at rest: it steps at close to the stability bound.
     let settle_dt = SETTLE_DT_RATIO * critical_step(&settle_params, &generated, ps.grains.density)?;
     settle_params.dt = settle_dt as Real;
-    let settled = settle::settled_packing(scene, ps, &settle_params, &threads, opts.progress)?;
+    let settled = match settle::settled_packing(scene, ps, &settle_params, &threads, opts.progress)?
+    {
+        settle::Settling::Done(s) => s,
+        settle::Settling::Interrupted(summary) => return Ok(*summary),
+    };
 
     // The flow.
     let mut params = flow_params(scene, ps, &settled.particles, true)?;
@@ -216,96 +167,51 @@ pub fn run(
             .map_err(|e| format!("{o}: particle id {k}: {e}"))?;
     }
     let pylon_wall = params.walls.len() - 1;
-    let mut instruments = Instruments::new(ps, pylon_wall, dt, duration);
-    let mut trace = opts.trace.as_deref().map(Trace::create).transpose()?;
-    let mut error = None;
-    let mut max_overlap: f64 = 0.0;
-    let mut stats = match world.prime(&params, &threads) {
-        Ok(s) => s,
-        Err(e) => {
-            error = Some(limits::explain(&e, &world, scene, ps, &params, 0.0));
-            StepStats::default()
-        }
+    let mut flow = Flow {
+        scene,
+        ps,
+        instruments: Instruments::new(ps, pylon_wall, dt, duration),
+        dt,
     };
-    if let Some(t) = trace.as_mut() {
-        t.row(&world, &stats, dt)?;
-    }
-    let mut probe = match telemetry {
-        Some(o) => Some(Probe::open(
-            o,
-            &run_info(scene, ps, &params, &instruments),
-            params.domain,
-            dt,
-        )?),
+    let setup = telemetry.map(|options| TelemetrySetup {
+        options,
+        info: run_info(scene, ps, &params, &flow.instruments),
+        domain: params.domain,
+        instruments: true,
+    });
+    let mut outputs = Outputs::open(opts, steps, dt, setup);
+    let mut chains = match &opts.force_chains {
+        Some(p) => Some(ForceChains::new(
+            crate::output::check_one("--force-chains", p)?,
+            ps.clone(),
+        )),
         None => None,
     };
-    if let Some(p) = probe.as_mut() {
-        p.observe_readings(&world, &stats, None)?;
-    }
-    let steps = if error.is_some() { 0 } else { steps };
-    let every = opts.trace_every.max(1);
-    let mut progress = Progress::new(steps, opts.progress);
-    let mut rebuilds = 1u64;
-    let start = Instant::now();
-    for _ in 0..steps {
-        match world.step(&params, &threads) {
-            Ok(s) => {
-                stats = s;
-                rebuilds += u64::from(s.rebuilt);
-                max_overlap = max_overlap.max(f64::from(s.max_overlap_ratio));
-            }
-            Err(e) => {
-                let t = world.step_count() as f64 * dt;
-                error = Some(limits::explain(&e, &world, scene, ps, &params, t));
-                break;
-            }
-        }
-        let step = world.step_count();
-        let time = step as f64 * dt;
-        let reading = instruments.after_step(&world, &params, ps, step, time)?;
-        if let Some(p) = probe.as_mut() {
-            let samples = reading.as_ref().map(|r| samples(r, &instruments.heights));
-            p.observe_readings(&world, &stats, samples.as_ref().map(|(p, u)| (p, u)))?;
-            if crate::interrupt::requested() {
-                error = Some(format!("{o}: interrupted (Ctrl-C) at step {step}"));
-                break;
-            }
-        }
-        if step % every == 0 {
-            if let Some(t) = trace.as_mut() {
-                t.row(&world, &stats, dt)?;
-            }
-        }
-        progress.set(step);
-    }
-    let wall_s = start.elapsed().as_secs_f64();
-    progress.finish();
-    if let Some(t) = trace.as_mut() {
-        t.flush()?;
-    }
-    if let Some(p) = probe {
-        p.finish()?;
-    }
-    if let Some(path) = &opts.force_chains {
-        force_field::write_force_chains(path, &world, &params, ps)?;
-    }
+    let outcome = driver::drive(
+        &mut world,
+        &params,
+        dt,
+        &threads,
+        steps,
+        &mut flow,
+        &mut outputs.list(chains.as_mut().map(|c| c as &mut dyn Output)),
+        o,
+    );
     let done = world.step_count();
     let flow_time = done as f64 * dt;
     let report = report(
         scene,
         ps,
-        &instruments,
+        &flow.instruments,
         &settled,
         flow_time,
         ratio,
-        max_overlap,
-        wall_s,
+        outcome.max_overlap,
+        outcome.wall_s,
     );
     Ok(Summary {
         pylon: Some(report),
-        ..Summary::of(
-            scene, &world, &params, dt, &threads, &stats, rebuilds, wall_s, error,
-        )
+        ..Summary::of(o, &world, &params, dt, &threads, &outcome)
     })
 }
 
@@ -477,7 +383,7 @@ fn report(
         let g = scene.run.gravity;
         (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt()
     };
-    let sigma_zz = (inst.sigma_zz.n > 0).then(|| inst.sigma_zz.mean());
+    let sigma_zz = inst.sigma_zz.mean();
     let sensors = inst
         .heights
         .iter()
@@ -490,24 +396,24 @@ fn report(
             velocity_std_mps: inst.velocity[k].std(),
             samples: inst.pressure[k].n,
             empty_probe_samples: inst.empty_probe[k],
-            approach_velocity_mps: (inst.approach_velocity[k].n > 0)
-                .then(|| inst.approach_velocity[k].mean()),
-            first_half: HalfWindow::of(&inst.pressure_halves[k][0]),
-            second_half: HalfWindow::of(&inst.pressure_halves[k][1]),
+            approach_velocity_mps: inst.approach_velocity[k].mean(),
+            first_half: Some(half_window(&inst.pressure_halves[k][0])),
+            second_half: Some(half_window(&inst.pressure_halves[k][1])),
         })
         .collect();
     PylonReport {
-        mode: ps.flow.mode.name(),
+        mode: ps.flow.mode.name().to_owned(),
         profile: match ps.flow.profile {
             ProfileKind::Plug => "plug",
             ProfileKind::Shear => "shear",
-        },
+        }
+        .to_owned(),
         imposed_velocity_mps: ps.flow.velocity,
         flow_height_m: ps.flow.height,
         sigma_coh_pa: ps.sigma_coh,
         froude: ps.flow.velocity / (g * ps.flow.height).sqrt(),
         bond_number: sigma_zz.filter(|s| *s > 0.0).map(|s| ps.sigma_coh / s),
-        bulk_density_kg_m3: (inst.bulk_density.n > 0).then(|| inst.bulk_density.mean()),
+        bulk_density_kg_m3: inst.bulk_density.mean(),
         sigma_zz_pa: sigma_zz,
         sensors,
         flow_time_s: flow_time,
@@ -519,11 +425,7 @@ fn report(
         packing_from_cache: settled.from_cache,
         settle_wall_s: settled.wall_s,
         settle_mean_speed_mps: settled.mean_speed,
-        wall_s_per_simulated_s: if flow_time > 0.0 {
-            wall_s / flow_time
-        } else {
-            0.0
-        },
+        wall_s_per_simulated_s: (flow_time > 0.0).then(|| wall_s / flow_time),
         contact_force_median_n: inst.force_field.as_ref().and_then(ForceField::median),
         contact_force_peak_n: inst.force_field.as_ref().and_then(ForceField::peak),
         force_profile: inst
@@ -542,23 +444,23 @@ pub fn format_report(r: &PylonReport) -> String {
         "{} {} flow, U = {} m/s, h = {} m, sigma_coh = {} Pa, {:.3} s of flow\n",
         r.mode, r.profile, r.imposed_velocity_mps, r.flow_height_m, r.sigma_coh_pa, r.flow_time_s
     );
+    // A value that was not measured (no samples) reads "n/a", never 0.
+    let opt = |x: Option<f64>, scale: f64, digits: usize| {
+        x.map_or_else(|| "n/a".to_owned(), |v| format!("{:.*}", digits, v * scale))
+    };
     s.push_str("  height_m  p_mean_kPa  p_std_kPa  u_mean_m/s  u_approach_m/s  samples\n");
     for c in r.sensors.iter().rev() {
         let _ = writeln!(
             s,
-            "  {:>8.2}  {:>10.3}  {:>9.3}  {:>10.3}  {:>14}  {:>7}",
+            "  {:>8.2}  {:>10}  {:>9}  {:>10}  {:>14}  {:>7}",
             c.height_m,
-            c.pressure_mean_pa / 1e3,
-            c.pressure_std_pa / 1e3,
-            c.velocity_mean_mps,
-            c.approach_velocity_mps
-                .map_or_else(|| "n/a".to_owned(), |u| format!("{u:.3}")),
+            opt(c.pressure_mean_pa, 1e-3, 3),
+            opt(c.pressure_std_pa, 1e-3, 3),
+            opt(c.velocity_mean_mps, 1.0, 3),
+            opt(c.approach_velocity_mps, 1.0, 3),
             c.samples
         );
     }
-    let opt = |x: Option<f64>, scale: f64, digits: usize| {
-        x.map_or_else(|| "n/a".to_owned(), |v| format!("{:.*}", digits, v * scale))
-    };
     let _ = writeln!(
         s,
         "  Fr = {:.3}, bulk density = {} kg/m3, sigma_zz(h/2) = {} kPa, Bo = {}",

@@ -5,9 +5,10 @@
 //! section written at the end of a run.
 
 use super::{geometry, PylonScene};
-use sionne_kernel::{ContactForce, Error, ForceSlab, Params, Real, Region, World};
-use std::io::Write;
-use std::path::Path;
+use crate::driver::{Frame, Output};
+use crate::error::Error;
+use crate::output::OutputPath;
+use sionne_kernel::{ContactForce, ForceSlab, Params, Real, Region, World};
 
 /// Slab width of the profile over the mean particle radius.
 const SLAB_RADII: f64 = 2.0;
@@ -17,20 +18,7 @@ const MIN_SLABS: usize = 3;
 const SECTION_RADII: f64 = 1.0;
 
 /// One slab of the time-averaged profile (summary JSON `force_profile`).
-#[derive(Clone, Debug, serde::Serialize, PartialEq)]
-pub struct ProfileSlab {
-    /// Slab centre, streamwise, relative to the pylon's leading edge (negative upstream), m.
-    pub x_m: f64,
-    /// Mean normal contact force magnitude of the slab's contacts over the window, N.
-    pub mean_force_n: f64,
-    /// Median normal contact force magnitude of the slab's contacts, mean over the
-    /// samples in which the slab had contacts, N (what the mobilized domain compares with
-    /// the control volume's median: the force distribution is skewed, its mean exceeds its
-    /// median everywhere).
-    pub median_force_n: f64,
-    /// Mean number of contacts in the slab per sample.
-    pub contacts: f64,
-}
+pub use crate::output::summary::Slab as ProfileSlab;
 
 /// The control volume's profile accumulated over the window.
 pub struct ForceField {
@@ -105,7 +93,7 @@ impl ForceField {
                 &mut self.scratch,
             ) {
                 Ok(n) => break n,
-                Err(Error::StorageMismatch { required, .. }) => {
+                Err(sionne_kernel::Error::StorageMismatch { required, .. }) => {
                     self.scratch.resize(required, 0.0);
                 }
                 Err(e) => return Err(format!("contact-force profile: {e}")),
@@ -170,22 +158,12 @@ impl ForceField {
     }
 }
 
-/// Write the force-chain section at the current state: every contact whose contact point
-/// lies within one mean radius of the pylon's centre plane y = y_c, from the upstream
-/// drive to the pylon's back, as CSV `x0_m,y0_m,z0_m,x1_m,y1_m,z1_m,normal_force_n`
-/// (particle centre to partner centre, or to the foot point on a wall). Returns the rows
-/// written.
-///
-/// # Errors
-///
-/// The file cannot be written.
-pub fn write_force_chains(
-    path: &Path,
-    world: &World<'_>,
-    params: &Params,
-    ps: &PylonScene,
-) -> Result<usize, String> {
-    let err = |e: std::io::Error| format!("--force-chains {}: {e}", path.display());
+/// The force-chain section at the current state: every contact whose contact point lies
+/// within one mean radius of the pylon's centre plane y = y_c, from the upstream drive to
+/// the pylon's back, as CSV `x0_m,y0_m,z0_m,x1_m,y1_m,z1_m,normal_force_n` (particle
+/// centre to partner centre, or to the foot point on a wall), and its row count.
+#[must_use]
+pub fn force_chains_csv(world: &World<'_>, params: &Params, ps: &PylonScene) -> (String, usize) {
     let (yc, half) = (
         geometry::center_y(ps),
         SECTION_RADII * ps.grains.radius_mean,
@@ -212,10 +190,46 @@ pub fn write_force_chains(
             c.from[0], c.from[1], c.from[2], c.to[0], c.to[1], c.to[2], c.normal_force
         );
     }
-    let tmp = path.with_extension("csv.part");
-    let mut file = std::fs::File::create(&tmp).map_err(err)?;
-    file.write_all(out.as_bytes()).map_err(err)?;
-    drop(file);
-    std::fs::rename(&tmp, path).map_err(err)?;
-    Ok(rows.len())
+    (out, rows.len())
+}
+
+/// Write the force-chain section ([`force_chains_csv`]) to `path` as a whole (a temporary
+/// file beside it, renamed into place; a device or FIFO directly). Returns the rows.
+///
+/// # Errors
+///
+/// The file cannot be written.
+pub fn write_force_chains(
+    path: &OutputPath,
+    world: &World<'_>,
+    params: &Params,
+    ps: &PylonScene,
+) -> Result<usize, Error> {
+    let (text, rows) = force_chains_csv(world, params, ps);
+    path.write_whole(text.as_bytes())?;
+    Ok(rows)
+}
+
+/// The force-chain section as an output of the run loop: written once, at the end.
+pub struct ForceChains {
+    path: OutputPath,
+    ps: PylonScene,
+}
+
+impl ForceChains {
+    /// The section of scene `ps`, to be written to `path` at the end of the run.
+    #[must_use]
+    pub fn new(path: OutputPath, ps: PylonScene) -> ForceChains {
+        ForceChains { path, ps }
+    }
+}
+
+impl Output for ForceChains {
+    fn write(&mut self, _: &Frame<'_, '_>) -> Result<(), Error> {
+        Ok(())
+    }
+
+    fn finish(&mut self, f: &Frame<'_, '_>) -> Result<(), Error> {
+        write_force_chains(&self.path, f.world, f.params, &self.ps).map(|_| ())
+    }
 }

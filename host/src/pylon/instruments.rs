@@ -25,19 +25,19 @@ impl Stats {
         self.m2 += d * (x - self.mean);
     }
 
-    /// Mean (0 without samples).
+    /// Mean (`None` without samples: not measured).
     #[must_use]
-    pub fn mean(&self) -> f64 {
-        self.mean
+    pub fn mean(&self) -> Option<f64> {
+        (self.n > 0).then_some(self.mean)
     }
 
-    /// Population standard deviation (0 with fewer than two samples).
+    /// Population standard deviation (`None` without samples; 0 for one sample).
     #[must_use]
-    pub fn std(&self) -> f64 {
-        if self.n < 2 {
-            0.0
-        } else {
-            (self.m2 / self.n as f64).sqrt()
+    pub fn std(&self) -> Option<f64> {
+        match self.n {
+            0 => None,
+            1 => Some(0.0),
+            n => Some((self.m2 / n as f64).sqrt()),
         }
     }
 }
@@ -144,10 +144,7 @@ impl Instruments {
         if step % self.sample_every != 0 {
             return Ok(None);
         }
-        world
-            .cell_pressures(params, &self.cells, &mut self.pressure_now)
-            .map_err(|e| e.to_string())?;
-        world.probe_velocities(&self.probes, &mut self.velocity_now);
+        let reading = self.read(world, params, step, time_s)?;
         if counted {
             let half = usize::from(time_s >= self.mid_s);
             for ((s, halves), &p) in self
@@ -167,12 +164,32 @@ impl Instruments {
                 }
             }
         }
-        Ok(Some(Reading {
+        Ok(Some(reading))
+    }
+
+    /// Read the cells and probes now (flow step `step`, `time_s` s since the flow start)
+    /// without adding to the statistics: the step-0 sample of the recording.
+    ///
+    /// # Errors
+    ///
+    /// A kernel error reading the cells (a bad cell definition).
+    pub fn read(
+        &mut self,
+        world: &World<'_>,
+        params: &Params,
+        step: u64,
+        time_s: f64,
+    ) -> Result<Reading, String> {
+        world
+            .cell_pressures(params, &self.cells, &mut self.pressure_now)
+            .map_err(|e| e.to_string())?;
+        world.probe_velocities(&self.probes, &mut self.velocity_now);
+        Ok(Reading {
             time_s,
             step,
             pressure_pa: self.pressure_now.clone(),
             velocity: self.velocity_now.clone(),
-        }))
+        })
     }
 
     /// σzz and bulk density at mid-depth in the reference region (the half of the width

@@ -10,13 +10,24 @@
 
 use super::{geometry, PylonScene};
 use crate::arena::Arena;
+use crate::driver::{self, Scenario, Stop};
+use crate::output::summary::Summary;
 use crate::packing;
 use crate::progress::Progress;
 use crate::scene::{ParticleInit, Scene};
 use crate::threads::Threads;
-use sionne_kernel::{heapless, Fnv1a, Params, Real, Sphere};
+use sionne_kernel::{heapless, Fnv1a, Params, Real, Sphere, World};
 use std::path::PathBuf;
 use std::time::Instant;
+
+/// How the settling ended: the packing, or a signal stopped it (the summary of the
+/// settling world, with `error` naming the signal).
+pub enum Settling {
+    /// Settled (or read from the cache).
+    Done(Settled),
+    /// A signal stopped it.
+    Interrupted(Box<crate::output::summary::Summary>),
+}
 
 /// A settled packing and where it came from.
 pub struct Settled {
@@ -47,7 +58,7 @@ pub fn settled_packing(
     params: &Params,
     threads: &Threads,
     progress: bool,
-) -> Result<Settled, String> {
+) -> Result<Settling, String> {
     let generated = generate(scene, ps)?;
     let place = |tile: &[ParticleInit]| place(ps, tile);
     let cache_file = ps
@@ -57,17 +68,20 @@ pub fn settled_packing(
         .map(|dir| dir.join(format!("settled-{:016x}.data", cache_key(ps, params))));
     if let Some(path) = cache_file.as_ref().filter(|p| p.is_file()) {
         let tile = packing::read_packing_file(path).map_err(|e| e.to_string())?;
-        return Ok(Settled {
+        return Ok(Settling::Done(Settled {
             particles: place(&tile),
             cache_file,
             from_cache: true,
             generated: generated.len(),
             wall_s: 0.0,
             mean_speed: 0.0,
-        });
+        }));
     }
     let start = Instant::now();
-    let (settled, mean_speed) = settle(scene, ps, params, threads, progress, &generated)?;
+    let (settled, mean_speed) = match settle(scene, ps, params, threads, progress, &generated)? {
+        Ok(done) => done,
+        Err(summary) => return Ok(Settling::Interrupted(summary)),
+    };
     let wall_s = start.elapsed().as_secs_f64();
     if let Some(path) = &cache_file {
         if let Some(dir) = path.parent() {
@@ -85,14 +99,30 @@ pub fn settled_packing(
             .and_then(|()| std::fs::rename(&tmp, path))
             .map_err(|e| format!("[particles] cache {}: {e}", path.display()))?;
     }
-    Ok(Settled {
+    Ok(Settling::Done(Settled {
         particles: place(&settled),
         cache_file,
         from_cache: false,
         generated: generated.len(),
         wall_s,
         mean_speed,
-    })
+    }))
+}
+
+/// The settling as a scenario of the run loop: no instruments; a kernel stop is an
+/// error of the settling.
+struct Settle<'a> {
+    origin: &'a str,
+}
+
+impl Scenario for Settle<'_> {
+    fn explain(&self, err: &sionne_kernel::Error, _: &World<'_>, _: &Params, _: f64) -> String {
+        format!("{}: settling: {err}", self.origin)
+    }
+
+    fn phase(&self) -> &'static str {
+        "settling"
+    }
 }
 
 /// The generator's particles for one tile.
@@ -143,7 +173,7 @@ fn settle(
     threads: &Threads,
     progress: bool,
     generated: &[ParticleInit],
-) -> Result<(Vec<ParticleInit>, f64), String> {
+) -> Result<Result<(Vec<ParticleInit>, f64), Box<Summary>>, String> {
     let mut capacity = sionne_kernel::Capacity::for_particles(generated.len(), params.walls.len());
     capacity.pairs =
         crate::build::pair_capacity(generated.len(), scene.run.skin_ratio, false, capacity.pairs);
@@ -163,17 +193,28 @@ fn settle(
             .map_err(|e| format!("{}: settling: {e}", scene.origin))?;
     }
     let steps = (ps.flow.settle_time / f64::from(params.dt)).ceil() as u64;
-    world
-        .prime(params, threads)
-        .map_err(|e| format!("{}: settling: {e}", scene.origin))?;
     let mut bar = Progress::new(steps, progress);
-    for k in 0..steps {
-        world
-            .step(params, threads)
-            .map_err(|e| format!("{}: settling: {e}", scene.origin))?;
-        bar.set(k + 1);
+    let dt = f64::from(params.dt);
+    let outcome = driver::drive(
+        &mut world,
+        params,
+        dt,
+        threads,
+        steps,
+        &mut Settle {
+            origin: &scene.origin,
+        },
+        &mut [&mut bar],
+        &scene.origin,
+    );
+    match &outcome.stopped {
+        None => {}
+        Some((Stop::Signal, _)) => {
+            let summary = Summary::of(&scene.origin, &world, params, dt, threads, &outcome);
+            return Ok(Err(Box::new(summary)));
+        }
+        Some((_, line)) => return Err(line.clone()),
     }
-    bar.finish();
     let speeds: f64 = (0..world.len())
         .filter_map(|id| world.velocity(id))
         .map(|v| {
@@ -211,7 +252,7 @@ fn settle(
             scene.origin, ps.flow.height
         ));
     }
-    Ok((out, mean_speed))
+    Ok(Ok((out, mean_speed)))
 }
 
 /// Cells of the neighbour grid over the domain of `params` (cutoff 2·r_max + skin).
@@ -230,7 +271,7 @@ fn cache_key(ps: &PylonScene, params: &Params) -> u64 {
     let walls: heapless::Vec<_, { sionne_kernel::MAX_WALLS }> = params.walls.clone();
     let text = format!(
         "v2 {} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?}",
-        crate::run::precision(),
+        sionne_kernel::math::PRECISION,
         (
             g.seed,
             g.radius_mean,

@@ -90,7 +90,7 @@ pub fn markdown(f: &Findings, figures: &[Figure], notes: &Notes) -> String {
     let count = |st: Status| f.runs.iter().filter(|r| r.status == st).count();
     let _ = writeln!(
         s,
-        "Sweep `{}` of scene `{}`, kind **{}**: {} cases — {} ok, {} stopped, {} refused. Written by \
+        "Sweep `{}` of scene `{}`, kind **{}**: {} cases — {} ok, {} stopped, {} refused{}. Written by \
          `sionne report`; the charts are in `charts/` (PNG and SVG), the definitions at the end.\n",
         cell(&sw.name),
         cell(&display_path(&sw.scene)),
@@ -98,7 +98,11 @@ pub fn markdown(f: &Findings, figures: &[Figure], notes: &Notes) -> String {
         f.runs.len(),
         count(Status::Ok),
         count(Status::Stopped),
-        count(Status::Refused)
+        count(Status::Refused),
+        match count(Status::Failed) {
+            0 => String::new(),
+            n => format!(", {n} failed (a signal or an output; a resumed sweep reruns them)"),
+        }
     );
     let not_run = f.study.not_run();
     if !not_run.is_empty() {

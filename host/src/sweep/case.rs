@@ -246,6 +246,10 @@ pub fn stored(out: &Path, case: &Case) -> Result<Stored, String> {
             shown.display()
         ));
     }
+    // A run that a signal or an output failure ended is run again.
+    if super::results::Status::of_line(&line) == Some(super::results::Status::Failed) {
+        return Ok(Stored::Pending);
+    }
     Ok(Stored::Done(line))
 }
 

@@ -4,10 +4,12 @@
 //! `result.json` is one line, the same object as the case's line of `results.jsonl`:
 //! `{"case", "index", "label", "build", "params", "exit_code", "status", "error",
 //! "summary"}` with `status` `"ok"` (the run finished), `"stopped"` (it stepped, then the
-//! kernel stopped it: the summary has `error`) or `"refused"` (it never stepped: the scene
+//! kernel stopped it: the summary has `error`), `"refused"` (it never stepped: the scene
 //! or its time step was refused; `error` is the run's stderr line and `summary` null — or,
 //! when the run wrote one (a time step refused at the first force evaluation), that
-//! summary, with 0 steps, and its `error`).
+//! summary, with 0 steps, and its `error`) or `"failed"` (a signal killed or stopped the
+//! run, or an output could not be written: nothing about the scene; a resumed sweep runs
+//! it again).
 
 use super::case::{self, Case, Stored};
 use super::spec::Spec;
@@ -34,8 +36,11 @@ pub enum Status {
     Ok,
     /// It stepped, then the kernel stopped it (the summary says why).
     Stopped,
-    /// It never stepped: refused (or it died; `error` says how).
+    /// It never stepped: the scene or its time step was refused.
     Refused,
+    /// A signal killed or stopped it, or an output could not be written (`error` says
+    /// which): rerun on resume.
+    Failed,
 }
 
 impl Status {
@@ -46,11 +51,12 @@ impl Status {
             Status::Ok => "ok",
             Status::Stopped => "stopped",
             Status::Refused => "refused",
+            Status::Failed => "failed",
         }
     }
 
     /// Every status, in table order.
-    pub const ALL: [Status; 3] = [Status::Ok, Status::Stopped, Status::Refused];
+    pub const ALL: [Status; 4] = [Status::Ok, Status::Stopped, Status::Refused, Status::Failed];
 
     /// The status of a stored result line.
     #[must_use]
@@ -136,7 +142,24 @@ pub fn result_line(
     stderr: &str,
     died: Option<&str>,
 ) -> (Status, String) {
+    // What stopped the run (a summary's `stop`): a signal or an output is no fault of
+    // the scene.
+    let stop = summary
+        .and_then(|s| s.get("stop"))
+        .and_then(|s| serde_json::from_value::<crate::driver::Stop>(s.clone()).ok());
     let (status, error) = match summary {
+        _ if died.is_some() => (Status::Failed, died.map(str::to_owned)),
+        Some(s)
+            if matches!(
+                stop,
+                Some(crate::driver::Stop::Signal | crate::driver::Stop::Output)
+            ) =>
+        {
+            (
+                Status::Failed,
+                s.get("error").and_then(Json::as_str).map(str::to_owned),
+            )
+        }
         Some(s) => match s.get("error").and_then(Json::as_str) {
             // Stopped before its first step: the time step (or the start) was refused.
             Some(e) if s.get("steps").and_then(Json::as_u64) == Some(0) => {
@@ -145,10 +168,7 @@ pub fn result_line(
             Some(e) => (Status::Stopped, Some(e.to_owned())),
             None => (Status::Ok, None),
         },
-        None => (
-            Status::Refused,
-            Some(died.map_or_else(|| stderr_line(stderr, exit_code), str::to_owned)),
-        ),
+        None => (Status::Refused, Some(stderr_line(stderr, exit_code))),
     };
     let params = params_of(case);
     let line = ResultLine {

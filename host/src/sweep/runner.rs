@@ -106,7 +106,10 @@ pub fn run_case(out: &Path, case: &Case, binary: &Path, threads: usize) -> Resul
                         if crate::interrupt::requested() || [2, 15].contains(&signal) {
                             return Ok(Outcome::Interrupted);
                         }
-                        break (128 + signal, Some(format!("killed by signal {signal}")));
+                        break (
+                            128 + signal,
+                            Some(format!("killed by {}", signal_name(signal))),
+                        );
                     }
                     if crate::interrupt::requested() && !status.success() {
                         return Ok(Outcome::Interrupted);
@@ -157,6 +160,14 @@ fn finish(dir: &Path, status: Status, text: String) -> Result<Outcome, String> {
     Ok(Outcome::Finished(status, text))
 }
 
+/// A signal by its name (`SIGKILL`), else its number.
+fn signal_name(signal: i32) -> String {
+    nix::sys::signal::Signal::try_from(signal).map_or_else(
+        |_| format!("signal {signal}"),
+        |s| format!("{} (signal {signal})", s.as_str()),
+    )
+}
+
 #[cfg(unix)]
 fn signal_of(status: std::process::ExitStatus) -> Option<i32> {
     use std::os::unix::process::ExitStatusExt;
@@ -171,16 +182,16 @@ fn signal_of(_: std::process::ExitStatus) -> Option<i32> {
 /// The counts of a sweep invocation, for the closing table.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Tally {
-    /// Per status (ok, stopped, refused): cases run now.
-    pub run: [usize; 3],
+    /// Per status (ok, stopped, refused, failed): cases run now.
+    pub run: [usize; 4],
     /// Per status: cases skipped because they had a result.
-    pub skipped: [usize; 3],
+    pub skipped: [usize; 4],
     /// Cases not run (Ctrl-C).
     pub not_run: usize,
 }
 
 impl Tally {
-    fn add(counts: &mut [usize; 3], status: Status) {
+    fn add(counts: &mut [usize; 4], status: Status) {
         if let Some(k) = Status::ALL.iter().position(|s| *s == status) {
             counts[k] += 1;
         }

@@ -270,9 +270,14 @@ pub fn parse(text: &str, origin: &str, dir: &Path, default_name: &str) -> Result
     })?;
     let threads = match root.get("threads") {
         None => 1,
-        Some(Value::Integer(t)) if (1..=1024).contains(t) => *t as usize,
+        Some(Value::Integer(t)) if (1..=crate::threads::MAX_THREADS as i64).contains(t) => {
+            *t as usize
+        }
         Some(Value::Integer(t)) => {
-            return Err(format!("{origin}: threads: must be in 1..=1024, found {t}"))
+            return Err(format!(
+                "{origin}: threads: must be in 1..={}, found {t}",
+                crate::threads::MAX_THREADS
+            ))
         }
         Some(v) => {
             return Err(format!(

@@ -47,17 +47,19 @@ impl Recorder {
     /// attachment and (when given) the pylon's 3D scene.
     pub fn create(path: &Path, info: &RunInfo) -> Result<Recorder, String> {
         let name = format!("--record {}", path.display());
-        let file = File::create(path).map_err(|e| format!("{name}: {e}"))?;
+        let file = File::create(path)
+            .map_err(|e| format!("{name}: {}", crate::error::cause_message(&e)))?;
         let opts = WriteOptions::new()
             .compression(None)
             .profile("")
             .chunk_size(Some(CHUNK_SIZE));
         let mut out = opts
             .create(BufWriter::new(file))
-            .map_err(|e| format!("{name}: {e}"))?;
-        let io = |e: mcap::McapError| format!("{name}: {e}");
+            .map_err(|e| format!("{name}: {}", crate::error::cause_message(&e)))?;
+        let io = |e: mcap::McapError| format!("{name}: {}", crate::error::cause_message(&e));
         let channel = |out: &mut Writer<_>, topic: &str, schema_name: &str, schema: &Value| {
-            let data = serde_json::to_vec(schema).map_err(|e| format!("{name}: {e}"))?;
+            let data = serde_json::to_vec(schema)
+                .map_err(|e| format!("{name}: {}", crate::error::cause_message(&e)))?;
             let sid = out
                 .add_schema(schema_name, "jsonschema", &data)
                 .map_err(io)?;
@@ -144,12 +146,15 @@ impl Recorder {
         if let (Some(g), Some(mut ch)) = (&info.geometry, geometry) {
             r.write(&mut ch, 0.0, &schema::scene_update_json(g))?;
         }
-        r.out.flush().map_err(|e| format!("{}: {e}", r.path))?;
+        r.out
+            .flush()
+            .map_err(|e| format!("{}: {}", r.path, crate::error::cause_message(&e)))?;
         Ok(r)
     }
 
     fn write(&mut self, ch: &mut Channel, time_s: f64, v: &Value) -> Result<(), String> {
-        let data = serde_json::to_vec(v).map_err(|e| format!("{}: {e}", self.path))?;
+        let data = serde_json::to_vec(v)
+            .map_err(|e| format!("{}: {}", self.path, crate::error::cause_message(&e)))?;
         let t = schema::stamp_ns(time_s);
         let header = MessageHeader {
             channel_id: ch.id,
@@ -160,7 +165,7 @@ impl Recorder {
         ch.sequence = ch.sequence.wrapping_add(1);
         self.out
             .write_to_known_channel(&header, &data)
-            .map_err(|e| format!("{}: {e}", self.path))
+            .map_err(|e| format!("{}: {}", self.path, crate::error::cause_message(&e)))
     }
 
     /// Record a pressure sample.
@@ -185,7 +190,9 @@ impl Recorder {
         let r = self.write(&mut ch, s.time_s, &schema::status_json(s));
         self.status = ch;
         r?;
-        self.out.flush().map_err(|e| format!("{}: {e}", self.path))
+        self.out
+            .flush()
+            .map_err(|e| format!("{}: {}", self.path, crate::error::cause_message(&e)))
     }
 
     /// Record a particle frame.
@@ -213,8 +220,9 @@ impl Recorder {
     pub fn finish(mut self) -> Result<(), String> {
         self.out
             .finish()
-            .map_err(|e| format!("{}: {e}", self.path))?;
+            .map_err(|e| format!("{}: {}", self.path, crate::error::cause_message(&e)))?;
         let mut w = self.out.into_inner();
-        std::io::Write::flush(&mut w).map_err(|e| format!("{}: {e}", self.path))
+        std::io::Write::flush(&mut w)
+            .map_err(|e| format!("{}: {}", self.path, crate::error::cause_message(&e)))
     }
 }
