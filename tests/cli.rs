@@ -61,7 +61,7 @@ fn edit(from: &str, to: &str) -> String {
 fn run(args: &[&str]) -> Result<(), String> {
     let argv = ["sionne", "run"].into_iter().chain(args.iter().copied());
     let cli = Cli::try_parse_from(argv).unwrap_or_else(|e| panic!("clap refused {args:?}: {e}"));
-    execute(cli)
+    execute(cli).map_err(|e| e.to_string())
 }
 
 /// The run fails with one line containing every one of `parts`; returns the line.

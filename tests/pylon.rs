@@ -54,7 +54,7 @@ fn run(name: &str, scene: &Path, args: &[&str]) -> (Result<(), String>, Option<V
         argv.extend(["--threads".to_owned(), "2".to_owned()]);
     }
     argv.extend(args.iter().map(|a| (*a).to_owned()));
-    let result = execute(Cli::parse_from(argv));
+    let result = execute(Cli::parse_from(argv)).map_err(|e| e.to_string());
     let json = std::fs::read_to_string(&summary)
         .ok()
         .map(|t| serde_json::from_str(&t).unwrap());

@@ -256,7 +256,7 @@ fn reported(dir: &Path, charts: &[&str]) -> (String, study::Findings) {
 fn report(dir: &Path, extra: &[&str]) -> Result<(), String> {
     let mut args = vec!["sionne", "report", dir.to_str().unwrap()];
     args.extend_from_slice(extra);
-    execute(Cli::try_parse_from(args).map_err(|e| e.to_string())?)
+    execute(Cli::try_parse_from(args).map_err(|e| e.to_string())?).map_err(|e| e.to_string())
 }
 
 /// Every chart of `names` is there as SVG and PNG, non-empty, with a PNG signature, and

@@ -7,6 +7,7 @@ use crate::run::{self, Length, RunOptions};
 use crate::scene;
 use crate::telemetry::{TelemetryOptions, DEFAULT_PREFIX};
 use clap::{Parser, Subcommand};
+use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -217,7 +218,6 @@ pub fn execute(cli: Cli) -> Result<(), Error> {
 
 /// `name  what` lines of a listing.
 fn listing<'a>(items: impl IntoIterator<Item = (&'a str, &'a str)>) -> String {
-    use std::fmt::Write as _;
     let mut s = String::new();
     for (name, what) in items {
         let _ = writeln!(s, "{name:<12} {what}");
@@ -304,8 +304,9 @@ fn report_command(dir: &std::path::Path, opts: &crate::study::ReportOptions) -> 
         dir.join("charts").display()
     );
     if outcome.wrong_not_caught > 0 {
-        text += &format!(
-            "{} point(s) are wrong but not caught (see the report)\n",
+        let _ = writeln!(
+            text,
+            "{} point(s) are wrong but not caught (see the report)",
             outcome.wrong_not_caught
         );
     }
@@ -435,8 +436,9 @@ fn run_command(args: &RunArgs) -> Result<(), Error> {
         if let Some(report) = &summary.pylon {
             text += &crate::pylon::flow::format_report(report);
         }
-        text += &format!(
-            "{}: {} particles, {} steps ({:.4} s simulated) in {:.2} s wall, {} particle-steps/s, {} thread(s), state {}\n",
+        let _ = writeln!(
+            text,
+            "{}: {} particles, {} steps ({:.4} s simulated) in {:.2} s wall, {} particle-steps/s, {} thread(s), state {}",
             summary.scene,
             summary.particles,
             summary.steps,

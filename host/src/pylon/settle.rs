@@ -109,13 +109,17 @@ pub fn settled_packing(
     }))
 }
 
+/// The settled particles and their mean speed (m/s), or the summary of a settling that a
+/// signal stopped.
+type Settle = Result<(Vec<ParticleInit>, f64), Box<Summary>>;
+
 /// The settling as a scenario of the run loop: no instruments; a kernel stop is an
 /// error of the settling.
-struct Settle<'a> {
+struct SettleScenario<'a> {
     origin: &'a str,
 }
 
-impl Scenario for Settle<'_> {
+impl Scenario for SettleScenario<'_> {
     fn explain(&self, err: &sionne_kernel::Error, _: &World<'_>, _: &Params, _: f64) -> String {
         format!("{}: settling: {err}", self.origin)
     }
@@ -173,7 +177,7 @@ fn settle(
     threads: &Threads,
     progress: bool,
     generated: &[ParticleInit],
-) -> Result<Result<(Vec<ParticleInit>, f64), Box<Summary>>, String> {
+) -> Result<Settle, String> {
     let mut capacity = sionne_kernel::Capacity::for_particles(generated.len(), params.walls.len());
     capacity.pairs =
         crate::build::pair_capacity(generated.len(), scene.run.skin_ratio, false, capacity.pairs);
@@ -201,7 +205,7 @@ fn settle(
         dt,
         threads,
         steps,
-        &mut Settle {
+        &mut SettleScenario {
             origin: &scene.origin,
         },
         &mut [&mut bar],

@@ -146,17 +146,27 @@ pub fn runs(
         .zip(facts)
         .zip(labels)
         .map(|((c, f), label)| {
-            let s = c.summary.clone().unwrap_or_default();
-            if c.summary.is_some() {
+            let s = c.summary.as_ref();
+            let p = c.pylon();
+            if s.is_some() {
                 for (name, absent) in [
-                    ("contact_force_median_n", s.contact_force_median_n.is_none()),
-                    ("contact_force_peak_n", s.contact_force_peak_n.is_none()),
+                    (
+                        "contact_force_median_n",
+                        p.and_then(|p| p.contact_force_median_n).is_none(),
+                    ),
+                    (
+                        "contact_force_peak_n",
+                        p.and_then(|p| p.contact_force_peak_n).is_none(),
+                    ),
                     (
                         "force_profile",
-                        s.force_profile.as_ref().is_none_or(Vec::is_empty),
+                        p.is_none_or(|p| p.force_profile.is_empty()),
                     ),
-                    ("bulk_density_kg_m3", s.bulk_density_kg_m3.is_none()),
-                    ("bond_number", s.bond_number.is_none()),
+                    (
+                        "bulk_density_kg_m3",
+                        p.and_then(|p| p.bulk_density_kg_m3).is_none(),
+                    ),
+                    ("bond_number", p.and_then(|p| p.bond_number).is_none()),
                 ] {
                     if absent && c.status == Status::Ok {
                         *missing.entry(name).or_default() += 1;
@@ -164,16 +174,16 @@ pub fn runs(
                 }
             }
             let mut non_finite = false;
-            let heights: Vec<Height> = s
-                .sensors
+            let heights: Vec<Height> = p
+                .map_or(&[][..], |p| p.sensors.as_slice())
                 .iter()
                 .filter_map(|sensor| {
-                    let (Some(z), Some(p)) = (sensor.height_m, sensor.pressure_mean_pa) else {
+                    let (z, Some(p)) = (sensor.height_m, sensor.pressure_mean_pa) else {
                         non_finite = true;
                         return None;
                     };
                     let std = sensor.pressure_std_pa.unwrap_or(f64::NAN);
-                    let n = sensor.samples.unwrap_or(0) as f64;
+                    let n = sensor.samples as f64;
                     // the grains' speed at the cell: the probe's (the flow slows in front of
                     // the pylon), else the imposed profile's
                     let imposed = match (f.profile, f.velocity_mps, f.flow_height_m) {
@@ -188,7 +198,7 @@ pub fn runs(
                     let n_eff = effective_samples(n, f.rate_hz, f.radius_mean_m, u);
                     let half = |w: Option<&HalfWindow>| {
                         let w = w?;
-                        let (Some(p), Some(std), Some(n)) =
+                        let (Some(p), Some(std), n) =
                             (w.pressure_mean_pa, w.pressure_std_pa, w.samples)
                         else {
                             return None;
@@ -232,22 +242,22 @@ pub fn runs(
                 index: c.index,
                 label: label.clone(),
                 status: c.status,
-                error: c.error.clone().or(s.error.clone()),
+                error: c.error.clone().or(s.and_then(|s| s.error.clone())),
                 facts: f.clone(),
-                froude: s.froude,
-                bond_number: s.bond_number,
-                bulk_density_kg_m3: s.bulk_density_kg_m3,
-                sigma_zz_pa: s.sigma_zz_pa,
+                froude: p.map(|p| p.froude),
+                bond_number: p.and_then(|p| p.bond_number),
+                bulk_density_kg_m3: p.and_then(|p| p.bulk_density_kg_m3),
+                sigma_zz_pa: p.and_then(|p| p.sigma_zz_pa),
                 pressure_pa,
                 pressure_se_pa: (pressure_pa.is_some() && se.is_finite()).then_some(se),
                 velocity_measured_mps: (!velocities.is_empty())
                     .then(|| velocities.iter().sum::<f64>() / velocities.len() as f64),
                 heights,
-                force_median_n: s.contact_force_median_n,
-                force_peak_n: s.contact_force_peak_n,
-                wall_s: s.wall_s,
-                particles: s.particles,
-                max_overlap_ratio: s.max_overlap_ratio_seen,
+                force_median_n: p.and_then(|p| p.contact_force_median_n),
+                force_peak_n: p.and_then(|p| p.contact_force_peak_n),
+                wall_s: s.map(|s| s.wall_s),
+                particles: s.map(|s| s.particles as u64),
+                max_overlap_ratio: p.map(|p| p.max_overlap_ratio_seen),
                 non_finite,
                 params: c.params.clone(),
             }

@@ -125,6 +125,7 @@ pub fn facts(study: &Study, notes: &mut Notes) -> Vec<Facts> {
 
 fn of(c: &CaseRecord, set: &BTreeMap<String, Value>, scene: Option<&PylonScene>) -> Facts {
     let s = c.summary.as_ref();
+    let p = c.pylon();
     let num = |key: &str| c.param(key).or(set.get(key).and_then(Value::as_f64));
     let text = |key: &str| {
         c.params
@@ -133,8 +134,8 @@ fn of(c: &CaseRecord, set: &BTreeMap<String, Value>, scene: Option<&PylonScene>)
             .and_then(Value::as_str)
             .map(str::to_owned)
     };
-    let profile = s
-        .and_then(|s| s.profile.as_deref())
+    let profile = p
+        .map(|p| p.profile.as_str())
         .and_then(Profile::parse)
         .or_else(|| text("flow.profile").as_deref().and_then(Profile::parse))
         .or(scene.map(|p| match p.flow.profile {
@@ -143,20 +144,20 @@ fn of(c: &CaseRecord, set: &BTreeMap<String, Value>, scene: Option<&PylonScene>)
         }));
     Facts {
         profile,
-        velocity_mps: s
-            .and_then(|s| s.imposed_velocity_mps)
+        velocity_mps: p
+            .map(|p| p.imposed_velocity_mps)
             .or_else(|| num(VELOCITY_PARAM))
             .or(scene.map(|p| p.flow.velocity)),
-        sigma_coh_pa: s
-            .and_then(|s| s.sigma_coh_pa)
+        sigma_coh_pa: p
+            .map(|p| p.sigma_coh_pa)
             .or_else(|| num("contact.sigma_coh"))
             .or(scene.map(|p| p.sigma_coh)),
-        flow_height_m: s
-            .and_then(|s| s.flow_height_m)
+        flow_height_m: p
+            .map(|p| p.flow_height_m)
             .or_else(|| num("flow.height"))
             .or(scene.map(|p| p.flow.height)),
-        dt_ratio: s
-            .and_then(|s| s.dt_ratio)
+        dt_ratio: p
+            .map(|p| p.dt_ratio)
             .or_else(|| num("run.dt_ratio"))
             .or(scene.and_then(|p| p.dt_ratio)),
         radius_mean_m: num("particles.radius_mean")
@@ -175,7 +176,7 @@ fn of(c: &CaseRecord, set: &BTreeMap<String, Value>, scene: Option<&PylonScene>)
         build: c
             .build
             .clone()
-            .or_else(|| s.and_then(|s| s.precision.clone()))
+            .or_else(|| s.map(|s| s.precision.clone()))
             .unwrap_or_else(|| "f32".to_owned()),
     }
 }

@@ -1,11 +1,11 @@
 //! Reading a sweep folder: `sweep.toml` (the spec), `results.jsonl` (one line per case)
 //! and, per case, `cases/<id>/force_chains.csv`, into typed records.
 //!
-//! The summary of a case is read leniently: every field is optional (`null` or absent —
-//! an older run, a non-finite number written as `null`), unknown fields are ignored, so
-//! the analysis can skip what a summary lacks and say so. Everything else is strict:
-//! a missing file, a line that is not the expected JSON, or an unknown `kind` is an error
-//! of one line naming the file and line.
+//! The summary of a case is read with the run's own types ([`RunSummary`]): a value
+//! that was not measured is `null` there (`None` here), fields that older summaries lack
+//! are optional, unknown fields are ignored. Everything else is strict too: a missing
+//! file, a line that is not the expected JSON, or an unknown `kind` is an error of one
+//! line naming the file and line.
 
 use serde::Deserialize;
 use serde_json::Value;
@@ -32,127 +32,11 @@ pub struct Sweep {
 /// How a case ended (`status` of its results line).
 pub use crate::sweep::results::Status;
 
-/// One sensor height of a summary (`sensors[]`).
-#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
-#[serde(default)]
-pub struct Sensor {
-    /// Height of the cell and probe above the floor, m.
-    pub height_m: Option<f64>,
-    /// Mean cell pressure over the window, Pa.
-    pub pressure_mean_pa: Option<f64>,
-    /// Standard deviation of the cell pressure over the window's samples, Pa.
-    pub pressure_std_pa: Option<f64>,
-    /// Mean streamwise velocity in the probe, m/s.
-    pub velocity_mean_mps: Option<f64>,
-    /// Its standard deviation, m/s.
-    pub velocity_std_mps: Option<f64>,
-    /// Samples in the window.
-    pub samples: Option<u64>,
-    /// Samples in which the probe held no particle.
-    pub empty_probe_samples: Option<u64>,
-    /// Mean streamwise velocity of the approach flow at this height, m/s (beside the
-    /// pylon, upstream; absent in summaries from before it was measured).
-    pub approach_velocity_mps: Option<f64>,
-    /// The cell pressure over the window's first half in time (absent in summaries from
-    /// before it was recorded).
-    pub first_half: Option<HalfWindow>,
-    /// The cell pressure over the window's second half.
-    pub second_half: Option<HalfWindow>,
-}
-
-/// A cell's pressure over one half of the window (`sensors[].first_half`, `second_half`).
-#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
-#[serde(default)]
-pub struct HalfWindow {
-    /// Mean cell pressure over the half, Pa.
-    pub pressure_mean_pa: Option<f64>,
-    /// Standard deviation of the cell pressure over the half's samples, Pa.
-    pub pressure_std_pa: Option<f64>,
-    /// Samples in the half.
-    pub samples: Option<u64>,
-}
-
-/// One streamwise slab of the contact-force profile in front of the pylon
-/// (`force_profile[]`).
-#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
-#[serde(default)]
-pub struct Slab {
-    /// Slab centre, streamwise, relative to the pylon's leading edge (negative upstream), m.
-    pub x_m: Option<f64>,
-    /// Time-averaged mean normal contact force magnitude of the contacts in the slab, N.
-    pub mean_force_n: Option<f64>,
-    /// Time-averaged median normal contact force magnitude of the slab's contacts, N.
-    pub median_force_n: Option<f64>,
-    /// Mean number of contacts in the slab per sample.
-    pub contacts: Option<f64>,
-}
-
-impl Slab {
-    /// The slab's force compared with the threshold × the control volume's median, N: its
-    /// median (like with like: the force distribution is skewed, so a slab's mean exceeds
-    /// the median everywhere), or its mean for summaries that have no median.
-    #[must_use]
-    pub fn force(&self) -> Option<f64> {
-        self.median_force_n.or(self.mean_force_n)
-    }
-}
-
-/// The `sionne run --summary` object of a case, every field optional.
-#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
-#[serde(default)]
-pub struct RunSummary {
-    /// Particles in the flow.
-    pub particles: Option<u64>,
-    /// Steps taken.
-    pub steps: Option<u64>,
-    /// Time step, s.
-    pub dt_s: Option<f64>,
-    /// Critical time step, s.
-    pub dt_crit_s: Option<f64>,
-    /// Wall-clock time of the stepping loop, s.
-    pub wall_s: Option<f64>,
-    /// Kernel precision ("f32" or "f64").
-    pub precision: Option<String>,
-    /// Why the run stopped early, if it did.
-    pub error: Option<String>,
-    /// Driving mode ("walls" or "recirculating").
-    pub mode: Option<String>,
-    /// Velocity profile ("plug" or "shear").
-    pub profile: Option<String>,
-    /// Imposed velocity U (at the surface for shear), m/s.
-    pub imposed_velocity_mps: Option<f64>,
-    /// Flow height h, m.
-    pub flow_height_m: Option<f64>,
-    /// Cohesion σ_coh, Pa.
-    pub sigma_coh_pa: Option<f64>,
-    /// Froude number U/√(g·h).
-    pub froude: Option<f64>,
-    /// Bond number σ_coh/σzz.
-    pub bond_number: Option<f64>,
-    /// Bulk density at mid-depth upstream, kg/m³.
-    pub bulk_density_kg_m3: Option<f64>,
-    /// σzz at mid-depth upstream, Pa.
-    pub sigma_zz_pa: Option<f64>,
-    /// Per sensor height, bottom up.
-    pub sensors: Vec<Sensor>,
-    /// Simulated flow time, s.
-    pub flow_time_s: Option<f64>,
-    /// Time step over the critical step.
-    pub dt_ratio: Option<f64>,
-    /// Largest overlap over the radius seen during the flow.
-    pub max_overlap_ratio_seen: Option<f64>,
-    /// Estimated impact overlap at U over the mean radius.
-    pub impact_overlap_ratio: Option<f64>,
-    /// Wall-clock time per simulated second of flow, s/s.
-    pub wall_s_per_simulated_s: Option<f64>,
-    /// Median normal contact force in the control volume in front of the pylon, averaged
-    /// over the sampling window, N.
-    pub contact_force_median_n: Option<f64>,
-    /// Largest normal contact force seen there in the window, N.
-    pub contact_force_peak_n: Option<f64>,
-    /// Contact-force profile, upstream to downstream, ending at the leading edge.
-    pub force_profile: Option<Vec<Slab>>,
-}
+/// The summary of a case: the very types `sionne run --summary` writes
+/// ([`crate::output::summary`]), so the study reads what the run wrote and nothing else.
+pub use crate::output::summary::{
+    HalfWindow, PylonReport, SensorReport as Sensor, Slab, Summary as RunSummary,
+};
 
 /// One line of `results.jsonl`.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
@@ -184,6 +68,12 @@ pub struct CaseRecord {
 }
 
 impl CaseRecord {
+    /// The pylon part of the case's summary, if it has one.
+    #[must_use]
+    pub fn pylon(&self) -> Option<&PylonReport> {
+        self.summary.as_ref().and_then(|s| s.pylon.as_ref())
+    }
+
     /// A numeric parameter of the case (`params[key]`), if set and a number.
     #[must_use]
     pub fn param(&self, key: &str) -> Option<f64> {
@@ -434,31 +324,47 @@ mod tests {
     }
 
     #[test]
-    fn reads_a_case_with_a_partial_summary_and_flattens_set() {
+    fn reads_a_case_with_an_old_summary_and_flattens_set() {
         let d = scratch("partial");
         std::fs::write(
             d.join("sweep.toml"),
             "name = \"s\"\nscene = \"mini-plug\"\nkind = \"reference\"\n[set]\nflow.height = 1.5\n\"run.dt_ratio\" = 0.1\n",
         )
         .unwrap();
-        std::fs::write(
-            d.join("results.jsonl"),
-            "{\"case\":\"000\",\"index\":0,\"label\":null,\"build\":\"f32\",\"params\":{\"flow.velocity\":4},\
-             \"exit_code\":0,\"status\":\"ok\",\"error\":null,\"summary\":{\"froude\":1.0,\"bond_number\":null,\
-             \"sensors\":[{\"height_m\":0.25,\"pressure_mean_pa\":100.0}],\"unknown\":3}}\n\n",
-        )
+        // A summary of schema version 1 (no `schema_version`, `stop`, halves), with a field
+        // this build does not know, a null Bo and a null approach velocity.
+        let mut summary: Value = serde_json::from_str(include_str!(
+            "../../../recordings/study/mini-plug/cases/000-velocity=2-sigma_coh=0/summary.json"
+        ))
         .unwrap();
+        summary["unknown"] = Value::from(3);
+        summary["bond_number"] = Value::Null;
+        summary["sensors"][0]["approach_velocity_mps"] = Value::Null;
+        for s in summary["sensors"].as_array_mut().unwrap() {
+            let s = s.as_object_mut().unwrap();
+            s.remove("first_half");
+            s.remove("second_half");
+        }
+        let line = format!(
+            "{{\"case\":\"000\",\"index\":0,\"label\":null,\"build\":\"f32\",\"params\":{{\"flow.velocity\":4}},\
+             \"exit_code\":0,\"status\":\"ok\",\"error\":null,\"summary\":{summary}}}\n\n"
+        );
+        std::fs::write(d.join("results.jsonl"), line).unwrap();
         let s = study(&d).unwrap();
         assert_eq!(s.sweep.kind, Kind::Reference);
         assert_eq!(s.sweep.set["flow.height"].as_f64(), Some(1.5));
         assert_eq!(s.sweep.set["run.dt_ratio"].as_f64(), Some(0.1));
         let c = &s.cases[0];
         assert_eq!(c.param("flow.velocity"), Some(4.0));
-        let sum = c.summary.as_ref().unwrap();
-        assert_eq!(sum.froude, Some(1.0));
+        let run = c.summary.as_ref().unwrap();
+        assert_eq!(run.schema_version, 1);
+        assert_eq!(run.stop, None);
+        let sum = c.pylon().unwrap();
+        assert_eq!(Some(sum.froude), summary["froude"].as_f64());
         assert_eq!(sum.bond_number, None);
-        assert_eq!(sum.sensors[0].pressure_std_pa, None);
-        assert!(sum.force_profile.is_none());
+        assert_eq!(sum.sensors[0].approach_velocity_mps, None);
+        assert!(sum.sensors[0].first_half.is_none());
+        assert!(!sum.force_profile.is_empty());
         let _ = std::fs::remove_dir_all(&d);
     }
 

@@ -175,7 +175,7 @@ pub fn analyse(study: Study, opts: ReportOptions) -> Findings {
         .iter()
         .zip(&study.cases)
         .map(|(r, c)| {
-            let profile = c.summary.as_ref().and_then(|s| s.force_profile.as_deref());
+            let profile = c.pylon().map(|p| p.force_profile.as_slice());
             match (r.usable(), profile, r.force_median_n) {
                 (true, Some(p), Some(m)) => standoff::standoffs(p, m, &opts.thresholds),
                 _ => Vec::new(),

@@ -37,8 +37,9 @@ fn slabs(profile: &[Slab]) -> Vec<(f64, f64)> {
     let mut s: Vec<(f64, f64)> = profile
         .iter()
         .filter_map(|s| {
-            let x = s.x_m.filter(|x| x.is_finite())?;
-            Some((x, s.force().filter(|f| f.is_finite()).unwrap_or(0.0)))
+            let x = Some(s.x_m).filter(|x| x.is_finite())?;
+            let f = s.force();
+            Some((x, if f.is_finite() { f } else { 0.0 }))
         })
         .collect();
     s.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -98,11 +99,11 @@ mod tests {
             .iter()
             .enumerate()
             .map(|(k, &f)| Slab {
-                x_m: Some(-0.04 - 0.08 * (n - 1 - k) as f64),
+                x_m: -0.04 - 0.08 * (n - 1 - k) as f64,
                 // The median is what counts; a mean far above it changes nothing.
-                mean_force_n: Some(10.0 * f),
-                median_force_n: Some(f),
-                contacts: Some(10.0),
+                mean_force_n: 10.0 * f,
+                median_force_n: f,
+                contacts: 10.0,
             })
             .collect()
     }
@@ -136,11 +137,10 @@ mod tests {
         p.reverse();
         assert!((standoff(&p, 1.0, 1.0).unwrap().distance_m - 0.16).abs() < 1e-12);
         let one = [Slab {
-            x_m: Some(-0.05),
-            // A summary without slab medians: the mean stands in.
-            mean_force_n: Some(5.0),
-            median_force_n: None,
-            contacts: None,
+            x_m: -0.05,
+            mean_force_n: 0.5,
+            median_force_n: 5.0,
+            contacts: 1.0,
         }];
         assert!((standoff(&one, 1.0, 1.0).unwrap().distance_m - 0.1).abs() < 1e-12);
     }

@@ -682,14 +682,10 @@ fn force_profile(
     let t0 = f.opts.thresholds[0];
     let mut series = Vec::new();
     for r in at_velocity(grid, p, u) {
-        let Some(profile) = case(f, r).and_then(|c| c.summary.as_ref()?.force_profile.as_ref())
-        else {
+        let Some(profile) = case(f, r).and_then(|c| c.pylon().map(|p| &p.force_profile)) else {
             continue;
         };
-        let pts: Vec<(f64, f64)> = profile
-            .iter()
-            .filter_map(|s| Some((s.x_m?, s.force()?)))
-            .collect();
+        let pts: Vec<(f64, f64)> = profile.iter().map(|s| (s.x_m, s.force())).collect();
         if pts.is_empty() {
             continue;
         }
