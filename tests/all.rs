@@ -9,6 +9,7 @@ mod contact;
 mod determinism;
 mod diagnostics;
 mod obstacles;
+mod outputs;
 mod periodic;
 mod properties;
 mod pylon;

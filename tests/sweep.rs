@@ -661,3 +661,38 @@ fn the_ci_accuracy_and_stability_sweeps_chart_their_findings() {
     let report = read(&out.join("report.md"));
     assert!(report.contains("rong but not caught"), "{report}");
 }
+
+/// A case whose run a signal killed is `failed` (not `refused`: the scene is not at
+/// fault), and a resumed sweep runs it again.
+#[test]
+fn a_killed_case_is_failed_and_rerun_on_resume() {
+    let dir = Scratch::new("killed");
+    let killer = dir.write("killer.sh", "#!/bin/sh\nkill -KILL $$\n");
+    let mut perms = std::fs::metadata(&killer).unwrap().permissions();
+    std::os::unix::fs::PermissionsExt::set_mode(&mut perms, 0o755);
+    std::fs::set_permissions(&killer, perms).unwrap();
+    let sweep = dir.write(
+        "k.toml",
+        "scene = 'bed-small'\n[set]\n'run.steps' = 3\n[grid]\nbuild = ['k']\n",
+    );
+    let out = dir.path("out");
+    let o = sionne(
+        &["sweep", s(&sweep), "--out", s(&out), "--quiet"],
+        &[("SIONNE_BUILD_K", s(&killer))],
+    );
+    assert_ok(&o);
+    assert!(stdout(&o).contains("failed         1"), "{}", stdout(&o));
+    let rows = results(&out);
+    assert_eq!(rows[0]["status"], "failed");
+    let e = rows[0]["error"].as_str().expect("error");
+    assert!(e.contains("killed by SIGKILL"), "{e}");
+    // Resume with a binary that runs: the failed case runs again and is ok.
+    let o = sionne(
+        &["sweep", s(&sweep), "--out", s(&out), "--quiet"],
+        &[("SIONNE_BUILD_K", BIN)],
+    );
+    assert_ok(&o);
+    let rows = results(&out);
+    assert_eq!(rows.len(), 1);
+    assert_eq!(rows[0]["status"], "ok", "{:?}", rows[0]);
+}

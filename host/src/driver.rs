@@ -212,7 +212,7 @@ pub fn drive(
         }
         if let Some(signal) = crate::interrupt::received() {
             let line = format!(
-                "{origin}: interrupted by {signal} during the {} at step {}",
+                "{origin}: interrupted ({signal}) during the {} at step {}",
                 scenario.phase(),
                 world.step_count()
             );

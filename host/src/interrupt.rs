@@ -6,21 +6,21 @@
 //! [`install`] blocks the three signals in the calling thread (and so in every thread it
 //! starts afterwards: call it before the worker threads exist, as `main` does) and waits
 //! for them on a thread of its own, which is how the signal's name is known. A process
-//! handler (the `ctrlc` crate) also catches them in threads started before; those are
-//! reported as "a signal".
+//! handler for SIGINT (the `ctrlc` crate) also catches Ctrl-C in threads started before
+//! (a test harness's); SIGTERM and SIGHUP delivered to such a thread end the process.
 
 use nix::sys::signal::{SigSet, Signal};
 use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
 use std::sync::OnceLock;
 
 static REQUESTED: AtomicBool = AtomicBool::new(false);
-/// Which signal: 0 unknown, else an index into [`NAMES`] + 1.
+/// Which signal: an index into [`NAMES`] + 1 (0: none yet).
 static WHICH: AtomicU8 = AtomicU8::new(0);
 static INSTALLED: OnceLock<Result<(), String>> = OnceLock::new();
 
 /// The signals, as the messages name them.
 const NAMES: [(Signal, &str); 3] = [
-    (Signal::SIGINT, "SIGINT (Ctrl-C)"),
+    (Signal::SIGINT, "Ctrl-C"),
     (Signal::SIGTERM, "SIGTERM"),
     (Signal::SIGHUP, "SIGHUP"),
 ];
@@ -56,7 +56,7 @@ pub fn install() -> Result<(), String> {
                     }
                 })
                 .map_err(|e| format!("cannot start the signal thread: {e}"))?;
-            ctrlc::set_handler(|| on_signal(0))
+            ctrlc::set_handler(|| on_signal(1))
                 .map_err(|e| format!("cannot install the Ctrl-C handler: {e}"))
         })
         .clone()
@@ -67,7 +67,8 @@ pub fn requested() -> bool {
     REQUESTED.load(Ordering::SeqCst)
 }
 
-/// The signal that requested a stop, by name, if one did.
+/// The signal that requested a stop, by name (`Ctrl-C` for SIGINT, `SIGTERM`, `SIGHUP`),
+/// if one did.
 pub fn received() -> Option<&'static str> {
     if !requested() {
         return None;
