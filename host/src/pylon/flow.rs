@@ -477,3 +477,62 @@ pub fn format_report(r: &PylonReport) -> String {
     );
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_window_without_samples_reports_n_a_and_null_never_zero() {
+        let empty = Stats::default();
+        let sensor = SensorReport {
+            height_m: 0.5,
+            pressure_mean_pa: empty.mean(),
+            pressure_std_pa: empty.std(),
+            velocity_mean_mps: empty.mean(),
+            velocity_std_mps: empty.std(),
+            samples: 0,
+            empty_probe_samples: 0,
+            approach_velocity_mps: None,
+            first_half: Some(half_window(&empty)),
+            second_half: Some(half_window(&empty)),
+        };
+        let report = PylonReport {
+            mode: "walls".into(),
+            profile: "plug".into(),
+            imposed_velocity_mps: 4.0,
+            flow_height_m: 1.5,
+            sigma_coh_pa: 0.0,
+            froude: 1.0,
+            bond_number: None,
+            bulk_density_kg_m3: None,
+            sigma_zz_pa: None,
+            sensors: vec![sensor],
+            flow_time_s: 0.0,
+            dt_ratio: 0.1,
+            sample_every_steps: 10,
+            impact_overlap_ratio: 0.01,
+            max_overlap_ratio_seen: 0.0,
+            particles_generated: 1,
+            packing_from_cache: false,
+            settle_wall_s: 0.0,
+            settle_mean_speed_mps: 0.0,
+            wall_s_per_simulated_s: None,
+            contact_force_median_n: None,
+            contact_force_peak_n: None,
+            force_profile: Vec::new(),
+        };
+        let table = format_report(&report);
+        let row = table.lines().nth(2).unwrap();
+        assert_eq!(row.matches("n/a").count(), 4, "{row}");
+        assert!(!row.contains("0.000"), "{row}");
+        let json = serde_json::to_value(&report).unwrap();
+        assert!(json["sensors"][0]["pressure_mean_pa"].is_null());
+        assert!(json["sensors"][0]["first_half"]["pressure_std_pa"].is_null());
+        assert!(json["wall_s_per_simulated_s"].is_null());
+        // One sample is measured: its spread is 0.
+        let mut one = Stats::default();
+        one.add(3.0);
+        assert_eq!((one.mean(), one.std()), (Some(3.0), Some(0.0)));
+    }
+}
