@@ -22,6 +22,16 @@ fn sionne(args: &[&str]) -> Output {
         .expect("run sionne")
 }
 
+/// `sionne ARGS` started (stdin closed, stderr piped).
+fn spawn(args: &[&str]) -> std::process::Child {
+    Command::new(BIN)
+        .args(args)
+        .stdin(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start sionne")
+}
+
 fn s(p: &Path) -> &str {
     p.to_str().expect("utf-8 temp path")
 }
@@ -266,22 +276,17 @@ fn the_summary_survives_a_failing_output_and_is_checked_first() {
 fn a_killed_run_leaves_whole_trace_rows() {
     let dir = Scratch::new("kill-trace");
     let trace = dir.path("t.csv");
-    let mut child = Command::new(BIN)
-        .args([
-            "run",
-            "bed-small",
-            "--steps",
-            "100000000",
-            "--quiet",
-            "--trace-every",
-            "1",
-            "--trace",
-            s(&trace),
-        ])
-        .stdin(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = spawn(&[
+        "run",
+        "bed-small",
+        "--steps",
+        "100000000",
+        "--quiet",
+        "--trace-every",
+        "1",
+        "--trace",
+        s(&trace),
+    ]);
     // Wait (by the file) until a few thousand rows are there.
     while std::fs::metadata(&trace).map_or(0, |m| m.len()) < 200_000 {
         assert!(child.try_wait().unwrap().is_none(), "the run ended early");
@@ -366,22 +371,17 @@ fn signals_are_named_and_stop_the_settling_cleanly() {
     for signal in ["TERM", "HUP"] {
         let sum = dir.path(&format!("{signal}.json"));
         let trace = dir.path(&format!("{signal}.csv"));
-        let child = Command::new(BIN)
-            .args([
-                "run",
-                "bed-small",
-                "--steps",
-                "100000000",
-                "--quiet",
-                "--summary",
-                s(&sum),
-                "--trace",
-                s(&trace),
-            ])
-            .stdin(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
+        let child = spawn(&[
+            "run",
+            "bed-small",
+            "--steps",
+            "100000000",
+            "--quiet",
+            "--summary",
+            s(&sum),
+            "--trace",
+            s(&trace),
+        ]);
         // Wait (by the file) until it steps.
         while std::fs::metadata(&trace).map_or(0, |m| m.len()) < 2_000 {
             std::thread::sleep(Duration::from_millis(5));
@@ -405,20 +405,15 @@ fn signals_are_named_and_stop_the_settling_cleanly() {
         ),
     );
     let sum = dir.path("settle.json");
-    let mut child = Command::new(BIN)
-        .args([
-            "run",
-            s(&scene),
-            "--steps",
-            "10",
-            "--quiet",
-            "--summary",
-            s(&sum),
-        ])
-        .stdin(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = spawn(&[
+        "run",
+        s(&scene),
+        "--steps",
+        "10",
+        "--quiet",
+        "--summary",
+        s(&sum),
+    ]);
     std::thread::sleep(Duration::from_millis(1500));
     assert!(child.try_wait().unwrap().is_none(), "still settling");
     send(&child, "TERM");
