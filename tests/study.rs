@@ -57,7 +57,9 @@ fn force_profile(u: f64, sigma: f64) -> Value {
         .rev()
         .map(|k| {
             let x = -0.04 - 0.08 * f64::from(k);
-            json!({"x_m": x, "mean_force_n": MEDIAN * (0.5 + 3.0 * (x / l).exp()), "contacts": 12.0})
+            // the slab's median is what the standoff compares; the mean is above it
+            let f = MEDIAN * (0.5 + 3.0 * (x / l).exp());
+            json!({"x_m": x, "mean_force_n": 1.5 * f, "median_force_n": f, "contacts": 12.0})
         })
         .collect();
     Value::Array(slabs)
@@ -87,6 +89,17 @@ fn summary(u: f64, sigma: f64, pressures: &[f64], extra: &[(&str, Value)]) -> Va
         "contact_force_median_n": MEDIAN, "contact_force_peak_n": 6.0 * MEDIAN,
         "force_profile": force_profile(u, sigma),
     });
+    // The rest of a summary (the run's fields the study does not read).
+    let rest = json!({
+        "time_s": 0.27, "threads": 2, "particle_steps_per_s": 1.4e6, "rebuilds": 100,
+        "ke_translational_j": 1.0e3, "ke_rotational_j": 10.0, "contacts": 40000,
+        "max_overlap_ratio": 0.1, "bonds": 0, "bonds_broken": 0, "bonds_formed": 0,
+        "state_hash": "0123456789abcdef", "sample_every_steps": 18, "particles_generated": 16000,
+        "packing_from_cache": true, "settle_wall_s": 0.0, "settle_mean_speed_mps": 0.0,
+    });
+    for (k, v) in rest.as_object().unwrap() {
+        s[k.as_str()] = v.clone();
+    }
     for (k, v) in extra {
         s[*k] = v.clone();
     }
@@ -185,20 +198,18 @@ fn reference_fixture(name: &str) -> PathBuf {
             k += 1;
         }
     }
-    // an older run at 10 m/s: no contact-force fields, no window halves
+    // an older run at 10 m/s: no contact-force readings, an empty profile, no window
+    // halves
     let mut old = summary(10.0, 0.0, &pressures(10.0, 0.0), &[]);
     for c in old["sensors"].as_array_mut().unwrap() {
         let c = c.as_object_mut().unwrap();
         c.remove("first_half");
         c.remove("second_half");
     }
-    for f in [
-        "contact_force_median_n",
-        "contact_force_peak_n",
-        "force_profile",
-    ] {
+    for f in ["contact_force_median_n", "contact_force_peak_n"] {
         old.as_object_mut().unwrap().remove(f);
     }
+    old["force_profile"] = json!([]);
     lines.push(line(
         k,
         "012-velocity=10-sigma_coh=0",
