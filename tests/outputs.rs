@@ -22,6 +22,14 @@ fn sionne(args: &[&str]) -> Output {
         .expect("run sionne")
 }
 
+/// `sionne run bed-small --steps STEPS --quiet ARGS` to completion.
+fn bed(steps: u64, args: &[&str]) -> Output {
+    let steps = steps.to_string();
+    let mut all = vec!["run", "bed-small", "--steps", &steps, "--quiet"];
+    all.extend_from_slice(args);
+    sionne(&all)
+}
+
 /// `sionne ARGS` started (stdin closed, stderr piped).
 fn spawn(args: &[&str]) -> std::process::Child {
     Command::new(BIN)
@@ -75,17 +83,7 @@ fn pylon_scene(dir: &Scratch, extra: &str) -> PathBuf {
 #[test]
 fn devices_fifos_and_links_are_never_replaced() {
     let dir = Scratch::new("special");
-    let o = sionne(&[
-        "run",
-        "bed-small",
-        "--steps",
-        "5",
-        "--quiet",
-        "--summary",
-        "/dev/null",
-        "--trace",
-        "/dev/null",
-    ]);
+    let o = bed(5, &["--summary", "/dev/null", "--trace", "/dev/null"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let meta = std::fs::metadata("/dev/null").unwrap();
     assert!(
@@ -93,15 +91,7 @@ fn devices_fifos_and_links_are_never_replaced() {
         "/dev/null is still a device"
     );
     // /dev/full: written to directly, so the write fails and says why.
-    let o = sionne(&[
-        "run",
-        "bed-small",
-        "--steps",
-        "5",
-        "--quiet",
-        "--summary",
-        "/dev/full",
-    ]);
+    let o = bed(5, &["--summary", "/dev/full"]);
     fails_with(&o, &["--summary /dev/full: no space left on device"]);
     assert!(std::fs::metadata("/dev/full")
         .unwrap()
@@ -111,15 +101,7 @@ fn devices_fifos_and_links_are_never_replaced() {
     let target = dir.write("target.json", "old");
     let link = dir.path("link.json");
     std::os::unix::fs::symlink(&target, &link).unwrap();
-    let o = sionne(&[
-        "run",
-        "bed-small",
-        "--steps",
-        "5",
-        "--quiet",
-        "--summary",
-        s(&link),
-    ]);
+    let o = bed(5, &["--summary", s(&link)]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(link.symlink_metadata().unwrap().file_type().is_symlink());
     assert_eq!(summary(&target).steps, 5);
@@ -130,15 +112,7 @@ fn devices_fifos_and_links_are_never_replaced() {
         .status()
         .unwrap()
         .success());
-    let o = sionne(&[
-        "run",
-        "bed-small",
-        "--steps",
-        "5",
-        "--quiet",
-        "--trace",
-        s(&fifo),
-    ]);
+    let o = bed(5, &["--trace", s(&fifo)]);
     fails_with(&o, &["--trace", "FIFO that nobody reads"]);
     assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
     // With a reader, the trace goes down the FIFO and the FIFO stays one.
@@ -161,17 +135,7 @@ fn devices_fifos_and_links_are_never_replaced() {
         }
         std::thread::sleep(Duration::from_millis(5));
     };
-    let o = sionne(&[
-        "run",
-        "bed-small",
-        "--steps",
-        "5",
-        "--quiet",
-        "--trace",
-        s(&fifo),
-        "--trace-every",
-        "1",
-    ]);
+    let o = bed(5, &["--trace", s(&fifo), "--trace-every", "1"]);
     assert!(o.status.success(), "{}", stderr(&o));
     drop(hold);
     let read = reader.wait_with_output().unwrap();
@@ -226,17 +190,7 @@ fn the_summary_survives_a_failing_output_and_is_checked_first() {
         ("--trace", "--trace /dev/full"),
         ("--record", "--record /dev/full"),
     ] {
-        let o = sionne(&[
-            "run",
-            "bed-small",
-            "--steps",
-            "20",
-            "--quiet",
-            option,
-            "/dev/full",
-            "--summary",
-            s(&sum),
-        ]);
+        let o = bed(20, &[option, "/dev/full", "--summary", s(&sum)]);
         // Defect 8: a full disk says so, naming the output.
         fails_with(&o, &[msg, "no space left on device"]);
         let s = summary(&sum);
@@ -245,28 +199,13 @@ fn the_summary_survives_a_failing_output_and_is_checked_first() {
     }
     // Nothing runs (the trace is not even created) when the summary cannot be written.
     let trace = dir.path("t.csv");
-    let o = sionne(&[
-        "run",
-        "bed-small",
-        "--steps",
-        "20",
-        "--quiet",
-        "--trace",
-        s(&trace),
-        "--summary",
-        "/nonexistent/s.json",
-    ]);
+    let o = bed(
+        20,
+        &["--trace", s(&trace), "--summary", "/nonexistent/s.json"],
+    );
     fails_with(&o, &["--summary /nonexistent/s.json", "does not exist"]);
     assert!(!trace.exists(), "refused before the run");
-    let o = sionne(&[
-        "run",
-        "bed-small",
-        "--steps",
-        "20",
-        "--quiet",
-        "--summary",
-        s(&dir.0),
-    ]);
+    let o = bed(20, &["--summary", s(&dir.0)]);
     fails_with(&o, &["--summary", "is a folder"]);
 }
 
@@ -498,28 +437,10 @@ fn usage_errors_are_one_line_and_exit_1() {
 fn summaries_of_each_kind_round_trip_through_the_study_reader() {
     let dir = Scratch::new("round-trip");
     let plain = dir.path("plain.json");
-    let o = sionne(&[
-        "run",
-        "bed-small",
-        "--steps",
-        "10",
-        "--quiet",
-        "--summary",
-        s(&plain),
-    ]);
+    let o = bed(10, &["--summary", s(&plain)]);
     assert!(o.status.success(), "{}", stderr(&o));
     let failed = dir.path("failed.json");
-    let o = sionne(&[
-        "run",
-        "bed-small",
-        "--steps",
-        "10",
-        "--quiet",
-        "--summary",
-        s(&failed),
-        "--trace",
-        "/dev/full",
-    ]);
+    let o = bed(10, &["--summary", s(&failed), "--trace", "/dev/full"]);
     assert_eq!(o.status.code(), Some(1));
     let scene = pylon_scene(&dir, "");
     let pylon = dir.path("pylon.json");
