@@ -10,6 +10,7 @@ mod determinism;
 mod diagnostics;
 mod inputs;
 mod obstacles;
+mod outputs;
 mod periodic;
 mod properties;
 mod pylon;

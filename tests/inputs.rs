@@ -15,7 +15,7 @@ fn run(args: &[&str]) -> Result<(), String> {
         .chain(args.iter().copied())
         .chain(["--quiet"]);
     let cli = Cli::try_parse_from(argv).unwrap_or_else(|e| panic!("clap refused {args:?}: {e}"));
-    execute(cli)
+    execute(cli).map_err(|e| e.to_string())
 }
 
 /// The run is refused with one line that contains every one of `parts` and none of

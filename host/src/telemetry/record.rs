@@ -219,14 +219,14 @@ fn frame_bytes(p: &[ParticleRecord]) -> usize {
 
 /// Create the file with its header, metadata and the scene attachment.
 fn open(path: &Path, info: &RunInfo) -> Result<Writer<BufWriter<File>>, String> {
-    let file = File::create(path).map_err(|e| e.to_string())?;
+    let file = File::create(path).map_err(|e| crate::error::io_message(&e))?;
     let opts = WriteOptions::new()
         .compression(None)
         .profile("")
         .chunk_size(Some(CHUNK_SIZE));
     let mut out = opts
         .create(BufWriter::new(file))
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| crate::error::cause_message(&e))?;
     let program = BTreeMap::from([
         ("name".to_owned(), "sionne".to_owned()),
         ("version".to_owned(), env!("CARGO_PKG_VERSION").to_owned()),
@@ -234,7 +234,7 @@ fn open(path: &Path, info: &RunInfo) -> Result<Writer<BufWriter<File>>, String> 
         ("scene".to_owned(), info.scene_origin.clone()),
         ("epoch_ns".to_owned(), EPOCH_NS.to_string()),
     ]);
-    let io = |e: mcap::McapError| e.to_string();
+    let io = |e: mcap::McapError| crate::error::cause_message(&e);
     out.write_metadata(&Metadata {
         name: "sionne".to_owned(),
         metadata: program,
@@ -280,7 +280,7 @@ struct Worker {
 impl Worker {
     /// Write every job until the stepping side closes the queue, then the summary.
     fn run(mut self, jobs: &Receiver<Job>) -> Result<(), String> {
-        let io = |e: mcap::McapError| e.to_string();
+        let io = |e: mcap::McapError| crate::error::cause_message(&e);
         for job in jobs {
             self.job(job).map_err(io)?;
         }
@@ -301,7 +301,7 @@ impl Worker {
         }
         self.out.finish().map_err(io)?;
         let mut file = self.out.into_inner();
-        std::io::Write::flush(&mut file).map_err(|e| e.to_string())
+        std::io::Write::flush(&mut file).map_err(|e| crate::error::io_message(&e))
     }
 
     fn job(&mut self, job: Job) -> Result<(), mcap::McapError> {
