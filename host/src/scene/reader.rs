@@ -112,34 +112,46 @@ impl<'a> Section<'a> {
     }
 
     pub(crate) fn vec3_opt(&self, key: &str) -> Result<Option<[f64; 3]>, SceneError> {
-        const EXPECTED: &str = "an array of 3 numbers";
+        self.array3_opt(key, "an array of 3 numbers", |k, e| {
+            let x = number(e)?;
+            Some(if !x.is_finite() {
+                Err(self.err(key, format!("must be finite, element {k} is {x}")))
+            } else if !within_magnitude(x) {
+                Err(self.err(key, format!("element {k}: {}", beyond_magnitude(x))))
+            } else {
+                Ok(x)
+            })
+        })
+    }
+
+    /// An array of exactly three elements, each read by `element` (element number from 1;
+    /// `None`: not of the expected kind, `Some(Err)`: of the kind but refused).
+    fn array3_opt<T: Copy + Default>(
+        &self,
+        key: &str,
+        expected: &str,
+        element: impl Fn(usize, &Value) -> Option<Result<T, SceneError>>,
+    ) -> Result<Option<[T; 3]>, SceneError> {
         let Some(v) = self.table.get(key) else {
             return Ok(None);
         };
         let Value::Array(a) = v else {
-            return Err(self.wrong_type(key, EXPECTED, v));
+            return Err(self.wrong_type(key, expected, v));
         };
         if a.len() != 3 {
             return Err(self.err(
                 key,
-                format!("expected {EXPECTED}, found {} elements", a.len()),
+                format!("expected {expected}, found {} elements", a.len()),
             ));
         }
-        let mut out = [0.0; 3];
+        let mut out = [T::default(); 3];
         for (k, (o, e)) in out.iter_mut().zip(a).enumerate() {
-            let x = number(e).ok_or_else(|| {
-                self.err(
+            *o = element(k + 1, e).unwrap_or_else(|| {
+                Err(self.err(
                     key,
-                    format!("expected {EXPECTED}, element {} is {}", k + 1, describe(e)),
-                )
+                    format!("expected {expected}, element {} is {}", k + 1, describe(e)),
+                ))
             })?;
-            if !x.is_finite() {
-                return Err(self.err(key, format!("must be finite, element {} is {x}", k + 1)));
-            }
-            if !within_magnitude(x) {
-                return Err(self.err(key, format!("element {}: {}", k + 1, beyond_magnitude(x))));
-            }
-            *o = x;
         }
         Ok(Some(out))
     }
@@ -157,30 +169,10 @@ impl<'a> Section<'a> {
     }
 
     pub(crate) fn bool3_opt(&self, key: &str) -> Result<Option<[bool; 3]>, SceneError> {
-        const EXPECTED: &str = "an array of 3 booleans";
-        let Some(v) = self.table.get(key) else {
-            return Ok(None);
-        };
-        let Value::Array(a) = v else {
-            return Err(self.wrong_type(key, EXPECTED, v));
-        };
-        if a.len() != 3 {
-            return Err(self.err(
-                key,
-                format!("expected {EXPECTED}, found {} elements", a.len()),
-            ));
-        }
-        let mut out = [false; 3];
-        for (k, (o, e)) in out.iter_mut().zip(a).enumerate() {
-            let Value::Boolean(b) = e else {
-                return Err(self.err(
-                    key,
-                    format!("expected {EXPECTED}, element {} is {}", k + 1, describe(e)),
-                ));
-            };
-            *o = *b;
-        }
-        Ok(Some(out))
+        self.array3_opt(key, "an array of 3 booleans", |_, e| match e {
+            Value::Boolean(b) => Some(Ok(*b)),
+            _ => None,
+        })
     }
 
     pub(crate) fn str_opt(&self, key: &str) -> Result<Option<&'a str>, SceneError> {
