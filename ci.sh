@@ -76,7 +76,7 @@ fi
 echo "ok: $(grep -c . <<<"$graph") lines, no std/alloc feature"
 
 step "benches build"
-cargo bench -p sionne-benches --no-run
+cargo bench --profile ci -p sionne-benches --no-run
 
 echo
 echo "ci.sh: all checks passed"

@@ -66,14 +66,16 @@ fn summary(path: &Path) -> Summary {
     Summary::from_json(&text).expect("the summary reads back")
 }
 
-/// A pylon scene on the pylon tests' shared packing cache (settled once per geometry).
+/// A pylon scene on the pylon tests' shared packing cache (settled once per geometry),
+/// its measurement window open from the start of the flow so that the tests' few steps
+/// hold samples (a window that holds none is refused).
 fn pylon_scene(dir: &Scratch, extra: &str) -> PathBuf {
     let cache = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("pylon-tests/cache");
     std::fs::create_dir_all(&cache).unwrap();
     dir.write(
         "pylon.toml",
         &format!(
-            "base = \"mini-plug\"\n{extra}\n[particles]\ncache = \"{}\"\n",
+            "base = \"mini-plug\"\n{extra}\n[sensors]\nstart = 0.0\n[particles]\ncache = \"{}\"\n",
             cache.display()
         ),
     )
@@ -151,11 +153,12 @@ fn force_chains_on_a_full_device_fail_but_the_summary_is_written() {
     let dir = Scratch::new("chains-full");
     let scene = pylon_scene(&dir, "");
     let sum = dir.path("s.json");
+    // 20 steps of 56 µs: the 1 kHz window holds a sample.
     let o = sionne(&[
         "run",
         s(&scene),
         "--steps",
-        "4",
+        "20",
         "--threads",
         "2",
         "--quiet",
@@ -170,7 +173,7 @@ fn force_chains_on_a_full_device_fail_but_the_summary_is_written() {
         .file_type()
         .is_char_device());
     let s = summary(&sum);
-    assert_eq!(s.steps, 4, "every step ran");
+    assert_eq!(s.steps, 20, "every step ran");
     assert_eq!(s.stop, Some(Stop::Output));
     assert!(s
         .error
