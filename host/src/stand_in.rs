@@ -1,6 +1,7 @@
-//! A STAND-IN for the pylon's pressure cells and velocity sensors, until the pylon scene
-//! has real ones: the domain's height is cut into [`STAND_IN_BANDS`] horizontal bands and
-//! each band is one "cell" at the band's mid-height, reporting
+//! A stand-in for the pylon's pressure cells and velocity sensors in a scene without
+//! instruments (a pylon scene publishes its real cells and probes at `[sensors] rate`):
+//! the domain's height is cut into [`STAND_IN_BANDS`] horizontal bands and each band is one
+//! "cell" at the band's mid-height, reporting
 //!
 //! - as "pressure", the kinetic energy density of the band, ½ Σ m|v|² / V_band (J/m³ = Pa:
 //!   the dynamic pressure scale of the flow there), and
@@ -8,7 +9,7 @@
 //!   an empty band).
 //!
 //! It is computed from the world's particles in id order (deterministic) and costs one pass
-//! over the particles per sample. Replace [`stand_in_samples`] with the real sensors.
+//! over the particles per sample.
 
 use sionne_kernel::{Domain, PressureSample, VelocitySample, World, MAX_CELLS};
 

@@ -86,39 +86,41 @@ pub struct PylonReport {
     pub mode: String,
     /// Velocity profile (`plug` or `shear`).
     pub profile: String,
-    /// Imposed velocity U (at the surface for shear), m/s.
+    /// Imposed velocity U, the drive's velocity (the surface value for a shear profile), m/s.
     pub imposed_velocity_mps: f64,
     /// Flow height h, m.
     pub flow_height_m: f64,
     /// Cohesion σ_coh, Pa.
     pub sigma_coh_pa: f64,
-    /// Fr = U/√(g·h).
+    /// Fr = U/√(g·h), with the imposed U and the full flow height h.
     pub froude: f64,
-    /// Bo = σ_coh/σzz (`null` without a σzz reading).
+    /// Bo = σ_coh/σzz, σzz at mid-depth upstream (`null` without a σzz reading).
     pub bond_number: Option<f64>,
-    /// Mean bulk density at mid-depth in the reference region, kg/m³.
+    /// Mean bulk density at mid-depth in the reference region upstream, over the window
+    /// (solid fraction × grain density in spheres of radius 5 r̄), kg/m³.
     pub bulk_density_kg_m3: Option<f64>,
     /// Mean σzz at mid-depth in the reference region, Pa.
     pub sigma_zz_pa: Option<f64>,
     /// Per sensor height, bottom up.
     pub sensors: Vec<SensorReport>,
-    /// Simulated flow time, s.
+    /// Simulated time of flow (settling excluded), s.
     pub flow_time_s: f64,
     /// Time step over the critical step.
     pub dt_ratio: f64,
-    /// Steps between instrument samples (`[sensors] rate`).
+    /// Steps between instrument samples: `[sensors] rate` in steps of dt.
     pub sample_every_steps: u64,
-    /// Estimated impact overlap at U over the mean radius.
+    /// Estimated overlap of a grain of mean radius meeting the pylon at U, over its radius:
+    /// U·√(4ρ/3E) for the linear law.
     pub impact_overlap_ratio: f64,
-    /// Largest overlap over the radius seen during the flow.
+    /// Largest overlap over the smaller radius seen during the flow.
     pub max_overlap_ratio_seen: f64,
-    /// Particles generated before settling.
+    /// Particles generated before settling and cutting.
     pub particles_generated: usize,
-    /// Whether the settled packing came from the cache.
+    /// Whether the settled tile came from `particles.cache`.
     pub packing_from_cache: bool,
     /// Wall-clock time of the settling, s.
     pub settle_wall_s: f64,
-    /// Mean particle speed at the end of the settling, m/s.
+    /// Mean particle speed at the end of the settling (how close to rest it got), m/s.
     pub settle_mean_speed_mps: f64,
     /// Wall-clock time per simulated second of flow, s/s (`null` without flow).
     pub wall_s_per_simulated_s: Option<f64>,
