@@ -16,7 +16,10 @@ bin="$root/target/$profile/sionne"
 
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
-"$bin" run mini-plug --steps 300 --sample-every 30 --particles-every 150 --threads 2 \
+# 300 steps are 0.017 s of flow: the scene's window opens at the flow's start so that it
+# holds samples (the preset's opens at 0.1 s, and an empty window is refused).
+printf 'base = "mini-plug"\n[sensors]\nstart = 0.0\n' >"$tmp/mini-plug.toml"
+"$bin" run "$tmp/mini-plug.toml" --steps 300 --sample-every 30 --particles-every 150 --threads 2 \
     --record "$tmp/mini-plug.mcap" --quiet
 "$bin" run bed-small --steps 400 --sample-every 20 --particles-every 100 \
     --record "$tmp/bed-small.mcap" --quiet
