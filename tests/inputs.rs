@@ -268,7 +268,11 @@ fn a_value_beyond_the_kernels_arithmetic_names_its_key() {
             &["run.dt", "wall.prism"],
         );
     }
-    // Within range but too narrow for the kernel's f32 corners: named at parse time.
+    // Within range but too narrow for the kernel's f32 corners: named at parse time (an
+    // f64 build holds such corners, so there the scene is valid).
+    if sionne_kernel::math::PRECISION != "f32" {
+        return;
+    }
     let scene = based_on(&dir, "mini-plug", "[pylon]\nwidth = 1e-9\n");
     refused(
         run(&[&scene]),
@@ -290,6 +294,11 @@ fn a_settle_drag_shorter_than_a_step_names_settle_drag_time() {
 
 #[test]
 fn a_csv_radius_beyond_the_kernel_names_the_line_once() {
+    // A 1e30 m grain's mass overflows f32, not f64: the f64 build runs it.
+    if sionne_kernel::math::PRECISION != "f32" {
+        eprintln!("skipped: a 1e30 m radius is within the f64 kernel's range");
+        return;
+    }
     let dir = Scratch::new("radius");
     dir.write("p.csv", "x,y,z,r\n0.5,0.5,0.5,1e30\n");
     let scene = text(&dir.write("s.toml", PLAIN));
