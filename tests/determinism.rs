@@ -83,3 +83,115 @@ fn bonds_keep_the_same_bits_for_one_two_and_three_threads() {
         );
     }
 }
+
+/// `k` chunks run on the calling thread in reverse order (any schedule must do).
+struct Reversed(usize);
+
+impl sionne_kernel::Executor for Reversed {
+    fn chunks(&self) -> usize {
+        self.0
+    }
+    fn run<C: Send>(&self, chunks: &mut [C], work: &(dyn Fn(&mut C) + Sync)) {
+        for c in chunks.iter_mut().rev() {
+            work(c);
+        }
+    }
+}
+
+/// A periodic box of jittered spheres with pseudo-random velocities (the reference Hooke
+/// law, no gravity), stepped 300 times with `chunks` ranges run in reverse order: the bits
+/// of every position, velocity, spin and force, and the listed bond breakages.
+fn reversed_ranges(
+    chunks: usize,
+    bond: Option<sionne_kernel::Bond>,
+) -> (Vec<u64>, Vec<sionne_kernel::BondBreak>) {
+    use sionne_kernel::{Capacity, ContactLaw, Domain, Params, Real, Sphere, DEFAULT_DT_SAFETY};
+    let n = 8 * 8 * 8;
+    let mut arena = sionne_host::arena::Arena::new(Capacity {
+        particles: n,
+        pairs: 8 * n,
+        wall_contacts: 1,
+        cells: 2 * n,
+        bonds: true,
+    });
+    let mut world = arena.world().unwrap();
+    let mut seed = 12_345u32;
+    let mut random = move || {
+        seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+        (seed >> 8) as Real / (1u32 << 24) as Real - 0.5
+    };
+    for k in 0..n {
+        let c = [k % 8, (k / 8) % 8, k / 64].map(|c| c as Real * 0.08 + 0.04);
+        let mut s = Sphere::at_rest(
+            [c[0] + 0.004 * random(), c[1] + 0.004 * random(), c[2]],
+            0.041 + 0.004 * random(),
+            500.0,
+        );
+        s.velocity = [random(), random(), random()];
+        world.spawn(s).unwrap();
+    }
+    let params = Params {
+        dt: 1e-4,
+        gravity: [0.0; 3],
+        contact: ContactLaw::Hooke {
+            kn: 6283.0,
+            kt: 2513.0,
+            gamma_n: 20.0,
+            gamma_t: 10.0,
+            mu: 0.5,
+        },
+        domain: Domain {
+            lo: [0.0; 3],
+            hi: [0.64; 3],
+            periodic: [true; 3],
+        },
+        walls: sionne_kernel::heapless::Vec::new(),
+        skin: 0.004,
+        dt_safety: DEFAULT_DT_SAFETY as Real,
+        max_overlap_ratio: 0.5,
+        bond,
+        forcing: None,
+        ramp_time: 0.0,
+    };
+    let exec = Reversed(chunks);
+    let mut breaks = Vec::new();
+    let mut rebuilds = 0;
+    for _ in 0..300 {
+        rebuilds += u32::from(world.step(&params, &exec).unwrap().rebuilt);
+        breaks.extend_from_slice(world.bond_breaks());
+    }
+    assert!(rebuilds > 2, "the lists must be rebuilt ({rebuilds})");
+    let mut bits = Vec::new();
+    for id in 0..n {
+        for v in [
+            world.position(id),
+            world.velocity(id),
+            world.omega(id),
+            world.force(id),
+        ] {
+            bits.extend(v.unwrap().map(|c| u64::from(c.to_bits())));
+        }
+    }
+    (bits, breaks)
+}
+
+/// The fused kick-drift: particles that cross-range pairs read drift in a phase of their
+/// own, every other one inside the assembly; any number of ranges gives the same bits.
+#[test]
+fn the_fused_drift_gives_the_same_bits_for_one_to_four_ranges() {
+    let one = reversed_ranges(1, None);
+    for chunks in 2..=4 {
+        assert!(reversed_ranges(chunks, None) == one, "{chunks} ranges");
+    }
+}
+
+/// Bond breakages are listed from per-range logs; any number of ranges lists them alike.
+#[test]
+fn bond_breakages_are_listed_alike_for_one_to_four_ranges() {
+    let bond = Some(sionne_kernel::Bond::from_cohesion(20.0));
+    let one = reversed_ranges(1, bond);
+    assert!(!one.1.is_empty(), "some bonds must break");
+    for chunks in 2..=4 {
+        assert!(reversed_ranges(chunks, bond) == one, "{chunks} ranges");
+    }
+}
