@@ -96,20 +96,7 @@ pub fn parse(root: &Table, origin: &str, text: &str, base: &Path) -> Result<Scen
     let contact = scene::parse_contact(&contact_section)?;
     let bond = scene::parse_bond(&contact_section)?;
     let sigma_coh = contact_section.f64_opt("sigma_coh")?.unwrap_or(0.0);
-    let run_s = sub(
-        "run",
-        &[
-            "dt",
-            "dt_ratio",
-            "gravity",
-            "steps",
-            "duration",
-            "skin_ratio",
-            "dt_safety",
-            "max_overlap_ratio",
-            "pairs_per_particle",
-        ],
-    )?;
+    let run_s = sub("run", &[scene::RUN_KEYS, &["dt_ratio"]].concat())?;
     let (run, dt_ratio) = parse_run(&run_s)?;
 
     let pylon_scene = PylonScene {

@@ -57,6 +57,18 @@ pub fn load(name_or_path: &str) -> Result<Scene, SceneError> {
     )))
 }
 
+/// The `[run]` keys of every scene (a pylon scene adds `dt_ratio`).
+pub(crate) const RUN_KEYS: &[&str] = &[
+    "dt",
+    "gravity",
+    "steps",
+    "duration",
+    "skin_ratio",
+    "dt_safety",
+    "max_overlap_ratio",
+    "pairs_per_particle",
+];
+
 /// Parse scene TOML text; `base` is the folder relative paths resolve against.
 ///
 /// # Errors
@@ -112,16 +124,7 @@ pub fn parse(text: &str, origin: &str, base: &Path) -> Result<Scene, SceneError>
         origin,
         "[run]".to_owned(),
         top.table_req("run")?,
-        &[
-            "dt",
-            "gravity",
-            "steps",
-            "duration",
-            "skin_ratio",
-            "dt_safety",
-            "max_overlap_ratio",
-            "pairs_per_particle",
-        ],
+        RUN_KEYS,
     )?)?;
     let walls = parse_walls(&top, &domain)?;
 
