@@ -149,6 +149,7 @@ fn reversed_ranges(
         skin: 0.004,
         dt_safety: DEFAULT_DT_SAFETY as Real,
         max_overlap_ratio: 0.5,
+        overlap: sionne_kernel::OverlapPolicy::Stop,
         bond,
         forcing: None,
         ramp_time: 0.0,

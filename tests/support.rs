@@ -30,6 +30,7 @@ pub fn params(contact: ContactLaw, dt: Real, size: Real) -> Params {
         skin: 0.01,
         dt_safety: 0.5,
         max_overlap_ratio: 0.5,
+        overlap: sionne_kernel::OverlapPolicy::Stop,
         bond: None,
         forcing: None,
         ramp_time: 0.0,

@@ -55,6 +55,7 @@ pub fn dense_bed(n: usize) -> (Vec<Sphere>, Params, Capacity) {
         skin: 0.016,
         dt_safety: 0.2,
         max_overlap_ratio: 0.5,
+        overlap: sionne_kernel::OverlapPolicy::Stop,
         bond: None,
         forcing: None,
         ramp_time: 0.0,

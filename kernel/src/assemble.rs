@@ -23,7 +23,7 @@ use crate::contact::{self, Law, PairStats};
 use crate::exec::MAX_CHUNKS;
 use crate::integrate;
 use crate::math::{self, Real, Vec3};
-use crate::params::Forcing;
+use crate::params::{Forcing, OverlapPolicy};
 use crate::storage::{Aux, Body, BondSlot, PairOut, PairSlot, WallSlot};
 use crate::wall::{self, WallNow};
 
@@ -46,6 +46,10 @@ pub(crate) struct AssembleStats {
     pub worst_wall_particle: u32,
     /// First particle with a non-finite state (storage index + 1; 0 = none).
     pub non_finite: u32,
+    /// Particle centres inside a prism (on or behind its surface).
+    pub inside_prisms: u32,
+    /// First particle that crossed a wall (storage index + 1; 0 = none), and the wall.
+    pub crossed: (u32, u8),
 }
 
 /// Read-only inputs shared by every range.
@@ -68,6 +72,8 @@ pub(crate) struct Shared<'a> {
     pub bond: Option<BondLaw>,
     /// The forcing band, when the flow is driven by one.
     pub forcing: Option<Forcing>,
+    /// What large overlaps do (see [`wall::wall_contact`]).
+    pub overlap: OverlapPolicy,
 }
 
 /// Where a range of particles `[start, end)` meets the cross pairs: `[start, head)` holds
@@ -365,11 +371,23 @@ fn close(job: &mut AssembleJob<'_>, p: usize, shared: &Shared<'_>, stats: &mut A
     let wall_bonds = shared.bond.as_ref().filter(|l| l.bond.walls);
     for slot in &mut job.walls[lo..hi] {
         let w = &shared.walls_now[slot.wall as usize];
-        let hit = wall::wall_contact(b, w, shared.law, shared.history_dt, &mut slot.shear);
+        let hit = wall::wall_contact(
+            b,
+            w,
+            shared.law,
+            shared.history_dt,
+            shared.overlap,
+            &mut slot.shear,
+            &mut slot.side,
+        );
+        if slot.side == wall::side::CROSSED && stats.crossed.0 == 0 {
+            stats.crossed = (job.start + p as u32 + 1, slot.wall);
+        }
         if let Some(hit) = &hit {
             force += hit.force;
             torque += hit.torque;
             stats.wall_contacts += 1;
+            stats.inside_prisms += u32::from(hit.closest.face.is_some());
             if hit.overlap_ratio > stats.max_wall_overlap_ratio {
                 stats.max_wall_overlap_ratio = hit.overlap_ratio;
                 stats.worst_wall_particle = job.start + p as u32;

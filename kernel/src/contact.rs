@@ -3,7 +3,7 @@
 //! only its own slot and output).
 
 use crate::math::{self, Real, Vec3};
-use crate::params::ContactLaw;
+use crate::params::{ContactLaw, COINCIDENT_FRACTION};
 use crate::storage::{Body, PairSlot};
 
 /// Per-contact coefficients of the law.
@@ -190,6 +190,9 @@ pub(crate) struct PairStats {
     pub max_overlap_ratio: Real,
     /// Storage index of a particle in the pair with the largest ratio.
     pub worst_particle: u32,
+    /// Smallest storage index `i` + 1 of a pair whose centres are coincident (closer than
+    /// [`COINCIDENT_FRACTION`] of the radius sum); 0 = none.
+    pub coincident: u32,
 }
 
 /// The contact of one listed pair (`a` = particle `i`, `b` = particle `j`, `del` the branch
@@ -212,6 +215,9 @@ pub(crate) fn pair_contact(
         return None;
     }
     let r = math::sqrt(rsq);
+    if r < COINCIDENT_FRACTION * radsum {
+        stats.coincident = first_of(stats.coincident, slot.i + 1);
+    }
     let touch = Touch {
         del,
         r,
@@ -246,6 +252,17 @@ impl PairStats {
             self.max_overlap_ratio = other.max_overlap_ratio;
             self.worst_particle = other.worst_particle;
         }
+        self.coincident = first_of(self.coincident, other.coincident);
+    }
+}
+
+/// The smaller of two "storage index + 1" markers, 0 meaning none: the same whichever
+/// chunk found which, so the same for any thread count.
+#[inline]
+pub(crate) fn first_of(a: u32, b: u32) -> u32 {
+    match (a, b) {
+        (0, x) | (x, 0) => x,
+        (x, y) => x.min(y),
     }
 }
 

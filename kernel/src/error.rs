@@ -13,6 +13,22 @@ pub enum Cause {
     Overlap,
     /// A particle moved more than half the neighbour skin in one step.
     TooFast,
+    /// Two particle centres came closer than [`crate::COINCIDENT_FRACTION`] of their
+    /// radius sum: the contact normal is undefined ([`crate::OverlapPolicy::Measure`]).
+    Coincident,
+    /// A particle crossed a plane wall so that its contact normal flipped: its centre more
+    /// than one radius behind a full plane, or behind a segment it touched from the front
+    /// at the step before ([`crate::OverlapPolicy::Measure`]).
+    ThroughWall {
+        /// Index of the wall in [`crate::Params::walls`].
+        wall: u8,
+    },
+    /// A particle centre inside a prism crossed its medial axis: the least-deep face, the
+    /// one that pushes it out, changed while it was inside ([`crate::OverlapPolicy::Measure`]).
+    ThroughPrism {
+        /// Index of the wall in [`crate::Params::walls`].
+        wall: u8,
+    },
 }
 
 /// Everything the kernel can refuse or stop on.
@@ -113,6 +129,15 @@ impl fmt::Display for Cause {
             Cause::NonFinite => "a non-finite position, velocity or force",
             Cause::Overlap => "an overlap beyond max_overlap_ratio of the smaller radius",
             Cause::TooFast => "a displacement beyond half the neighbour skin in one step",
+            Cause::Coincident => {
+                "two particle centres within 1 % of their radius sum (the contact normal is undefined)"
+            }
+            Cause::ThroughWall { .. } => {
+                "a particle crossed a wall (its contact normal flipped)"
+            }
+            Cause::ThroughPrism { .. } => {
+                "a particle inside a prism crossed its medial axis (the face pushing it out changed)"
+            }
         })
     }
 }

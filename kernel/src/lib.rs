@@ -13,6 +13,7 @@ mod grid;
 mod integrate;
 pub mod math;
 mod neighbor;
+mod overlap;
 mod params;
 pub mod samples;
 mod sensor;
@@ -29,9 +30,10 @@ pub use diagnostics::Fnv1a;
 pub use error::{Cause, Error};
 pub use exec::{Executor, Serial, MAX_CHUNKS};
 pub use math::Real;
+pub use overlap::Overlap;
 pub use params::{
-    Bond, ContactLaw, Domain, Forcing, Params, Profile, Reform, Shape, Wall, DEFAULT_DT_SAFETY,
-    MAX_PRISM_VERTICES, MAX_WALLS,
+    Bond, ContactLaw, Domain, Forcing, OverlapPolicy, Params, Profile, Reform, Shape, Wall,
+    COINCIDENT_FRACTION, DEFAULT_DT_SAFETY, MAX_PRISM_VERTICES, MAX_WALLS,
 };
 pub use samples::{ParticleRecord, PressureSample, RunStatus, VelocitySample, MAX_CELLS};
 pub use sensor::{PressureCell, ProbeReading, VelocityProbe, MAX_PROBES};

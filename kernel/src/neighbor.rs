@@ -640,6 +640,7 @@ impl History for WallSlot {
     }
     fn carry_from(&mut self, old: &mut Self) {
         self.shear = old.shear;
+        self.side = old.side;
         self.bond = old.bond;
     }
 }

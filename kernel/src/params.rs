@@ -16,6 +16,34 @@ pub const MAX_PRISM_VERTICES: usize = 8;
 /// guard stops are at 1.4 ×: a margin of five.
 pub const DEFAULT_DT_SAFETY: f64 = 0.2;
 
+/// Centres closer than this fraction of their radius sum are coincident: the contact
+/// normal (the branch vector's direction) is no longer resolved, and under
+/// [`OverlapPolicy::Measure`] the step stops with [`crate::Cause::Coincident`]. At 1 % of
+/// the radius sum of two 40 mm grains (0.8 mm) a branch vector between coordinates of
+/// order 10 m is still about 800 f32 units of the last place long: its direction is known to
+/// about 0.1°, so the stop comes before the normal is lost, and long after the grains have
+/// gone through each other.
+pub const COINCIDENT_FRACTION: Real = 0.01;
+
+/// What the step does with large overlaps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum OverlapPolicy {
+    /// Stop when an overlap exceeds [`Params::max_overlap_ratio`] of the smaller radius
+    /// ([`crate::Cause::Overlap`]). A wall contact whose centre is on or behind the surface
+    /// is evaluated at 10⁻³ R from it (the force stops growing).
+    Stop,
+    /// Measure large overlaps (the step statistics report the largest) and stop only on
+    /// states that are numerically broken: coincident centres
+    /// ([`crate::Cause::Coincident`], see [`COINCIDENT_FRACTION`]), a centre that crossed a
+    /// wall so that its contact normal flips ([`crate::Cause::ThroughWall`]: more than one
+    /// radius behind a full plane, or behind a segment it touched from the front) or the
+    /// pylon's medial axis ([`crate::Cause::ThroughPrism`]), and non-finite states. A centre
+    /// on or behind a wall's surface is pushed out along the surface normal (a prism: its
+    /// least-deep face) with the true overlap R − d (d < 0 behind).
+    Measure,
+}
+
 /// The linear spring–dashpot contact with Coulomb friction, in one of two conventions.
 ///
 /// For overlap δ > 0 along the unit normal n (from `j` to `i`), relative velocity
@@ -471,8 +499,11 @@ pub struct Params {
     pub skin: Real,
     /// `dt` may be at most `dt_safety` × the critical step (default [`DEFAULT_DT_SAFETY`]).
     pub dt_safety: Real,
-    /// Stop when an overlap exceeds this fraction of the smaller radius (default 0.5).
+    /// Stop when an overlap exceeds this fraction of the smaller radius (default 0.5;
+    /// with [`OverlapPolicy::Stop`] only).
     pub max_overlap_ratio: Real,
+    /// Whether large overlaps stop the step or are measured (see [`OverlapPolicy`]).
+    pub overlap: OverlapPolicy,
     /// The parallel bond, or `None` for a cohesionless run (no bond state is touched).
     pub bond: Option<Bond>,
     /// A forcing band relaxing velocities to a profile, or `None`.
@@ -558,6 +589,7 @@ pub(crate) fn test_params(domain: Domain, gamma: (Real, Real), skin: Real) -> Pa
         skin,
         dt_safety: DEFAULT_DT_SAFETY as Real,
         max_overlap_ratio: 0.5,
+        overlap: OverlapPolicy::Stop,
         bond: None,
         forcing: None,
         ramp_time: 0.0,

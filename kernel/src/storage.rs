@@ -180,6 +180,8 @@ pub struct WallSlot {
     pub(crate) particle: u32,
     /// Wall index in [`crate::Params::walls`].
     pub(crate) wall: u8,
+    /// Where the centre was at the last evaluation (`wall::side`; fits the padding).
+    pub(crate) side: u8,
     /// Tangential spring displacement, m.
     pub(crate) shear: Vec3,
     /// Bond to the wall (only used when the run bonds walls).
@@ -191,6 +193,7 @@ impl WallSlot {
     pub const ZERO: WallSlot = WallSlot {
         particle: 0,
         wall: 0,
+        side: 0,
         shear: Vec3::ZERO,
         bond: BondSlot::ZERO,
     };

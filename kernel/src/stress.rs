@@ -551,8 +551,9 @@ impl World<'_> {
             ) else {
                 continue;
             };
-            let mut shear = slot.shear;
-            if let Some(hit) = wall::wall_contact(b, now, &law, 0.0, &mut shear) {
+            let (mut shear, mut side) = (slot.shear, slot.side);
+            let hit = wall::wall_contact(b, now, &law, 0.0, params.overlap, &mut shear, &mut side);
+            if let Some(hit) = hit {
                 visit(slot.wall, b, &hit);
             }
         }

@@ -10,7 +10,7 @@
 
 use crate::contact::{self, Coefficients, Law, Touch};
 use crate::math::{self, Real, Vec3};
-use crate::params::{Shape, Wall, MAX_PRISM_VERTICES};
+use crate::params::{OverlapPolicy, Shape, Wall, MAX_PRISM_VERTICES};
 use crate::storage::Body;
 
 /// A wall's geometry resolved for the current step.
@@ -68,6 +68,9 @@ pub(crate) struct Closest {
     pub distance: Real,
     /// Unit normal of the surface there, pointing to the centre's side.
     pub normal: Vec3,
+    /// For a centre on or inside a prism's surface, the face that is least deep (the one
+    /// whose normal this is); `None` outside a prism and for planes.
+    pub face: Option<u8>,
 }
 
 impl Closest {
@@ -166,7 +169,11 @@ impl WallNow {
                 if segment && distance < 0.0 {
                     return None;
                 }
-                Some(Closest { distance, normal })
+                Some(Closest {
+                    distance,
+                    normal,
+                    face: None,
+                })
             }
             ShapeNow::Prism {
                 corners,
@@ -175,6 +182,46 @@ impl WallNow {
             } => Some(prism_closest(&corners[..count], &normals[..count], x)),
         }
     }
+}
+
+impl WallNow {
+    /// Whether `x` lies in a segment's band, behind it (where the thin plate has nothing to
+    /// touch).
+    fn behind_segment(&self, x: Vec3) -> bool {
+        match self.shape {
+            ShapeNow::Plane {
+                point,
+                normal,
+                z_lo,
+                z_hi,
+            } => {
+                let segment = z_lo > Real::NEG_INFINITY || z_hi < Real::INFINITY;
+                segment && x.z >= z_lo && x.z < z_hi && (x - point).dot(normal) < 0.0
+            }
+            ShapeNow::Prism { .. } => false,
+        }
+    }
+
+    /// Whether the wall is a full (unbounded) plane.
+    fn is_full_plane(&self) -> bool {
+        matches!(self.shape, ShapeNow::Plane { z_lo, z_hi, .. }
+            if z_lo == Real::NEG_INFINITY && z_hi == Real::INFINITY)
+    }
+}
+
+/// The wall-contact history byte ([`crate::storage::WallSlot`]`::side`): where the centre
+/// was at the contact's last evaluation. A crossing is a change of side that no contact
+/// normal can follow, so it needs the step before: one byte per wall contact, no
+/// allocation.
+pub(crate) mod side {
+    /// Not touching (or not evaluated yet).
+    pub const NONE: u8 = 0;
+    /// Touching from the particles' side of the surface.
+    pub const FRONT: u8 = 1;
+    /// Centre inside a prism, below face `k`: `INSIDE + k`.
+    pub const INSIDE: u8 = 2;
+    /// Crossed (the step stops under [`crate::OverlapPolicy::Measure`]).
+    pub const CROSSED: u8 = u8::MAX;
 }
 
 /// Closest point of a vertical convex prism to `x`: outside, the nearest point of the
@@ -210,6 +257,7 @@ fn prism_closest(corners: &[[Real; 2]], normals: &[[Real; 2]], x: Vec3) -> Close
             Closest {
                 distance: d,
                 normal: math::vec3([dx / d, dy / d, 0.0]),
+                face: None,
             }
         }
         _ => {
@@ -217,6 +265,7 @@ fn prism_closest(corners: &[[Real; 2]], normals: &[[Real; 2]], x: Vec3) -> Close
             Closest {
                 distance: deepest.0,
                 normal: math::vec3([nk[0], nk[1], 0.0]),
+                face: Some(deepest.1 as u8),
             }
         }
     }
@@ -235,36 +284,85 @@ pub(crate) struct WallHit {
 }
 
 /// The particle–wall contact, or `None` (and the history reset) when they do not touch.
+///
+/// `side` is the contact's history byte ([`side`]); under [`OverlapPolicy::Measure`] it
+/// becomes [`side::CROSSED`] (and no force acts) when the centre crossed the wall so that
+/// the contact normal flips:
+/// - a full plane: the centre is more than one radius behind it (d ≤ −R);
+/// - a segment (a thin plate): the centre is behind it, and touched it from the front at
+///   the last evaluation (a centre entering the band from a neighbouring segment while
+///   behind it has nothing to touch, as with [`OverlapPolicy::Stop`]);
+/// - a prism: the centre is inside and its least-deep face — the face whose normal pushes it
+///   out — is not the one of the last evaluation. Inside a convex prism the least-deep face
+///   changes exactly on the prism's medial axis (the points equally deep below two faces),
+///   so this is the particle crossing the medial axis, on its way through the pylon to
+///   another face.
+///
+/// A centre closer to the surface than 10⁻³ R (on or behind it) has no usable branch
+/// vector; under `Measure` the law acts along the surface normal with the true overlap
+/// R − d, Fₙ = kₙ·(R − d) (d < 0 behind the surface, so the push keeps growing with the
+/// penetration); under `Stop` it acts at d = 10⁻³ R (the force stops growing, and the
+/// overlap guard stops the run).
 #[inline(always)]
 pub(crate) fn wall_contact(
     body: &Body,
     wall: &WallNow,
     law: &Law,
     dt: Real,
+    policy: OverlapPolicy,
     shear: &mut Vec3,
+    side: &mut u8,
 ) -> Option<WallHit> {
+    let measure = policy == OverlapPolicy::Measure;
     let Some(closest) = wall.closest(body.x) else {
+        *side = if measure && *side == side::FRONT && wall.behind_segment(body.x) {
+            side::CROSSED
+        } else {
+            side::NONE
+        };
         *shear = Vec3::ZERO;
         return None;
     };
     let d = closest.distance;
     if d >= body.radius {
         *shear = Vec3::ZERO;
+        *side = side::NONE;
         return None;
     }
-    // A centre on or behind the surface has no usable normal distance: evaluate the law
-    // at a tiny positive one (the force still pushes out) and report the true overlap,
-    // which the overlap guard (ratio <= 1) then stops on.
-    let d_eff = if d > body.radius * 1e-3 {
-        d
+    let now = match closest.face {
+        Some(k) => side::INSIDE + k,
+        None => side::FRONT,
+    };
+    if measure {
+        let was_inside = (side::INSIDE..side::CROSSED).contains(side);
+        let crossed = match closest.face {
+            Some(_) => was_inside && *side != now,
+            None => d <= -body.radius && wall.is_full_plane(),
+        };
+        if crossed {
+            *side = side::CROSSED;
+            *shear = Vec3::ZERO;
+            return None;
+        }
+    }
+    *side = now;
+    let near = body.radius * 1e-3;
+    let (d_eff, radsum) = if d > near {
+        (d, body.radius)
+    } else if measure {
+        // The branch vector at 10⁻³ R along the normal, and the radius sum that gives the
+        // true overlap: radsum − r = R − d.
+        (near, near + (body.radius - d))
     } else {
-        body.radius * 1e-3
+        // Evaluated at 10⁻³ R: the force still pushes out; the true overlap is reported,
+        // and the overlap guard (ratio <= 1) stops on it.
+        (near, body.radius)
     };
     let del = closest.normal * d_eff;
     let touch = Touch {
         del,
         r: d_eff,
-        radsum: body.radius,
+        radsum,
         vrel: body.v - wall.velocity,
         spin: body.w * body.radius,
     };
@@ -276,4 +374,208 @@ pub(crate) fn wall_contact(
         overlap_ratio: (body.radius - d) / body.radius,
         closest,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{test_params, ContactLaw, Domain, OverlapPolicy};
+    use crate::storage::InlineStorage;
+    use crate::{Cause, Error, Serial, Sphere, World};
+
+    const E: Real = 1e5;
+    const R: Real = 0.04;
+
+    /// A square prism of half-width `a` centred at (0.5, 0.5).
+    fn square(a: Real) -> Wall {
+        let (c0, c1) = (0.5 - a, 0.5 + a);
+        Wall::prism(&[[c0, c0], [c1, c0], [c1, c1], [c0, c1]]).unwrap()
+    }
+
+    fn undamped() -> Law {
+        Law::new(ContactLaw::Linear {
+            modulus: E,
+            stiffness_ratio: 2.5,
+            damping_normal: 0.0,
+            damping_shear: 0.0,
+            mu: 0.5,
+        })
+    }
+
+    fn body_at(x: Vec3) -> Body {
+        let mass = 500.0 * (4.0 / 3.0) * math::PI * R * R * R;
+        Body {
+            x,
+            v: Vec3::ZERO,
+            w: Vec3::ZERO,
+            radius: R,
+            mass,
+            inv_mass: 1.0 / mass,
+            inv_inertia: 1.0 / (0.4 * mass * R * R),
+        }
+    }
+
+    #[test]
+    fn a_centre_inside_the_prism_is_pushed_out_of_its_nearest_face_with_the_true_overlap() {
+        let wall = WallNow::at(&square(0.2), 0.0, 0.0);
+        let kn = E * math::PI * R; // the wall stiffness E·π·R
+        // A centre 0.5 R inside the face x = 0.3 (outward normal −x), off the medial axis.
+        for depth in [0.5 * R, 1.5 * R] {
+            let x = Vec3::new(0.3 + depth, 0.45, 0.5);
+            let (mut shear, mut side) = (Vec3::ZERO, side::NONE);
+            let hit = wall_contact(
+                &body_at(x),
+                &wall,
+                &undamped(),
+                1e-5,
+                OverlapPolicy::Measure,
+                &mut shear,
+                &mut side,
+            )
+            .unwrap();
+            let d = -depth;
+            let expected = kn * (R - d);
+            assert!(
+                math::abs(hit.force.x + expected) < 1e-5 * expected,
+                "{:?} vs {}",
+                hit.force,
+                -expected
+            );
+            assert!(math::abs(hit.force.y) < 1e-6 * expected && hit.force.z == 0.0);
+            assert!(math::abs(hit.overlap_ratio - (R - d) / R) < 1e-5);
+            // Face 3 runs from corner (c0, c1) to (c0, c0): the face x = 0.3.
+            assert_eq!(side, side::INSIDE + 3);
+        }
+        // Under Stop the law acts at 10⁻³ R: the force stops growing.
+        let x = Vec3::new(0.3 + 0.5 * R, 0.45, 0.5);
+        let (mut shear, mut side) = (Vec3::ZERO, side::NONE);
+        let hit = wall_contact(
+            &body_at(x),
+            &wall,
+            &undamped(),
+            1e-5,
+            OverlapPolicy::Stop,
+            &mut shear,
+            &mut side,
+        )
+        .unwrap();
+        let clamped = kn * (R - 1e-3 * R);
+        assert!(math::abs(hit.force.x + clamped) < 1e-5 * clamped, "{:?}", hit.force);
+    }
+
+    #[test]
+    fn a_centre_behind_a_full_plane_is_held_up_to_one_radius_then_stops() {
+        let wall = WallNow::at(&Wall::floor(0.0), 0.0, 0.0);
+        let kn = E * math::PI * R;
+        let contact = |z: Real, side: &mut u8| {
+            let mut shear = Vec3::ZERO;
+            wall_contact(
+                &body_at(Vec3::new(0.5, 0.5, z)),
+                &wall,
+                &undamped(),
+                1e-5,
+                OverlapPolicy::Measure,
+                &mut shear,
+                side,
+            )
+        };
+        let mut s = side::NONE;
+        let hit = contact(-0.5 * R, &mut s).unwrap();
+        assert!(math::abs(hit.force.z - kn * 1.5 * R) < 1e-5 * kn * R, "{:?}", hit.force);
+        assert_eq!(s, side::FRONT);
+        assert!(contact(-1.01 * R, &mut s).is_none());
+        assert_eq!(s, side::CROSSED);
+    }
+
+    #[test]
+    fn a_centre_that_touched_a_segment_and_got_behind_it_crossed() {
+        let seg = Wall::segment([0.1, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.5]);
+        let wall = WallNow::at(&seg, 0.0, 0.0);
+        let mut s = side::NONE;
+        let mut shear = Vec3::ZERO;
+        let at = |x: Real| body_at(Vec3::new(x, 0.5, 0.25));
+        let law = undamped();
+        let m = OverlapPolicy::Measure;
+        // Entering the band while behind it: nothing to touch, no crossing.
+        assert!(wall_contact(&at(0.09), &wall, &law, 1e-5, m, &mut shear, &mut s).is_none());
+        assert_eq!(s, side::NONE);
+        // Touching from the front, then behind: crossed.
+        assert!(wall_contact(&at(0.12), &wall, &law, 1e-5, m, &mut shear, &mut s).is_some());
+        assert_eq!(s, side::FRONT);
+        assert!(wall_contact(&at(0.099), &wall, &law, 1e-5, m, &mut shear, &mut s).is_none());
+        assert_eq!(s, side::CROSSED);
+    }
+
+    fn world_params(policy: OverlapPolicy) -> crate::Params {
+        let domain = Domain {
+            lo: [0.0; 3],
+            hi: [1.0; 3],
+            periodic: [false; 3],
+        };
+        let mut p = test_params(domain, (0.0, 0.0), 0.01);
+        p.contact = ContactLaw::Linear {
+            modulus: E,
+            stiffness_ratio: 2.5,
+            damping_normal: 0.0,
+            damping_shear: 0.0,
+            mu: 0.5,
+        };
+        p.dt = 2e-5;
+        p.max_overlap_ratio = 1.0;
+        p.overlap = policy;
+        let _ = p.walls.push(square(0.02));
+        p
+    }
+
+    /// A sphere driven by a constant load into a prism 0.04 m wide: the push of the
+    /// face it entered by holds it until it reaches the medial axis.
+    fn drive_through(policy: OverlapPolicy) -> (Error, Real) {
+        let mut storage: InlineStorage<2, 16, 8, 8, 513> = InlineStorage::new();
+        let mut world = World::new(storage.view()).unwrap();
+        let params = world_params(policy);
+        world
+            .spawn(Sphere::at_rest([0.5 - 0.02 - R, 0.501, 0.5], R, 500.0))
+            .unwrap();
+        let kn = E * math::PI * R;
+        // Three times the face's largest push before the medial axis, kₙ·(R + 0.02 m).
+        world.set_load(0, [3.0 * kn * (R + 0.02), 0.0, 0.0]);
+        for _ in 0..20_000 {
+            if let Err(e) = world.step(&params, &Serial) {
+                return (e, world.position(0).unwrap()[0]);
+            }
+        }
+        panic!("no stop");
+    }
+
+    #[test]
+    fn a_sphere_driven_to_the_prisms_medial_axis_stops_with_the_named_cause() {
+        let (err, x) = drive_through(OverlapPolicy::Measure);
+        assert!(
+            matches!(
+                err,
+                Error::Unstable {
+                    particle: 0,
+                    cause: Cause::ThroughPrism { wall: 0 },
+                    ..
+                }
+            ),
+            "{err:?}"
+        );
+        // At y = 0.501 the medial axis is crossed at x = 0.499, where the face y = 0.52
+        // becomes less deep than the face x = 0.48 it entered by (within a step's travel).
+        assert!(x > 0.499 && x < 0.502, "{x}");
+        // Under Stop the overlap guard stops it first, at the surface (ratio 1).
+        let (err, x) = drive_through(OverlapPolicy::Stop);
+        assert!(
+            matches!(
+                err,
+                Error::Unstable {
+                    cause: Cause::Overlap,
+                    ..
+                }
+            ),
+            "{err:?}"
+        );
+        assert!(x < 0.485, "{x}");
+    }
 }

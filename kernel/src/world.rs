@@ -9,7 +9,7 @@ use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
 use crate::integrate::{self, DriftJob};
 use crate::math::{self, Real, Vec3};
 use crate::neighbor::{self, Lists, Tables};
-use crate::params::{Domain, Forcing, Params, MAX_WALLS};
+use crate::params::{Domain, Forcing, OverlapPolicy, Params, MAX_WALLS};
 use crate::stability;
 use crate::storage::{Aux, Body, BondSlot, Capacity, PairOut, PairSlot, Storage, WallSlot};
 use crate::wall::WallNow;
@@ -64,6 +64,9 @@ pub struct StepStats {
     pub bonds_broken: u32,
     /// Bonds that formed this step.
     pub bonds_formed: u32,
+    /// Particle centres inside a prism (the pylon) — deep penetrations held by the prism
+    /// contact under [`crate::OverlapPolicy::Measure`].
+    pub centres_inside_prisms: u32,
 }
 
 /// The parameters the last validation was done for (re-validated when they change).
@@ -116,6 +119,8 @@ pub struct World<'a> {
     next_displacement: Real,
     next_step: Real,
     worst_overlap: u32,
+    /// A numerically broken state the last evaluation found: (storage index, cause).
+    broken: Option<(u32, Cause)>,
     last: StepStats,
     breaks: heapless::Vec<BondBreak, MAX_BREAKS>,
     breaks_dropped: u32,
@@ -182,6 +187,7 @@ impl<'a> World<'a> {
             next_displacement: 0.0,
             next_step: 0.0,
             worst_overlap: 0,
+            broken: None,
             last: StepStats::default(),
             breaks: heapless::Vec::new(),
             breaks_dropped: 0,
@@ -514,7 +520,9 @@ impl<'a> World<'a> {
     /// 3. kick-drift;
     /// 4. contact forces of every listed pair;
     /// 5. gather per particle, wall contacts, closing kick;
-    /// 6. the guards: non-finite state, overlap beyond `max_overlap_ratio`.
+    /// 6. the guards: non-finite state; an overlap beyond `max_overlap_ratio`
+    ///    ([`OverlapPolicy::Stop`]) or a numerically broken state
+    ///    ([`OverlapPolicy::Measure`]).
     pub fn step<E: Executor>(&mut self, params: &Params, exec: &E) -> Result<StepStats, Error> {
         self.check(params)?;
         if !self.primed {
@@ -528,15 +536,31 @@ impl<'a> World<'a> {
         self.step += 1;
         stats.rebuilt = rebuilt;
         self.last = stats;
-        if stats.max_overlap_ratio > params.max_overlap_ratio {
-            let particle = self.worst_overlap;
-            return Err(Error::Unstable {
-                step: self.step,
-                particle: self.aux[particle as usize].id,
-                cause: Cause::Overlap,
-            });
-        }
+        self.guard(params, &stats)?;
         Ok(stats)
+    }
+
+    /// The overlap guard after a step. [`OverlapPolicy::Stop`]: an overlap beyond
+    /// `max_overlap_ratio` of the smaller radius. [`OverlapPolicy::Measure`]: only a
+    /// numerically broken state — coincident centres, a crossed wall or prism (see
+    /// [`crate::wall`]'s contact); large overlaps are measured (`max_overlap_ratio` of the
+    /// stats).
+    fn guard(&self, params: &Params, stats: &StepStats) -> Result<(), Error> {
+        let (particle, cause) = match params.overlap {
+            OverlapPolicy::Stop if stats.max_overlap_ratio > params.max_overlap_ratio => {
+                (self.worst_overlap, Cause::Overlap)
+            }
+            OverlapPolicy::Measure => match self.broken {
+                Some(found) => found,
+                None => return Ok(()),
+            },
+            OverlapPolicy::Stop => return Ok(()),
+        };
+        Err(Error::Unstable {
+            step: self.step,
+            particle: self.aux[particle as usize].id,
+            cause,
+        })
     }
 }
 
@@ -676,6 +700,7 @@ impl World<'_> {
                     .scaled(crate::wall::ramp_motion(self.time, params.ramp_time).1),
                 ..f
             }),
+            overlap: params.overlap,
         };
         let with_bonds = shared.bond.is_some();
         let n = self.len;
@@ -815,6 +840,10 @@ impl World<'_> {
             if g.non_finite == 0 {
                 g.non_finite = s.non_finite;
             }
+            g.inside_prisms += s.inside_prisms;
+            if g.crossed.0 == 0 {
+                g.crossed = s.crossed;
+            }
         }
         drop(jobs);
 
@@ -828,6 +857,24 @@ impl World<'_> {
             (pair_stats.max_overlap_ratio, pair_stats.worst_particle)
         };
         self.worst_overlap = worst;
+        // Ranges are in storage order: the first found is the smallest index.
+        self.broken = if pair_stats.coincident != 0 {
+            Some((pair_stats.coincident - 1, Cause::Coincident))
+        } else if g.crossed.0 != 0 {
+            let (k, wall) = (g.crossed.0 - 1, g.crossed.1);
+            let prism = matches!(
+                params.walls.get(wall as usize).map(|w| w.shape),
+                Some(crate::params::Shape::Prism { .. })
+            );
+            let cause = if prism {
+                Cause::ThroughPrism { wall }
+            } else {
+                Cause::ThroughWall { wall }
+            };
+            Some((k, cause))
+        } else {
+            None
+        };
         if g.non_finite != 0 {
             return Err(Error::Unstable {
                 step: self.step + u64::from(kick),
@@ -846,6 +893,7 @@ impl World<'_> {
             wall_contacts: g.wall_contacts,
             max_overlap_ratio,
             rebuilt: false,
+            centres_inside_prisms: g.inside_prisms,
         })
     }
 }
