@@ -1,8 +1,9 @@
 //! From a resolved scene to the kernel's parameters and particles.
 
-use crate::scene::{BondReform, ContactSpec, ParticleInit, Scene};
+use crate::scene::{BondReform, ContactSpec, OverlapSpec, ParticleInit, Scene};
 use sionne_kernel::{
-    heapless, Bond, Capacity, Cause, ContactLaw, Domain, Error, Params, Real, Reform, Sphere, Wall,
+    heapless, Bond, Capacity, Cause, ContactLaw, Domain, Error, OverlapPolicy, Params, Real, Reform,
+    Sphere, Wall,
 };
 
 /// What the kernel needs to run a scene.
@@ -81,6 +82,10 @@ pub fn build(scene: &Scene, particles: &[ParticleInit]) -> Result<Built, String>
         skin: (scene.run.skin_ratio * mean_radius) as Real,
         dt_safety: scene.run.dt_safety as Real,
         max_overlap_ratio: scene.run.max_overlap_ratio as Real,
+        overlap: match scene.run.overlap {
+            OverlapSpec::Stop => OverlapPolicy::Stop,
+            OverlapSpec::Measure => OverlapPolicy::Measure,
+        },
         walls,
         forcing: None,
         ramp_time: 0.0,
@@ -389,6 +394,10 @@ pub fn explain_detail(particles: usize, err: &Error) -> String {
                 Cause::Overlap => {
                     "stiffen the contact ([contact] kn or modulus), lower [run] dt, or allow \
                      more with [run] max_overlap_ratio"
+                }
+                Cause::Coincident | Cause::ThroughWall { .. } | Cause::ThroughPrism { .. } => {
+                    "stiffen the contact ([contact] kn or modulus) or slow the particles: the \
+                     state is no longer that of spheres touching"
                 }
             };
             format!("unstable at step {step}, particle id {particle}: {cause}: {fix}")

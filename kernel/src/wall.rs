@@ -202,6 +202,43 @@ impl WallNow {
         }
     }
 
+    /// For a centre `x` inside a prism (`closest` its least-deep face) that entered by face
+    /// `side - side::INSIDE` ([`side`]): the closest point of that face's plane, the face
+    /// that keeps pushing it out while it is inside; else `closest` itself.
+    pub(crate) fn held(&self, closest: Closest, x: Vec3, side: u8) -> Closest {
+        let (ShapeNow::Prism {
+            corners,
+            normals,
+            count,
+        }, Some(_)) = (self.shape, closest.face)
+        else {
+            return closest;
+        };
+        if !(side::INSIDE..side::CROSSED).contains(&side) {
+            return closest;
+        }
+        let k = usize::from(side - side::INSIDE);
+        if k >= count {
+            return closest;
+        }
+        let (a, nk) = (corners[k], normals[k]);
+        Closest {
+            distance: (x.x - a[0]) * nk[0] + (x.y - a[1]) * nk[1],
+            normal: math::vec3([nk[0], nk[1], 0.0]),
+            face: Some(k as u8),
+        }
+    }
+
+    /// The outward normal of the face a centre inside a prism entered by, from the history
+    /// byte ([`side`]); `None` when it was not inside.
+    fn entry_normal(&self, side: u8) -> Option<Vec3> {
+        let ShapeNow::Prism { normals, count, .. } = self.shape else {
+            return None;
+        };
+        let k = usize::from(side.checked_sub(side::INSIDE)?);
+        (side != side::CROSSED && k < count).then(|| math::vec3([normals[k][0], normals[k][1], 0.0]))
+    }
+
     /// Whether the wall is a full (unbounded) plane.
     fn is_full_plane(&self) -> bool {
         matches!(self.shape, ShapeNow::Plane { z_lo, z_hi, .. }
@@ -292,11 +329,15 @@ pub(crate) struct WallHit {
 /// - a segment (a thin plate): the centre is behind it, and touched it from the front at
 ///   the last evaluation (a centre entering the band from a neighbouring segment while
 ///   behind it has nothing to touch, as with [`OverlapPolicy::Stop`]);
-/// - a prism: the centre is inside and its least-deep face — the face whose normal pushes it
-///   out — is not the one of the last evaluation. Inside a convex prism the least-deep face
-///   changes exactly on the prism's medial axis (the points equally deep below two faces),
-///   so this is the particle crossing the medial axis, on its way through the pylon to
-///   another face.
+/// - a prism: a centre inside is pushed out through the face it entered by (the least-deep
+///   face when it entered), with its depth below that face, for as long as it stays inside.
+///   Inside a convex prism the least-deep face changes on the prism's medial axis (the
+///   points equally deep below two faces); the contact is crossed when the centre is more
+///   than one radius deeper below its entry face than below another face: a radius past the
+///   medial axis, on its way through the pylon to the other face. The entry face is kept
+///   (not the least-deep face of the moment) because at the wedge's nose the medial axis
+///   meets the surface: a grain pushed onto the edge sits on it, and a zero margin would stop
+///   the run on a sideways wobble of a hair (measured on mini-plug at E = 10⁵ Pa).
 ///
 /// A centre closer to the surface than 10⁻³ R (on or behind it) has no usable branch
 /// vector; under `Measure` the law acts along the surface normal with the true overlap
@@ -314,7 +355,7 @@ pub(crate) fn wall_contact(
     side: &mut u8,
 ) -> Option<WallHit> {
     let measure = policy == OverlapPolicy::Measure;
-    let Some(closest) = wall.closest(body.x) else {
+    let Some(least) = wall.closest(body.x) else {
         *side = if measure && *side == side::FRONT && wall.behind_segment(body.x) {
             side::CROSSED
         } else {
@@ -323,29 +364,38 @@ pub(crate) fn wall_contact(
         *shear = Vec3::ZERO;
         return None;
     };
+    let closest = if measure {
+        wall.held(least, body.x, *side)
+    } else {
+        least
+    };
     let d = closest.distance;
     if d >= body.radius {
         *shear = Vec3::ZERO;
         *side = side::NONE;
         return None;
     }
-    let now = match closest.face {
+    let crossed = measure
+        && match closest.face {
+            Some(_) => least.distance - d > body.radius,
+            // Out of a prism through the far side: the push of the face it now touches
+            // opposes the one that held it.
+            None => {
+                (d <= -body.radius && wall.is_full_plane())
+                    || wall
+                        .entry_normal(*side)
+                        .is_some_and(|n| n.dot(closest.normal) < 0.0)
+            }
+        };
+    if crossed {
+        *side = side::CROSSED;
+        *shear = Vec3::ZERO;
+        return None;
+    }
+    *side = match closest.face {
         Some(k) => side::INSIDE + k,
         None => side::FRONT,
     };
-    if measure {
-        let was_inside = (side::INSIDE..side::CROSSED).contains(side);
-        let crossed = match closest.face {
-            Some(_) => was_inside && *side != now,
-            None => d <= -body.radius && wall.is_full_plane(),
-        };
-        if crossed {
-            *side = side::CROSSED;
-            *shear = Vec3::ZERO;
-            return None;
-        }
-    }
-    *side = now;
     let near = body.radius * 1e-3;
     let (d_eff, radsum) = if d > near {
         (d, body.radius)
@@ -523,22 +573,22 @@ mod tests {
         p.dt = 2e-5;
         p.max_overlap_ratio = 1.0;
         p.overlap = policy;
-        let _ = p.walls.push(square(0.02));
+        let _ = p.walls.push(square(0.1));
         p
     }
 
-    /// A sphere driven by a constant load into a prism 0.04 m wide: the push of the
-    /// face it entered by holds it until it reaches the medial axis.
+    /// A sphere driven by a constant load into a square prism 0.2 m wide: the push of the
+    /// face it entered by holds it past the medial axis, until it is a radius past it.
     fn drive_through(policy: OverlapPolicy) -> (Error, Real) {
         let mut storage: InlineStorage<2, 16, 8, 8, 513> = InlineStorage::new();
         let mut world = World::new(storage.view()).unwrap();
         let params = world_params(policy);
         world
-            .spawn(Sphere::at_rest([0.5 - 0.02 - R, 0.501, 0.5], R, 500.0))
+            .spawn(Sphere::at_rest([0.4 - R, 0.501, 0.5], R, 500.0))
             .unwrap();
         let kn = E * math::PI * R;
-        // Three times the face's largest push before the medial axis, kₙ·(R + 0.02 m).
-        world.set_load(0, [3.0 * kn * (R + 0.02), 0.0, 0.0]);
+        // 1.5 times the entry face's push at the medial axis, kₙ·(R + 0.1 m).
+        world.set_load(0, [1.5 * kn * (R + 0.1), 0.0, 0.0]);
         for _ in 0..20_000 {
             if let Err(e) = world.step(&params, &Serial) {
                 return (e, world.position(0).unwrap()[0]);
@@ -548,7 +598,7 @@ mod tests {
     }
 
     #[test]
-    fn a_sphere_driven_to_the_prisms_medial_axis_stops_with_the_named_cause() {
+    fn a_sphere_driven_past_the_prisms_medial_axis_stops_with_the_named_cause() {
         let (err, x) = drive_through(OverlapPolicy::Measure);
         assert!(
             matches!(
@@ -561,9 +611,10 @@ mod tests {
             ),
             "{err:?}"
         );
-        // At y = 0.501 the medial axis is crossed at x = 0.499, where the face y = 0.52
-        // becomes less deep than the face x = 0.48 it entered by (within a step's travel).
-        assert!(x > 0.499 && x < 0.502, "{x}");
+        // It entered by the face x = 0.4; the face x = 0.6 is less deep from the medial
+        // axis x = 0.5 on, and a radius less deep than the entry face from x = 0.52 on:
+        // the stop comes there (within a step's travel), not at the axis.
+        assert!(x > 0.52 && x < 0.525, "{x}");
         // Under Stop the overlap guard stops it first, at the surface (ratio 1).
         let (err, x) = drive_through(OverlapPolicy::Stop);
         assert!(
@@ -576,6 +627,6 @@ mod tests {
             ),
             "{err:?}"
         );
-        assert!(x < 0.485, "{x}");
+        assert!(x < 0.401, "{x}");
     }
 }

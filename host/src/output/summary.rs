@@ -131,6 +131,61 @@ pub struct PylonReport {
     pub contact_force_peak_n: Option<f64>,
     /// The window's streamwise normal-force profile, upstream to the leading edge.
     pub force_profile: Vec<Slab>,
+    /// The overlaps over the measurement window (`null` in summaries before version 3).
+    #[serde(default)]
+    pub overlap: Option<OverlapReport>,
+}
+
+/// The overlaps of a pylon run over the measurement window, ratios to the smaller radius
+/// (`pylon.overlap`; see `host/src/pylon/overlap.rs`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OverlapReport {
+    /// `[run] overlap`: "stop" or "measure".
+    pub policy: String,
+    /// Largest overlap of any contact at any step of the window (the kernel's per-step
+    /// maximum; `null` when the window holds no step).
+    pub max_ratio: Option<f64>,
+    /// 99th percentile over every contact of the sampling instants (histogram bins of
+    /// 1/2000, linear within the bin).
+    pub p99_ratio: Option<f64>,
+    /// Fraction of the sampled contacts beyond 0.5.
+    pub fraction_beyond_half_radius: Option<f64>,
+    /// Fraction of the sampled contacts beyond 1 (a centre on or behind a wall's surface,
+    /// or a grain's centre inside the smaller grain).
+    pub fraction_beyond_radius: Option<f64>,
+    /// Contacts sampled (every contact at each instrument sample of the window).
+    pub contacts_sampled: u64,
+    /// Σ over the window's steps of the particle centres inside the pylon (the deep
+    /// penetrations the pylon's contact holds).
+    pub pylon_deep_penetrations: u64,
+    /// Steps of the window with a centre inside the pylon.
+    pub steps_with_deep_penetration: u64,
+    /// Steps in the window.
+    pub window_steps: u64,
+    /// The particle–pylon contacts of the sampling instants.
+    pub pylon: OverlapSet,
+    /// The particle pairs of the sampling instants in the jam: contact points from one
+    /// pylon width upstream of the leading edge to the end of the wedge, within one pylon
+    /// width of the axis, over the flow depth.
+    pub jam: OverlapSet,
+    /// Largest overlap at any step before the window (the impact of the flow on the pylon
+    /// and its start), `null` when the window starts at the flow's start.
+    pub before_window_max_ratio: Option<f64>,
+}
+
+/// Overlap statistics of a set of sampled contacts.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct OverlapSet {
+    /// Contacts sampled.
+    pub contacts_sampled: u64,
+    /// Largest sampled overlap ratio.
+    pub max_ratio: Option<f64>,
+    /// 99th percentile.
+    pub p99_ratio: Option<f64>,
+    /// Fraction beyond 0.5.
+    pub fraction_beyond_half_radius: Option<f64>,
+    /// Fraction beyond 1.
+    pub fraction_beyond_radius: Option<f64>,
 }
 
 /// One sensor height's statistics over the window (`sensors[]`).

@@ -52,6 +52,7 @@ fn scene_with(source: ParticleSource, periodic: [bool; 3], walls: Vec<WallSpec>)
             skin_ratio: 0.4,
             dt_safety: 0.2,
             max_overlap_ratio: 0.5,
+            overlap: crate::scene::OverlapSpec::Stop,
             pairs_per_particle: None,
         },
         walls,

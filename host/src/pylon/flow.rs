@@ -15,6 +15,7 @@
 use super::force_field::{ForceChains, ForceField};
 use super::instruments::{Instruments, Reading, Stats};
 use super::limits;
+use super::overlap::{self, OverlapMeter};
 use super::{geometry, settle, Mode, ProfileKind, PylonScene};
 use crate::arena::Arena;
 use crate::build::{self, Built};
@@ -48,6 +49,7 @@ struct Flow<'a> {
     scene: &'a Scene,
     ps: &'a PylonScene,
     instruments: Instruments,
+    overlap: OverlapMeter,
     dt: f64,
 }
 
@@ -59,6 +61,7 @@ impl Scenario for Flow<'_> {
         step: u64,
     ) -> Result<Option<(PressureSample, VelocitySample)>, Error> {
         let time = step as f64 * self.dt;
+        self.overlap.after_step(world, params, step, time);
         let reading = if step == 0 {
             Some(self.instruments.read(world, params, step, time)?)
         } else {
@@ -169,10 +172,13 @@ pub fn run(
             .map_err(|e| format!("{o}: {e}"))?;
     }
     let pylon_wall = params.walls.len() - 1;
+    let instruments = Instruments::new(ps, pylon_wall, dt, duration);
+    let overlap = OverlapMeter::new(ps, scene.run.overlap, pylon_wall, instruments.sample_every);
     let mut flow = Flow {
         scene,
         ps,
-        instruments: Instruments::new(ps, pylon_wall, dt, duration),
+        instruments,
+        overlap,
         dt,
     };
     let setup = telemetry.map(|options| TelemetrySetup {
@@ -211,6 +217,10 @@ pub fn run(
         outcome.max_overlap,
         outcome.wall_s,
     );
+    let report = PylonReport {
+        overlap: Some(flow.overlap.report()),
+        ..report
+    };
     Ok(Summary {
         pylon: Some(report),
         ..Summary::of(o, &world, &params, dt, &threads, &outcome)
@@ -435,6 +445,7 @@ fn report(
             .as_ref()
             .map(ForceField::profile)
             .unwrap_or_default(),
+        overlap: None,
     }
 }
 
@@ -477,6 +488,9 @@ pub fn format_report(r: &PylonReport) -> String {
         opt(r.contact_force_median_n, 1.0, 2),
         opt(r.contact_force_peak_n, 1.0, 1)
     );
+    if let Some(o) = &r.overlap {
+        s.push_str(&overlap::format(o));
+    }
     s
 }
 
@@ -523,6 +537,7 @@ mod tests {
             contact_force_median_n: None,
             contact_force_peak_n: None,
             force_profile: Vec::new(),
+            overlap: None,
         };
         let table = format_report(&report);
         let row = table.lines().nth(2).unwrap();

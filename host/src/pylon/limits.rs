@@ -4,9 +4,12 @@
 //! The soft reference particles (E = 1e5 Pa) meet an obstacle at the flow velocity U with
 //! an impact overlap of about U·√(m/kₙ); against a wall kₙ = E·π·R and m = ρ·4/3·πR³, so
 //! δ/R ≈ U·√(4ρR/(3E)) — 0.16 at 10 m/s, 0.65 at 40 m/s for R = 40 mm, ρ = 500 kg/m³.
-//! The overlap guard (`run.max_overlap_ratio`) stops a run whose contacts go past it: the
-//! physics of such a contact is no longer that of two spheres touching. A smaller time
-//! step does not reduce it; a stiffer contact or a slower flow does.
+//! Under `[run] overlap = "stop"` the overlap guard (`run.max_overlap_ratio`) stops a run
+//! whose contacts go past it: the physics of such a contact is no longer that of two
+//! spheres touching. A smaller time step does not reduce it; a stiffer contact or a slower
+//! flow does. Under `"measure"` (the pylon scenes' default) the overlaps are measured
+//! ([`super::overlap`]) and a run stops only on a broken state: a grain through another
+//! (coincident centres), a particle through the floor, an end wall or the pylon.
 
 use super::{geometry, Mode, PylonScene};
 use crate::scene::{ContactSpec, Scene};
@@ -68,8 +71,8 @@ pub fn explain(
             format!(
                 "{o}: limit crossed: {what} = {} of the radius{close}, {when} (step {step}), particle id {particle}{}; \
                  the impact overlap at {} m/s is about {:.2} R for these particles: \
-                 fix with a stiffer contact (contact.modulus), a slower flow ([flow] velocity) \
-                 or, if the overlap is acceptable, a higher run.max_overlap_ratio",
+                 fix with a stiffer contact (contact.modulus), a slower flow ([flow] velocity), \
+                 a higher run.max_overlap_ratio, or measure instead of stopping ([run] overlap = \"measure\")",
                 params.max_overlap_ratio,
                 at(particle),
                 ps.flow.velocity,
@@ -98,6 +101,49 @@ pub fn explain(
              the integration is unstable: fix with a smaller time step (run.dt_ratio, now dt = {:.3e} s)",
             params.dt
         ),
+        Error::Unstable {
+            step,
+            particle,
+            cause: Cause::Coincident,
+        } => format!(
+            "{o}: limit crossed: a grain went through another: two centres came within {:.0} % of \
+             their radius sum (the contact normal is undefined), {when} (step {step}), particle id {particle}{}; \
+             the impact overlap at {} m/s is about {:.2} R for these particles: fix with a stiffer \
+             contact (contact.modulus) or a slower flow ([flow] velocity)",
+            100.0 * f64::from(sionne_kernel::COINCIDENT_FRACTION),
+            at(particle),
+            ps.flow.velocity,
+            impact_overlap_ratio(scene, ps)
+        ),
+        Error::Unstable {
+            step,
+            particle,
+            cause: Cause::ThroughPrism { .. },
+        } => format!(
+            "{o}: limit crossed: a particle went through the pylon: its centre, inside the pylon, \
+             came a radius past the pylon's medial axis (nearer another face than the one it entered \
+             by), {when} (step {step}), particle id {particle}{}; the pylon's contact holds \
+             penetrations up to there: fix with a stiffer contact (contact.modulus) or a slower flow \
+             ([flow] velocity)",
+            at(particle)
+        ),
+        Error::Unstable {
+            step,
+            particle,
+            cause: Cause::ThroughWall { wall },
+        } => {
+            let what = match wall {
+                0 => "the floor (its centre more than a radius below it)",
+                _ if usize::from(wall) + 1 == params.walls.len() => "the pylon",
+                _ => "an end wall (behind the wall it touched)",
+            };
+            format!(
+                "{o}: limit crossed: a particle went through {what}, {when} (step {step}), \
+                 particle id {particle}{}: fix with a stiffer contact (contact.modulus) or a slower \
+                 flow ([flow] velocity)",
+                at(particle)
+            )
+        }
         Error::LeftDomain { step, particle } => {
             let start = match ps.flow.mode {
                 Mode::Recirculating if ps.flow.ramp_time <= 0.0 => {

@@ -16,6 +16,7 @@ pub mod force_field;
 pub mod geometry;
 pub mod instruments;
 pub mod limits;
+pub mod overlap;
 pub mod parse;
 pub mod settle;
 

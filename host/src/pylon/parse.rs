@@ -405,6 +405,7 @@ fn parse_run(s: &Section) -> Result<(RunSpec, Option<f64>), SceneError> {
         RunDefaults {
             skin_ratio: 1.0,
             max_overlap_ratio: 1.0,
+            overlap: scene::OverlapSpec::Measure,
         },
     )?;
     if run.gravity[2] >= 0.0 {

@@ -66,6 +66,7 @@ pub(crate) const RUN_KEYS: &[&str] = &[
     "skin_ratio",
     "dt_safety",
     "max_overlap_ratio",
+    "overlap",
     "pairs_per_particle",
 ];
 

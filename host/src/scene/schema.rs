@@ -143,6 +143,26 @@ pub struct BondSpec {
     pub walls: bool,
 }
 
+/// `[run] overlap`: what large overlaps do (the kernel's `OverlapPolicy`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OverlapSpec {
+    /// Stop beyond `max_overlap_ratio`.
+    Stop,
+    /// Measure and report them; stop only on numerically broken states.
+    Measure,
+}
+
+impl OverlapSpec {
+    /// The scene-file spelling.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            OverlapSpec::Stop => "stop",
+            OverlapSpec::Measure => "measure",
+        }
+    }
+}
+
 /// Integration settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunSpec {
@@ -158,8 +178,12 @@ pub struct RunSpec {
     pub skin_ratio: f64,
     /// dt may be at most this fraction of the critical step (default 0.2).
     pub dt_safety: f64,
-    /// Largest overlap allowed, as a fraction of the smaller radius (default 0.5).
+    /// Largest overlap allowed, as a fraction of the smaller radius (default 0.5; with
+    /// `overlap = "stop"` only).
     pub max_overlap_ratio: f64,
+    /// What large overlaps do (`overlap`: "stop", the default of plain scenes, or
+    /// "measure", the default of pylon scenes).
+    pub overlap: OverlapSpec,
     /// Pair-table slots per particle (default: estimated from the skin, see
     /// [`crate::build::pair_capacity`]); raise it when a run says the contact table is full.
     pub pairs_per_particle: Option<u64>,

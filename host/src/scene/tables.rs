@@ -3,7 +3,7 @@
 
 use super::{
     describe, BondReform, BondSpec, ContactSpec, DomainSpec, GenerateSpec, ParticleSource,
-    ParticleSpec, RunSpec, SceneError, Section, WallSpec,
+    OverlapSpec, ParticleSpec, RunSpec, SceneError, Section, WallSpec,
 };
 use std::path::{Path, PathBuf};
 use toml::Value;
@@ -349,6 +349,7 @@ pub(crate) fn parse_run(s: &Section) -> Result<RunSpec, SceneError> {
         RunDefaults {
             skin_ratio: 0.4,
             max_overlap_ratio: 0.5,
+            overlap: OverlapSpec::Stop,
         },
     )
 }
@@ -359,6 +360,8 @@ pub(crate) struct RunDefaults {
     pub skin_ratio: f64,
     /// Overlap guard over the smaller radius.
     pub max_overlap_ratio: f64,
+    /// What large overlaps do.
+    pub overlap: OverlapSpec,
 }
 
 /// Every `[run]` key but the time step (`dt`, s, given by the caller).
@@ -407,6 +410,17 @@ pub(crate) fn run_spec(s: &Section, dt: f64, d: RunDefaults) -> Result<RunSpec, 
             format!("must be in (0, 1], found {max_overlap_ratio}"),
         ));
     }
+    let overlap = match s.str_opt("overlap")? {
+        None => d.overlap,
+        Some("stop") => OverlapSpec::Stop,
+        Some("measure") => OverlapSpec::Measure,
+        Some(other) => {
+            return Err(s.err(
+                "overlap",
+                format!("unknown policy \"{other}\" (expected \"stop\" or \"measure\")"),
+            ))
+        }
+    };
     Ok(RunSpec {
         dt,
         gravity,
@@ -415,6 +429,7 @@ pub(crate) fn run_spec(s: &Section, dt: f64, d: RunDefaults) -> Result<RunSpec, 
         skin_ratio,
         dt_safety,
         max_overlap_ratio,
+        overlap,
         pairs_per_particle,
     })
 }
