@@ -230,11 +230,13 @@ fn mini_shear_runs_inside_its_limits() {
 
 #[test]
 fn the_reference_modulus_at_speed_stops_on_the_overlap_limit() {
-    // E = 1e5 Pa at 12 m/s: the impact overlap alone is about a radius.
+    // E = 1e5 Pa at 12 m/s: the impact overlap alone is about a radius. Under the "stop"
+    // policy (pylon scenes measure by default) the guard still stops it.
     let path = scene(
         "soft",
         "mini-plug",
-        "[flow]\nvelocity = 12.0\nlength = 4.0\n[pylon]\nx = 3.0\n[contact]\nmodulus = 1.0e5\n",
+        "[flow]\nvelocity = 12.0\nlength = 4.0\n[pylon]\nx = 3.0\n[contact]\nmodulus = 1.0e5\n\
+         [run]\noverlap = \"stop\"\n",
     );
     let (result, summary) = run("soft", &path, &["--duration", "0.15"]);
     let err = result.expect_err("must stop");
@@ -252,6 +254,35 @@ fn the_reference_modulus_at_speed_stops_on_the_overlap_limit() {
     let s = summary.expect("summary kept");
     assert_eq!(s["error"].as_str(), Some(err.as_str()));
     assert!(f(&s, "impact_overlap_ratio") > 0.9);
+}
+
+#[test]
+fn the_soft_reference_material_is_measured_not_stopped() {
+    // The study's E = 1e5 Pa with 20 kPa of cohesion under the pylon scenes' default
+    // overlap = "measure": the run ends, and the summary reports the overlaps.
+    let path = scene(
+        "soft-measure",
+        "mini-plug",
+        "[contact]\nmodulus = 1.0e5\nsigma_coh = 20000.0\n[sensors]\nstart = 0.01\n",
+    );
+    let (result, summary) = run("soft-measure", &path, &["--duration", "0.04"]);
+    result.expect("runs to its end");
+    let s = summary.unwrap();
+    assert!(s["error"].is_null(), "{}", s["error"]);
+    let o = &s["overlap"];
+    assert_eq!(o["policy"].as_str(), Some("measure"), "{o}");
+    assert!(o["contacts_sampled"].as_u64().unwrap() > 1000, "{o}");
+    assert!(o["window_steps"].as_u64().unwrap() > 0, "{o}");
+    let (p99, max) = (f(o, "p99_ratio"), f(o, "max_ratio"));
+    // Soft grains overlap: the 99th percentile is well above the stiff presets' few %,
+    // and below the largest overlap of every step.
+    assert!(p99 > 0.05 && p99 <= max, "p99 {p99}, max {max}");
+    let beyond_half = f(o, "fraction_beyond_half_radius");
+    assert!((0.0..=1.0).contains(&beyond_half), "{o}");
+    assert!(f(o, "fraction_beyond_radius") <= beyond_half, "{o}");
+    assert!(o["pylon"]["contacts_sampled"].as_u64().unwrap() > 0, "{o}");
+    assert!(o["jam"]["contacts_sampled"].as_u64().unwrap() > 0, "{o}");
+    assert!(o["before_window_max_ratio"].as_f64().is_some(), "{o}");
 }
 
 #[test]

@@ -71,9 +71,9 @@ fn growing_dt_stays_finite_or_stops_cleanly() {
                         Cause::Overlap => "overlap",
                         Cause::TooFast => "too fast",
                         Cause::NonFinite => "non-finite",
-                        Cause::Coincident | Cause::ThroughWall { .. } | Cause::ThroughPrism { .. } => {
-                            "broken (measure policy)"
-                        }
+                        Cause::Coincident
+                        | Cause::ThroughWall { .. }
+                        | Cause::ThroughPrism { .. } => "broken (measure policy)",
                     };
                     break;
                 }

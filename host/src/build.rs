@@ -2,8 +2,8 @@
 
 use crate::scene::{BondReform, ContactSpec, OverlapSpec, ParticleInit, Scene};
 use sionne_kernel::{
-    heapless, Bond, Capacity, Cause, ContactLaw, Domain, Error, OverlapPolicy, Params, Real, Reform,
-    Sphere, Wall,
+    heapless, Bond, Capacity, Cause, ContactLaw, Domain, Error, OverlapPolicy, Params, Real,
+    Reform, Sphere, Wall,
 };
 
 /// What the kernel needs to run a scene.

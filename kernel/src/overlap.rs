@@ -58,7 +58,11 @@ impl World<'_> {
             // The middle of the overlap, from i along −n (any direction for coincident
             // centres: the point is then i's centre).
             let inward = a.radius - 0.5 * overlap;
-            let point = if r > 0.0 { a.x - del * (inward / r) } else { a.x };
+            let point = if r > 0.0 {
+                a.x - del * (inward / r)
+            } else {
+                a.x
+            };
             visit(&Overlap {
                 ratio: overlap / rmin,
                 wall: None,

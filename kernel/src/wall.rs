@@ -206,11 +206,14 @@ impl WallNow {
     /// `side - side::INSIDE` ([`side`]): the closest point of that face's plane, the face
     /// that keeps pushing it out while it is inside; else `closest` itself.
     pub(crate) fn held(&self, closest: Closest, x: Vec3, side: u8) -> Closest {
-        let (ShapeNow::Prism {
-            corners,
-            normals,
-            count,
-        }, Some(_)) = (self.shape, closest.face)
+        let (
+            ShapeNow::Prism {
+                corners,
+                normals,
+                count,
+            },
+            Some(_),
+        ) = (self.shape, closest.face)
         else {
             return closest;
         };
@@ -236,7 +239,8 @@ impl WallNow {
             return None;
         };
         let k = usize::from(side.checked_sub(side::INSIDE)?);
-        (side != side::CROSSED && k < count).then(|| math::vec3([normals[k][0], normals[k][1], 0.0]))
+        (side != side::CROSSED && k < count)
+            .then(|| math::vec3([normals[k][0], normals[k][1], 0.0]))
     }
 
     /// Whether the wall is a full (unbounded) plane.
@@ -469,7 +473,7 @@ mod tests {
     fn a_centre_inside_the_prism_is_pushed_out_of_its_nearest_face_with_the_true_overlap() {
         let wall = WallNow::at(&square(0.2), 0.0, 0.0);
         let kn = E * math::PI * R; // the wall stiffness E·π·R
-        // A centre 0.5 R inside the face x = 0.3 (outward normal −x), off the medial axis.
+                                   // A centre 0.5 R inside the face x = 0.3 (outward normal −x), off the medial axis.
         for depth in [0.5 * R, 1.5 * R] {
             let x = Vec3::new(0.3 + depth, 0.45, 0.5);
             let (mut shear, mut side) = (Vec3::ZERO, side::NONE);
@@ -510,7 +514,11 @@ mod tests {
         )
         .unwrap();
         let clamped = kn * (R - 1e-3 * R);
-        assert!(math::abs(hit.force.x + clamped) < 1e-5 * clamped, "{:?}", hit.force);
+        assert!(
+            math::abs(hit.force.x + clamped) < 1e-5 * clamped,
+            "{:?}",
+            hit.force
+        );
     }
 
     #[test]
@@ -531,7 +539,11 @@ mod tests {
         };
         let mut s = side::NONE;
         let hit = contact(-0.5 * R, &mut s).unwrap();
-        assert!(math::abs(hit.force.z - kn * 1.5 * R) < 1e-5 * kn * R, "{:?}", hit.force);
+        assert!(
+            math::abs(hit.force.z - kn * 1.5 * R) < 1e-5 * kn * R,
+            "{:?}",
+            hit.force
+        );
         assert_eq!(s, side::FRONT);
         assert!(contact(-1.01 * R, &mut s).is_none());
         assert_eq!(s, side::CROSSED);

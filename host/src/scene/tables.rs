@@ -2,8 +2,8 @@
 //! `[[wall]]`.
 
 use super::{
-    describe, BondReform, BondSpec, ContactSpec, DomainSpec, GenerateSpec, ParticleSource,
-    OverlapSpec, ParticleSpec, RunSpec, SceneError, Section, WallSpec,
+    describe, BondReform, BondSpec, ContactSpec, DomainSpec, GenerateSpec, OverlapSpec,
+    ParticleSource, ParticleSpec, RunSpec, SceneError, Section, WallSpec,
 };
 use std::path::{Path, PathBuf};
 use toml::Value;
