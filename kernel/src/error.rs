@@ -23,8 +23,9 @@ pub enum Cause {
         /// Index of the wall in [`crate::Params::walls`].
         wall: u8,
     },
-    /// A particle centre inside a prism crossed its medial axis: the least-deep face, the
-    /// one that pushes it out, changed while it was inside ([`crate::OverlapPolicy::Measure`]).
+    /// A particle centre more than a radius inside a prism crossed its medial axis (the
+    /// least-deep face, the one that pushes it out, changed), or left a thin prism through
+    /// the far side ([`crate::OverlapPolicy::Measure`]).
     ThroughPrism {
         /// Index of the wall in [`crate::Params::walls`].
         wall: u8,
@@ -136,7 +137,7 @@ impl fmt::Display for Cause {
                 "a particle crossed a wall (its contact normal flipped)"
             }
             Cause::ThroughPrism { .. } => {
-                "a particle inside a prism crossed its medial axis (the face pushing it out changed)"
+                "a particle more than a radius inside a prism crossed its medial axis (the face pushing it out changed)"
             }
         })
     }

@@ -83,11 +83,6 @@ impl World<'_> {
                 continue;
             };
             let Some(c) = now.closest(b.x) else { continue };
-            let c = if params.overlap == crate::params::OverlapPolicy::Measure {
-                now.held(c, b.x, slot.side)
-            } else {
-                c
-            };
             if c.distance >= b.radius {
                 continue;
             }

@@ -37,8 +37,9 @@ pub enum OverlapPolicy {
     /// states that are numerically broken: coincident centres
     /// ([`crate::Cause::Coincident`], see [`COINCIDENT_FRACTION`]), a centre that crossed a
     /// wall so that its contact normal flips ([`crate::Cause::ThroughWall`]: more than one
-    /// radius behind a full plane, or behind a segment it touched from the front) or the
-    /// pylon's medial axis ([`crate::Cause::ThroughPrism`]), and non-finite states. A centre
+    /// radius behind a full plane, or behind a segment it touched from the front) or, more
+    /// than a radius deep, the pylon's medial axis ([`crate::Cause::ThroughPrism`]), and
+    /// non-finite states. A centre
     /// on or behind a wall's surface is pushed out along the surface normal (a prism: its
     /// least-deep face) with the true overlap R − d (d < 0 behind).
     Measure,

@@ -202,39 +202,9 @@ impl WallNow {
         }
     }
 
-    /// For a centre `x` inside a prism (`closest` its least-deep face) that entered by face
-    /// `side - side::INSIDE` ([`side`]): the closest point of that face's plane, the face
-    /// that keeps pushing it out while it is inside; else `closest` itself.
-    pub(crate) fn held(&self, closest: Closest, x: Vec3, side: u8) -> Closest {
-        let (
-            ShapeNow::Prism {
-                corners,
-                normals,
-                count,
-            },
-            Some(_),
-        ) = (self.shape, closest.face)
-        else {
-            return closest;
-        };
-        if !(side::INSIDE..side::CROSSED).contains(&side) {
-            return closest;
-        }
-        let k = usize::from(side - side::INSIDE);
-        if k >= count {
-            return closest;
-        }
-        let (a, nk) = (corners[k], normals[k]);
-        Closest {
-            distance: (x.x - a[0]) * nk[0] + (x.y - a[1]) * nk[1],
-            normal: math::vec3([nk[0], nk[1], 0.0]),
-            face: Some(k as u8),
-        }
-    }
-
-    /// The outward normal of the face a centre inside a prism entered by, from the history
-    /// byte ([`side`]); `None` when it was not inside.
-    fn entry_normal(&self, side: u8) -> Option<Vec3> {
+    /// The outward normal of the face a centre inside a prism was least deep below at the
+    /// last evaluation, from the history byte ([`side`]); `None` when it was not inside.
+    fn inside_normal(&self, side: u8) -> Option<Vec3> {
         let ShapeNow::Prism { normals, count, .. } = self.shape else {
             return None;
         };
@@ -333,15 +303,15 @@ pub(crate) struct WallHit {
 /// - a segment (a thin plate): the centre is behind it, and touched it from the front at
 ///   the last evaluation (a centre entering the band from a neighbouring segment while
 ///   behind it has nothing to touch, as with [`OverlapPolicy::Stop`]);
-/// - a prism: a centre inside is pushed out through the face it entered by (the least-deep
-///   face when it entered), with its depth below that face, for as long as it stays inside.
-///   Inside a convex prism the least-deep face changes on the prism's medial axis (the
-///   points equally deep below two faces); the contact is crossed when the centre is more
-///   than one radius deeper below its entry face than below another face: a radius past the
-///   medial axis, on its way through the pylon to the other face. The entry face is kept
-///   (not the least-deep face of the moment) because at the wedge's nose the medial axis
-///   meets the surface: a grain pushed onto the edge sits on it, and a zero margin would stop
-///   the run on a sideways wobble of a hair (measured on mini-plug at E = 10⁵ Pa).
+/// - a prism: a centre inside is pushed out through its least-deep face, with its depth
+///   below it. Inside a convex prism the least-deep face changes on the prism's medial axis
+///   (the points equally deep below two faces); the contact is crossed when it changes while
+///   the centre is more than one radius deep — the whole grain inside the pylon, on its way
+///   through to another face — or when the centre leaves a thin prism through the far side
+///   (the face it now touches from outside opposes the one it was below). A change at less
+///   than a radius deep is a grain over an edge (at the wedge's nose the medial axis meets
+///   the surface, and a grain pushed onto the edge sits on it): it is held, the push turning
+///   to the new face as it turns over an edge from outside.
 ///
 /// A centre closer to the surface than 10⁻³ R (on or behind it) has no usable branch
 /// vector; under `Measure` the law acts along the surface normal with the true overlap
@@ -359,7 +329,7 @@ pub(crate) fn wall_contact(
     side: &mut u8,
 ) -> Option<WallHit> {
     let measure = policy == OverlapPolicy::Measure;
-    let Some(least) = wall.closest(body.x) else {
+    let Some(closest) = wall.closest(body.x) else {
         *side = if measure && *side == side::FRONT && wall.behind_segment(body.x) {
             side::CROSSED
         } else {
@@ -368,26 +338,22 @@ pub(crate) fn wall_contact(
         *shear = Vec3::ZERO;
         return None;
     };
-    let closest = if measure {
-        wall.held(least, body.x, *side)
-    } else {
-        least
-    };
     let d = closest.distance;
     if d >= body.radius {
         *shear = Vec3::ZERO;
         *side = side::NONE;
         return None;
     }
+    let was_inside = (side::INSIDE..side::CROSSED).contains(side);
     let crossed = measure
         && match closest.face {
-            Some(_) => least.distance - d > body.radius,
+            Some(k) => was_inside && *side != side::INSIDE + k && d < -body.radius,
             // Out of a prism through the far side: the push of the face it now touches
-            // opposes the one that held it.
+            // opposes the one it was below.
             None => {
                 (d <= -body.radius && wall.is_full_plane())
                     || wall
-                        .entry_normal(*side)
+                        .inside_normal(*side)
                         .is_some_and(|n| n.dot(closest.normal) < 0.0)
             }
         };
@@ -522,6 +488,28 @@ mod tests {
     }
 
     #[test]
+    fn a_grain_turning_over_an_edge_inside_the_prism_is_held() {
+        // Below face 3 (x = 0.3) at the last step, now 1 mm below face 0 (y = 0.3) and
+        // 20 mm below face 3: the least-deep face changed less than a radius deep.
+        let wall = WallNow::at(&square(0.2), 0.0, 0.0);
+        let (mut shear, mut side) = (Vec3::ZERO, side::INSIDE + 3);
+        let x = Vec3::new(0.32, 0.301, 0.5);
+        let hit = wall_contact(
+            &body_at(x),
+            &wall,
+            &undamped(),
+            1e-5,
+            OverlapPolicy::Measure,
+            &mut shear,
+            &mut side,
+        )
+        .unwrap();
+        assert_eq!(side, side::INSIDE);
+        let expected = E * math::PI * R * (R + 0.001);
+        assert!(math::abs(hit.force.y + expected) < 1e-4 * expected, "{:?}", hit.force);
+    }
+
+    #[test]
     fn a_centre_behind_a_full_plane_is_held_up_to_one_radius_then_stops() {
         let wall = WallNow::at(&Wall::floor(0.0), 0.0, 0.0);
         let kn = E * math::PI * R;
@@ -590,7 +578,7 @@ mod tests {
     }
 
     /// A sphere driven by a constant load into a square prism 0.2 m wide: the push of the
-    /// face it entered by holds it past the medial axis, until it is a radius past it.
+    /// face it entered by holds it up to the medial axis.
     fn drive_through(policy: OverlapPolicy) -> (Error, Real) {
         let mut storage: InlineStorage<2, 16, 8, 8, 513> = InlineStorage::new();
         let mut world = World::new(storage.view()).unwrap();
@@ -610,7 +598,7 @@ mod tests {
     }
 
     #[test]
-    fn a_sphere_driven_past_the_prisms_medial_axis_stops_with_the_named_cause() {
+    fn a_sphere_driven_to_the_prisms_medial_axis_stops_with_the_named_cause() {
         let (err, x) = drive_through(OverlapPolicy::Measure);
         assert!(
             matches!(
@@ -623,10 +611,10 @@ mod tests {
             ),
             "{err:?}"
         );
-        // It entered by the face x = 0.4; the face x = 0.6 is less deep from the medial
-        // axis x = 0.5 on, and a radius less deep than the entry face from x = 0.52 on:
-        // the stop comes there (within a step's travel), not at the axis.
-        assert!(x > 0.52 && x < 0.525, "{x}");
+        // It entered by the face x = 0.4; at y = 0.501 the face y = 0.6 becomes the least
+        // deep at x = 0.499, 0.099 m (more than a radius) inside: the stop comes there,
+        // within a step's travel.
+        assert!(x > 0.499 && x < 0.502, "{x}");
         // Under Stop the overlap guard stops it first, at the surface (ratio 1).
         let (err, x) = drive_through(OverlapPolicy::Stop);
         assert!(

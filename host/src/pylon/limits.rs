@@ -120,11 +120,11 @@ pub fn explain(
             particle,
             cause: Cause::ThroughPrism { .. },
         } => format!(
-            "{o}: limit crossed: a particle went through the pylon: its centre, inside the pylon, \
-             came a radius past the pylon's medial axis (nearer another face than the one it entered \
-             by), {when} (step {step}), particle id {particle}{}; the pylon's contact holds \
-             penetrations up to there: fix with a stiffer contact (contact.modulus) or a slower flow \
-             ([flow] velocity)",
+            "{o}: limit crossed: a particle went through the pylon: the whole grain inside the pylon \
+             (its centre more than a radius deep) crossed the pylon's medial axis (the face pushing \
+             it out changed), {when} (step {step}), particle id {particle}{}; the pylon's contact \
+             holds shallower penetrations: fix with a stiffer contact (contact.modulus) or a slower \
+             flow ([flow] velocity)",
             at(particle)
         ),
         Error::Unstable {
