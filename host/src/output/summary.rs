@@ -3,8 +3,15 @@
 //!
 //! A value that was not measured (a window without samples, a probe that never held a
 //! particle, no wall time) is `null`, never 0. Fields that summaries written before
-//! [`SCHEMA_VERSION`] 2 lack are `#[serde(default)]` (or `Option`), so every committed
-//! summary still loads; unknown fields are ignored.
+//! [`SCHEMA_VERSION`] 3 lack are `#[serde(default)]` (or `Option`), so every committed
+//! summary still loads; unknown fields are ignored. [`Summary::from_json`] brings an older
+//! summary to this version's meaning where it can (see [`Summary::upgrade`]).
+//!
+//! Version 3: `[flow] velocity` is the depth-averaged velocity for both profiles (plug:
+//! u = v; shear: u(z) = 2v·z/h), and a pylon summary gives the velocity of the profile
+//! (`velocity_mean_mps`, `velocity_surface_mps`), the packing's `seed`, the study's own
+//! definitions (`reference`), the load on the whole upstream face (`face_load`) and the
+//! batch-means standard error of each cell's mean (`sensors[].pressure_se_pa`).
 //!
 //! A plain scene's summary has the fields of [`Summary`]; a pylon scene's adds those of
 //! [`PylonReport`] at the same level (flattened); a run that stopped early has `error`
@@ -17,7 +24,7 @@ use sionne_kernel::{Params, World};
 
 /// The version of the summary's layout written by this build (summaries without a
 /// `schema_version` are version 1).
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
 
 fn version_1() -> u32 {
     1
@@ -86,13 +93,26 @@ pub struct PylonReport {
     pub mode: String,
     /// Velocity profile (`plug` or `shear`).
     pub profile: String,
-    /// Imposed velocity U, the drive's velocity (the surface value for a shear profile), m/s.
+    /// The scene's `[flow] velocity` v, m/s: since version 3 the depth-averaged imposed
+    /// velocity for both profiles (= `velocity_mean_mps`); summaries of versions 1–2 gave
+    /// the surface value for a shear profile, and [`Summary::upgrade`] halves it on reading.
     pub imposed_velocity_mps: f64,
+    /// Depth-averaged imposed velocity, m/s (plug: U; linear shear u(z) = 2v·z/h: v).
+    #[serde(default)]
+    pub velocity_mean_mps: f64,
+    /// Imposed velocity at the flow surface z = h, m/s (plug: U; shear: 2v).
+    #[serde(default)]
+    pub velocity_surface_mps: f64,
+    /// Seed of the packing generator (`[particles] seed`; replicas of a case differ in it;
+    /// `null` in summaries from before version 3).
+    #[serde(default)]
+    pub seed: Option<u64>,
     /// Flow height h, m.
     pub flow_height_m: f64,
     /// Cohesion σ_coh, Pa.
     pub sigma_coh_pa: f64,
-    /// Fr = U/√(g·h), with the imposed U and the full flow height h.
+    /// Fr = v/√(g·h), the project's definition: the depth-averaged imposed velocity v and
+    /// the full flow height h (the study's, with h/2, is `reference.froude`).
     pub froude: f64,
     /// Bo = σ_coh/σzz, σzz at mid-depth upstream (`null` without a σzz reading).
     pub bond_number: Option<f64>,
@@ -131,6 +151,98 @@ pub struct PylonReport {
     pub contact_force_peak_n: Option<f64>,
     /// The window's streamwise normal-force profile, upstream to the leading edge.
     pub force_profile: Vec<Slab>,
+    /// The study's own definitions of its headline numbers (values at mid-depth, Fr with
+    /// h/2), beside the project's (`null` in summaries from before version 3 that
+    /// [`Summary::upgrade`] could not derive it for).
+    #[serde(default)]
+    pub reference: Option<StudyReference>,
+    /// The streamwise load on the pylon's whole upstream face (`null` before version 3).
+    #[serde(default)]
+    pub face_load: Option<FaceLoad>,
+}
+
+/// The reference study's definitions (SCENES.md, "How the study defines its numbers"):
+/// representative values at mid-flow depth z = h/2, and Fr with the mid-flow depth.
+///
+/// A profile over the sensor heights (cells, probes) is read at h/2 by linear
+/// interpolation between the two sensors around h/2; when h/2 lies outside the sensors'
+/// span the nearest sensor is used if it is within half the sensor spacing of h/2, else
+/// the value is `null` (never extrapolated). A sensor without a reading there (`null`)
+/// gives `null`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StudyReference {
+    /// Fr = v/√(g·h/2): the depth-averaged imposed velocity v (`velocity_mean_mps`) and the
+    /// mid-flow depth h/2 (the study's quoted Froude numbers).
+    pub froude: f64,
+    /// The cells' mean-pressure profile at h/2, Pa.
+    pub pressure_mid_pa: Option<f64>,
+    /// The pylon probes' mean-velocity profile at h/2, m/s.
+    pub velocity_mid_mps: Option<f64>,
+    /// The imposed profile's velocity at h/2, u(h/2), m/s (plug: U; shear: v).
+    pub imposed_velocity_mid_mps: f64,
+    /// σzz at mid-depth upstream, Pa: the mean stress of the slab 0.4 h … 0.6 h of the
+    /// reference region (symmetric about h/2, so a σzz linear in depth averages to its
+    /// value at h/2): the same reading as `sigma_zz_pa`.
+    pub sigma_zz_mid_pa: Option<f64>,
+    /// Bo = σ_coh/σzz_mid (`null` without a positive σzz reading).
+    pub bond_number: Option<f64>,
+    /// The study's peak-to-median contact force: the largest slab-mean normal force of the
+    /// streamwise profile (`force_profile[].mean_force_n`, slabs with contacts) over the
+    /// window-mean median force of the control volume (`contact_force_median_n`).
+    pub contact_force_peak_to_median: Option<f64>,
+}
+
+/// The streamwise force the grains press the pylon's upstream face with (the faces whose
+/// outward normal points upstream, n_x < 0: both wedge faces and the leading edge), per
+/// unit projected area, sampled with the cells (same rate, same window).
+///
+/// The projected area is the pylon's width × the flow height h (the nominal wetted
+/// height). A sample's pressure is Σ(−F_x)/A over the face's contacts, F the contact
+/// force on the grain. The standard error is that of batch means: the window's samples in
+/// time order in [`FACE_LOAD_BATCHES`] consecutive batches of equal length (the remainder
+/// dropped from the end), SE = std(batch means)/√batches; `null` with fewer than two
+/// samples per batch.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FaceLoad {
+    /// Projected area: pylon width × flow height, m².
+    pub projected_area_m2: f64,
+    /// Mean face pressure over the window, Pa (`null` without samples).
+    pub pressure_mean_pa: Option<f64>,
+    /// Standard deviation of the face pressure over the samples, Pa.
+    pub pressure_std_pa: Option<f64>,
+    /// Batch-means standard error of the mean, Pa.
+    pub pressure_se_pa: Option<f64>,
+    /// Samples in the window.
+    pub samples: u64,
+    /// The face pressure over the window's first half in time.
+    pub first_half: HalfWindow,
+    /// The face pressure over the window's second half.
+    pub second_half: HalfWindow,
+    /// The face in 1 m height bands from the floor up, bottom up; each band's pressure is
+    /// its force over pylon width × band height (contacts above the top band count in the
+    /// whole face only).
+    pub bands: Vec<FaceBand>,
+}
+
+/// Batches of the batch-means standard error ([`FaceLoad`], [`SensorReport`]): 16
+/// batches of a mini run's 0.2 s window at 1 kHz are 12 samples (12 ms) long, longer than
+/// a grain's passage past a cell at the flow's velocity (2 r/v ≤ 40 ms only at 2 m/s: the
+/// slowest plug runs need longer windows for the SE to be trusted).
+pub const FACE_LOAD_BATCHES: usize = 16;
+
+/// One height band of the upstream face ([`FaceLoad::bands`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FaceBand {
+    /// Bottom of the band, m above the floor.
+    pub z_lo_m: f64,
+    /// Top of the band, m.
+    pub z_hi_m: f64,
+    /// Mean pressure on the band (its force over pylon width × band height), Pa.
+    pub pressure_mean_pa: Option<f64>,
+    /// Batch-means standard error of the mean, Pa.
+    pub pressure_se_pa: Option<f64>,
+    /// Samples in the window.
+    pub samples: u64,
 }
 
 /// One sensor height's statistics over the window (`sensors[]`).
@@ -142,6 +254,10 @@ pub struct SensorReport {
     pub pressure_mean_pa: Option<f64>,
     /// Standard deviation of the cell pressure over the samples, Pa.
     pub pressure_std_pa: Option<f64>,
+    /// Batch-means standard error of the mean cell pressure (as for [`FaceLoad`]), Pa
+    /// (`null` before version 3 or with fewer than two samples per batch).
+    #[serde(default)]
+    pub pressure_se_pa: Option<f64>,
     /// Mean streamwise velocity in the probe over the samples that held particles, m/s.
     pub velocity_mean_mps: Option<f64>,
     /// Its standard deviation, m/s.
@@ -207,13 +323,121 @@ impl Summary {
         serde_json::to_string_pretty(self).unwrap_or_default() + "\n"
     }
 
-    /// Read a summary.
+    /// Read a summary, brought to this version's meaning ([`Summary::upgrade`]).
     ///
     /// # Errors
     ///
     /// serde_json's message when the text is not a summary.
     pub fn from_json(text: &str) -> Result<Summary, serde_json::Error> {
-        serde_json::from_str(text)
+        let mut s: Summary = serde_json::from_str(text)?;
+        s.upgrade();
+        Ok(s)
+    }
+
+    /// Bring a summary of an older [`SCHEMA_VERSION`] to this version's meaning, deriving
+    /// what the old fields determine (`schema_version` stays as written, so a reader can
+    /// still tell). Versions 1–2: a shear summary's `imposed_velocity_mps` was the
+    /// SURFACE velocity and its `froude` used it; both are halved to the depth-averaged
+    /// v (`velocity_mean_mps`), `velocity_surface_mps` keeps the old value, and
+    /// `reference` is derived from the sensors, σzz and the force profile (with g from the
+    /// old Fr = U/√(g·h); 9.81 m/s² when that is 0). The seed, the face load and the
+    /// cells' standard errors were not recorded and stay `null`.
+    pub fn upgrade(&mut self) {
+        if self.schema_version >= 3 {
+            return;
+        }
+        let Some(p) = self.pylon.as_mut() else {
+            return;
+        };
+        let surface = p.imposed_velocity_mps;
+        let g = if p.froude > 0.0 && p.flow_height_m > 0.0 {
+            surface * surface / (p.froude * p.froude * p.flow_height_m)
+        } else {
+            STANDARD_GRAVITY_MPS2
+        };
+        let mean = if p.profile == "shear" {
+            0.5 * surface
+        } else {
+            surface
+        };
+        p.froude *= mean / surface.max(f64::MIN_POSITIVE);
+        p.imposed_velocity_mps = mean;
+        p.velocity_mean_mps = mean;
+        p.velocity_surface_mps = surface;
+        if p.reference.is_none() {
+            p.reference = Some(StudyReference::of(p, g));
+        }
+    }
+}
+
+/// Gravity assumed for an old summary with Fr = 0 (g cannot be derived from it), m/s².
+const STANDARD_GRAVITY_MPS2: f64 = 9.81;
+
+/// A profile over heights read at `z`: linear between the two points around `z`; outside
+/// their span the nearest point when it lies within half the spacing of its neighbour
+/// (or exactly at `z` for a single point), else `None` (never extrapolated). A point
+/// without a value (`None`) where it is needed gives `None`. `points` are (height, value)
+/// bottom up.
+#[must_use]
+pub fn at_height(points: &[(f64, Option<f64>)], z: f64) -> Option<f64> {
+    let (first, last) = (points.first()?, points.last()?);
+    if let Some(k) = points.windows(2).position(|w| w[0].0 <= z && z <= w[1].0) {
+        let ((z0, v0), (z1, v1)) = (points[k], points[k + 1]);
+        let (v0, v1) = (v0?, v1?);
+        if z1 - z0 <= 0.0 {
+            return Some(v0);
+        }
+        let t = (z - z0) / (z1 - z0);
+        return Some(v0 + t * (v1 - v0));
+    }
+    let n = points.len();
+    let (nearest, spacing) = if z < first.0 {
+        (first, points.get(1).map_or(0.0, |b| b.0 - first.0))
+    } else {
+        (last, if n > 1 { last.0 - points[n - 2].0 } else { 0.0 })
+    };
+    if (nearest.0 - z).abs() <= 0.5 * spacing {
+        nearest.1
+    } else {
+        None
+    }
+}
+
+impl StudyReference {
+    /// The study's numbers from the fields of a pylon report, with gravity `g` (m/s²).
+    #[must_use]
+    pub fn of(p: &PylonReport, g: f64) -> StudyReference {
+        let mid = 0.5 * p.flow_height_m;
+        let sensors = |f: fn(&SensorReport) -> Option<f64>| -> Vec<(f64, Option<f64>)> {
+            p.sensors.iter().map(|s| (s.height_m, f(s))).collect()
+        };
+        let imposed_mid = if p.profile == "shear" {
+            // u(z) = 2v·z/h at z = h/2.
+            p.velocity_mean_mps
+        } else {
+            p.velocity_surface_mps
+        };
+        let peak = p
+            .force_profile
+            .iter()
+            .filter(|s| s.contacts > 0.0)
+            .map(|s| s.mean_force_n)
+            .fold(None, |m: Option<f64>, f| Some(m.map_or(f, |m| m.max(f))));
+        StudyReference {
+            froude: p.velocity_mean_mps / (g * mid).sqrt(),
+            pressure_mid_pa: at_height(&sensors(|s| s.pressure_mean_pa), mid),
+            velocity_mid_mps: at_height(&sensors(|s| s.velocity_mean_mps), mid),
+            imposed_velocity_mid_mps: imposed_mid,
+            sigma_zz_mid_pa: p.sigma_zz_pa,
+            bond_number: p
+                .sigma_zz_pa
+                .filter(|s| *s > 0.0)
+                .map(|s| p.sigma_coh_pa / s),
+            contact_force_peak_to_median: match (peak, p.contact_force_median_n) {
+                (Some(peak), Some(median)) if median > 0.0 => Some(peak / median),
+                _ => None,
+            },
+        }
     }
 }
 
@@ -259,5 +483,121 @@ impl Summary {
             stop: outcome.stopped.as_ref().map(|(s, _)| *s),
             pylon: None,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_profile_is_read_at_mid_depth_linearly_and_never_extrapolated() {
+        // Cells at 0.25, 0.75, 1.25 m reading p(z) = 1000 + 400 z.
+        let p = |z: f64| Some(1000.0 + 400.0 * z);
+        let cells: Vec<_> = [0.25, 0.75, 1.25].iter().map(|&z| (z, p(z))).collect();
+        // Between two cells: the line through them (here exact, the profile is linear).
+        assert!((at_height(&cells, 0.6).unwrap() - 1240.0).abs() < 1e-9);
+        assert!((at_height(&cells, 1.0).unwrap() - 1400.0).abs() < 1e-9);
+        // On a cell: its value.
+        assert_eq!(at_height(&cells, 0.75), p(0.75));
+        // Outside the span: the nearest cell within half a spacing (0.25 m), else None.
+        assert_eq!(at_height(&cells, 0.05), p(0.25));
+        assert_eq!(at_height(&cells, 1.5), p(1.25));
+        assert_eq!(at_height(&cells, 0.0), p(0.25));
+        assert_eq!(at_height(&cells, -0.01), None);
+        assert_eq!(at_height(&cells, 1.51), None);
+        // A cell without a reading where it is needed: None; elsewhere it does not matter.
+        let gap = [(0.25, p(0.25)), (0.75, None), (1.25, p(1.25))];
+        assert_eq!(at_height(&gap, 0.5), None);
+        assert_eq!(at_height(&gap, 1.3), p(1.25));
+        // One cell: only at its height; no cells: None.
+        assert_eq!(at_height(&[(1.0, Some(3.0))], 1.0), Some(3.0));
+        assert_eq!(at_height(&[(1.0, Some(3.0))], 1.1), None);
+        assert_eq!(at_height(&[], 1.0), None);
+    }
+
+    /// A committed shear summary (version 1: the surface velocity as the imposed one),
+    /// written as version 2 (which only added fields that are optional here).
+    fn shear_v2() -> Summary {
+        let text = include_str!(
+            "../../../recordings/study/mini-shear-stiff/cases/002-velocity=15-sigma_coh=5000/summary.json"
+        );
+        let mut raw: serde_json::Value = serde_json::from_str(text).unwrap();
+        assert!(raw.get("schema_version").is_none());
+        assert_eq!(raw["imposed_velocity_mps"], 15.0);
+        // Version 1 upgrades the same way.
+        let v1 = Summary::from_json(text).unwrap();
+        raw["schema_version"] = 2.into();
+        raw["stop"] = serde_json::Value::Null;
+        let v2 = Summary::from_json(&raw.to_string()).unwrap();
+        assert_eq!((v1.schema_version, v2.schema_version), (1, 2));
+        assert_eq!(v1.pylon, v2.pylon);
+        v2
+    }
+
+    #[test]
+    fn a_version_2_shear_summary_reads_with_the_depth_averaged_velocity() {
+        let s = shear_v2();
+        assert_eq!(s.schema_version, 2);
+        let p = s.pylon.as_ref().unwrap();
+        assert_eq!(p.profile, "shear");
+        assert_eq!(p.velocity_surface_mps, 15.0);
+        assert_eq!(p.velocity_mean_mps, 7.5);
+        assert_eq!(p.imposed_velocity_mps, 7.5);
+        // Its Fr was 15/√(g·1.2); now the depth average's, 7.5/√(g·1.2).
+        assert!(
+            (p.froude - 7.5 / (9.81f64 * 1.2).sqrt()).abs() < 1e-9,
+            "{}",
+            p.froude
+        );
+        let r = p.reference.as_ref().unwrap();
+        // The study's Fr uses h/2: √2 × the project's.
+        assert!((r.froude - 7.5 / (9.81f64 * 0.6).sqrt()).abs() < 1e-9);
+        assert_eq!(r.imposed_velocity_mid_mps, 7.5);
+        // h/2 = 0.6 m lies between the cells at 0.25 and 0.75 m.
+        let (a, b) = (&p.sensors[0], &p.sensors[1]);
+        assert_eq!((a.height_m, b.height_m), (0.25, 0.75));
+        let want = a.pressure_mean_pa.unwrap()
+            + 0.7 * (b.pressure_mean_pa.unwrap() - a.pressure_mean_pa.unwrap());
+        assert!((r.pressure_mid_pa.unwrap() - want).abs() < 1e-9 * want.abs().max(1.0));
+        assert_eq!(r.sigma_zz_mid_pa, p.sigma_zz_pa);
+        assert_eq!(r.bond_number, p.bond_number);
+        assert!(r.contact_force_peak_to_median.unwrap() >= 1.0);
+        assert!(p.seed.is_none() && p.face_load.is_none());
+        assert!(p.sensors.iter().all(|c| c.pressure_se_pa.is_none()));
+    }
+
+    #[test]
+    fn a_version_3_summary_round_trips() {
+        let mut s = shear_v2();
+        s.schema_version = SCHEMA_VERSION;
+        let p = s.pylon.as_mut().unwrap();
+        p.seed = Some(7);
+        p.sensors[0].pressure_se_pa = Some(12.5);
+        let half = HalfWindow {
+            pressure_mean_pa: Some(900.0),
+            pressure_std_pa: Some(40.0),
+            samples: 100,
+        };
+        p.face_load = Some(FaceLoad {
+            projected_area_m2: 0.72,
+            pressure_mean_pa: Some(1000.0),
+            pressure_std_pa: Some(50.0),
+            pressure_se_pa: Some(5.0),
+            samples: 200,
+            first_half: half.clone(),
+            second_half: half,
+            bands: vec![FaceBand {
+                z_lo_m: 0.0,
+                z_hi_m: 1.0,
+                pressure_mean_pa: Some(1100.0),
+                pressure_se_pa: None,
+                samples: 200,
+            }],
+        });
+        let back = Summary::from_json(&s.to_json()).unwrap();
+        assert_eq!(back, s);
+        // Version 3 is not upgraded again: the velocities stay as written.
+        assert_eq!(back.pylon.unwrap().velocity_mean_mps, 7.5);
     }
 }

@@ -21,7 +21,7 @@ use crate::build::{self, Built};
 use crate::driver::{self, Length, Output, RunOptions, Scenario};
 use crate::error::Error;
 use crate::output::set::{Outputs, TelemetrySetup};
-use crate::output::summary::{HalfWindow, PylonReport, SensorReport, Summary};
+use crate::output::summary::{HalfWindow, PylonReport, SensorReport, StudyReference, Summary};
 use crate::probe::ProbeOptions;
 use crate::scene::{ParticleInit, Scene};
 use crate::telemetry::{CellGeometry, PylonGeometry, RunInfo};
@@ -354,17 +354,18 @@ fn check_wall_travel(scene: &Scene, ps: &PylonScene, duration: f64) -> Result<()
         return Ok(());
     }
     let room = ps.pylon.x - ps.flow.wall_clearance;
-    let travel = ps.flow.velocity * geometry::drive_travel(ps, duration);
+    // The fastest segment: the surface's.
+    let u = geometry::surface_velocity(ps);
+    let travel = u * geometry::drive_travel(ps, duration);
     if travel > room * (1.0 + 1e-9) {
         return Err(format!(
-            "{}: walls mode: in {duration:.3} s the upstream wall travels {travel:.2} m at {} m/s and would come \
+            "{}: walls mode: in {duration:.3} s the upstream wall travels {travel:.2} m at {u} m/s and would come \
              within {} m ([flow] wall_clearance) of the pylon at x = {} m: run at most {:.3} s, \
              lengthen the flow ([flow] length, [pylon] x) or use mode = \"recirculating\"",
             scene.origin,
-            ps.flow.velocity,
             ps.flow.wall_clearance,
             ps.pylon.x,
-            room / ps.flow.velocity
+            room / u
         ));
     }
     Ok(())
@@ -394,6 +395,7 @@ fn report(
             height_m: z,
             pressure_mean_pa: inst.pressure[k].mean(),
             pressure_std_pa: inst.pressure[k].std(),
+            pressure_se_pa: None,
             velocity_mean_mps: inst.velocity[k].mean(),
             velocity_std_mps: inst.velocity[k].std(),
             samples: inst.pressure[k].n,
@@ -403,7 +405,7 @@ fn report(
             second_half: Some(half_window(&inst.pressure_halves[k][1])),
         })
         .collect();
-    PylonReport {
+    let mut report = PylonReport {
         mode: ps.flow.mode.name().to_owned(),
         profile: match ps.flow.profile {
             ProfileKind::Plug => "plug",
@@ -411,6 +413,9 @@ fn report(
         }
         .to_owned(),
         imposed_velocity_mps: ps.flow.velocity,
+        velocity_mean_mps: ps.flow.velocity,
+        velocity_surface_mps: geometry::surface_velocity(ps),
+        seed: Some(ps.grains.seed),
         flow_height_m: ps.flow.height,
         sigma_coh_pa: ps.sigma_coh,
         froude: ps.flow.velocity / (g * ps.flow.height).sqrt(),
@@ -435,7 +440,11 @@ fn report(
             .as_ref()
             .map(ForceField::profile)
             .unwrap_or_default(),
-    }
+        reference: None,
+        face_load: None,
+    };
+    report.reference = Some(StudyReference::of(&report, g));
+    report
 }
 
 /// The end-of-run table: per sensor height, pressure mean and std (kPa) and velocity
@@ -491,6 +500,7 @@ mod tests {
             height_m: 0.5,
             pressure_mean_pa: empty.mean(),
             pressure_std_pa: empty.std(),
+            pressure_se_pa: None,
             velocity_mean_mps: empty.mean(),
             velocity_std_mps: empty.std(),
             samples: 0,
@@ -503,6 +513,9 @@ mod tests {
             mode: "walls".into(),
             profile: "plug".into(),
             imposed_velocity_mps: 4.0,
+            velocity_mean_mps: 4.0,
+            velocity_surface_mps: 4.0,
+            seed: Some(1),
             flow_height_m: 1.5,
             sigma_coh_pa: 0.0,
             froude: 1.0,
@@ -523,6 +536,8 @@ mod tests {
             contact_force_median_n: None,
             contact_force_peak_n: None,
             force_profile: Vec::new(),
+            reference: None,
+            face_load: None,
         };
         let table = format_report(&report);
         let row = table.lines().nth(2).unwrap();

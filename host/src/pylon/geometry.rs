@@ -124,7 +124,7 @@ pub fn distance_to_pylon(s: &PylonScene, p: [f64; 2]) -> f64 {
 }
 
 /// The room above the flow for the run-up and the start splash at the pylon, m: 2u²/g
-/// (g the downward component of the scene's gravity),
+/// (u the surface velocity, g the downward component of the scene's gravity),
 /// the height of a grain thrown straight up at 2·U, at least a metre. A start at full
 /// speed (`flow.ramp_time = 0`) throws grains up at up to 1.5 U in a small recirculating
 /// box; in walls mode with cohesion the jam throws them up at up to 1.75 U (1.9 U in all),
@@ -133,7 +133,7 @@ pub fn distance_to_pylon(s: &PylonScene, p: [f64; 2]) -> f64 {
 /// domain, 4 bytes a cell).
 #[must_use]
 pub fn headroom(s: &PylonScene) -> f64 {
-    let u = s.flow.velocity;
+    let u = surface_velocity(s);
     (2.0 * u * u / s.gravity_down_mps2).max(1.0)
 }
 
@@ -142,7 +142,7 @@ pub fn headroom(s: &PylonScene) -> f64 {
 /// where particles are, so empty room costs nothing.
 #[must_use]
 pub fn flow_domain(s: &PylonScene, duration: f64) -> Box3 {
-    let u = s.flow.velocity;
+    let u = surface_velocity(s);
     let z_hi = s.flow.height + headroom(s);
     match s.flow.mode {
         Mode::Walls => Box3 {
@@ -194,7 +194,8 @@ pub fn wedge_depth(s: &PylonScene) -> f64 {
     }
 }
 
-/// The imposed profile for the kernel.
+/// The imposed profile for the kernel: `[flow] velocity` v is the depth average (plug:
+/// u = v; shear: u(z) = 2v·z/h, so 2v at the surface).
 #[must_use]
 pub fn profile(s: &PylonScene) -> Profile {
     match s.flow.profile {
@@ -202,18 +203,28 @@ pub fn profile(s: &PylonScene) -> Profile {
             velocity: s.flow.velocity as Real,
         },
         ProfileKind::Shear => Profile::Shear {
-            surface_velocity: s.flow.velocity as Real,
+            surface_velocity: surface_velocity(s) as Real,
             height: s.flow.height as Real,
         },
     }
 }
 
-/// u(z) of the scene in f64, m/s.
+/// The imposed velocity at the flow surface, the profile's fastest, m/s (plug: v;
+/// shear: 2v).
+#[must_use]
+pub fn surface_velocity(s: &PylonScene) -> f64 {
+    match s.flow.profile {
+        ProfileKind::Plug => s.flow.velocity,
+        ProfileKind::Shear => 2.0 * s.flow.velocity,
+    }
+}
+
+/// u(z) of the scene in f64, m/s (its depth average over 0 … h is `[flow] velocity`).
 #[must_use]
 pub fn velocity_at(s: &PylonScene, z: f64) -> f64 {
     match s.flow.profile {
         ProfileKind::Plug => s.flow.velocity,
-        ProfileKind::Shear => s.flow.velocity * (z / s.flow.height).clamp(0.0, 1.0),
+        ProfileKind::Shear => surface_velocity(s) * (z / s.flow.height).clamp(0.0, 1.0),
     }
 }
 

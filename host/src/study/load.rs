@@ -3,7 +3,10 @@
 //!
 //! The summary of a case is read with the run's own types ([`RunSummary`]): a value
 //! that was not measured is `null` there (`None` here), fields that older summaries lack
-//! are optional, unknown fields are ignored. Everything else is strict too: a missing
+//! are optional, unknown fields are ignored, and a summary of an older schema version is
+//! brought to this version's meaning ([`RunSummary::upgrade`]: versions 1–2 gave a shear
+//! flow's surface velocity as `imposed_velocity_mps`; here it is the depth average, and
+//! the study's `reference` values are derived). Everything else is strict too: a missing
 //! file, a line that is not the expected JSON, or an unknown `kind` is an error of one
 //! line naming the file and line.
 
@@ -35,7 +38,8 @@ pub use crate::sweep::results::Status;
 /// The summary of a case: the very types `sionne run --summary` writes
 /// ([`crate::output::summary`]), so the study reads what the run wrote and nothing else.
 pub use crate::output::summary::{
-    HalfWindow, PylonReport, SensorReport as Sensor, Slab, Summary as RunSummary,
+    FaceBand, FaceLoad, HalfWindow, PylonReport, SensorReport as Sensor, Slab, StudyReference,
+    Summary as RunSummary,
 };
 
 /// One line of `results.jsonl`.
@@ -241,8 +245,12 @@ fn results(path: &Path) -> Result<Vec<CaseRecord>, String> {
         if line.trim().is_empty() {
             continue;
         }
-        let case: CaseRecord = serde_json::from_str(line)
+        let mut case: CaseRecord = serde_json::from_str(line)
             .map_err(|e| format!("{}:{}: {}", path.display(), k + 1, one_line(&e.to_string())))?;
+        // An older summary in this version's meaning (a shear summary's velocities).
+        if let Some(summary) = case.summary.as_mut() {
+            summary.upgrade();
+        }
         cases.push(case);
     }
     if cases.is_empty() {
