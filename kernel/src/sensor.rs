@@ -13,6 +13,14 @@
 //! recomputed exactly as for the stress (see [`crate::stress`]): same law, current
 //! history, no history advance.
 //!
+//! The **upstream-face load** of a wall (the pylon) is the streamwise force the grains
+//! press its upstream face with: Σ −F_x over the wall's touching contacts whose surface
+//! normal at the contact point (out of the wall, into the particle, as for a cell) points
+//! upstream, n_x < 0 — a prism's faces turned to the flow and the edges between them —,
+//! F the force of the contact on the particle. The same sum is split into height bands by
+//! the contact point's height. It is a plain sum in the wall table's order, so it gives
+//! the same bits for any thread count.
+//!
 //! A **velocity probe** is an axis-aligned box; its reading is the mean streamwise (x)
 //! velocity of the particles whose centres lie in it, and how many there were.
 //!
@@ -108,6 +116,52 @@ impl World<'_> {
             *p /= f64::from(cell.area);
         }
         Ok(())
+    }
+
+    /// The upstream-face load of wall `wall` (see the module docs), N, and the same load
+    /// in height bands: `bands[k]` gets the part whose contact points lie at heights
+    /// z_lo + k·band_height ≤ z < z_lo + (k+1)·band_height, m (contacts outside every band
+    /// count in the total only). The band values are overwritten.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::InvalidParameter`] when the wall does not exist, or `bands` is not empty
+    /// and `band_height` is not a positive finite length or `z_lo` is not finite.
+    pub fn upstream_face_load(
+        &self,
+        params: &Params,
+        wall: u8,
+        z_lo: Real,
+        band_height: Real,
+        bands: &mut [f64],
+    ) -> Result<f64, Error> {
+        let bad = |field| Err(Error::InvalidParameter { field });
+        if wall as usize >= params.walls.len() {
+            return bad("face load wall");
+        }
+        if !bands.is_empty() && !(band_height.is_finite() && band_height > 0.0 && z_lo.is_finite())
+        {
+            return bad("face load bands");
+        }
+        bands.fill(0.0);
+        let mut total = 0.0f64;
+        self.for_each_wall_hit(
+            params,
+            |w| w == wall,
+            |_, b, hit| {
+                if hit.closest.normal.x >= 0.0 {
+                    return;
+                }
+                let push = -f64::from(hit.force.x);
+                total += push;
+                let z = (hit.closest.foot(b.x).z - z_lo) / band_height;
+                if z >= 0.0 && z < bands.len() as Real {
+                    // In range: the cast truncates towards zero.
+                    bands[z as usize] += push;
+                }
+            },
+        );
+        Ok(total)
     }
 
     /// Each probe's reading into `out[k]` for `probes[k]`; probes beyond `out` or beyond

@@ -13,7 +13,7 @@
 //! 5. a kernel stop is explained by [`super::limits`].
 
 use super::force_field::{ForceChains, ForceField};
-use super::instruments::{Instruments, Reading, Stats};
+use super::instruments::{Instruments, Reading, Stats, FACE_BAND_M};
 use super::limits;
 use super::{geometry, settle, Mode, ProfileKind, PylonScene};
 use crate::arena::Arena;
@@ -21,7 +21,9 @@ use crate::build::{self, Built};
 use crate::driver::{self, Length, Output, RunOptions, Scenario};
 use crate::error::Error;
 use crate::output::set::{Outputs, TelemetrySetup};
-use crate::output::summary::{HalfWindow, PylonReport, SensorReport, StudyReference, Summary};
+use crate::output::summary::{
+    FaceBand, FaceLoad, HalfWindow, PylonReport, SensorReport, StudyReference, Summary,
+};
 use crate::probe::ProbeOptions;
 use crate::scene::{ParticleInit, Scene};
 use crate::telemetry::{CellGeometry, PylonGeometry, RunInfo};
@@ -371,6 +373,32 @@ fn check_wall_travel(scene: &Scene, ps: &PylonScene, duration: f64) -> Result<()
     Ok(())
 }
 
+/// The upstream face's load over the window, whole and in bands.
+fn face_load(inst: &Instruments) -> FaceLoad {
+    let f = &inst.face;
+    FaceLoad {
+        projected_area_m2: inst.face_area_m2,
+        pressure_mean_pa: f.all.mean(),
+        pressure_std_pa: f.all.std(),
+        pressure_se_pa: f.se(),
+        samples: f.all.n,
+        first_half: half_window(&f.halves[0]),
+        second_half: half_window(&f.halves[1]),
+        bands: inst
+            .face_bands
+            .iter()
+            .enumerate()
+            .map(|(k, b)| FaceBand {
+                z_lo_m: k as f64 * FACE_BAND_M,
+                z_hi_m: (k + 1) as f64 * FACE_BAND_M,
+                pressure_mean_pa: b.all.mean(),
+                pressure_se_pa: b.se(),
+                samples: b.all.n,
+            })
+            .collect(),
+    }
+}
+
 #[allow(clippy::too_many_arguments)]
 fn report(
     scene: &Scene,
@@ -393,16 +421,16 @@ fn report(
         .enumerate()
         .map(|(k, &z)| SensorReport {
             height_m: z,
-            pressure_mean_pa: inst.pressure[k].mean(),
-            pressure_std_pa: inst.pressure[k].std(),
-            pressure_se_pa: None,
+            pressure_mean_pa: inst.pressure[k].all.mean(),
+            pressure_std_pa: inst.pressure[k].all.std(),
+            pressure_se_pa: inst.pressure[k].se(),
             velocity_mean_mps: inst.velocity[k].mean(),
             velocity_std_mps: inst.velocity[k].std(),
-            samples: inst.pressure[k].n,
+            samples: inst.pressure[k].all.n,
             empty_probe_samples: inst.empty_probe[k],
             approach_velocity_mps: inst.approach_velocity[k].mean(),
-            first_half: Some(half_window(&inst.pressure_halves[k][0])),
-            second_half: Some(half_window(&inst.pressure_halves[k][1])),
+            first_half: Some(half_window(&inst.pressure[k].halves[0])),
+            second_half: Some(half_window(&inst.pressure[k].halves[1])),
         })
         .collect();
     let mut report = PylonReport {
@@ -441,7 +469,7 @@ fn report(
             .map(ForceField::profile)
             .unwrap_or_default(),
         reference: None,
-        face_load: None,
+        face_load: Some(face_load(inst)),
     };
     report.reference = Some(StudyReference::of(&report, g));
     report
@@ -452,21 +480,31 @@ fn report(
 #[must_use]
 pub fn format_report(r: &PylonReport) -> String {
     let mut s = format!(
-        "{} {} flow, U = {} m/s, h = {} m, sigma_coh = {} Pa, {:.3} s of flow\n",
-        r.mode, r.profile, r.imposed_velocity_mps, r.flow_height_m, r.sigma_coh_pa, r.flow_time_s
+        "{} {} flow, v = {} m/s depth-averaged ({} m/s at the surface), h = {} m, \
+         sigma_coh = {} Pa, {:.3} s of flow\n",
+        r.mode,
+        r.profile,
+        r.velocity_mean_mps,
+        r.velocity_surface_mps,
+        r.flow_height_m,
+        r.sigma_coh_pa,
+        r.flow_time_s
     );
     // A value that was not measured (no samples) reads "n/a", never 0.
     let opt = |x: Option<f64>, scale: f64, digits: usize| {
         x.map_or_else(|| "n/a".to_owned(), |v| format!("{:.*}", digits, v * scale))
     };
-    s.push_str("  height_m  p_mean_kPa  p_std_kPa  u_mean_m/s  u_approach_m/s  samples\n");
+    s.push_str(
+        "  height_m  p_mean_kPa  p_std_kPa  p_se_kPa  u_mean_m/s  u_approach_m/s  samples\n",
+    );
     for c in r.sensors.iter().rev() {
         let _ = writeln!(
             s,
-            "  {:>8.2}  {:>10}  {:>9}  {:>10}  {:>14}  {:>7}",
+            "  {:>8.2}  {:>10}  {:>9}  {:>8}  {:>10}  {:>14}  {:>7}",
             c.height_m,
             opt(c.pressure_mean_pa, 1e-3, 3),
             opt(c.pressure_std_pa, 1e-3, 3),
+            opt(c.pressure_se_pa, 1e-3, 3),
             opt(c.velocity_mean_mps, 1.0, 3),
             opt(c.approach_velocity_mps, 1.0, 3),
             c.samples
@@ -474,7 +512,7 @@ pub fn format_report(r: &PylonReport) -> String {
     }
     let _ = writeln!(
         s,
-        "  Fr = {:.3}, bulk density = {} kg/m3, sigma_zz(h/2) = {} kPa, Bo = {}",
+        "  Fr = v/sqrt(g h) = {:.3}, bulk density = {} kg/m3, sigma_zz(h/2) = {} kPa, Bo = {}",
         r.froude,
         opt(r.bulk_density_kg_m3, 1.0, 1),
         opt(r.sigma_zz_pa, 1e-3, 3),
@@ -486,6 +524,44 @@ pub fn format_report(r: &PylonReport) -> String {
         opt(r.contact_force_median_n, 1.0, 2),
         opt(r.contact_force_peak_n, 1.0, 1)
     );
+    if let Some(f) = &r.face_load {
+        let _ = writeln!(
+            s,
+            "  upstream face ({:.3} m2 projected): p = {} +- {} kPa (SE), halves {} / {} kPa, \
+             {} samples",
+            f.projected_area_m2,
+            opt(f.pressure_mean_pa, 1e-3, 3),
+            opt(f.pressure_se_pa, 1e-3, 3),
+            opt(f.first_half.pressure_mean_pa, 1e-3, 3),
+            opt(f.second_half.pressure_mean_pa, 1e-3, 3),
+            f.samples
+        );
+        for b in f.bands.iter().rev() {
+            let _ = writeln!(
+                s,
+                "    band {:.0}-{:.0} m: p = {} +- {} kPa",
+                b.z_lo_m,
+                b.z_hi_m,
+                opt(b.pressure_mean_pa, 1e-3, 3),
+                opt(b.pressure_se_pa, 1e-3, 3)
+            );
+        }
+    }
+    if let Some(q) = &r.reference {
+        let _ = writeln!(
+            s,
+            "  the study's definitions (at h/2): Fr = v/sqrt(g h/2) = {:.3}, p = {} kPa, \
+             u_probe = {} m/s, u_imposed = {:.3} m/s, sigma_zz = {} kPa, Bo = {}, \
+             peak/median force = {}",
+            q.froude,
+            opt(q.pressure_mid_pa, 1e-3, 3),
+            opt(q.velocity_mid_mps, 1.0, 3),
+            q.imposed_velocity_mid_mps,
+            opt(q.sigma_zz_mid_pa, 1e-3, 3),
+            opt(q.bond_number, 1.0, 3),
+            opt(q.contact_force_peak_to_median, 1.0, 2)
+        );
+    }
     s
 }
 
@@ -541,7 +617,7 @@ mod tests {
         };
         let table = format_report(&report);
         let row = table.lines().nth(2).unwrap();
-        assert_eq!(row.matches("n/a").count(), 4, "{row}");
+        assert_eq!(row.matches("n/a").count(), 5, "{row}");
         assert!(!row.contains("0.000"), "{row}");
         let json = serde_json::to_value(&report).unwrap();
         assert!(json["sensors"][0]["pressure_mean_pa"].is_null());

@@ -1,11 +1,17 @@
-//! The pylon's instruments during the flow: pressure cells and velocity probes read at
-//! the sampling rate, their statistics over the window after the start time (and over
-//! each half of it, to tell a steady load from a drifting one), and the reference
-//! diagnostics of the undisturbed flow (σzz at mid-depth, bulk density).
+//! The pylon's instruments during the flow: pressure cells, the load on the whole
+//! upstream face (and in 1 m height bands) and velocity probes read at the sampling rate,
+//! their statistics over the window after the start time (over each half of it too, to
+//! tell a steady load from a drifting one, and the batch-means standard error of each
+//! mean), and the reference diagnostics of the undisturbed flow (σzz at mid-depth, bulk
+//! density).
 
 use super::force_field::ForceField;
 use super::{geometry, PylonScene};
+use crate::output::summary::FACE_LOAD_BATCHES;
 use sionne_kernel::{Params, PressureCell, ProbeReading, Real, Region, VelocityProbe, World};
+
+/// Height of a band of the upstream face's load, m.
+pub const FACE_BAND_M: f64 = 1.0;
 
 /// Running mean and standard deviation (Welford).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -42,6 +48,52 @@ impl Stats {
     }
 }
 
+/// A quantity sampled over the window: its statistics over the whole window and each
+/// half, and the series in time order for the batch-means standard error.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Windowed {
+    /// Over the whole window.
+    pub all: Stats,
+    /// Over the window's first and second halves in time.
+    pub halves: [Stats; 2],
+    series: Vec<f64>,
+}
+
+impl Windowed {
+    /// Add a sample of half `half` (0 or 1).
+    pub fn add(&mut self, x: f64, half: usize) {
+        self.all.add(x);
+        self.halves[half.min(1)].add(x);
+        self.series.push(x);
+    }
+
+    /// The batch-means standard error of the mean: the series in `batches` consecutive
+    /// batches of equal length (the remainder dropped from the end), the standard
+    /// deviation of their means over √batches (`None` with fewer than two samples per
+    /// batch or fewer than two batches).
+    #[must_use]
+    pub fn batch_se(&self, batches: usize) -> Option<f64> {
+        let len = self.series.len().checked_div(batches)?;
+        if len < 2 || batches < 2 {
+            return None;
+        }
+        let mut means = Stats::default();
+        for batch in self.series.chunks_exact(len).take(batches) {
+            means.add(batch.iter().sum::<f64>() / len as f64);
+        }
+        let b = batches as f64;
+        // The sample variance of the batch means (population m2 rescaled to b − 1).
+        let var = means.std()?.powi(2) * b / (b - 1.0);
+        Some((var / b).sqrt())
+    }
+
+    /// [`Windowed::batch_se`] with the summary's [`FACE_LOAD_BATCHES`].
+    #[must_use]
+    pub fn se(&self) -> Option<f64> {
+        self.batch_se(FACE_LOAD_BATCHES)
+    }
+}
+
 /// One sampling instant's readings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Reading {
@@ -53,6 +105,10 @@ pub struct Reading {
     pub pressure_pa: Vec<f64>,
     /// Each probe's reading.
     pub velocity: Vec<ProbeReading>,
+    /// The upstream face's pressure: its streamwise load over the projected area, Pa.
+    pub face_pa: f64,
+    /// The face's pressure per [`FACE_BAND_M`] height band from the floor up, Pa.
+    pub face_bands_pa: Vec<f64>,
 }
 
 /// The instruments and their statistics.
@@ -61,6 +117,12 @@ pub struct Instruments {
     pub heights: Vec<f64>,
     cells: Vec<PressureCell>,
     probes: Vec<VelocityProbe>,
+    /// The pylon's index in the wall table.
+    pylon: u8,
+    /// The face's projected area: pylon width × flow height, m².
+    pub face_area_m2: f64,
+    /// The pylon's width, m (a band's projected area over its height).
+    face_width_m: f64,
     /// Steps between samples.
     pub sample_every: u64,
     diagnostics_every: u64,
@@ -69,9 +131,11 @@ pub struct Instruments {
     /// the flow, s since the flow started.
     mid_s: f64,
     /// Pressure statistics per cell, Pa.
-    pub pressure: Vec<Stats>,
-    /// Pressure statistics per cell over the window's first and second halves, Pa.
-    pub pressure_halves: Vec<[Stats; 2]>,
+    pub pressure: Vec<Windowed>,
+    /// The upstream face's pressure, Pa.
+    pub face: Windowed,
+    /// The face's pressure per height band, bottom up, Pa.
+    pub face_bands: Vec<Windowed>,
     /// Velocity statistics per probe over the samples in which it held particles, m/s.
     pub velocity: Vec<Stats>,
     /// Samples in which a probe was empty, per probe.
@@ -86,6 +150,7 @@ pub struct Instruments {
     /// The contact-force field in front of the pylon (None without room for it).
     pub force_field: Option<ForceField>,
     pressure_now: Vec<f64>,
+    face_now: Vec<f64>,
     velocity_now: Vec<ProbeReading>,
     approach_now: Vec<ProbeReading>,
 }
@@ -97,16 +162,22 @@ impl Instruments {
     pub fn new(ps: &PylonScene, pylon: usize, dt: f64, duration: f64) -> Instruments {
         let heights = geometry::cell_heights(ps);
         let n = heights.len();
+        // Bands to the first whole metre above the flow height, and one more for the run-up.
+        let bands = (ps.flow.height / FACE_BAND_M).ceil().max(0.0) as usize + 1;
         let every = |rate: f64| ((1.0 / (rate * dt)).round() as u64).max(1);
         Instruments {
             cells: geometry::cells(ps, pylon),
             probes: geometry::probes(ps),
+            pylon: u8::try_from(pylon).unwrap_or(u8::MAX),
+            face_area_m2: ps.pylon.width * ps.flow.height,
+            face_width_m: ps.pylon.width,
             sample_every: every(ps.sensors.rate),
             diagnostics_every: every(ps.sensors.diagnostics_rate),
             start_s: ps.sensors.start,
             mid_s: ps.sensors.start + 0.5 * (duration - ps.sensors.start).max(0.0),
-            pressure: vec![Stats::default(); n],
-            pressure_halves: vec![[Stats::default(); 2]; n],
+            pressure: vec![Windowed::default(); n],
+            face: Windowed::default(),
+            face_bands: vec![Windowed::default(); bands],
             velocity: vec![Stats::default(); n],
             empty_probe: vec![0; n],
             approach_velocity: vec![Stats::default(); n],
@@ -114,6 +185,7 @@ impl Instruments {
             bulk_density: Stats::default(),
             force_field: ForceField::new(ps, duration),
             pressure_now: vec![0.0; n],
+            face_now: vec![0.0; bands],
             velocity_now: vec![ProbeReading::default(); n],
             approach_now: Vec::new(),
             heights,
@@ -147,14 +219,12 @@ impl Instruments {
         let reading = self.read(world, params, step, time_s)?;
         if counted {
             let half = usize::from(time_s >= self.mid_s);
-            for ((s, halves), &p) in self
-                .pressure
-                .iter_mut()
-                .zip(&mut self.pressure_halves)
-                .zip(&self.pressure_now)
-            {
-                s.add(p);
-                halves[half].add(p);
+            for (s, &p) in self.pressure.iter_mut().zip(&self.pressure_now) {
+                s.add(p, half);
+            }
+            self.face.add(reading.face_pa, half);
+            for (s, &p) in self.face_bands.iter_mut().zip(&reading.face_bands_pa) {
+                s.add(p, half);
             }
             for (k, r) in self.velocity_now.iter().enumerate() {
                 if r.count > 0 {
@@ -184,11 +254,23 @@ impl Instruments {
             .cell_pressures(params, &self.cells, &mut self.pressure_now)
             .map_err(|e| e.to_string())?;
         world.probe_velocities(&self.probes, &mut self.velocity_now);
+        let face_n = world
+            .upstream_face_load(
+                params,
+                self.pylon,
+                0.0,
+                FACE_BAND_M as Real,
+                &mut self.face_now,
+            )
+            .map_err(|e| e.to_string())?;
+        let band_area = self.face_width_m * FACE_BAND_M;
         Ok(Reading {
             time_s,
             step,
             pressure_pa: self.pressure_now.clone(),
             velocity: self.velocity_now.clone(),
+            face_pa: face_n / self.face_area_m2,
+            face_bands_pa: self.face_now.iter().map(|f| f / band_area).collect(),
         })
     }
 

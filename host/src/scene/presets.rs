@@ -17,25 +17,26 @@ pub(crate) const PRESETS: &[(&str, &str, &str)] = &[
     (
         "vdls-plug",
         "warm wet avalanche at the VdlS pylon: plug flow, h = 4 m, U = 10 m/s, \
-         sigma_coh = 15.6 kPa, 10 x 7 m, walls mode (~600k particles; long)",
+         sigma_coh = 15.6 kPa, E = 1e5 Pa, 10 x 7 m, walls mode (~600k particles; long)",
         include_str!("../../scenes/vdls-plug.toml"),
     ),
     (
         "vdls-shear",
-        "cold fast avalanche at the VdlS pylon: shear flow, h = 2.5 m, U = 20 m/s at \
-         the surface, sigma_coh = 1.25 kPa, 10 x 7 m, recirculating (~370k particles; long)",
+        "cold fast avalanche at the VdlS pylon: shear flow, h = 2.5 m, v = 10 m/s \
+         depth-averaged (0-20 m/s from bed to surface), sigma_coh = 1.25 kPa, E = 1e5 Pa, \
+         10 x 7 m, recirculating (~370k particles; long)",
         include_str!("../../scenes/vdls-shear.toml"),
     ),
     (
         "mini-plug",
-        "vdls-plug physics in a 3 x 1.8 m box, h = 1.5 m, U = 4 m/s, walls mode \
-         (15 204 particles, a minute)",
+        "vdls-plug physics in a 3 x 1.8 m box, h = 1.5 m, U = 4 m/s, E = 1e5 Pa, walls \
+         mode (15 204 particles, a minute)",
         include_str!("../../scenes/mini-plug.toml"),
     ),
     (
         "mini-shear",
-        "vdls-shear physics in a 3 x 1.8 m box, h = 1.2 m, U = 15 m/s, recirculating \
-         (~12k particles, a minute)",
+        "vdls-shear physics in a 3 x 1.8 m box, h = 1.2 m, v = 7.5 m/s depth-averaged \
+         (0-15 m/s from bed to surface), E = 1e5 Pa, recirculating (~12k particles, a minute)",
         include_str!("../../scenes/mini-shear.toml"),
     ),
     (

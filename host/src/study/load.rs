@@ -58,6 +58,12 @@ pub struct CaseRecord {
     /// What this case sets: dotted scene keys to values.
     #[serde(default)]
     pub params: BTreeMap<String, Value>,
+    /// Which replica of its case this is, from 0 (sweeps with `replicas` only).
+    #[serde(default)]
+    pub replica: Option<usize>,
+    /// The replica's packing seed (sweeps with `replicas` only).
+    #[serde(default)]
+    pub seed: Option<u64>,
     /// Exit code of the run (0 for ok).
     #[serde(default)]
     pub exit_code: Option<i64>,

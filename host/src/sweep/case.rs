@@ -21,6 +21,18 @@ pub const STDERR_FILE: &str = "stderr.txt";
 /// The case's result (one line of `results.jsonl`).
 pub const RESULT_FILE: &str = "result.json";
 
+/// The scene key of the packing seed that replicas vary.
+const SEED_KEY: &str = "particles.seed";
+
+/// The seed a scene's packing is generated from (None: it is read from a file).
+fn packing_seed(scene: &Scene) -> Option<u64> {
+    match (&scene.pylon, &scene.particles.source) {
+        (Some(ps), _) => Some(ps.grains.seed),
+        (None, crate::scene::ParticleSource::Generate(g)) => Some(g.seed),
+        (None, crate::scene::ParticleSource::Packing(_)) => None,
+    }
+}
+
 /// Longest params digest in an id, characters.
 const MAX_DIGEST: usize = 96;
 
@@ -37,6 +49,8 @@ pub struct Case {
     pub scene_text: String,
     /// The scene it loads to (checked before anything runs).
     pub scene: Scene,
+    /// The packing seed of a replica (None: the sweep has no `replicas`).
+    pub seed: Option<u64>,
 }
 
 impl Case {
@@ -57,7 +71,9 @@ pub enum Stored {
 }
 
 /// The cases of `spec` for output folder `out` (absolute): ids, scene texts, and every
-/// scene loaded with [`scene::parse`].
+/// scene loaded with [`scene::parse`]. Replica r of a case runs on the packing of seed
+/// s + r, s the seed its replica 0 has (the scene's `[particles] seed`, or the case's own
+/// `particles.seed`): replica 0 is the case as it would be without `replicas`.
 ///
 /// # Errors
 ///
@@ -70,8 +86,20 @@ pub fn prepare(spec: &Spec, out: &Path) -> Result<Vec<Case>, String> {
         .flat_map(|c| c.params.iter().map(|(k, _)| k.as_str()))
         .collect();
     let mut out_cases = Vec::with_capacity(cases.len());
+    // The seed of the current case's replica 0.
+    let mut first_seed = None;
     for c in &cases {
-        let c = c.clone();
+        let mut c = c.clone();
+        let seed = match (c.replica, first_seed) {
+            (Some(r), Some(s0)) if r > 0 => {
+                let seed: u64 = s0 + r as u64;
+                c.overrides.retain(|(k, _)| k != SEED_KEY);
+                c.overrides
+                    .push((SEED_KEY.to_owned(), Value::Integer(seed as i64)));
+                Some(seed)
+            }
+            _ => None,
+        };
         let id = case_id(&c, width, &keys);
         let build = c
             .build
@@ -82,12 +110,33 @@ pub fn prepare(spec: &Spec, out: &Path) -> Result<Vec<Case>, String> {
         let scene_text =
             scene_text(spec, &c, &id, &build, &dir).map_err(|e| format!("{origin}: {e}"))?;
         let scene = scene::parse(&scene_text, &origin, &dir).map_err(|e| e.to_string())?;
+        let seed = match c.replica {
+            Some(0) => {
+                let s0 = packing_seed(&scene).ok_or_else(|| {
+                    format!(
+                        "{origin}: replicas: the scene's particles come from a file, not from a \
+                         seed; give a generated packing or remove replicas"
+                    )
+                })?;
+                // Room for every replica's seed.
+                if s0 > (i64::MAX as u64) - spec.replicas as u64 {
+                    return Err(format!(
+                        "{origin}: replicas: seed {s0} + {} replicas passes the largest seed",
+                        spec.replicas
+                    ));
+                }
+                first_seed = Some(s0);
+                Some(s0)
+            }
+            _ => seed,
+        };
         out_cases.push(Case {
             spec: c,
             id,
             build,
             scene_text,
             scene,
+            seed,
         });
     }
     Ok(out_cases)
@@ -114,6 +163,9 @@ pub fn case_id(c: &CaseSpec, width: usize, keys: &[&str]) -> String {
             .any(|k| *k != key && k.rsplit('.').next() == Some(last));
         let name = if ambiguous { key.as_str() } else { last };
         parts.push(format!("{name}={}", short_value(value)));
+    }
+    if let Some(r) = c.replica {
+        parts.push(format!("replica={r}"));
     }
     let digest: String = parts
         .join("-")
@@ -357,6 +409,78 @@ mod tests {
         let e = stored(&out, c).expect_err("conflict");
         assert!(e.contains("different scene"), "{e}");
         let _ = std::fs::remove_dir_all(&root);
+    }
+
+    #[test]
+    fn replicas_run_each_case_on_consecutive_seeds() {
+        let out = std::env::temp_dir().join(format!("sionne-replicas-{}", std::process::id()));
+        let parse = |text: &str| spec::parse(text, "s.toml", Path::new("."), "s");
+        let s = parse(
+            "scene = 'mini-plug'\nreplicas = 3\n[grid]\n'flow.velocity' = [2.0, 4.0]\n\
+             [[case]]\nlabel = 'seeded'\n'particles.seed' = 10\n",
+        )
+        .expect("parses");
+        let cases = prepare(&s, &out).expect("prepares");
+        let ids: Vec<&str> = cases.iter().map(|c| c.id.as_str()).collect();
+        assert_eq!(
+            ids,
+            [
+                "000-velocity=2-replica=0",
+                "001-velocity=2-replica=1",
+                "002-velocity=2-replica=2",
+                "003-velocity=4-replica=0",
+                "004-velocity=4-replica=1",
+                "005-velocity=4-replica=2",
+                "006-seeded-seed=10-replica=0",
+                "007-seeded-seed=10-replica=1",
+                "008-seeded-seed=10-replica=2",
+            ]
+        );
+        let seed = |c: &Case| c.scene.pylon.as_ref().expect("pylon").grains.seed;
+        // mini-plug's seed is 1: replicas 1, 2, 3; a case's own seed 10: 10, 11, 12.
+        for (c, want) in cases.iter().zip([1, 2, 3, 1, 2, 3, 10, 11, 12]) {
+            assert_eq!((seed(c), c.seed), (want, Some(want)), "{}", c.id);
+            assert_eq!(c.spec.replica, Some(c.spec.index % 3));
+        }
+        // Replica 0 is the case without replicas: the same scene.
+        let single = prepare(
+            &parse("scene = 'mini-plug'\n[grid]\n'flow.velocity' = [2.0]\n").expect("parses"),
+            &out,
+        )
+        .expect("prepares");
+        let (a, b) = (&single[0].scene, &cases[0].scene);
+        assert_eq!(
+            (&a.pylon, &a.particles, &a.contact),
+            (&b.pylon, &b.particles, &b.contact)
+        );
+        assert_eq!((single[0].seed, single[0].spec.replica), (None, None));
+        for bad in ["replicas = 0", "replicas = 2.5", "replicas = 1001"] {
+            let e = parse(&format!(
+                "scene = 'mini-plug'\n{bad}\n[grid]\n'flow.velocity' = [2.0]\n"
+            ))
+            .expect_err(bad);
+            assert!(
+                e.starts_with("s.toml: replicas: expected an integer in 1..=1000"),
+                "{e}"
+            );
+        }
+        // A packing read from a file has no seed to vary.
+        let drop = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes");
+        let e = prepare(
+            &spec::parse(
+                "scene = 'drop.toml'\nreplicas = 2\n[grid]\n'run.duration' = [0.1]\n",
+                "s.toml",
+                Path::new(drop),
+                "s",
+            )
+            .expect("parses"),
+            &out,
+        )
+        .expect_err("no seed");
+        assert!(
+            e.contains("replicas: the scene's particles come from a file"),
+            "{e}"
+        );
     }
 
     #[test]

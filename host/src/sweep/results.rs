@@ -2,8 +2,8 @@
 //! index files (`sweep.toml`, `cases.json`) and `--collect`.
 //!
 //! `result.json` is one line, the same object as the case's line of `results.jsonl`:
-//! `{"case", "index", "label", "build", "params", "exit_code", "status", "error",
-//! "summary"}` with `status` `"ok"` (the run finished), `"stopped"` (it stepped, then the
+//! `{"case", "index", "label", "build", "params", ["replica", "seed",] "exit_code",
+//! "status", "error", "summary"}` (`replica` and `seed` in sweeps with `replicas`) with `status` `"ok"` (the run finished), `"stopped"` (it stepped, then the
 //! kernel stopped it: the summary has `error`), `"refused"` (it never stepped: the scene
 //! or its time step was refused; `error` is the run's stderr line and `summary` null — or,
 //! when the run wrote one (a time step refused at the first force evaluation), that
@@ -108,6 +108,12 @@ struct Head<'a> {
     label: Option<&'a str>,
     build: &'a str,
     params: Ordered<'a>,
+    /// The replica (sweeps with `replicas` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    replica: Option<usize>,
+    /// Its packing seed (sweeps with `replicas` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    seed: Option<u64>,
 }
 
 impl<'a> Head<'a> {
@@ -118,6 +124,8 @@ impl<'a> Head<'a> {
             label: case.spec.label.as_deref(),
             build: &case.build,
             params: Ordered(params),
+            replica: case.spec.replica,
+            seed: case.seed,
         }
     }
 }

@@ -82,7 +82,12 @@ const SHIPPED: &[(&str, &str, &str)] = &[
 ];
 
 /// The keys of a sweep file's top level.
-const TOP_KEYS: &[&str] = &["name", "scene", "kind", "threads", "set", "grid", "case"];
+const TOP_KEYS: &[&str] = &[
+    "name", "scene", "kind", "threads", "replicas", "set", "grid", "case",
+];
+
+/// Most replicas of a case (`replicas`).
+pub const MAX_REPLICAS: usize = 1000;
 
 /// The key that selects the build of the binary (not a scene key).
 pub const BUILD_KEY: &str = "build";
@@ -156,6 +161,8 @@ pub struct Spec {
     pub kind: Kind,
     /// `threads` per run (default 1).
     pub threads: usize,
+    /// `replicas`: packings each case runs on (default 1); see [`Spec::expand`].
+    pub replicas: usize,
     /// `[set]` scene overrides, in file order (`build` excluded).
     pub set: Vec<(String, Value)>,
     /// `build` of `[set]`, if any.
@@ -179,6 +186,8 @@ pub struct CaseSpec {
     pub own_build: bool,
     /// The case's own values (grid or `[[case]]` keys, `build` excluded), in order.
     pub params: Vec<(String, Value)>,
+    /// Which replica of its case this is, from 0 (None: the sweep has no `replicas`).
+    pub replica: Option<usize>,
     /// Every scene override of the case: `[set]`, then its own values (which win).
     pub overrides: Vec<(String, Value)>,
 }
@@ -287,6 +296,18 @@ pub fn parse(text: &str, origin: &str, dir: &Path, default_name: &str) -> Result
         }
     };
 
+    let replicas = match root.get("replicas") {
+        None => 1,
+        Some(Value::Integer(n)) if (1..=MAX_REPLICAS as i64).contains(n) => *n as usize,
+        Some(v) => {
+            return Err(format!(
+                "{origin}: replicas: expected an integer in 1..={MAX_REPLICAS} (packings per \
+                 case), found {}",
+                describe(v)
+            ))
+        }
+    };
+
     let table = |key: &str| -> Result<Option<&Table>, String> {
         match root.get(key) {
             None => Ok(None),
@@ -355,6 +376,7 @@ pub fn parse(text: &str, origin: &str, dir: &Path, default_name: &str) -> Result
         scene,
         kind,
         threads,
+        replicas,
         set,
         build,
         grid,
@@ -487,7 +509,8 @@ fn build_name(v: &Value, origin: &str, place: &str) -> Result<String, String> {
 
 impl Spec {
     /// The cases: the grid's cartesian product (the first key varying slowest), then the
-    /// `[[case]]`s.
+    /// `[[case]]`s; with `replicas = N` each of them N times in a row, replica 0 to N − 1
+    /// (the seed of each replica is set by [`super::case::prepare`]).
     #[must_use]
     pub fn expand(&self) -> Vec<CaseSpec> {
         let mut out = Vec::new();
@@ -511,27 +534,22 @@ impl Spec {
                         params.push((key.clone(), values[p].clone()));
                     }
                 }
-                out.push(self.case(out.len(), None, build, params));
+                self.case(&mut out, None, build, params);
             }
         }
         for c in &self.cases {
-            out.push(self.case(
-                out.len(),
-                c.label.clone(),
-                c.build.clone(),
-                c.params.clone(),
-            ));
+            self.case(&mut out, c.label.clone(), c.build.clone(), c.params.clone());
         }
         out
     }
 
     fn case(
         &self,
-        index: usize,
+        out: &mut Vec<CaseSpec>,
         label: Option<String>,
         own_build: Option<String>,
         params: Vec<(String, Value)>,
-    ) -> CaseSpec {
+    ) {
         let mut overrides: Vec<(String, Value)> = self
             .set
             .iter()
@@ -539,13 +557,16 @@ impl Spec {
             .cloned()
             .collect();
         overrides.extend(params.iter().cloned());
-        CaseSpec {
-            index,
-            label,
-            own_build: own_build.is_some(),
-            build: own_build.or_else(|| self.build.clone()),
-            params,
-            overrides,
+        for r in 0..self.replicas {
+            out.push(CaseSpec {
+                index: out.len(),
+                label: label.clone(),
+                own_build: own_build.is_some(),
+                build: own_build.clone().or_else(|| self.build.clone()),
+                params: params.clone(),
+                replica: (self.replicas > 1).then_some(r),
+                overrides: overrides.clone(),
+            });
         }
     }
 }
