@@ -168,6 +168,68 @@ fn a_cell_reads_the_same_whichever_face_its_footprint_is_on() {
 }
 
 #[test]
+fn the_upstream_face_load_is_the_streamwise_push_of_the_faces_turned_to_the_flow() {
+    // Spheres at rest under known loads on each kind of face of the wedge, at heights in
+    // different 1 m bands: the upper and lower wedge faces (normal (−1, ±1)/√2), the tip
+    // (normal −x), the back face (+x) and a side face (+y). The face load counts the push
+    // along +x of those whose normal points upstream, each in the band of its height.
+    let r: Real = 0.02;
+    let p = with_wall(params(damped(), 1e-4, 4.0), wedge());
+    let h = (0.5 as Real).sqrt();
+    let f: Real = 10.0;
+    let (upper_n, lower_n) = ([-h, h, 0.0], [-h, -h, 0.0]);
+    let at = |foot: [Real; 3], n: [Real; 3]| [foot[0] + n[0] * r, foot[1] + n[1] * r, foot[2]];
+    let push = |n: [Real; 3], f: Real| [-n[0] * f, -n[1] * f, 0.0];
+    let spheres = [
+        // upper face, band 0
+        (at([1.15, 1.15, 0.5], upper_n), push(upper_n, f)),
+        // lower face, band 1
+        (at([1.15, 0.85, 1.5], lower_n), push(lower_n, 2.0 * f)),
+        // the tip, band 2
+        (at([1.0, 1.0, 2.5], [-1.0, 0.0, 0.0]), [3.0 * f, 0.0, 0.0]),
+        // the tip again, above the three bands: the whole face only
+        (at([1.0, 1.0, 3.5], [-1.0, 0.0, 0.0]), [4.0 * f, 0.0, 0.0]),
+        // the back face and a side face, band 0: not facing the flow
+        (at([1.7, 1.0, 0.5], [1.0, 0.0, 0.0]), [-5.0 * f, 0.0, 0.0]),
+        (at([1.5, 1.3, 0.5], [0.0, 1.0, 0.0]), [0.0, -6.0 * f, 0.0]),
+    ];
+    let spheres: Vec<(Sphere, [Real; 3])> = spheres
+        .iter()
+        .map(|&(x, load)| (Sphere::at_rest(x, r, DENSITY), load))
+        .collect();
+    let mut arena = small_arena(spheres.len());
+    let world = rest(&mut arena, &p, &spheres);
+    let mut bands = [0.0; 3];
+    let total = world
+        .upstream_face_load(&p, 0, 0.0, 1.0, &mut bands)
+        .unwrap();
+    let f = f64::from(f);
+    let h = f64::from(h);
+    // A face contact pushes with the load along its normal; its x part is h of it.
+    let want = [f * h, 2.0 * f * h, 3.0 * f];
+    eprintln!(
+        "face load {total} N, bands {bands:?} N, expected {want:?} + {} N",
+        4.0 * f
+    );
+    for (got, want) in bands.iter().zip(want) {
+        assert!((got - want).abs() < 1e-3 * want, "{bands:?} vs {want}");
+    }
+    let whole = want.iter().sum::<f64>() + 4.0 * f;
+    assert!((total - whole).abs() < 1e-3 * whole, "{total} vs {whole}");
+    // No bands: the same total; a bad band height or wall is refused.
+    assert_eq!(
+        world.upstream_face_load(&p, 0, 0.0, 0.0, &mut []).unwrap(),
+        total
+    );
+    assert!(world
+        .upstream_face_load(&p, 0, 0.0, 0.0, &mut bands)
+        .is_err());
+    assert!(world
+        .upstream_face_load(&p, 1, 0.0, 1.0, &mut bands)
+        .is_err());
+}
+
+#[test]
 fn a_segment_acts_only_on_centres_in_its_band() {
     let r: Real = 0.05;
     let base = params(hooke(KN, 0.0, 0.0, 0.0, 0.0), 1e-4, 3.0);

@@ -67,6 +67,11 @@ fn f(v: &Value, key: &str) -> f64 {
         .unwrap_or_else(|| panic!("{key} missing in {v}"))
 }
 
+/// The contact of the tests that check something other than the material: E = 1e6 Pa,
+/// inside the overlap guard (the presets' study modulus 1e5 Pa stops on it until the
+/// overlap policy that measures is in).
+const STIFF: &str = "[contact]\nmodulus = 1.0e6\n";
+
 /// The cells' mean pressures, bottom up, Pa.
 fn pressures(s: &Value) -> Vec<f64> {
     s["sensors"]
@@ -79,7 +84,11 @@ fn pressures(s: &Value) -> Vec<f64> {
 
 #[test]
 fn cohesionless_plug_flow_pressure_rises_with_depth() {
-    let path = scene("plug-dry", "mini-plug", "[contact]\nsigma_coh = 0.0\n");
+    let path = scene(
+        "plug-dry",
+        "mini-plug",
+        "[contact]\nsigma_coh = 0.0\nmodulus = 1.0e6\n",
+    );
     let (result, summary) = run("plug-dry", &path, &[]);
     assert!(result.is_ok(), "{result:?}");
     let s = summary.unwrap();
@@ -98,7 +107,7 @@ fn cohesionless_plug_flow_pressure_rises_with_depth() {
 
 #[test]
 fn mini_plug_runs_inside_its_limits() {
-    let path = scene("mini-plug", "mini-plug", "");
+    let path = scene("mini-plug", "mini-plug", STIFF);
     let chains = scratch().join("mini-plug-chains.csv");
     let _ = std::fs::remove_file(&chains);
     let (result, summary) = run(
@@ -199,11 +208,73 @@ fn mini_plug_runs_inside_its_limits() {
     eprintln!("sigma_zz {szz} Pa, overburden {overburden} Pa");
     assert!(szz > 0.5 * overburden, "sigma_zz {szz}");
     assert!((f(&s, "bond_number") - 15600.0 / szz).abs() < 1e-9 * f(&s, "bond_number"));
+    face_load_and_reference_are_consistent(&s);
+}
+
+/// The summary's new fields of a mini-plug run (h = 1.5 m, U = 4 m/s, cells at 0.25,
+/// 0.75, 1.25 m, pylon 0.6 m wide): the velocities, the seed, the study's values at
+/// h/2 (a cell's height here), and the upstream face's load: its bands partition the
+/// whole face's force, its halves its samples, its SE is below its spread, and it is
+/// resolved better than any single cell.
+fn face_load_and_reference_are_consistent(s: &Value) {
+    assert_eq!(f(s, "velocity_mean_mps"), 4.0);
+    assert_eq!(f(s, "velocity_surface_mps"), 4.0);
+    assert_eq!(s["seed"].as_u64(), Some(1));
+    let r = &s["reference"];
+    eprintln!("reference {r}");
+    assert!((f(r, "froude") - 4.0 / (9.81f64 * 0.75).sqrt()).abs() < 1e-9);
+    let sensors = s["sensors"].as_array().unwrap();
+    assert_eq!(f(r, "pressure_mid_pa"), f(&sensors[1], "pressure_mean_pa"));
+    assert_eq!(
+        f(r, "velocity_mid_mps"),
+        f(&sensors[1], "velocity_mean_mps")
+    );
+    assert_eq!(f(r, "imposed_velocity_mid_mps"), 4.0);
+    assert_eq!(f(r, "sigma_zz_mid_pa"), f(s, "sigma_zz_pa"));
+    let slab_peak = s["force_profile"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| f(x, "mean_force_n"))
+        .fold(0.0, f64::max);
+    let ratio = slab_peak / f(s, "contact_force_median_n");
+    assert!((f(r, "contact_force_peak_to_median") - ratio).abs() < 1e-12 * ratio);
+    let face = &s["face_load"];
+    eprintln!("face load {face}");
+    assert!((f(face, "projected_area_m2") - 0.6 * 1.5).abs() < 1e-12);
+    let (p, se, n) = (
+        f(face, "pressure_mean_pa"),
+        f(face, "pressure_se_pa"),
+        f(face, "samples"),
+    );
+    assert_eq!(n, f(&sensors[0], "samples"), "sampled with the cells");
+    assert!(p > 0.0 && se > 0.0 && se < f(face, "pressure_std_pa"));
+    let bands = face["bands"].as_array().unwrap();
+    // 0-1, 1-2 and 2-3 m: to the first metre above h = 1.5 m, and one more.
+    assert_eq!(bands.len(), 3);
+    // Σ band force = the face's force when nothing leans on it above 3 m.
+    let band_force: f64 = bands.iter().map(|b| f(b, "pressure_mean_pa") * 0.6).sum();
+    assert!(
+        (band_force - p * 0.9).abs() < 1e-9 * p,
+        "{band_force} vs {}",
+        p * 0.9
+    );
+    assert!(f(&bands[0], "pressure_mean_pa") > f(&bands[1], "pressure_mean_pa"));
+    let (a, b) = (&face["first_half"], &face["second_half"]);
+    assert_eq!(f(a, "samples") + f(b, "samples"), n);
+    let pooled =
+        f(a, "samples") * f(a, "pressure_mean_pa") + f(b, "samples") * f(b, "pressure_mean_pa");
+    assert!((pooled - n * p).abs() < 1e-9 * n * p);
+    // The whole face resolves its mean better than each cell does.
+    for c in sensors {
+        let cell_rel = f(c, "pressure_se_pa") / f(c, "pressure_mean_pa");
+        assert!(se / p < cell_rel, "face {se}/{p} vs cell {c}");
+    }
 }
 
 #[test]
 fn mini_shear_runs_inside_its_limits() {
-    let path = scene("mini-shear", "mini-shear", "");
+    let path = scene("mini-shear", "mini-shear", STIFF);
     let (result, summary) = run("mini-shear", &path, &[]);
     let s = summary.expect("summary written");
     assert!(result.is_ok(), "{result:?}");
@@ -216,8 +287,9 @@ fn mini_shear_runs_inside_its_limits() {
     for c in sensors {
         assert!(f(c, "pressure_mean_pa") > 0.0);
         assert!(f(c, "samples") > 100.0);
-        // The approach flow follows the imposed shear u(z) = U z / h (15 m/s at h = 1.2 m)
-        // from below: the forcing band drives it, the bed and the pylon hold it back.
+        // The approach flow follows the imposed shear u(z) = 2 v z / h (v = 7.5 m/s
+        // depth-averaged, 15 m/s at h = 1.2 m) from below: the forcing band drives it, the
+        // bed and the pylon hold it back.
         let u_z = 15.0 * f(c, "height_m") / 1.2;
         let approach = f(c, "approach_velocity_mps");
         assert!(approach > 0.5 * u_z && approach < 1.1 * u_z, "{c}");
@@ -225,6 +297,27 @@ fn mini_shear_runs_inside_its_limits() {
     assert!(
         f(&sensors[1], "approach_velocity_mps") > f(&sensors[0], "approach_velocity_mps"),
         "the approach flow is sheared: {sensors:?}"
+    );
+    // The scene's velocity is the depth average: 7.5 m/s, 15 m/s at the surface, and the
+    // study's imposed velocity at h/2 is the average.
+    assert_eq!(f(&s, "imposed_velocity_mps"), 7.5);
+    assert_eq!(f(&s, "velocity_mean_mps"), 7.5);
+    assert_eq!(f(&s, "velocity_surface_mps"), 15.0);
+    let r = &s["reference"];
+    assert_eq!(f(r, "imposed_velocity_mid_mps"), 7.5);
+    assert!(
+        (f(r, "froude") - 7.5 / (9.81f64 * 0.6).sqrt()).abs() < 1e-9,
+        "{r}"
+    );
+    // h/2 = 0.6 m between the cells at 0.25 and 0.75 m: 0.3 of the way from the upper.
+    let (lo, hi) = (
+        f(&sensors[0], "pressure_mean_pa"),
+        f(&sensors[1], "pressure_mean_pa"),
+    );
+    let mid = lo + 0.7 * (hi - lo);
+    assert!(
+        (f(r, "pressure_mid_pa") - mid).abs() <= 1e-9 * mid.abs(),
+        "{r}"
     );
 }
 
@@ -259,7 +352,7 @@ fn a_step_too_long_for_the_skin_stops_with_the_fix() {
     let path = scene(
         "fast",
         "mini-shear",
-        "[run]\nskin_ratio = 0.05\ndt_ratio = 0.19\n[sensors]\nstart = 0.0\n",
+        "[run]\nskin_ratio = 0.05\ndt_ratio = 0.19\n[sensors]\nstart = 0.0\n[contact]\nmodulus = 1.0e6\n",
     );
     let (result, _) = run("fast", &path, &["--duration", "0.02"]);
     let err = result.expect_err("must stop");
@@ -326,7 +419,7 @@ fn same_bits_for_any_thread_count_and_from_the_cache() {
     let path = scene(
         "det",
         "mini-plug",
-        "[contact]\nsigma_coh = 2000.0\n[sensors]\nstart = 0.0\n",
+        "[contact]\nsigma_coh = 2000.0\nmodulus = 1.0e6\n[sensors]\nstart = 0.0\n",
     );
     let hash = |threads: &str| {
         let (result, summary) = run("det", &path, &["--duration", "0.03", "--threads", threads]);
@@ -335,7 +428,7 @@ fn same_bits_for_any_thread_count_and_from_the_cache() {
         (
             s["state_hash"].as_str().unwrap().to_owned(),
             s["packing_from_cache"].as_bool().unwrap(),
-            s["sensors"].clone(),
+            (s["sensors"].clone(), s["face_load"].clone()),
         )
     };
     let first = hash("2");

@@ -224,10 +224,10 @@ pub struct FaceLoad {
     pub bands: Vec<FaceBand>,
 }
 
-/// Batches of the batch-means standard error ([`FaceLoad`], [`SensorReport`]): 16
-/// batches of a mini run's 0.2 s window at 1 kHz are 12 samples (12 ms) long, longer than
-/// a grain's passage past a cell at the flow's velocity (2 r/v ≤ 40 ms only at 2 m/s: the
-/// slowest plug runs need longer windows for the SE to be trusted).
+/// Batches of the batch-means standard error ([`FaceLoad`], [`SensorReport`]): a mini
+/// run's 0.2 s window at 1 kHz gives batches of 12 samples (12 ms), the passage of a grain
+/// diameter at 6.7 m/s; at lower velocities a batch is shorter than that passage and the SE
+/// may be too small (docs/pylon-scene.md, "What a run reports").
 pub const FACE_LOAD_BATCHES: usize = 16;
 
 /// One height band of the upstream face ([`FaceLoad::bands`]).

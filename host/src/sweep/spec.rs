@@ -56,17 +56,32 @@ const SHIPPED: &[(&str, &str, &str)] = &[
     ),
     (
         "mini-plug",
-        "mini-plug: velocity 2-8 m/s x sigma_coh 0-20 kPa (16 runs of about a minute)",
+        "mini-plug: velocity 2-8 m/s x sigma_coh 0-20 kPa, E = 1e5 Pa, 3 replicas (48 runs of about a minute)",
         include_str!("../../sweeps/mini-plug.toml"),
     ),
     (
+        "mini-plug-e6",
+        "mini-plug at E = 1e6 Pa (16 runs)",
+        include_str!("../../sweeps/mini-plug-e6.toml"),
+    ),
+    (
+        "mini-plug-e7",
+        "mini-plug at E = 1e7 Pa (16 runs)",
+        include_str!("../../sweeps/mini-plug-e7.toml"),
+    ),
+    (
         "mini-shear",
-        "mini-shear: velocity 15-40 m/s x sigma_coh 0-20 kPa (16 runs of about a minute)",
+        "mini-shear: velocity 15-40 m/s depth-averaged x sigma_coh 0-20 kPa, E = 1e5 Pa, 3 replicas (48 runs of about a minute)",
         include_str!("../../sweeps/mini-shear.toml"),
     ),
     (
+        "mini-shear-e6",
+        "mini-shear at E = 1e6 Pa (16 runs)",
+        include_str!("../../sweeps/mini-shear-e6.toml"),
+    ),
+    (
         "mini-shear-stiff",
-        "mini-shear with E = 1e7 Pa, so 30 and 40 m/s run: velocity 15-40 m/s x sigma_coh 0-20 kPa (16 runs)",
+        "mini-shear at E = 1e7 Pa: velocity 15-40 m/s depth-averaged x sigma_coh 0-20 kPa (16 runs)",
         include_str!("../../sweeps/mini-shear-stiff.toml"),
     ),
     (
@@ -76,7 +91,7 @@ const SHIPPED: &[(&str, &str, &str)] = &[
     ),
     (
         "vdls-shear",
-        "the study's shear sweep: vdls-shear, 15-40 m/s x 0-20 kPa (16 runs of hours; a cluster)",
+        "the study's shear sweep: vdls-shear, 15-40 m/s depth-averaged x 0-20 kPa (16 runs of hours; a cluster)",
         include_str!("../../sweeps/vdls-shear.toml"),
     ),
 ];
