@@ -73,6 +73,8 @@ fn overhead_ratios() {
         trace_every: 100,
         progress: false,
         force_chains: None,
+        plan_view: None,
+        plan_chains: None,
     };
     let file = std::env::temp_dir().join(format!("sionne-bench-{}.mcap", std::process::id()));
     let telemetry = |particles_every| TelemetryOptions {

@@ -16,6 +16,8 @@ fn run_scene(scene: scene::Scene, threads: usize, steps: u64) -> Summary {
         trace_every: 1,
         progress: false,
         force_chains: None,
+        plan_view: None,
+        plan_chains: None,
     };
     let s = run(&scene, &opts).expect("run");
     assert!(s.error.is_none(), "{:?}", s.error);

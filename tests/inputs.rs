@@ -565,6 +565,8 @@ mod any_value_at_any_key {
             trace_every: 1,
             progress: false,
             force_chains: None,
+            plan_view: None,
+            plan_chains: None,
         };
         match run::run(&scene, &opts)?.error {
             Some(e) => Err(e),

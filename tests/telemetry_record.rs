@@ -346,6 +346,8 @@ pub fn record_in_process(preset: &str, steps: u64, every: u64, frames: u64, path
         trace_every: 100,
         progress: false,
         force_chains: None,
+        plan_view: None,
+        plan_chains: None,
     };
     let probe = ProbeOptions {
         telemetry: TelemetryOptions {
@@ -616,6 +618,8 @@ fn the_shipped_recording_regenerates() {
         trace_every: 100,
         progress: false,
         force_chains: None,
+        plan_view: None,
+        plan_chains: None,
     };
     let probe = ProbeOptions {
         telemetry: TelemetryOptions {

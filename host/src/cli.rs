@@ -81,6 +81,10 @@ pub struct ReportArgs {
     /// the cohesionless run at each velocity).
     #[arg(long)]
     pub density: Option<f64>,
+    /// Several sweep folders: DIR is then the study-level page's folder (DIR/report.md,
+    /// DIR/charts/: plug and shear together), and the sweeps' own reports are left alone.
+    #[arg(long, value_delimiter = ',')]
+    pub sweeps: Vec<PathBuf>,
 }
 
 /// Arguments of `sionne replay`.
@@ -185,6 +189,14 @@ pub struct RunArgs {
     /// (pylon scenes).
     #[arg(long)]
     pub force_chains: Option<PathBuf>,
+    /// Write the window-averaged velocity field on a plan grid at mid-height around the
+    /// pylon at the end of the run, CSV `x_m,y_m,u_mps,v_mps,samples` (pylon scenes).
+    #[arg(long)]
+    pub plan_view: Option<PathBuf>,
+    /// Write the force chains of a horizontal slab at mid-height around the pylon at the
+    /// end of the run, CSV as `--force-chains` (pylon scenes).
+    #[arg(long)]
+    pub plan_chains: Option<PathBuf>,
 }
 
 /// Run the parsed command; `Err` is the one-line message for stderr.
@@ -218,13 +230,23 @@ pub fn execute(cli: Cli) -> Result<(), Error> {
             service_prefix: args.service_prefix,
             listen: args.listen,
         })?),
-        Command::Report(args) => report_command(
-            &args.dir,
-            &crate::study::ReportOptions {
+        Command::Report(args) => {
+            let opts = crate::study::ReportOptions {
                 thresholds: args.thresholds,
                 density_kg_m3: args.density,
-            },
-        ),
+            };
+            if args.sweeps.is_empty() {
+                report_command(&args.dir, &opts)
+            } else {
+                let outcome = crate::study::across::across(&args.sweeps, &args.dir, &opts)?;
+                stdout::print(&format!(
+                    "{}: {} charts from {} sweeps\n",
+                    outcome.report.display(),
+                    outcome.charts.len() / 2,
+                    args.sweeps.len()
+                ))
+            }
+        }
         Command::Inspect(args) => match crate::inspect::inspect(&args.file, args.window) {
             Ok(text) => stdout::print(&text),
             Err((text, e)) => {
@@ -408,12 +430,18 @@ fn run_command(args: &RunArgs) -> Result<(), Error> {
         return Err("--particles-every must be at least 1".into());
     }
     let scene = scene::load(&args.scene).map_err(|e| e.to_string())?;
-    if args.force_chains.is_some() && scene.pylon.is_none() {
-        return Err(format!(
-            "--force-chains: {} is not a pylon scene (no [flow] section)",
-            scene.origin
-        )
-        .into());
+    for (option, given) in [
+        ("--force-chains", args.force_chains.is_some()),
+        ("--plan-view", args.plan_view.is_some()),
+        ("--plan-chains", args.plan_chains.is_some()),
+    ] {
+        if given && scene.pylon.is_none() {
+            return Err(format!(
+                "{option}: {} is not a pylon scene (no [flow] section)",
+                scene.origin
+            )
+            .into());
+        }
     }
     // Every output is checked before the first step (and the settling).
     let named: Vec<(&'static str, &std::path::Path)> = [
@@ -421,6 +449,8 @@ fn run_command(args: &RunArgs) -> Result<(), Error> {
         ("--trace", args.trace.as_deref()),
         ("--record", args.record.as_deref()),
         ("--force-chains", args.force_chains.as_deref()),
+        ("--plan-view", args.plan_view.as_deref()),
+        ("--plan-chains", args.plan_chains.as_deref()),
     ]
     .into_iter()
     .filter_map(|(o, p)| p.map(|p| (o, p)))
@@ -437,6 +467,8 @@ fn run_command(args: &RunArgs) -> Result<(), Error> {
         trace_every: args.trace_every,
         progress: !args.quiet,
         force_chains: args.force_chains.clone(),
+        plan_view: args.plan_view.clone(),
+        plan_chains: args.plan_chains.clone(),
     };
     let telemetry = TelemetryOptions {
         publish: args.publish,

@@ -56,6 +56,10 @@ pub struct RunOptions {
     /// Write the force-chain section in front of the pylon here at the end (pylon
     /// scenes only).
     pub force_chains: Option<std::path::PathBuf>,
+    /// Write the plan-view velocity field at mid-height here at the end (pylon scenes).
+    pub plan_view: Option<std::path::PathBuf>,
+    /// Write the plan-view force chains at mid-height here at the end (pylon scenes).
+    pub plan_chains: Option<std::path::PathBuf>,
 }
 
 /// What the outputs see after the priming and after each step.

@@ -95,7 +95,7 @@ pub fn run_with(
         &threads,
         steps,
         &mut Plain { scene },
-        &mut outputs.list(None),
+        &mut outputs.list(None::<&mut dyn driver::Output>),
         &scene.origin,
     );
     Ok(Summary::of(

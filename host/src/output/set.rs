@@ -80,8 +80,11 @@ impl Outputs {
     }
 
     /// The outputs in the order the loop calls them, with `extra` last.
-    pub fn list<'a>(&'a mut self, extra: Option<&'a mut dyn Output>) -> Vec<&'a mut dyn Output> {
-        let mut v: Vec<&'a mut dyn Output> = Vec::with_capacity(5);
+    pub fn list<'a>(
+        &'a mut self,
+        extra: impl IntoIterator<Item = &'a mut dyn Output>,
+    ) -> Vec<&'a mut dyn Output> {
+        let mut v: Vec<&'a mut dyn Output> = Vec::with_capacity(6);
         v.push(&mut self.failed);
         if let Some(t) = self.trace.as_mut() {
             v.push(t);
@@ -90,9 +93,7 @@ impl Outputs {
             v.push(p);
         }
         v.push(&mut self.progress);
-        if let Some(e) = extra {
-            v.push(e);
-        }
+        v.extend(extra);
         v
     }
 }

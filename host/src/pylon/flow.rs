@@ -15,6 +15,7 @@
 use super::force_field::{ForceChains, ForceField};
 use super::instruments::{Instruments, Reading, Stats};
 use super::limits;
+use super::plan_view::PlanView;
 use super::{geometry, settle, Mode, ProfileKind, PylonScene};
 use crate::arena::Arena;
 use crate::build::{self, Built};
@@ -189,6 +190,26 @@ pub fn run(
         )),
         None => None,
     };
+    let mut plan = match (&opts.plan_view, &opts.plan_chains) {
+        (None, None) => None,
+        (velocity, chains) => {
+            let check = |option, p: &Option<std::path::PathBuf>| {
+                p.as_ref()
+                    .map(|p| crate::output::check_one(option, p))
+                    .transpose()
+            };
+            Some(PlanView::new(
+                ps,
+                (flow_box.lo[0], flow_box.hi[0]),
+                check("--plan-view", velocity)?,
+                check("--plan-chains", chains)?,
+            ))
+        }
+    };
+    let extra = [
+        chains.as_mut().map(|c| c as &mut dyn Output),
+        plan.as_mut().map(|p| p as &mut dyn Output),
+    ];
     let outcome = driver::drive(
         &mut world,
         &params,
@@ -196,7 +217,7 @@ pub fn run(
         &threads,
         steps,
         &mut flow,
-        &mut outputs.list(chains.as_mut().map(|c| c as &mut dyn Output)),
+        &mut outputs.list(extra.into_iter().flatten()),
         o,
     );
     let done = world.step_count();

@@ -179,6 +179,14 @@ pub fn force_chains_csv(world: &World<'_>, params: &Params, ps: &PylonScene) -> 
         ],
         hi: [back as Real, (yc + half) as Real, params.domain.hi[2]],
     };
+    contacts_csv(world, params, region)
+}
+
+/// Every contact whose contact point lies in `region`, as CSV
+/// `x0_m,y0_m,z0_m,x1_m,y1_m,z1_m,normal_force_n` (particle centre to partner centre, or to
+/// the foot point on a wall), and its row count.
+#[must_use]
+pub fn contacts_csv(world: &World<'_>, params: &Params, region: Region) -> (String, usize) {
     let mut rows: Vec<ContactForce> = Vec::new();
     world.for_each_contact_force(params, region, |c| rows.push(*c));
     let mut out = String::from("x0_m,y0_m,z0_m,x1_m,y1_m,z1_m,normal_force_n\n");

@@ -9,7 +9,8 @@
 //! - [`instruments`]: sampling the pressure cells and velocity probes, window statistics,
 //!   the reference-region diagnostics (σzz, bulk density);
 //! - [`limits`]: what a kernel stop means for this scene, and what would fix it;
-//! - [`flow`]: the flow phase, and the report (table and summary fields).
+//! - [`flow`]: the flow phase, and the report (table and summary fields);
+//! - [`plan_view`]: the plan-view section at mid-height (velocity field, force chains).
 
 pub mod flow;
 pub mod force_field;
@@ -17,6 +18,7 @@ pub mod geometry;
 pub mod instruments;
 pub mod limits;
 pub mod parse;
+pub mod plan_view;
 pub mod settle;
 
 use serde::Serialize;

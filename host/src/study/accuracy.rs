@@ -39,6 +39,8 @@ pub struct Point {
     pub heights: usize,
     /// On the Pareto front.
     pub on_front: bool,
+    /// The case's contact modulus E, Pa (None when the scene does not give one).
+    pub youngs_modulus_pa: Option<f64>,
 }
 
 /// The comparison.
@@ -165,6 +167,7 @@ pub fn compare(runs: &[Run]) -> Option<Accuracy> {
             density_diff: relative(c.bulk_density_kg_m3, r.bulk_density_kg_m3),
             heights: n,
             on_front: false,
+            youngs_modulus_pa: c.facts.youngs_modulus_pa,
         });
     }
     let front = pareto(

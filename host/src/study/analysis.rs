@@ -24,6 +24,7 @@
 //!
 //! Several runs at the same profile, U and σ: the one listed first stands for them.
 
+use super::definitions::{self, StudyValues};
 use super::facts::{Facts, Profile};
 use super::load::{CaseRecord, HalfWindow, Status};
 use super::Notes;
@@ -69,6 +70,16 @@ pub struct HalfCell {
     pub standard_error_pa: f64,
 }
 
+/// The streamwise load on the pylon's whole upstream face per unit projected area: the
+/// low-noise load beside the cells.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Face {
+    /// Window mean, Pa.
+    pub pressure_mean_pa: f64,
+    /// Its batch-means standard error, Pa (None when not reported).
+    pub pressure_se_pa: Option<f64>,
+}
+
 /// One case, as the tables and charts need it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Run {
@@ -110,6 +121,10 @@ pub struct Run {
     pub particles: Option<u64>,
     /// Largest overlap over the radius during the flow.
     pub max_overlap_ratio: Option<f64>,
+    /// The run's numbers by the reference study's definitions.
+    pub study: Option<StudyValues>,
+    /// The load on the pylon's whole upstream face (None in summaries without it).
+    pub face: Option<Face>,
     /// Whether a summary reported non-finite numbers (written as `null`) for sensor values.
     pub non_finite: bool,
     /// What the case sets: dotted scene keys to values (the sweep's `params`).
@@ -237,6 +252,20 @@ pub fn runs(
                 .map(|h| h.velocity_mean_mps)
                 .filter(|v| v.is_finite())
                 .collect();
+            let study = definitions::derive(
+                f,
+                None,
+                &heights,
+                p.and_then(|p| p.sigma_zz_pa),
+                p.and_then(|p| {
+                    p.force_profile
+                        .iter()
+                        .map(|s| s.mean_force_n)
+                        .filter(|x| x.is_finite())
+                        .reduce(f64::max)
+                }),
+                p.and_then(|p| p.contact_force_median_n),
+            );
             Run {
                 id: c.case.clone(),
                 index: c.index,
@@ -258,6 +287,8 @@ pub fn runs(
                 wall_s: s.map(|s| s.wall_s),
                 particles: s.map(|s| s.particles as u64),
                 max_overlap_ratio: p.map(|p| p.max_overlap_ratio_seen),
+                study,
+                face: None,
                 non_finite,
                 params: c.params.clone(),
             }
@@ -389,6 +420,11 @@ pub struct Decomposition {
     /// Standard error of the amplification from both runs' SE(p̄) over the matched cells
     /// (0 for the cohesionless run itself; None when a matched cell has no SE).
     pub amplification_se: Option<f64>,
+    /// SE of the run's p̄ over the matched cells, Pa (None when a cell has none).
+    pub pressure_se_pa: Option<f64>,
+    /// SE of the cohesionless run's p̄ over the matched cells, Pa: the frictional part's
+    /// SE (the inertial part is computed, not measured) (None when a cell has none).
+    pub cohesionless_se_pa: Option<f64>,
     /// Bond number of the run.
     pub bond_number: Option<f64>,
     /// Froude number of the run.
@@ -398,6 +434,16 @@ pub struct Decomposition {
 }
 
 impl Decomposition {
+    /// SE of the cohesive part p̄ − p̄₀, Pa: √(SE² + SE₀²) for a cohesive run (the two runs
+    /// independent), 0 for the cohesionless run itself.
+    #[must_use]
+    pub fn cohesive_se_pa(&self) -> Option<f64> {
+        if self.id == self.cohesionless_id {
+            return Some(0.0);
+        }
+        Some(self.pressure_se_pa?.hypot(self.cohesionless_se_pa?))
+    }
+
     /// Bo/Fr of the run.
     #[must_use]
     pub fn bo_over_fr(&self) -> Option<f64> {
@@ -478,23 +524,24 @@ pub fn decompose(
         let cohesive = mean(|x| x.cohesive_pa);
         let p0 = inertial + frictional;
         let amplification = if p0 == 0.0 { f64::NAN } else { p / p0 };
+        let (_, se) = depth_average(
+            heights
+                .iter()
+                .zip(&errors)
+                .map(|(x, e)| (x.pressure_pa, e.0)),
+        );
+        let (_, se0) = depth_average(
+            heights
+                .iter()
+                .zip(&errors)
+                .map(|(x, e)| (x.pressure_pa - x.cohesive_pa, e.1)),
+        );
         let amplification_se = if run.id == zero.id {
             Some(0.0)
         } else {
-            let (_, se) = depth_average(
-                heights
-                    .iter()
-                    .zip(&errors)
-                    .map(|(x, e)| (x.pressure_pa, e.0)),
-            );
-            let (_, se0) = depth_average(
-                heights
-                    .iter()
-                    .zip(&errors)
-                    .map(|(x, e)| (x.pressure_pa - x.cohesive_pa, e.1)),
-            );
             ratio_standard_error(p, se, p0, se0)
         };
+        let finite = |x: f64| x.is_finite().then_some(x);
         out.push(Decomposition {
             id: run.id.clone(),
             cohesionless_id: zero.id.clone(),
@@ -510,6 +557,8 @@ pub fn decompose(
             cohesive_pa: cohesive,
             amplification,
             amplification_se,
+            pressure_se_pa: finite(se),
+            cohesionless_se_pa: finite(se0),
             bond_number: run.bond_number,
             froude: run.froude,
             heights,

@@ -25,6 +25,8 @@ pub const DEFAULT_RADIUS_M: f64 = 0.040;
 pub const DEFAULT_PARTICLE_DENSITY: f64 = 500.0;
 /// Sampling rate of the instruments when the scene cannot be read, Hz.
 pub const DEFAULT_RATE_HZ: f64 = 1000.0;
+/// Gravity's downward component when the scene cannot be read, m/s².
+pub const DEFAULT_GRAVITY_MPS2: f64 = 9.81;
 
 /// The imposed velocity profile.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -64,13 +66,19 @@ impl Profile {
     }
 }
 
-/// The pylon's section through its centre line (x–z), m.
+/// The pylon's shape: its section through the centre line (x–z) and its plan (x–y), m.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Outline {
     /// Streamwise position of the leading edge (the wedge tip), m.
     pub leading_edge_m: f64,
     /// Streamwise length of the pylon from the tip to its back (wedge plus body), m.
     pub length_m: f64,
+    /// Streamwise depth of the wedge, m (0 for a flat face).
+    pub wedge_depth_m: f64,
+    /// Width of the pylon across the flow, m.
+    pub width_m: f64,
+    /// Position across the flow of the pylon's centre line, m.
+    pub centre_y_m: f64,
 }
 
 /// One case's coordinates and scene facts.
@@ -92,6 +100,11 @@ pub struct Facts {
     pub particle_density_kg_m3: f64,
     /// Instrument sampling rate, Hz.
     pub rate_hz: f64,
+    /// Gravity's downward component g, m/s².
+    pub gravity_mps2: f64,
+    /// The contact's effective modulus E, Pa (None: a stiffness-given contact law, or the
+    /// scene could not be read).
+    pub youngs_modulus_pa: Option<f64>,
     /// The pylon's section, when the scene could be read.
     pub outline: Option<Outline>,
     /// Kernel build: the case's `build`, else the summary's precision, else "f32".
@@ -118,7 +131,14 @@ pub fn facts(study: &Study, notes: &mut Notes) -> Vec<Facts> {
             let scene = base
                 .as_ref()
                 .and_then(|b| case_scene(b, &study.sweep.set, c, notes));
-            of(c, &study.sweep.set, scene.as_ref())
+            let modulus = scene.as_ref().and_then(|s| match s.contact {
+                crate::scene::ContactSpec::Linear { modulus, .. } => Some(modulus),
+                crate::scene::ContactSpec::Hooke { .. } => None,
+            });
+            Facts {
+                youngs_modulus_pa: modulus,
+                ..of(c, &study.sweep.set, scene.and_then(|s| s.pylon).as_ref())
+            }
         })
         .collect()
 }
@@ -169,9 +189,14 @@ fn of(c: &CaseRecord, set: &BTreeMap<String, Value>, scene: Option<&PylonScene>)
         rate_hz: num("sensors.rate")
             .or(scene.map(|p| p.sensors.rate))
             .unwrap_or(DEFAULT_RATE_HZ),
+        gravity_mps2: scene.map_or(DEFAULT_GRAVITY_MPS2, |p| p.gravity_down_mps2),
+        youngs_modulus_pa: None,
         outline: scene.map(|p| Outline {
             leading_edge_m: p.pylon.x,
             length_m: geometry::wedge_depth(p) + p.pylon.length,
+            wedge_depth_m: geometry::wedge_depth(p),
+            width_m: p.pylon.width,
+            centre_y_m: geometry::center_y(p),
         }),
         build: c
             .build
@@ -212,13 +237,13 @@ fn base_table(dir: &Path, scene: &str) -> Option<(toml::Table, std::path::PathBu
         })
 }
 
-/// The case's pylon scene: the base with `[set]` then the case's params laid over it.
+/// The case's scene: the base with `[set]` then the case's params laid over it.
 fn case_scene(
     base: &(toml::Table, std::path::PathBuf),
     set: &BTreeMap<String, Value>,
     c: &CaseRecord,
     notes: &mut Notes,
-) -> Option<PylonScene> {
+) -> Option<crate::scene::Scene> {
     let mut root = base.0.clone();
     for (key, value) in set.iter().chain(&c.params) {
         let Ok(v) = toml::Value::try_from(value) else {
@@ -228,7 +253,7 @@ fn case_scene(
     }
     let text = toml::to_string(&root).ok()?;
     match crate::scene::parse(&text, &c.case, &base.1) {
-        Ok(s) => s.pylon,
+        Ok(s) => Some(s),
         Err(e) => {
             notes.push(format!(
                 "case {}: its scene does not parse ({}); the reference values are used for its mean \

@@ -258,7 +258,17 @@ fn results(path: &Path) -> Result<Vec<CaseRecord>, String> {
 ///
 /// One line naming the file and line when it is there but not such a table.
 pub fn chains(dir: &Path, case: &str) -> Result<Option<Vec<Chain>>, String> {
-    let path = dir.join("cases").join(case).join("force_chains.csv");
+    chains_in(dir, case, "force_chains.csv")
+}
+
+/// Read a case's force-chain table `file` (`force_chains.csv`, `plan_chains.csv`) as
+/// [`chains`] does.
+///
+/// # Errors
+///
+/// As [`chains`].
+pub fn chains_in(dir: &Path, case: &str, file: &str) -> Result<Option<Vec<Chain>>, String> {
+    let path = dir.join("cases").join(case).join(file);
     if !path.is_file() {
         return Ok(None);
     }

@@ -7,8 +7,14 @@
 //! - [`facts`]: each case's scene facts (mean radius, particle density, sampling rate,
 //!   the pylon's outline) and sweep coordinates;
 //! - [`analysis`]: per run, the pressure decomposition, slopes, density ranges;
+//! - [`definitions`]: the reference study's own definitions (Fr with h/2, values at
+//!   mid-depth);
 //! - [`standoff`]: the mobilized domain and standoff distance per threshold;
+//! - [`mod@plan`]: the plan view at mid-height (velocity field, plan contacts, the
+//!   mobilized domain in plan);
+//! - [`replicas`]: cases that differ only in their seed, grouped; means and both SEs;
 //! - [`accuracy`]: speed against accuracy, the Pareto front;
+//! - [`across`]: the study-level page over several sweep folders;
 //! - [`stability`]: the classification of a time-step sweep;
 //! - [`charts`]: the plotting;
 //! - [`mod@report`]: the report, `report.md`.
@@ -16,10 +22,14 @@
 //! Every definition is in the module docs (with units) and repeated in the report.
 
 pub mod accuracy;
+pub mod across;
 pub mod analysis;
 pub mod charts;
+pub mod definitions;
 pub mod facts;
 pub mod load;
+pub mod plan;
+pub mod replicas;
 pub mod report;
 pub mod stability;
 pub mod standoff;
@@ -88,6 +98,11 @@ pub struct Findings {
     pub opts: ReportOptions,
     /// One per case, in case order.
     pub runs: Vec<Run>,
+    /// The replica groups (one per case when no two cases differ only in their seed).
+    pub groups: Vec<replicas::Group>,
+    /// One run per group: the mean over its replicas (the runs themselves without
+    /// replicas); the decomposition, the slopes and the charts over velocity use these.
+    pub merged: Vec<Run>,
     /// Reference sweeps: the decomposition of every run with a cohesionless partner.
     pub decomposition: Vec<Decomposition>,
     /// Reference sweeps: the log–log slopes.
@@ -143,7 +158,7 @@ pub fn report(dir: &Path, opts: &ReportOptions) -> Result<ReportOutcome, String>
     })
 }
 
-fn check(opts: &ReportOptions) -> Result<(), String> {
+pub(crate) fn check(opts: &ReportOptions) -> Result<(), String> {
     if opts.thresholds.is_empty() {
         return Err("--thresholds: give at least one threshold".into());
     }
@@ -182,8 +197,10 @@ pub fn analyse(study: Study, opts: ReportOptions) -> Findings {
             }
         })
         .collect();
+    let groups = replicas::groups(&runs);
+    let merged = replicas::runs(&groups);
     let (decomposition, slopes) = if study.sweep.kind == Kind::Reference {
-        let grid = analysis::grid(&runs, &mut notes);
+        let grid = analysis::grid(&merged, &mut notes);
         (
             analysis::decompose(&grid, opts.density_kg_m3, &mut notes),
             analysis::slopes(&grid),
@@ -204,6 +221,8 @@ pub fn analyse(study: Study, opts: ReportOptions) -> Findings {
         study,
         opts,
         runs,
+        groups,
+        merged,
         decomposition,
         slopes,
         densities,
@@ -284,6 +303,8 @@ pub(crate) mod fixture {
                 radius_mean_m: 0.04,
                 particle_density_kg_m3: 500.0,
                 rate_hz: 1000.0,
+                gravity_mps2: 9.81,
+                youngs_modulus_pa: None,
                 outline: None,
                 build: "f32".into(),
             },
@@ -315,6 +336,8 @@ pub(crate) mod fixture {
             wall_s: None,
             particles: None,
             max_overlap_ratio: None,
+            study: None,
+            face: None,
             non_finite: false,
             params: [
                 ("contact.sigma_coh".to_owned(), sigma.into()),

@@ -337,6 +337,7 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
             "\nNo run has a cohesionless partner at its velocity: no decomposition (see Notes).\n",
         );
     }
+    negative_parts(s, f);
     s.push_str(
         "\n### Per height\n\n| case | z (m) | u(z) (m/s) | approach u (m/s) | p (kPa) | inertial (kPa) | inertial, approach \
          (kPa) | frictional (kPa) | cohesive (kPa) |\n|---|---|---|---|---|---|---|---|---|\n",
@@ -387,32 +388,9 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
     }
     place.place(s, "amplification");
 
-    let _ = write!(
-        s,
-        "## Slope of log p̄ against log U\n\nLeast-squares slope over the {SLOPE_POINTS} highest velocities of each \
-         profile and cohesion (2 would be purely inertial, ρu²/2).\n\n"
-    );
-    if f.slopes.is_empty() {
-        s.push_str("Fewer than two velocities with a positive p̄ at every cohesion: no slope.\n\n");
-    } else {
-        s.push_str(
-            "| profile | σ_coh (kPa) | velocities (m/s) | slope | SE |\n|---|---|---|---|---|\n",
-        );
-        for sl in &f.slopes {
-            let us: Vec<String> = sl.velocities_mps.iter().map(|u| fmt_num(*u)).collect();
-            let _ = writeln!(
-                s,
-                "| {} | {} | {} | {} | {} |",
-                sl.profile.name(),
-                fmt_num(sl.sigma_coh_pa * 1e-3),
-                us.join(", "),
-                fmt_num(sl.slope),
-                opt(sl.standard_error, 1.0)
-            );
-        }
-        s.push('\n');
-    }
+    slopes(s, f);
 
+    place.place(s, "loglog_pressure_velocity");
     standoff(s, f, place);
     densities(s, f);
     s.push_str("## Fluctuations\n\n");
@@ -446,6 +424,104 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
         s.push_str(".\n\n");
     }
     place.place(s, "pressure_profiles");
+}
+
+fn slopes(s: &mut String, f: &Findings) {
+    let fewer = f
+        .slopes
+        .iter()
+        .filter(|sl| sl.velocities_mps.len() < SLOPE_POINTS)
+        .count();
+    let _ = write!(
+        s,
+        "## Slope of log p̄ against log U\n\nLeast-squares slope over the {SLOPE_POINTS} highest velocities of each \
+         profile and cohesion that have a usable run with a positive p̄ — over fewer where fewer velocities ran \
+         (the column *points* says how many; {fewer} of {} slope(s) here rest on fewer than {SLOPE_POINTS}). 2 \
+         would be purely inertial, ρu²/2: the last column says whether the slope is resolved from 2, i.e. \
+         whether its SE is below |slope − 2|.\n\n",
+        f.slopes.len()
+    );
+    if f.slopes.is_empty() {
+        s.push_str("Fewer than two velocities with a positive p̄ at every cohesion: no slope.\n\n");
+        return;
+    }
+    s.push_str(
+        "| profile | σ_coh (kPa) | velocities (m/s) | points | slope | SE | against 2 (inertial) |\n\
+         |---|---|---|---|---|---|---|\n",
+    );
+    for sl in &f.slopes {
+        let us: Vec<String> = sl.velocities_mps.iter().map(|u| fmt_num(*u)).collect();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} |",
+            sl.profile.name(),
+            fmt_num(sl.sigma_coh_pa * 1e-3),
+            us.join(", "),
+            sl.velocities_mps.len(),
+            fmt_num(sl.slope),
+            opt(sl.standard_error, 1.0),
+            resolved(sl.slope - 2.0, sl.standard_error)
+        );
+    }
+    s.push('\n');
+}
+
+/// Whether an effect of size `effect` is resolved by a number whose standard error is
+/// `se`: "resolved (k SE)" when SE < |effect|, else "not resolved (SE ≥ |effect|)".
+#[must_use]
+pub fn resolved(effect: f64, se: Option<f64>) -> String {
+    match se {
+        Some(se) if se.is_finite() && effect.is_finite() => {
+            if se < effect.abs() {
+                format!("resolved ({} SE)", fmt_sig(effect.abs() / se, 2))
+            } else {
+                "not resolved (SE ≥ effect)".to_owned()
+            }
+        }
+        _ => "no SE".to_owned(),
+    }
+}
+
+/// What the negative parts of the decomposition mean, counted and checked against their
+/// standard errors.
+fn negative_parts(s: &mut String, f: &Findings) {
+    let d = &f.decomposition;
+    let frictional: Vec<_> = d
+        .iter()
+        .filter(|x| x.id == x.cohesionless_id && x.frictional_pa < 0.0)
+        .collect();
+    let cohesive: Vec<_> = d
+        .iter()
+        .filter(|x| x.id != x.cohesionless_id && x.cohesive_pa < 0.0)
+        .collect();
+    if frictional.is_empty() && cohesive.is_empty() {
+        return;
+    }
+    let beyond = |v: f64, se: Option<f64>| se.is_some_and(|se| se < v.abs());
+    let _ = write!(
+        s,
+        "\n**Negative parts.** The parts are differences of measured loads and a computed one, so they can be \
+         negative. A negative *frictional* part ({} of {} velocity(ies); {} beyond its SE, the SE of p̄(σ=0)) means \
+         the cells read less than ρ·u(z)²/2 with the *imposed* u(z): the flow reaches the pylon slower than the \
+         drive imposes (compare *inertial (approach)*, with the approach flow's velocity) and with the bulk density \
+         of the control spheres, so the computed inertial part overstates what the cells can read; it is not a \
+         negative friction. A negative *cohesive* part ({} of {} cohesive run(s); {} beyond its SE, \
+         √(SE(p̄)² + SE(p̄₀)²)) is, where it is within its SE, noise between two runs; beyond it, the cohesive run \
+         loads the cells less than the cohesionless one at that velocity (a cohesive plug arriving slower, or \
+         bonds carrying load past the cells).\n",
+        frictional.len(),
+        d.iter().filter(|x| x.id == x.cohesionless_id).count(),
+        frictional
+            .iter()
+            .filter(|x| beyond(x.frictional_pa, x.cohesionless_se_pa))
+            .count(),
+        cohesive.len(),
+        d.iter().filter(|x| x.id != x.cohesionless_id).count(),
+        cohesive
+            .iter()
+            .filter(|x| beyond(x.cohesive_pa, x.cohesive_se_pa()))
+            .count(),
+    );
 }
 
 fn standoff(s: &mut String, f: &Findings, place: &mut Placer) {
@@ -504,6 +580,7 @@ fn standoff(s: &mut String, f: &Findings, place: &mut Placer) {
     place.place(s, "standoff_threshold");
     place.place(s, "force_profile");
     place.place(s, "force_chains");
+    place.place(s, "plan_view");
 }
 
 fn densities(s: &mut String, f: &Findings) {

@@ -25,13 +25,17 @@ const POLL: Duration = Duration::from_millis(20);
 
 /// The extra arguments of `sionne run` for a case in `case_dir` (relative to the output
 /// folder, the run's working directory) whose scene is `scene`: the force-chain section
-/// for a pylon scene.
+/// and the plan view at mid-height (velocity field and force chains) for a pylon scene.
 #[must_use]
 pub fn extra_run_args(case_dir: &Path, scene: &Scene) -> Vec<OsString> {
     if scene.pylon.is_some() {
         vec![
             OsString::from("--force-chains"),
             case_dir.join("force_chains.csv").into_os_string(),
+            OsString::from("--plan-view"),
+            case_dir.join("plan_view.csv").into_os_string(),
+            OsString::from("--plan-chains"),
+            case_dir.join("plan_chains.csv").into_os_string(),
         ]
     } else {
         Vec::new()

@@ -1,9 +1,12 @@
 //! The speed-against-accuracy chart: error against cost (log–log), the Pareto front
-//! joined and labelled, the reference's own noise as a band (errors inside it are not
-//! resolved), the reference's cost as a dashed line.
+//! joined and ringed, the reference's own noise as a band (errors inside it are not
+//! resolved), the reference's cost as a dashed line. Each point carries a number placed
+//! clear of the other labels and points; the legend gives each number's case and error,
+//! so no case label runs into another, and every legend line is cut to fit its panel.
+//! When the cases differ in their contact modulus E, the points are coloured by E.
 
 use super::{axes, builder, colour, err, frame, log_range, Chart, Figure, Mark, Writer};
-use crate::study::accuracy::Accuracy;
+use crate::study::accuracy::{Accuracy, Point};
 use crate::study::analysis::fmt_sig;
 use crate::study::{Findings, Notes};
 use plotters::coord::Shift;
@@ -13,29 +16,155 @@ struct ErrorCost<'a> {
     a: &'a Accuracy,
 }
 
-impl Chart for ErrorCost<'_> {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+/// Legend panel width, px.
+const LEGEND_PX: u32 = 420;
+/// Approximate advance of a tick-font character, px (for the label boxes).
+const CHAR_PX: i32 = 9;
+/// Height of a label box, px.
+const LABEL_PX: i32 = 17;
+
+/// A label's place beside its point: the first of eight offsets whose box overlaps
+/// neither a placed label nor a point; the last tried when every one does.
+fn place_label(
+    at: (i32, i32),
+    text_len: usize,
+    placed: &[(i32, i32, i32, i32)],
+    points: &[(i32, i32)],
+) -> (i32, i32, i32, i32) {
+    let w = CHAR_PX * text_len as i32;
+    let candidates = [
+        (9, -LABEL_PX - 2),
+        (9, 3),
+        (-w - 9, -LABEL_PX - 2),
+        (-w - 9, 3),
+        (-w / 2, -LABEL_PX - 10),
+        (-w / 2, 10),
+        (14, -LABEL_PX / 2),
+        (-w - 14, -LABEL_PX / 2),
+    ];
+    let overlaps = |b: (i32, i32, i32, i32)| {
+        placed
+            .iter()
+            .any(|p| b.0 < p.2 && p.0 < b.2 && b.1 < p.3 && p.1 < b.3)
+            || points
+                .iter()
+                .any(|q| q.0 + 6 > b.0 && q.0 - 6 < b.2 && q.1 + 6 > b.1 && q.1 - 6 < b.3)
+    };
+    let boxed = |(dx, dy): (i32, i32)| (at.0 + dx, at.1 + dy, at.0 + dx + w, at.1 + dy + LABEL_PX);
+    candidates
+        .iter()
+        .map(|&c| boxed(c))
+        .find(|&b| !overlaps(b))
+        .unwrap_or_else(|| boxed(candidates[0]))
+}
+
+/// The stiffnesses of the points, ascending (empty when none gives one).
+fn moduli(a: &Accuracy) -> Vec<f64> {
+    let mut e: Vec<f64> = a
+        .points
+        .iter()
+        .filter_map(|p| p.youngs_modulus_pa)
+        .collect();
+    e.sort_by(f64::total_cmp);
+    e.dedup();
+    e
+}
+
+impl ErrorCost<'_> {
+    fn entries(&self) -> Vec<(String, Mark)> {
         let a = self.a;
         let front_c = colour(3);
-        let other_c = RGBColor(130, 130, 130);
-        let band_c = colour(0);
-        let mut entries = vec![
-            ("Pareto front".to_owned(), Mark::Line(front_c)),
-            ("dominated case".to_owned(), Mark::Dot(other_c)),
-        ];
+        let mut entries = vec![("Pareto front".to_owned(), Mark::Line(front_c))];
+        let e = moduli(a);
+        if e.len() > 1 {
+            for (k, m) in e.iter().enumerate() {
+                entries.push((format!("E = {} Pa", fmt_sig(*m, 2)), Mark::Dot(e_colour(k))));
+            }
+            entries.push(("ringed: on the front".to_owned(), Mark::Square(front_c)));
+        } else {
+            entries.push((
+                "dominated case".to_owned(),
+                Mark::Dot(RGBColor(130, 130, 130)),
+            ));
+        }
         if let Some(n) = a.noise {
             entries.push((
                 format!("reference noise ({} %)", fmt_sig(100.0 * n, 3)),
-                Mark::Band(band_c),
+                Mark::Band(colour(0)),
             ));
         }
         if a.reference_wall_s.is_some() {
+            entries.push(("reference's cost".to_owned(), Mark::Dashed(BLACK)));
+        }
+        entries.push((
+            format!("reference: {}", shorten(&a.reference, 36)),
+            Mark::Cross(BLACK),
+        ));
+        for (k, p) in self.numbered().iter().enumerate() {
             entries.push((
-                format!("reference {} (cost)", a.reference),
-                Mark::Dashed(BLACK),
+                format!(
+                    "{}: {} ({} %)",
+                    k + 1,
+                    shorten(&p.label, 30),
+                    fmt_sig(100.0 * p.error, 2)
+                ),
+                Mark::Dot(self.point_colour(p)),
             ));
         }
-        let plot = frame(root, "Speed against accuracy", 300, &entries)?;
+        entries
+    }
+
+    /// The points in legend order: by cost.
+    fn numbered(&self) -> Vec<&Point> {
+        let mut pts: Vec<&Point> = self.a.points.iter().collect();
+        pts.sort_by(|x, y| x.wall_s.total_cmp(&y.wall_s).then(x.id.cmp(&y.id)));
+        pts
+    }
+
+    fn point_colour(&self, p: &Point) -> RGBColor {
+        let e = moduli(self.a);
+        if e.len() > 1 {
+            let k = p
+                .youngs_modulus_pa
+                .and_then(|m| e.iter().position(|x| *x == m))
+                .unwrap_or(0);
+            e_colour(k)
+        } else if p.on_front {
+            colour(3)
+        } else {
+            RGBColor(130, 130, 130)
+        }
+    }
+}
+
+/// A colour per stiffness (not the front's red).
+fn e_colour(k: usize) -> RGBColor {
+    [colour(0), colour(2), colour(4), colour(1), colour(5)][k % 5]
+}
+
+/// `s` cut to `n` characters with an ellipsis.
+fn shorten(s: &str, n: usize) -> String {
+    if s.chars().count() <= n {
+        s.to_owned()
+    } else {
+        let mut t: String = s.chars().take(n.saturating_sub(1)).collect();
+        t.push('…');
+        t
+    }
+}
+
+impl Chart for ErrorCost<'_> {
+    fn size(&self) -> (u32, u32) {
+        let rows = self.entries().len() as u32;
+        (1300, (120 + 26 * rows).max(700))
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let a = self.a;
+        let front_c = colour(3);
+        let band_c = colour(0);
+        let entries = self.entries();
+        let plot = frame(root, "Speed against accuracy", LEGEND_PX, &entries)?;
         let positive: Vec<f64> = a
             .points
             .iter()
@@ -102,22 +231,37 @@ impl Chart for ErrorCost<'_> {
                 front_c.stroke_width(2),
             ))
             .map_err(err)?;
-        for p in &a.points {
+        let numbered = self.numbered();
+        let pixels: Vec<(i32, i32)> = numbered
+            .iter()
+            .map(|p| chart.backend_coord(&(p.wall_s, shown(p.error))))
+            .collect();
+        let mut placed: Vec<(i32, i32, i32, i32)> = Vec::new();
+        for (k, p) in numbered.iter().enumerate() {
             let at = (p.wall_s, shown(p.error));
-            let c = if p.on_front { front_c } else { other_c };
             chart
-                .draw_series(std::iter::once(Circle::new(at, 6, c.filled())))
+                .draw_series(std::iter::once(Circle::new(
+                    at,
+                    6,
+                    self.point_colour(p).filled(),
+                )))
                 .map_err(err)?;
-            let label = if p.error > 0.0 {
-                p.label.clone()
+            if p.on_front {
+                chart
+                    .draw_series(std::iter::once(Circle::new(at, 9, front_c.stroke_width(2))))
+                    .map_err(err)?;
+            }
+            let text = if p.error > 0.0 {
+                format!("{}", k + 1)
             } else {
-                format!("{} (identical)", p.label)
+                format!("{} (identical)", k + 1)
             };
-            // front labels above their point, the others below, so neighbours do not collide
-            let offset = if p.on_front { (8, -20) } else { (8, 6) };
+            let b = place_label(pixels[k], text.chars().count(), &placed, &pixels);
+            placed.push(b);
+            let offset = (b.0 - pixels[k].0, b.1 - pixels[k].1);
             chart
                 .draw_series(std::iter::once(
-                    EmptyElement::at(at) + Text::new(label, offset, super::tick_font()),
+                    EmptyElement::at(at) + Text::new(text, offset, super::tick_font()),
                 ))
                 .map_err(err)?;
         }
@@ -139,8 +283,9 @@ pub fn all(f: &Findings, w: &mut Writer, notes: &mut Notes) -> Result<Vec<Figure
         stem: "accuracy".into(),
         title: "Error against cost".into(),
         caption: format!(
-            "Each case against the reference {} ({}); red: the Pareto front (no case is both cheaper and more \
-             accurate); shaded: the reference's own statistical error — errors inside it are not resolved.",
+            "Each case against the reference {} ({}), numbered by cost as in the legend (with its error); red: \
+             the Pareto front (no case is both cheaper and more accurate); shaded: the reference's own statistical \
+             error — errors inside it are not resolved; colours by stiffness E when the cases differ in it.",
             a.reference, a.rule
         ),
     }])

@@ -7,6 +7,8 @@
 //! data.
 
 pub mod accuracy;
+pub mod loglog;
+pub mod plan;
 pub mod reference;
 pub mod section;
 pub mod stability;

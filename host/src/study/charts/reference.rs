@@ -4,7 +4,8 @@
 //! - the contact-force profile, the pressure profiles and the force-chain section are of
 //!   one velocity per profile, U*: the velocity with the most usable runs (ties: the
 //!   highest); the section is of the run at U* with the largest cohesion that has a
-//!   `force_chains.csv` (else the first run that has one).
+//!   `force_chains.csv` (else the first run that has one); the plan views are of every run
+//!   at U* that has a `plan_view.csv` or a `plan_chains.csv`.
 
 use super::{
     axes, builder, colour, err, frame, linear_range, log_range, polyline, Chart, Figure, Mark,
@@ -35,7 +36,7 @@ fn sigma_label(s: f64) -> String {
 
 /// Draw every reference chart that has data.
 pub fn all(f: &Findings, w: &mut Writer, notes: &mut Notes) -> Result<Vec<Figure>, String> {
-    let grid = analysis::grid(&f.runs, &mut Notes::default());
+    let grid = analysis::grid(&f.merged, &mut Notes::default());
     let profiles: Vec<Profile> = {
         let mut p: Vec<Profile> = grid.keys().map(|k| k.0).collect();
         p.dedup();
@@ -51,6 +52,7 @@ pub fn all(f: &Findings, w: &mut Writer, notes: &mut Notes) -> Result<Vec<Figure
     for &p in &profiles {
         figures.extend(pressure_velocity(f, &grid, p, w, notes)?);
     }
+    figures.extend(super::loglog::figure(f, w, notes)?);
     figures.extend(pressure_bond(f, w, notes)?);
     figures.extend(amplification(f, w, notes)?);
     figures.extend(standoff_froude(f, w, notes)?);
@@ -68,6 +70,10 @@ pub fn all(f: &Findings, w: &mut Writer, notes: &mut Notes) -> Result<Vec<Figure
         w,
         notes,
     )?);
+    for &p in &profiles {
+        let runs = at_velocity(&grid, p, u_star(&grid, p));
+        figures.extend(super::plan::figures(f, &runs, w, notes)?);
+    }
     Ok(figures)
 }
 
@@ -513,55 +519,68 @@ fn amplification(
     }))
 }
 
-fn standoff_froude(
-    f: &Findings,
-    w: &mut Writer,
-    notes: &mut Notes,
-) -> Result<Option<Figure>, String> {
-    let t0 = f.opts.thresholds[0];
+/// The standoff at the first threshold against the study's Fr = v/√(g·h/2), one series
+/// per profile and cohesion, each legend after `tag`.
+pub(crate) fn standoff_series(f: &Findings, tag: &str) -> Vec<(String, Points)> {
     let mut by: BTreeMap<(Option<Profile>, i64), Points> = BTreeMap::new();
     for (r, s) in f.runs.iter().zip(&f.standoffs) {
-        let (Some(fr), Some(first), Some(sig)) = (r.froude, s.first(), r.facts.sigma_coh_pa) else {
+        let (Some(st), Some(first), Some(sig)) = (r.study, s.first(), r.facts.sigma_coh_pa) else {
             continue;
         };
         by.entry((r.facts.profile, (sig * 1e3).round() as i64))
             .or_default()
-            .push((fr, first.distance_m));
+            .push((st.froude, first.distance_m));
     }
-    if by.is_empty() {
-        notes.push(
-            "no usable run has a force profile, a median contact force and Fr: no standoff charts"
-                .into(),
-        );
-        return Ok(None);
-    }
-    let series = by
-        .into_iter()
+    by.into_iter()
         .map(|((p, s), v)| {
             let p = p.map_or("", Profile::name);
-            (format!("{p} {}", sigma_label(s as f64 * 1e-3)), v)
+            (format!("{tag}{p} {}", sigma_label(s as f64 * 1e-3)), v)
         })
-        .collect();
-    let chart = Scatter {
+        .collect()
+}
+
+/// The chart of [`standoff_series`] at `thresholds[0]`.
+pub(crate) fn standoff_chart(thresholds: &[f64], series: Vec<(String, Points)>) -> impl Chart {
+    Scatter {
         title: format!(
             "Standoff distance against Froude number (threshold {} × median)",
-            fmt_num(t0)
+            fmt_num(thresholds[0])
         ),
-        x_desc: "Froude number Fr = U/√(gh)".into(),
+        x_desc: "Fr (study: v/√(g h/2), v depth-averaged)".into(),
         y_desc: "standoff distance (m)".into(),
         log_x: false,
         log_y: false,
         series,
         reference: None,
         error_bars: Vec::new(),
-    };
-    w.write("standoff_froude", &chart)?;
+    }
+}
+
+fn standoff_froude(
+    f: &Findings,
+    w: &mut Writer,
+    notes: &mut Notes,
+) -> Result<Option<Figure>, String> {
+    let t0 = f.opts.thresholds[0];
+    let series = standoff_series(f, "");
+    if series.is_empty() {
+        notes.push(
+            "no usable run has a force profile, a median contact force and Fr: no standoff charts"
+                .into(),
+        );
+        return Ok(None);
+    }
+    w.write(
+        "standoff_froude",
+        &standoff_chart(&f.opts.thresholds, series),
+    )?;
     Ok(Some(Figure {
         stem: "standoff_froude".into(),
         title: "Standoff distance against Fr".into(),
         caption: format!(
             "The furthest upstream extent of the mobilized domain at {} × the median contact force, per cohesion \
-             (a run whose whole force profile is mobilized is drawn at the profile's length: a lower bound).",
+             (a run whose whole force profile is mobilized is drawn at the profile's length: a lower bound), \
+             against the study's Fr = v/√(g·h/2) with v the depth-averaged imposed velocity.",
             fmt_num(t0)
         ),
     }))
@@ -609,7 +628,7 @@ fn standoff_threshold(
 
 struct ForceProfile {
     title: String,
-    /// (legend, [(x, mean force)], threshold × median).
+    /// (legend, [(x, the slab's time-averaged median force)], threshold × median).
     series: Vec<(String, Points, Option<f64>)>,
     threshold: f64,
 }
@@ -644,7 +663,7 @@ impl Chart for ForceProfile {
         axes(
             &mut chart,
             "streamwise position from the leading edge x (m, upstream < 0)",
-            "mean normal contact force (N)",
+            "slab median of |Fₙ|, time-averaged (N)",
             [false, false],
         )?;
         chart

@@ -1,0 +1,190 @@
+//! The study-level page: charts across several sweep folders, so that plug and shear
+//! (each its own sweep) are drawn together as the study draws them.
+//! `sionne report OUT --sweeps A,B,…` reads each sweep folder as `sionne report` does
+//! (without rewriting their reports) and writes `OUT/report.md` and `OUT/charts/`:
+//! - `loglog_pressure_velocity`: p at mid-depth against the depth-averaged velocity,
+//!   log–log with ± SE bars and the inertial line of each sweep's profile
+//!   ([`super::charts::loglog`]);
+//! - `standoff_froude`: the standoff distance at the first threshold against the study's
+//!   Fr = v/√(g·h/2), one series per sweep and cohesion.
+//!
+//! Paths in `OUT/report.md` are the sweep folders relative to `OUT` when they can be
+//! (else their names), never absolute.
+
+use super::charts::{self, loglog, Figure, Writer};
+use super::{analyse, load, Findings, ReportOptions};
+use crate::study::analysis::fmt_num;
+use std::fmt::Write as _;
+use std::path::{Component, Path, PathBuf};
+
+/// What [`across`] wrote.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AcrossOutcome {
+    /// `OUT/report.md`.
+    pub report: PathBuf,
+    /// The charts written (`charts/NAME.svg` and `.png`).
+    pub charts: Vec<String>,
+}
+
+/// The study-level page of the sweep folders `dirs` into `out`.
+///
+/// # Errors
+///
+/// One line: fewer than one folder, a folder that is not a sweep folder (as
+/// `sionne report` says it), the font missing, or a file that cannot be written.
+pub fn across(dirs: &[PathBuf], out: &Path, opts: &ReportOptions) -> Result<AcrossOutcome, String> {
+    super::check(opts)?;
+    if dirs.is_empty() {
+        return Err("--sweeps: give at least one sweep folder".into());
+    }
+    let mut all: Vec<(String, Findings)> = Vec::new();
+    for d in dirs {
+        let f = analyse(load::study(d)?, opts.clone());
+        all.push((relative(d, out), f));
+    }
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: cannot create: {e}", out.display()))?;
+    let mut w = Writer::new(out)?;
+    let mut figures: Vec<Figure> = Vec::new();
+    let (mut series, mut inertial) = (Vec::new(), Vec::new());
+    for (_, f) in &all {
+        let tag = format!("{}: ", f.study.sweep.name);
+        let (s, i) = loglog::series_of(&f.merged, opts.density_kg_m3, &tag);
+        series.extend(s);
+        inertial.extend(i);
+    }
+    if !series.is_empty() {
+        w.write(
+            "loglog_pressure_velocity",
+            &loglog::LogLog {
+                title:
+                    "Pressure against velocity, plug and shear (log–log, the study's definitions)"
+                        .into(),
+                series,
+                inertial,
+            },
+        )?;
+        figures.push(Figure {
+            stem: "loglog_pressure_velocity".into(),
+            title: "Pressure at mid-depth against depth-averaged velocity, every sweep".into(),
+            caption: loglog::caption(),
+        });
+    }
+    let standoff: Vec<(String, Vec<(f64, f64)>)> = all
+        .iter()
+        .flat_map(|(_, f)| {
+            charts::reference::standoff_series(f, &format!("{}: ", f.study.sweep.name))
+        })
+        .collect();
+    if !standoff.is_empty() {
+        w.write(
+            "standoff_froude",
+            &charts::reference::standoff_chart(&opts.thresholds, standoff),
+        )?;
+        figures.push(Figure {
+            stem: "standoff_froude".into(),
+            title: "Standoff distance against the study's Fr, every sweep".into(),
+            caption: format!(
+                "The furthest upstream extent of the mobilized domain at {} × the median contact force (the \
+                 time-averaged streamwise profile, see each sweep's report) against Fr = v/√(g·h/2), v the \
+                 depth-averaged imposed velocity; one series per sweep and cohesion.",
+                fmt_num(opts.thresholds[0])
+            ),
+        });
+    }
+    let text = page(&all, &figures);
+    let path = out.join("report.md");
+    std::fs::write(&path, text).map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+    Ok(AcrossOutcome {
+        report: path,
+        charts: w
+            .written
+            .iter()
+            .flat_map(|s| [format!("charts/{s}.svg"), format!("charts/{s}.png")])
+            .collect(),
+    })
+}
+
+/// `dir` relative to `out` when both are relative paths or share a root (`../mini-plug`),
+/// else its last component.
+fn relative(dir: &Path, out: &Path) -> String {
+    let abs = |p: &Path| std::fs::canonicalize(p).ok();
+    let (Some(d), Some(o)) = (
+        abs(dir),
+        abs(out).or_else(|| {
+            let parent = out
+                .parent()
+                .filter(|p| !p.as_os_str().is_empty())
+                .unwrap_or(Path::new("."));
+            abs(parent).map(|p| p.join(out.file_name().unwrap_or_default()))
+        }),
+    ) else {
+        return super::report::display_path(&dir.to_string_lossy());
+    };
+    let dc: Vec<Component> = d.components().collect();
+    let oc: Vec<Component> = o.components().collect();
+    let common = dc.iter().zip(&oc).take_while(|(a, b)| a == b).count();
+    let mut rel = PathBuf::new();
+    for _ in common..oc.len() {
+        rel.push("..");
+    }
+    for c in &dc[common..] {
+        rel.push(c);
+    }
+    rel.to_string_lossy().into_owned()
+}
+
+fn page(all: &[(String, Findings)], figures: &[Figure]) -> String {
+    let mut s = String::from("# The study across sweeps\n\n");
+    let _ = writeln!(
+        s,
+        "Written by `sionne report OUT --sweeps …` from {} sweep folder(s); each sweep's own report has its tables, \
+         its SEs and its definitions. Here the study's definitions throughout: v the depth-averaged imposed velocity, \
+         Fr = v/√(g·h/2), p at mid-depth (the cells interpolated at h/2).\n",
+        all.len()
+    );
+    s.push_str("| sweep | folder | kind | cases | ok |\n|---|---|---|---|---|\n");
+    for (dir, f) in all {
+        let _ = writeln!(
+            s,
+            "| {} | [{dir}]({dir}/report.md) | {} | {} | {} |",
+            f.study.sweep.name,
+            f.study.sweep.kind.name(),
+            f.runs.len(),
+            f.runs.iter().filter(|r| r.usable()).count()
+        );
+    }
+    s.push('\n');
+    for fig in figures {
+        let _ = write!(
+            s,
+            "![{}](charts/{}.png)\n\n*{}* {} ([SVG](charts/{}.svg))\n\n",
+            fig.title, fig.stem, fig.title, fig.caption, fig.stem
+        );
+    }
+    s.push_str(
+        "| sweep | case | profile | v (m/s, depth-averaged) | Fr (study: v/√(g h/2)) | p at mid-depth (kPa, cells \
+         interpolated) | SE (kPa) | standoff (m, first threshold) |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for (_, f) in all {
+        for (r, st) in f.runs.iter().zip(&f.standoffs) {
+            let Some(v) = r.study.filter(|_| r.usable()) else {
+                continue;
+            };
+            let num = |x: Option<f64>, k: f64| x.map_or_else(|| "–".to_owned(), |x| fmt_num(x * k));
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} | {} | {} |",
+                f.study.sweep.name,
+                r.id,
+                r.facts.profile.map_or("–", |p| p.name()),
+                fmt_num(v.velocity_mps),
+                fmt_num(v.froude),
+                num(v.pressure_mid_pa, 1e-3),
+                num(v.pressure_mid_se_pa, 1e-3),
+                num(st.first().map(|x| x.distance_m), 1.0),
+            );
+        }
+    }
+    s.push('\n');
+    s
+}

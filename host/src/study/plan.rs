@@ -1,0 +1,291 @@
+//! The plan view at mid-height around the pylon (the reference study's Figs 5a, 6b–c,
+//! 7b–c), from a case's `plan_view.csv` (the window-averaged velocity on a plan grid) and
+//! `plan_chains.csv` (the contacts of the mid-height slab at the end of the run), both
+//! written by `sionne run --plan-view/--plan-chains` (`crate::pylon::plan_view`).
+//!
+//! **Mobilized domain in plan** at threshold t: the plan is cut into square cells of
+//! [`OUTLINE_CELL_RADII`] mean radii; a cell's force is the median normal force of the
+//! contacts whose midpoint lies in it (a cell without contacts has none); the domain is the
+//! set of cells whose force exceeds t × the run's median contact force
+//! (`contact_force_median_n`, the control volume's, averaged over the window) and that are
+//! connected (edge to edge) to a cell touching the pylon's upstream face (the wedge, from
+//! one cell upstream of the tip to the end of the wedge, across the pylon's width). Its
+//! outline is the cell edges between the domain and the rest; its standoff in plan is the
+//! furthest upstream extent from the leading edge. It is one snapshot (the end of the
+//! run), where the standoff of the report's table is from the time-averaged streamwise
+//! profile: the shape is what the plan adds (circular upstream, or pushed downstream as
+//! a bow wave), not a second measurement of the distance.
+
+use super::facts::Outline;
+use super::load::Chain;
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
+use std::path::Path;
+
+/// Side of an outline cell over the mean particle radius.
+pub const OUTLINE_CELL_RADII: f64 = 4.0;
+
+/// One cell of the plan velocity field.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VelocityCell {
+    /// Cell centre, streamwise, m (scene coordinates).
+    pub x_m: f64,
+    /// Cell centre, across, m (scene coordinates).
+    pub y_m: f64,
+    /// Mean streamwise velocity, m/s (None: no particle was seen there).
+    pub u_mps: Option<f64>,
+    /// Mean velocity across, m/s (None: no particle was seen there).
+    pub v_mps: Option<f64>,
+    /// Particle velocities averaged.
+    pub samples: u64,
+}
+
+/// Read a case's `plan_view.csv` (`x_m,y_m,u_mps,v_mps,samples`, columns by name; empty
+/// u and v where no particle was seen). `Ok(None)` when the file is not there.
+///
+/// # Errors
+///
+/// One line naming the file and line when it is there but not such a table.
+pub fn velocity_field(dir: &Path, case: &str) -> Result<Option<Vec<VelocityCell>>, String> {
+    let path = dir.join("cases").join(case).join("plan_view.csv");
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+    parse_velocity(&text)
+        .map(Some)
+        .map_err(|e| format!("{}{e}", path.display()))
+}
+
+/// The rows of a `plan_view.csv` text; an error starts with `:` (the caller puts the file
+/// name before it).
+///
+/// # Errors
+///
+/// A missing column or a field that is not a number.
+pub fn parse_velocity(text: &str) -> Result<Vec<VelocityCell>, String> {
+    let mut lines = text.lines().enumerate();
+    let header: Vec<&str> = match lines.next() {
+        Some((_, h)) => h.split(',').map(str::trim).collect(),
+        None => return Err(": empty (no header)".into()),
+    };
+    let mut col = [0usize; 5];
+    for (c, name) in col
+        .iter_mut()
+        .zip(["x_m", "y_m", "u_mps", "v_mps", "samples"])
+    {
+        *c = header
+            .iter()
+            .position(|h| *h == name)
+            .ok_or_else(|| format!(": no column `{name}` in the header"))?;
+    }
+    let mut out = Vec::new();
+    for (k, line) in lines {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        let bad = || {
+            format!(
+                ":{}: expected {} fields (u, v may be empty)",
+                k + 1,
+                header.len()
+            )
+        };
+        let field = |c: usize| fields.get(c).copied().ok_or_else(bad);
+        let number = |c: usize| field(c)?.parse::<f64>().map_err(|_| bad());
+        let optional = |c: usize| -> Result<Option<f64>, String> {
+            let f = field(c)?;
+            if f.is_empty() {
+                Ok(None)
+            } else {
+                f.parse().map(Some).map_err(|_| bad())
+            }
+        };
+        out.push(VelocityCell {
+            x_m: number(col[0])?,
+            y_m: number(col[1])?,
+            u_mps: optional(col[2])?,
+            v_mps: optional(col[3])?,
+            samples: field(col[4])?.parse().map_err(|_| bad())?,
+        });
+    }
+    Ok(out)
+}
+
+/// The mobilized domain in plan (module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanDomain {
+    /// Threshold, × the median force.
+    pub threshold: f64,
+    /// Outline cell side, m.
+    pub cell_m: f64,
+    /// The domain's cells, as (i, j) with the cell [x0 + i·c, x0 + (i+1)·c) × [y0 + j·c, …).
+    pub cells: BTreeSet<(i64, i64)>,
+    /// The grid's origin (x0, y0), m (scene coordinates).
+    pub origin: [f64; 2],
+    /// Furthest upstream extent from the leading edge, m (0 when empty).
+    pub standoff_m: f64,
+}
+
+impl PlanDomain {
+    /// The outline: every cell edge between a domain cell and a cell outside, as
+    /// ((x0, y0), (x1, y1)) in scene coordinates, m.
+    #[must_use]
+    pub fn outline(&self) -> Vec<((f64, f64), (f64, f64))> {
+        let c = self.cell_m;
+        let at = |i: i64, j: i64| (self.origin[0] + i as f64 * c, self.origin[1] + j as f64 * c);
+        let mut edges = Vec::new();
+        for &(i, j) in &self.cells {
+            let out = |di: i64, dj: i64| !self.cells.contains(&(i + di, j + dj));
+            if out(-1, 0) {
+                edges.push((at(i, j), at(i, j + 1)));
+            }
+            if out(1, 0) {
+                edges.push((at(i + 1, j), at(i + 1, j + 1)));
+            }
+            if out(0, -1) {
+                edges.push((at(i, j), at(i + 1, j)));
+            }
+            if out(0, 1) {
+                edges.push((at(i, j + 1), at(i + 1, j + 1)));
+            }
+        }
+        edges
+    }
+}
+
+/// The mobilized domain in plan of the contacts `chains` of a run whose median contact
+/// force is `median_n` (N), at `threshold` × it, around the pylon `outline`, with outline
+/// cells of `cell_m` (m). None without contacts or without a positive median.
+#[must_use]
+pub fn mobilized(
+    chains: &[Chain],
+    median_n: f64,
+    threshold: f64,
+    outline: &Outline,
+    cell_m: f64,
+) -> Option<PlanDomain> {
+    if chains.is_empty() || !(median_n.is_finite() && median_n > 0.0) || !(cell_m > 0.0) {
+        return None;
+    }
+    let nose = outline.leading_edge_m;
+    // cells aligned so that one edge of the grid is the leading edge
+    let origin = [nose, outline.centre_y_m];
+    let index = |x: f64, y: f64| {
+        (
+            ((x - origin[0]) / cell_m).floor() as i64,
+            ((y - origin[1]) / cell_m).floor() as i64,
+        )
+    };
+    let mut forces: BTreeMap<(i64, i64), Vec<f64>> = BTreeMap::new();
+    for c in chains {
+        let (x, y) = (0.5 * (c.from[0] + c.to[0]), 0.5 * (c.from[1] + c.to[1]));
+        if x.is_finite() && y.is_finite() && c.force_n.is_finite() {
+            forces.entry(index(x, y)).or_default().push(c.force_n.abs());
+        }
+    }
+    let level = threshold * median_n;
+    let strong: BTreeSet<(i64, i64)> = forces
+        .into_iter()
+        .filter_map(|(k, mut f)| {
+            f.sort_by(f64::total_cmp);
+            (f[f.len() / 2] > level).then_some(k)
+        })
+        .collect();
+    // seeds: the cells touching the wedge, from one cell upstream of the tip to its end
+    let half = 0.5 * outline.width_m;
+    let (i_lo, _) = index(nose - 0.5 * cell_m, 0.0);
+    let (i_hi, _) = index(nose + outline.wedge_depth_m.max(0.5 * cell_m), 0.0);
+    let (_, j_lo) = index(0.0, origin[1] - half);
+    let (_, j_hi) = index(0.0, origin[1] + half - 1e-9);
+    let mut cells = BTreeSet::new();
+    let mut queue: VecDeque<(i64, i64)> = strong
+        .iter()
+        .filter(|&&(i, j)| (i_lo..=i_hi).contains(&i) && (j_lo..=j_hi).contains(&j))
+        .copied()
+        .collect();
+    // upstream of the pylon and beside it, not behind its back
+    let back = index(nose + outline.length_m, 0.0).0;
+    while let Some(k) = queue.pop_front() {
+        if k.0 > back || !cells.insert(k) {
+            continue;
+        }
+        for d in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
+            let n = (k.0 + d.0, k.1 + d.1);
+            if strong.contains(&n) && !cells.contains(&n) {
+                queue.push_back(n);
+            }
+        }
+    }
+    let standoff_m = cells
+        .iter()
+        .map(|&(i, _)| -(i as f64) * cell_m)
+        .fold(0.0, f64::max);
+    Some(PlanDomain {
+        threshold,
+        cell_m,
+        cells,
+        origin,
+        standoff_m,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn contact(x: f64, y: f64, f: f64) -> Chain {
+        Chain {
+            from: [x - 0.01, y, 1.0],
+            to: [x + 0.01, y, 1.0],
+            force_n: f,
+        }
+    }
+
+    #[test]
+    fn the_domain_grows_from_the_wedge_and_stops_at_weak_cells() {
+        let outline = Outline {
+            leading_edge_m: 5.0,
+            length_m: 1.0,
+            wedge_depth_m: 0.3,
+            width_m: 0.6,
+            centre_y_m: 1.0,
+        };
+        // strong contacts in the two cells upstream of the tip on the centre line, a weak
+        // one further up, and a strong isolated one far upstream
+        let chains = [
+            contact(4.95, 1.05, 10.0),
+            contact(4.85, 1.05, 10.0),
+            contact(4.75, 1.05, 1.0),
+            contact(4.65, 1.05, 10.0),
+            contact(4.0, 1.05, 10.0),
+        ];
+        let d = mobilized(&chains, 1.0, 2.0, &outline, 0.1).unwrap();
+        assert_eq!(d.cells.len(), 2, "{:?}", d.cells);
+        assert!((d.standoff_m - 0.2).abs() < 1e-9, "{}", d.standoff_m);
+        // a 2-cell row has 6 outline edges
+        assert_eq!(d.outline().len(), 6);
+        assert!(mobilized(&chains, 0.0, 2.0, &outline, 0.1).is_none());
+        assert_eq!(
+            mobilized(&chains, 1.0, 20.0, &outline, 0.1)
+                .unwrap()
+                .standoff_m,
+            0.0
+        );
+    }
+
+    #[test]
+    fn velocity_rows_with_empty_cells() {
+        let rows =
+            parse_velocity("x_m,y_m,u_mps,v_mps,samples\n1,2,3.5,-0.5,4\n1,2.1,,,0\n").unwrap();
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[0].u_mps, Some(3.5));
+        assert_eq!(rows[1].u_mps, None);
+        assert_eq!(rows[1].samples, 0);
+        let e = parse_velocity("x_m,y_m\n").unwrap_err();
+        assert!(e.contains("u_mps"), "{e}");
+        let e = parse_velocity("x_m,y_m,u_mps,v_mps,samples\n1,x,,,0\n").unwrap_err();
+        assert!(e.starts_with(":2:"), "{e}");
+    }
+}
