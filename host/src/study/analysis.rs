@@ -429,11 +429,22 @@ pub struct Decomposition {
     pub bond_number: Option<f64>,
     /// Froude number of the run.
     pub froude: Option<f64>,
+    /// The run's Fr and Bo by the study's definitions (v/√(g·h/2); σ_coh/σzz_mid).
+    pub study_froude_bond: Option<(f64, Option<f64>)>,
     /// Per matched height, bottom up.
     pub heights: Vec<HeightParts>,
 }
 
 impl Decomposition {
+    /// Bo/Fr of the run by the study's definitions.
+    #[must_use]
+    pub fn study_bo_over_fr(&self) -> Option<f64> {
+        match self.study_froude_bond {
+            Some((f, Some(b))) if f > 0.0 => Some(b / f),
+            _ => None,
+        }
+    }
+
     /// SE of the cohesive part p̄ − p̄₀, Pa: √(SE² + SE₀²) for a cohesive run (the two runs
     /// independent), 0 for the cohesionless run itself.
     #[must_use]
@@ -561,6 +572,7 @@ pub fn decompose(
             cohesionless_se_pa: finite(se0),
             bond_number: run.bond_number,
             froude: run.froude,
+            study_froude_bond: run.study.map(|s| (s.froude, s.bond_number)),
             heights,
         });
     }

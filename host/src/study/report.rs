@@ -124,6 +124,7 @@ pub fn markdown(f: &Findings, figures: &[Figure], notes: &Notes) -> String {
         s.push('\n');
     }
     per_run(&mut s, f);
+    replicas(&mut s, f);
     per_height(&mut s, f);
     steadiness(&mut s, f);
     match sw.kind {
@@ -160,29 +161,77 @@ fn cases(s: &mut String, f: &Findings) {
 
 fn per_run(s: &mut String, f: &Findings) {
     s.push_str(
-        "## Per run\n\n| case | varied | profile | U (m/s) | σ_coh (kPa) | Fr | Bo | bulk density (kg/m³) | σzz (kPa) \
-         | p̄ (kPa) | SE(p̄) (kPa) | median force (N) | peak force (N) | peak/median |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        "## Per run\n\nBeside the project's own numbers, the reference study's (marked *study*; Definitions): v the \
+         depth-averaged imposed velocity, Fr = v/√(g·h/2), p at mid-depth (the cells interpolated at h/2), the \
+         peak of the slab-mean force profile over the median.\n\n\
+         | case | varied | profile | U (m/s, surface) | v (m/s, study: depth-averaged) | σ_coh (kPa) | Fr (project: U/√(g h)) \
+         | Fr (study: v/√(g h/2)) | Bo (σzz at mid-depth) | bulk density (kg/m³) | σzz (kPa) | p̄ over cells (kPa) | SE(p̄) \
+         (kPa) | p at mid-depth (kPa, cells interpolated) | SE (kPa) | median force (N) | peak force (N) | peak/median \
+         (project: largest force) | peak/median (study: slab-mean profile) |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
     for r in f.runs.iter().filter(|r| r.status == Status::Ok) {
+        let st = r.study;
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             cell(&r.id),
             cell(&r.label),
             r.facts.profile.map_or("–", |p| p.name()),
             opt(r.facts.velocity_mps, 1.0),
+            opt(st.map(|x| x.velocity_mps), 1.0),
             opt(r.facts.sigma_coh_pa, 1e-3),
             opt(r.froude, 1.0),
+            opt(st.map(|x| x.froude), 1.0),
             opt(r.bond_number, 1.0),
             opt(r.bulk_density_kg_m3, 1.0),
             opt(r.sigma_zz_pa, 1e-3),
             opt(r.pressure_pa, 1e-3),
             opt(r.pressure_se_pa, 1e-3),
+            opt(st.and_then(|x| x.pressure_mid_pa), 1e-3),
+            opt(st.and_then(|x| x.pressure_mid_se_pa), 1e-3),
             opt(r.force_median_n, 1.0),
             opt(r.force_peak_n, 1.0),
-            opt(r.peak_over_median(), 1.0)
+            opt(r.peak_over_median(), 1.0),
+            opt(st.and_then(|x| x.peak_to_median), 1.0)
         );
+    }
+    s.push('\n');
+}
+
+fn replicas(s: &mut String, f: &Findings) {
+    if !super::replicas::any(&f.groups) {
+        return;
+    }
+    s.push_str(
+        "## Replicas\n\nCases that differ only in their packing seed, grouped (Definitions): the mean over a group's \
+         usable runs, the run-to-run SE (std over the runs / √N) next to the within-run SE of that mean \
+         (√(Σ SE_i²)/N, each run's own SE), and their ratio — near 1 when a run's own SE holds the run-to-run noise, \
+         above 1 when another packing is another load. The decomposition, the slopes and the charts over velocity \
+         use the group means, each with the run-to-run SE from 3 runs on (else the within-run SE).\n\n\
+         | group (first case) | varied | runs (usable) | quantity | mean (kPa) | run-to-run SE (kPa) | within-run SE \
+         (kPa) | ratio |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for g in f.groups.iter().filter(|g| g.ids.len() > 1) {
+        for (name, q) in [
+            ("p̄ over cells", g.pressure),
+            ("p at mid-depth (study, cells interpolated)", g.pressure_mid),
+            ("face load (whole upstream face)", g.face),
+        ] {
+            let Some(q) = q else { continue };
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} ({}) | {name} | {} | {} | {} | {} |",
+                cell(&g.ids[0]),
+                cell(&g.run.label),
+                g.ids.len(),
+                g.usable,
+                fmt_num(q.mean * 1e-3),
+                opt(q.run_to_run_se, 1e-3),
+                opt(q.within_se, 1e-3),
+                opt(q.ratio(), 1.0)
+            );
+        }
     }
     s.push('\n');
 }
@@ -308,12 +357,13 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
          height (n/a when not measured): the drive does not deliver all of u(z) to the pylon, so this is the \
          inertial part the flow actually brings.\n\n\
          | profile | U (m/s) | σ_coh (kPa) | case | p̄ | p̄(σ=0) | inertial | inertial (approach) | frictional | cohesive \
-         | p̄/p̄(σ=0) | SE | Bo | Fr | Bo/Fr | ρ (kg/m³) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+         | p̄/p̄(σ=0) | SE | Bo | Fr (project) | Bo/Fr (project) | Bo/Fr (study: Fr = v/√(g h/2)) | ρ (kg/m³) |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     );
     for d in &f.decomposition {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             d.profile.name(),
             fmt_num(d.velocity_mps),
             fmt_num(d.sigma_coh_pa * 1e-3),
@@ -329,6 +379,7 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
             opt(d.bond_number, 1.0),
             opt(d.froude, 1.0),
             opt(d.bo_over_fr(), 1.0),
+            opt(d.study_bo_over_fr(), 1.0),
             fmt_num(d.density_kg_m3)
         );
     }
@@ -369,19 +420,22 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
         s.push_str("No cohesive run has a decomposition.\n\n");
     } else {
         s.push_str(
-            "At the lowest velocity of each cohesion:\n\n| profile | σ_coh (kPa) | U (m/s) | p̄/p̄(σ=0) | SE | Bo/Fr |\n\
-             |---|---|---|---|---|---|\n",
+            "At the lowest velocity of each cohesion (p̄ over cells; *against 1*: resolved when the ratio's SE is \
+             below its distance from 1, no amplification):\n\n\
+             | profile | σ_coh (kPa) | U (m/s) | p̄/p̄(σ=0) | SE | against 1 | Bo/Fr (study: Fr = v/√(g h/2)) |\n\
+             |---|---|---|---|---|---|---|\n",
         );
         for d in low {
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} |",
                 d.profile.name(),
                 fmt_num(d.sigma_coh_pa * 1e-3),
                 fmt_num(d.velocity_mps),
                 fmt_num(d.amplification),
                 opt(d.amplification_se, 1.0),
-                opt(d.bo_over_fr(), 1.0)
+                resolved(d.amplification - 1.0, d.amplification_se),
+                opt(d.study_bo_over_fr(), 1.0)
             );
         }
         s.push('\n');
@@ -544,7 +598,7 @@ fn standoff(s: &mut String, f: &Findings, place: &mut Placer) {
             .collect();
         let _ = writeln!(
             s,
-            "| case | varied | Fr | median force (N) | {} |\n|---|---|---|---|{}",
+            "| case | varied | Fr (study: v/√(g h/2)) | median force (N) | {} |\n|---|---|---|---|{}",
             heads.join(" | "),
             "---|".repeat(t.len())
         );
@@ -569,7 +623,7 @@ fn standoff(s: &mut String, f: &Findings, place: &mut Placer) {
                 "| {} | {} | {} | {} | {} |",
                 cell(&r.id),
                 cell(&r.label),
-                opt(r.froude, 1.0),
+                opt(r.study.map(|x| x.froude), 1.0),
                 opt(r.force_median_n, 1.0),
                 v.join(" | ")
             );
@@ -814,7 +868,15 @@ fn definitions(s: &mut String, f: &Findings) {
          window T = n/rate (s), correlation time τ = 2·r̄/|u_k| (s) — the time a grain of mean radius r̄ takes to \
          pass its own diameter at u_k, the mean probe velocity at the cell height (the flow slows in front of the \
          pylon), or the imposed velocity there when the probe reports none. SE(p̄) = √(Σ SE_k²)/K.",
-        "**Froude number** Fr = U/√(g·h), U the imposed velocity (surface value for shear), h the flow height. \
+        "**The study's definitions** (*study* in the tables and on the axes; the reference study compares runs by \
+         values at mid-flow depth): v the depth-averaged imposed velocity (plug: U; linear shear: U/2, U the surface \
+         velocity); Fr = v/√(g·h/2); p at mid-depth = the cells' window means interpolated linearly at h/2 (the \
+         nearest cell outside the cells' range), SE from the two cells' SE, √(w₁²SE₁² + w₂²SE₂²); the probe velocity \
+         at mid-depth likewise; Bo = σ_coh/σzz at mid-depth; peak/median = the peak of the streamwise profile of \
+         the slab-mean normal force over the window-mean median force. Taken from the summary's `reference` object \
+         where it has one, else computed by the report from the summary's cells, probes and force profile by these \
+         rules.",
+        "**Froude number** (project's) Fr = U/√(g·h), U the imposed velocity (surface value for shear), h the flow height. \
          **Bond number** Bo = σ_coh/σzz, σzz the vertical stress at mid-depth upstream (Christoffersen average). \
          **Bulk density** (kg/m³): solid fraction × particle density in control spheres of 5 r̄ at mid-depth \
          upstream.",

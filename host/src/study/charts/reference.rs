@@ -144,8 +144,8 @@ impl Chart for PressureVelocity {
             .map_err(err)?;
         axes(
             &mut chart,
-            "imposed velocity U (m/s)",
-            "depth-averaged cell pressure (kPa)",
+            "imposed velocity U (m/s; project's: the surface value for shear)",
+            "p̄ over cells, depth-averaged (kPa)",
             [false, false],
         )?;
         let layers = [
@@ -415,14 +415,15 @@ fn pressure_bond(
     notes: &mut Notes,
 ) -> Result<Option<Figure>, String> {
     let pts: Vec<(f64, f64, f64)> = f
-        .runs
+        .merged
         .iter()
         .filter(|r| r.usable())
         .filter_map(|r| {
+            let st = r.study?;
             Some((
-                r.bond_number.filter(|b| *b > 0.0)?,
-                r.pressure_pa? * KPA,
-                r.froude?,
+                st.bond_number.filter(|b| *b > 0.0)?,
+                st.pressure_mid_pa? * KPA,
+                st.froude,
             ))
         })
         .collect();
@@ -450,8 +451,8 @@ fn pressure_bond(
         .collect();
     let chart = Scatter {
         title: "Pressure against Bond number, per Froude number".into(),
-        x_desc: "Bond number Bo = σ_coh/σzz".into(),
-        y_desc: "depth-averaged cell pressure (kPa)".into(),
+        x_desc: "Bo (study: σ_coh/σzz at mid-depth)".into(),
+        y_desc: "p at mid-depth (cells interpolated at h/2, kPa)".into(),
         log_x: true,
         log_y: false,
         series,
@@ -462,7 +463,8 @@ fn pressure_bond(
     Ok(Some(Figure {
         stem: "pressure_bond".into(),
         title: "Pressure against Bo per Fr".into(),
-        caption: "One colour per Froude bin; cohesionless runs (Bo = 0) are not on the log axis."
+        caption: "By the study's definitions: p at mid-depth, Bo with σzz at mid-depth, one colour per bin of \
+                  Fr = v/√(g·h/2) (v depth-averaged); cohesionless runs (Bo = 0) are not on the log axis."
             .into(),
     }))
 }
@@ -479,7 +481,7 @@ fn amplification(
         .iter()
         .filter(|d| d.sigma_coh_pa > 0.0 && d.amplification.is_finite())
     {
-        if let Some(x) = d.bo_over_fr().filter(|x| *x > 0.0) {
+        if let Some(x) = d.study_bo_over_fr().filter(|x| *x > 0.0) {
             by_u.entry((d.profile, (d.velocity_mps * 1e6).round() as i64))
                 .or_default()
                 .push((x, d.amplification, d.amplification_se.unwrap_or(f64::NAN)));
@@ -500,8 +502,8 @@ fn amplification(
         .collect();
     let chart = Scatter {
         title: "Cohesive amplification against Bo/Fr".into(),
-        x_desc: "Bo/Fr".into(),
-        y_desc: "pressure / cohesionless pressure (depth-averaged)".into(),
+        x_desc: "Bo/Fr (study: Fr = v/√(g h/2), Bo with σzz at mid-depth)".into(),
+        y_desc: "p̄/p̄₀ (p̄ over cells)".into(),
         log_x: true,
         log_y: false,
         series,
@@ -513,8 +515,9 @@ fn amplification(
         stem: "amplification".into(),
         title: "Cohesive amplification p̄/p̄₀ against Bo/Fr".into(),
         caption:
-            "One colour per imposed velocity; Bo and Fr of the cohesive run; bars: ± one standard \
-                  error of the ratio (Definitions)."
+            "One colour per imposed velocity; Bo and Fr of the cohesive run by the study's definitions (Fr with \
+                  the mid-flow depth h/2); the ratio of the depth-averaged cell pressures p̄ over the cells (lower noise \
+                  than the two cells about h/2); bars: ± one standard error of the ratio (Definitions)."
                 .into(),
     }))
 }
