@@ -14,6 +14,10 @@
 //! - **Noise** of the reference: its own statistical error in the same measure,
 //!   √(Σ SE_k²/Σ p_ref,k²) with SE_k the standard error of its cell means (see
 //!   [`super::analysis`]); errors below it are not resolved.
+//! - **On the face load** (when the summaries have it): error |p_face − p_face,ref| /
+//!   p_face,ref with its SE √(SE² + SE_ref²)/p_face,ref, resolved when the SE is below
+//!   it; the chart then draws these errors. Replicas (cases that differ only in their
+//!   seed) are compared by their means ([`super::replicas`]).
 
 use super::analysis::{fmt_num, fmt_sig, Run};
 use std::fmt::Write as _;
@@ -41,6 +45,10 @@ pub struct Point {
     pub on_front: bool,
     /// The case's contact modulus E, Pa (None when the scene does not give one).
     pub youngs_modulus_pa: Option<f64>,
+    /// |p_face − p_face,ref|/p_face,ref on the face load (None when either has none).
+    pub face_error: Option<f64>,
+    /// Its SE, √(SE² + SE_ref²)/p_face,ref (None when an SE is missing).
+    pub face_error_se: Option<f64>,
 }
 
 /// The comparison.
@@ -54,6 +62,8 @@ pub struct Accuracy {
     pub reference_wall_s: Option<f64>,
     /// The reference's relative noise (see the module doc).
     pub noise: Option<f64>,
+    /// The reference's face load's relative SE (None without a face load).
+    pub face_noise: Option<f64>,
     /// The other usable cases.
     pub points: Vec<Point>,
     /// Cases left out, with the reason.
@@ -168,6 +178,19 @@ pub fn compare(runs: &[Run]) -> Option<Accuracy> {
             heights: n,
             on_front: false,
             youngs_modulus_pa: c.facts.youngs_modulus_pa,
+            face_error: match (c.face, r.face) {
+                (Some(a), Some(b)) if b.pressure_mean_pa != 0.0 => {
+                    Some(((a.pressure_mean_pa - b.pressure_mean_pa) / b.pressure_mean_pa).abs())
+                }
+                _ => None,
+            },
+            face_error_se: match (c.face, r.face) {
+                (Some(a), Some(b)) if b.pressure_mean_pa != 0.0 => a
+                    .pressure_se_pa
+                    .zip(b.pressure_se_pa)
+                    .map(|(x, y)| x.hypot(y) / b.pressure_mean_pa.abs()),
+                _ => None,
+            },
         });
     }
     let front = pareto(
@@ -184,6 +207,11 @@ pub fn compare(runs: &[Run]) -> Option<Accuracy> {
         rule,
         reference_wall_s: r.wall_s,
         noise: (ref2 > 0.0 && se2.is_finite()).then(|| (se2 / ref2).sqrt()),
+        face_noise: r.face.and_then(|f| {
+            f.pressure_se_pa
+                .filter(|_| f.pressure_mean_pa != 0.0)
+                .map(|e| e / f.pressure_mean_pa.abs())
+        }),
         points,
         excluded,
     })

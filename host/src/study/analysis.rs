@@ -15,7 +15,7 @@
 //!   pylon), or the imposed velocity there when the probe has none; SE(p̄) = √(Σ SE_k²)/K;
 //! - **decomposition** at velocity U (cells matched by height between a run and the
 //!   cohesionless run at the same profile and U): inertial_k = ρ·u(z_k)²/2 with u(z) the
-//!   imposed profile (plug: U; shear: U·z/h at the cell height) and ρ the measured bulk
+//!   imposed profile (plug: v; shear: 2v·z/h at the cell height) and ρ the measured bulk
 //!   density of that cohesionless run (or `--density`); frictional_k = p_k(σ=0) −
 //!   inertial_k; cohesive_k = p_k(σ) − p_k(σ=0); each depth-averaged like p̄;
 //! - **amplification** p̄(σ)/p̄(σ=0), plotted against Bo/Fr of the cohesive run;
@@ -125,6 +125,9 @@ pub struct Run {
     pub study: Option<StudyValues>,
     /// The load on the pylon's whole upstream face (None in summaries without it).
     pub face: Option<Face>,
+    /// SE(p̄) from the cells' batch-means SE `pressure_se_pa`, √(Σ SE_k²)/K, Pa (None when
+    /// a cell has none).
+    pub pressure_batch_se_pa: Option<f64>,
     /// Whether a summary reported non-finite numbers (written as `null`) for sensor values.
     pub non_finite: bool,
     /// What the case sets: dotted scene keys to values (the sweep's `params`).
@@ -254,7 +257,7 @@ pub fn runs(
                 .collect();
             let study = definitions::derive(
                 f,
-                None,
+                p.and_then(|p| p.reference.as_ref()),
                 &heights,
                 p.and_then(|p| p.sigma_zz_pa),
                 p.and_then(|p| {
@@ -288,7 +291,22 @@ pub fn runs(
                 particles: s.map(|s| s.particles as u64),
                 max_overlap_ratio: p.map(|p| p.max_overlap_ratio_seen),
                 study,
-                face: None,
+                face: p.and_then(|p| p.face_load.as_ref()).and_then(|l| {
+                    Some(Face {
+                        pressure_mean_pa: l.pressure_mean_pa?,
+                        pressure_se_pa: l.pressure_se_pa,
+                    })
+                }),
+                pressure_batch_se_pa: {
+                    let se: Option<Vec<f64>> = p
+                        .map_or(&[][..], |p| p.sensors.as_slice())
+                        .iter()
+                        .filter(|s| s.pressure_mean_pa.is_some())
+                        .map(|s| s.pressure_se_pa)
+                        .collect();
+                    se.filter(|e| !e.is_empty())
+                        .map(|e| e.iter().map(|x| x * x).sum::<f64>().sqrt() / e.len() as f64)
+                },
                 non_finite,
                 params: c.params.clone(),
             }

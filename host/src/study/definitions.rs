@@ -3,8 +3,8 @@
 //! depth and its Froude number with the mid-flow depth.
 //!
 //! - **v**: the depth-averaged imposed velocity (plug: U; linear shear u(z) = 2v·z/h: v,
-//!   half the surface velocity), m/s: the summary's `velocity_mean_mps`, else from the
-//!   profile and the surface velocity U of an older summary (shear: U/2);
+//!   half the surface velocity), m/s (the summary's, which reads an older shear
+//!   summary's surface value as its half);
 //! - **Fr** = v/√(g·h/2);
 //! - **p at mid-depth**: the cells' window-mean pressure profile interpolated linearly at
 //!   h/2 (the nearest cell's value when h/2 is outside the cells), Pa, with its SE from
@@ -14,12 +14,14 @@
 //! - **peak to median** of the contact force: the peak of the streamwise profile of the
 //!   slab-mean force over the window-mean median.
 //!
-//! Where the summary has the study's values (its `reference` object) they are taken from
-//! there; otherwise they are computed here from the summary's cells, probes and force
-//! profile, which is the same rule ([`Source`] says which).
+//! Where the summary has the study's values (its `reference` object; an older summary is
+//! given one when it is read) they are taken from there; otherwise they are computed here
+//! from the summary's cells, probes and force profile by the same rules ([`Source`] says
+//! which). The SE of p at mid-depth is always computed here (the summary has none).
 
 use super::analysis::Height;
-use super::facts::{Facts, Profile};
+use super::facts::Facts;
+use super::load::StudyReference;
 
 /// Where a run's study-defined numbers come from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -52,15 +54,6 @@ pub struct StudyValues {
     pub source: Source,
 }
 
-/// The depth-averaged velocity of a profile whose surface velocity is `u_surface`, m/s.
-#[must_use]
-pub fn depth_averaged(profile: Profile, u_surface: f64) -> f64 {
-    match profile {
-        Profile::Plug => u_surface,
-        Profile::Shear => 0.5 * u_surface,
-    }
-}
-
 /// The linear interpolation of `(z, value, se)` points (ascending z) at `z`: the value and
 /// the SE from the two neighbours' SE; the nearest point outside their range. None without
 /// points.
@@ -82,20 +75,19 @@ pub fn interpolate(points: &[(f64, f64, f64)], z: f64) -> Option<(f64, f64)> {
     Some((wa * a.1 + wb * b.1, (wa * a.2).hypot(wb * b.2)))
 }
 
-/// The study's numbers of a run with `facts`, cells `heights`, σzz at mid-depth
-/// `sigma_zz_pa` (Pa), peak of the slab-mean force profile `slab_peak_n` and median
-/// `median_n` (N); None without a profile, a velocity or a flow height.
+/// The study's numbers of a run with `facts`, the summary's `reference` (if any), cells
+/// `heights`, σzz at mid-depth `sigma_zz_pa` (Pa), peak of the slab-mean force profile
+/// `slab_peak_n` and median `median_n` (N); None without a velocity or a flow height.
 #[must_use]
 pub fn derive(
     facts: &Facts,
-    velocity_mean_mps: Option<f64>,
+    reference: Option<&StudyReference>,
     heights: &[Height],
     sigma_zz_pa: Option<f64>,
     slab_peak_n: Option<f64>,
     median_n: Option<f64>,
 ) -> Option<StudyValues> {
-    let (profile, u, h) = (facts.profile?, facts.velocity_mps?, facts.flow_height_m?);
-    let v = velocity_mean_mps.unwrap_or_else(|| depth_averaged(profile, u));
+    let (v, h) = (facts.velocity_mps?, facts.flow_height_m?);
     let mid = 0.5 * h;
     let cells: Vec<(f64, f64, f64)> = heights
         .iter()
@@ -107,7 +99,7 @@ pub fn derive(
         .map(|c| (c.height_m, c.velocity_mean_mps, 0.0))
         .collect();
     let p = interpolate(&cells, mid);
-    Some(StudyValues {
+    let mine = StudyValues {
         velocity_mps: v,
         froude: v / (facts.gravity_mps2 * mid).sqrt(),
         pressure_mid_pa: p.map(|p| p.0),
@@ -122,12 +114,29 @@ pub fn derive(
             _ => None,
         },
         source: Source::Report,
+    };
+    Some(match reference {
+        Some(r) => StudyValues {
+            froude: r.froude,
+            pressure_mid_pa: r.pressure_mid_pa,
+            // the SE of the summary's value, when it is this rule's value
+            pressure_mid_se_pa: mine
+                .pressure_mid_se_pa
+                .filter(|_| r.pressure_mid_pa.is_some()),
+            velocity_mid_mps: r.velocity_mid_mps,
+            bond_number: r.bond_number,
+            peak_to_median: r.contact_force_peak_to_median,
+            source: Source::Summary,
+            ..mine
+        },
+        None => mine,
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::study::facts::Profile;
     use crate::study::fixture::run;
 
     #[test]
@@ -144,11 +153,9 @@ mod tests {
             r.facts.velocity_mps = Some(u);
             assert!((fr(&r, None) - want).abs() < 1e-3, "{u}: {}", fr(&r, None));
         }
-        let mut s = run("s", Profile::Shear, 80.0, 0.0, &[(0.5, 1.0)]);
+        let mut s = run("s", Profile::Shear, 40.0, 0.0, &[(0.5, 1.0)]);
         s.facts.flow_height_m = Some(2.5);
-        // an older summary's U is the surface velocity: v = U/2
         assert!((fr(&s, None) - 11.42).abs() < 1e-2, "{}", fr(&s, None));
-        assert!((fr(&s, Some(40.0)) - 11.42).abs() < 1e-2);
     }
 
     #[test]

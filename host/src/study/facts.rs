@@ -33,7 +33,7 @@ pub const DEFAULT_GRAVITY_MPS2: f64 = 9.81;
 pub enum Profile {
     /// u(z) = U.
     Plug,
-    /// u(z) = U·z/h.
+    /// u(z) = 2v·z/h (v the depth average, 2v at the surface).
     Shear,
 }
 
@@ -55,13 +55,22 @@ impl Profile {
         }
     }
 
-    /// The imposed streamwise velocity at height `z` (m) of a flow of surface velocity
-    /// `u` (m/s) and height `h` (m), m/s.
+    /// The imposed streamwise velocity at height `z` (m) of a flow of depth-averaged
+    /// velocity `v` (m/s) and height `h` (m), m/s.
     #[must_use]
-    pub fn velocity_at(self, u: f64, h: f64, z: f64) -> f64 {
+    pub fn velocity_at(self, v: f64, h: f64, z: f64) -> f64 {
         match self {
-            Profile::Plug => u,
-            Profile::Shear => u * (z / h).clamp(0.0, 1.0),
+            Profile::Plug => v,
+            Profile::Shear => 2.0 * v * (z / h).clamp(0.0, 1.0),
+        }
+    }
+
+    /// The surface velocity of a flow of depth-averaged velocity `v`, m/s.
+    #[must_use]
+    pub fn surface_velocity(self, v: f64) -> f64 {
+        match self {
+            Profile::Plug => v,
+            Profile::Shear => 2.0 * v,
         }
     }
 }
@@ -86,7 +95,8 @@ pub struct Outline {
 pub struct Facts {
     /// Velocity profile, if known.
     pub profile: Option<Profile>,
-    /// Imposed velocity U (surface value for shear), m/s.
+    /// Depth-averaged imposed velocity v, m/s (plug: U; shear: half the surface velocity;
+    /// the summary's, which reads an older shear summary's surface value as its half).
     pub velocity_mps: Option<f64>,
     /// Cohesion σ_coh, Pa.
     pub sigma_coh_pa: Option<f64>,
@@ -293,8 +303,10 @@ mod tests {
     #[test]
     fn shear_velocity_rises_linearly_and_plug_is_constant() {
         assert_eq!(Profile::Plug.velocity_at(4.0, 2.0, 0.5), 4.0);
-        assert!((Profile::Shear.velocity_at(20.0, 2.5, 1.25) - 10.0).abs() < 1e-12);
-        assert_eq!(Profile::Shear.velocity_at(20.0, 2.5, 3.0), 20.0);
+        // depth average 10 m/s: 10 at mid-depth, 20 at (and above) the surface
+        assert!((Profile::Shear.velocity_at(10.0, 2.5, 1.25) - 10.0).abs() < 1e-12);
+        assert_eq!(Profile::Shear.velocity_at(10.0, 2.5, 3.0), 20.0);
+        assert_eq!(Profile::Shear.surface_velocity(10.0), 20.0);
     }
 
     #[test]

@@ -210,7 +210,7 @@ pub fn analyse(study: Study, opts: ReportOptions) -> Findings {
     };
     let densities = analysis::density_ranges(&runs);
     let accuracy = (study.sweep.kind == Kind::Accuracy)
-        .then(|| accuracy::compare(&runs))
+        .then(|| accuracy::compare(&merged))
         .flatten();
     if study.sweep.kind == Kind::Accuracy && accuracy.is_none() {
         notes.push("no case ran to the end with pressures: nothing to compare".into());
@@ -338,6 +338,7 @@ pub(crate) mod fixture {
             max_overlap_ratio: None,
             study: None,
             face: None,
+            pressure_batch_se_pa: None,
             non_finite: false,
             params: [
                 ("contact.sigma_coh".to_owned(), sigma.into()),

@@ -156,7 +156,10 @@ fn group(runs: &[&Run]) -> Group {
         let v: Option<Vec<_>> = usable.iter().map(|r| f(r)).collect();
         v.and_then(|v| Spread::of(&v))
     };
-    let pressure = spread(&|r| r.pressure_pa.map(|p| (p, r.pressure_se_pa)));
+    let pressure = spread(&|r| {
+        r.pressure_pa
+            .map(|p| (p, r.pressure_batch_se_pa.or(r.pressure_se_pa)))
+    });
     let pressure_mid = spread(&|r| {
         let s = r.study?;
         s.pressure_mid_pa.map(|p| (p, s.pressure_mid_se_pa))

@@ -161,10 +161,10 @@ fn cases(s: &mut String, f: &Findings) {
 
 fn per_run(s: &mut String, f: &Findings) {
     s.push_str(
-        "## Per run\n\nBeside the project's own numbers, the reference study's (marked *study*; Definitions): v the \
-         depth-averaged imposed velocity, Fr = v/√(g·h/2), p at mid-depth (the cells interpolated at h/2), the \
-         peak of the slab-mean force profile over the median.\n\n\
-         | case | varied | profile | U (m/s, surface) | v (m/s, study: depth-averaged) | σ_coh (kPa) | Fr (project: U/√(g h)) \
+        "## Per run\n\nBeside the project's own numbers, the reference study's (marked *study*; Definitions): \
+         Fr = v/√(g·h/2), p at mid-depth (the cells interpolated at h/2), the peak of the slab-mean force profile \
+         over the median; v is the depth-averaged imposed velocity (plug: U; shear: half the surface velocity).\n\n\
+         | case | varied | profile | v (m/s, depth-averaged) | surface u (m/s) | σ_coh (kPa) | Fr (project: v/√(g h)) \
          | Fr (study: v/√(g h/2)) | Bo (σzz at mid-depth) | bulk density (kg/m³) | σzz (kPa) | p̄ over cells (kPa) | SE(p̄) \
          (kPa) | p at mid-depth (kPa, cells interpolated) | SE (kPa) | median force (N) | peak force (N) | peak/median \
          (project: largest force) | peak/median (study: slab-mean profile) |\n\
@@ -179,7 +179,13 @@ fn per_run(s: &mut String, f: &Findings) {
             cell(&r.label),
             r.facts.profile.map_or("–", |p| p.name()),
             opt(r.facts.velocity_mps, 1.0),
-            opt(st.map(|x| x.velocity_mps), 1.0),
+            opt(
+                r.facts
+                    .profile
+                    .zip(r.facts.velocity_mps)
+                    .map(|(p, v)| p.surface_velocity(v)),
+                1.0
+            ),
             opt(r.facts.sigma_coh_pa, 1e-3),
             opt(r.froude, 1.0),
             opt(st.map(|x| x.froude), 1.0),
@@ -351,12 +357,12 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
     let _ = write!(
         s,
         "## Pressure decomposition\n\nDepth-averaged over the cell heights both runs have; inertial = ρ·u(z)²/2 \
-         with {density} and u(z) the imposed velocity at the cell height (plug: U; shear: U·z/h); frictional = \
+         with {density} and u(z) the imposed velocity at the cell height (plug: v; shear: 2v·z/h); frictional = \
          p̄(σ_coh = 0) − inertial; cohesive = p̄(σ_coh) − p̄(σ_coh = 0). Pressures in kPa. *Inertial (approach)* \
          is ρ·u_a²/2 with u_a the approach velocity the cohesionless run measured beside the pylon at the cell \
          height (n/a when not measured): the drive does not deliver all of u(z) to the pylon, so this is the \
          inertial part the flow actually brings.\n\n\
-         | profile | U (m/s) | σ_coh (kPa) | case | p̄ | p̄(σ=0) | inertial | inertial (approach) | frictional | cohesive \
+         | profile | v (m/s) | σ_coh (kPa) | case | p̄ | p̄(σ=0) | inertial | inertial (approach) | frictional | cohesive \
          | p̄/p̄(σ=0) | SE | Bo | Fr (project) | Bo/Fr (project) | Bo/Fr (study: Fr = v/√(g h/2)) | ρ (kg/m³) |\n\
          |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     );
@@ -422,7 +428,7 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
         s.push_str(
             "At the lowest velocity of each cohesion (p̄ over cells; *against 1*: resolved when the ratio's SE is \
              below its distance from 1, no amplification):\n\n\
-             | profile | σ_coh (kPa) | U (m/s) | p̄/p̄(σ=0) | SE | against 1 | Bo/Fr (study: Fr = v/√(g h/2)) |\n\
+             | profile | σ_coh (kPa) | v (m/s) | p̄/p̄(σ=0) | SE | against 1 | Bo/Fr (study: Fr = v/√(g h/2)) |\n\
              |---|---|---|---|---|---|---|\n",
         );
         for d in low {
@@ -443,6 +449,7 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
     place.place(s, "amplification");
 
     slopes(s, f);
+    face_load(s, f);
 
     place.place(s, "loglog_pressure_velocity");
     standoff(s, f, place);
@@ -488,7 +495,7 @@ fn slopes(s: &mut String, f: &Findings) {
         .count();
     let _ = write!(
         s,
-        "## Slope of log p̄ against log U\n\nLeast-squares slope over the {SLOPE_POINTS} highest velocities of each \
+        "## Slope of log p̄ against log v\n\nLeast-squares slope over the {SLOPE_POINTS} highest velocities of each \
          profile and cohesion that have a usable run with a positive p̄ — over fewer where fewer velocities ran \
          (the column *points* says how many; {fewer} of {} slope(s) here rest on fewer than {SLOPE_POINTS}). 2 \
          would be purely inertial, ρu²/2: the last column says whether the slope is resolved from 2, i.e. \
@@ -518,6 +525,112 @@ fn slopes(s: &mut String, f: &Findings) {
         );
     }
     s.push('\n');
+}
+
+/// The face load beside the cells: per run (group), and the headline numbers on it — the
+/// amplification against 1 and the slope against 2, each said resolved or not.
+fn face_load(s: &mut String, f: &Findings) {
+    let with: Vec<&Run> = f
+        .merged
+        .iter()
+        .filter(|r| r.usable() && r.face.is_some())
+        .collect();
+    if with.is_empty() {
+        s.push_str(
+            "## Face load\n\nNo run reports the load on the pylon's whole upstream face (summaries from before \
+             it was measured): the headline numbers above rest on the cells only.\n\n",
+        );
+        return;
+    }
+    s.push_str(
+        "## Face load (the low-noise load)\n\nThe streamwise force on the pylon's whole upstream face per unit \
+         projected area, window mean with its batch-means SE, beside the cells' p̄ and p at mid-depth (replicas: \
+         their mean, SE as in Replicas).\n\n\
+         | case | varied | face load (kPa) | SE (kPa) | p̄ over cells (kPa) | SE (kPa) | p at mid-depth (kPa, cells \
+         interpolated) | SE (kPa) |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in &with {
+        let face = r.face.expect("filtered");
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            cell(&r.id),
+            cell(&r.label),
+            fmt_num(face.pressure_mean_pa * 1e-3),
+            opt(face.pressure_se_pa, 1e-3),
+            opt(r.pressure_pa, 1e-3),
+            opt(r.pressure_batch_se_pa.or(r.pressure_se_pa), 1e-3),
+            opt(r.study.and_then(|x| x.pressure_mid_pa), 1e-3),
+            opt(r.study.and_then(|x| x.pressure_mid_se_pa), 1e-3)
+        );
+    }
+    s.push('\n');
+    // the same numbers with the face load standing for the pressure
+    let on_face: Vec<Run> = with
+        .iter()
+        .map(|r| {
+            let face = r.face.expect("filtered");
+            let mut r = (*r).clone();
+            r.pressure_pa = Some(face.pressure_mean_pa);
+            r.pressure_se_pa = face.pressure_se_pa;
+            r
+        })
+        .collect();
+    let grid = super::analysis::grid(&on_face, &mut Notes::default());
+    let mut rows = Vec::new();
+    for (&(profile, uk, sk), r) in &grid {
+        let Some(zero) = grid.get(&(profile, uk, 0)).filter(|_| sk != 0) else {
+            continue;
+        };
+        let (Some(p), Some(p0)) = (r.pressure_pa, zero.pressure_pa) else {
+            continue;
+        };
+        let a = p / p0;
+        let se = super::analysis::ratio_standard_error(
+            p,
+            r.pressure_se_pa.unwrap_or(f64::NAN),
+            p0,
+            zero.pressure_se_pa.unwrap_or(f64::NAN),
+        );
+        rows.push(format!(
+            "| {} | {} | {} | {} | {} | {} |",
+            profile.name(),
+            fmt_num(uk as f64 * 1e-6),
+            fmt_num(sk as f64 * 1e-6),
+            fmt_num(a),
+            opt(se, 1.0),
+            resolved(a - 1.0, se)
+        ));
+    }
+    if !rows.is_empty() {
+        s.push_str(
+            "Cohesive amplification on the face load, p_face(σ_coh)/p_face(0), at every velocity:\n\n\
+             | profile | v (m/s) | σ_coh (kPa) | ratio | SE | against 1 |\n|---|---|---|---|---|---|\n",
+        );
+        s.push_str(&rows.join("\n"));
+        s.push_str("\n\n");
+    }
+    let slopes = super::analysis::slopes(&grid);
+    if !slopes.is_empty() {
+        s.push_str(
+            "Slope of log p_face against log v (the same fit as above, on the face load):\n\n\
+             | profile | σ_coh (kPa) | velocities (m/s) | slope | SE | against 2 (inertial) |\n|---|---|---|---|---|---|\n",
+        );
+        for sl in &slopes {
+            let us: Vec<String> = sl.velocities_mps.iter().map(|u| fmt_num(*u)).collect();
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} |",
+                sl.profile.name(),
+                fmt_num(sl.sigma_coh_pa * 1e-3),
+                us.join(", "),
+                fmt_num(sl.slope),
+                opt(sl.standard_error, 1.0),
+                resolved(sl.slope - 2.0, sl.standard_error)
+            );
+        }
+        s.push('\n');
+    }
 }
 
 /// Whether an effect of size `effect` is resolved by a number whose standard error is
@@ -674,8 +787,9 @@ fn accuracy(s: &mut String, f: &Findings, place: &mut Placer) {
         s,
         "Reference: case **{}** ({}), wall time {} s. Its own noise (the relative RMS of the standard errors of its \
          cell means) is {}: errors below that are not resolved.\n\n\
-         | case | varied | wall (s) | particles | error | Δ velocity | Δ bulk density | heights | Pareto front |\n\
-         |---|---|---|---|---|---|---|---|---|\n",
+         | case | varied | E (Pa) | wall (s) | particles | error (cells) | error (face load) | SE | face error resolved | \
+         Δ velocity | Δ bulk density | heights | Pareto front |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         cell(&a.reference),
         a.rule,
         opt(a.reference_wall_s, 1.0),
@@ -686,12 +800,17 @@ fn accuracy(s: &mut String, f: &Findings, place: &mut Placer) {
     for p in pts {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             cell(&p.id),
             cell(&p.label),
+            opt(p.youngs_modulus_pa, 1.0),
             fmt_num(p.wall_s),
             p.particles.map_or("–".to_owned(), |n| n.to_string()),
             pct(Some(p.error)),
+            pct(p.face_error),
+            pct(p.face_error_se),
+            p.face_error
+                .map_or_else(|| "–".to_owned(), |e| resolved(e, p.face_error_se)),
             pct(p.velocity_diff),
             pct(p.density_diff),
             p.heights,
@@ -701,7 +820,7 @@ fn accuracy(s: &mut String, f: &Findings, place: &mut Placer) {
     for (id, why) in &a.excluded {
         let _ = writeln!(
             s,
-            "| {} | not compared: {} | | | | | | | |",
+            "| {} | not compared: {} | | | | | | | | | | | |",
             cell(id),
             cell(why)
         );
@@ -876,23 +995,23 @@ fn definitions(s: &mut String, f: &Findings) {
          the slab-mean normal force over the window-mean median force. Taken from the summary's `reference` object \
          where it has one, else computed by the report from the summary's cells, probes and force profile by these \
          rules.",
-        "**Froude number** (project's) Fr = U/√(g·h), U the imposed velocity (surface value for shear), h the flow height. \
+        "**Froude number** (project's) Fr = v/√(g·h), v the depth-averaged imposed velocity, h the flow height. \
          **Bond number** Bo = σ_coh/σzz, σzz the vertical stress at mid-depth upstream (Christoffersen average). \
          **Bulk density** (kg/m³): solid fraction × particle density in control spheres of 5 r̄ at mid-depth \
          upstream.",
         "**Median / peak contact force** (N): the median normal contact force magnitude in the control volume in \
          front of the pylon (across its width, over the flow depth), averaged over the window; the largest one seen \
          there. Peak/median is their ratio.",
-        "**Decomposition** at velocity U (cells matched by height between a run and the cohesionless run of the \
-         same profile and U): inertial_k = ρ·u(z_k)²/2, u(z) the imposed profile (plug: U; shear: U·z/h, at the \
+        "**Decomposition** at velocity v (cells matched by height between a run and the cohesionless run of the \
+         same profile and v): inertial_k = ρ·u(z_k)²/2, u(z) the imposed profile (plug: v; shear: 2v·z/h, at the \
          cell height), ρ the measured bulk density of that cohesionless run unless `--density` gives one; \
          frictional_k = p_k(σ_coh = 0) − inertial_k; cohesive_k = p_k(σ_coh) − p_k(σ_coh = 0); each \
          depth-averaged like p̄. **Cohesive amplification** A = p̄(σ_coh)/p̄(σ_coh = 0), against Bo/Fr of the \
          cohesive run; its SE is A·√((SE(p̄)/p̄)² + (SE(p̄₀)/p̄₀)²) over the matched cells, the two runs taken as \
-         independent. Several runs at the same profile, U and σ_coh: the one listed first stands for them.",
-        "**Slope**: the least-squares slope of ln p̄ against ln U over the highest velocities of each profile and \
+         independent. Replicas (cases that differ only in their seed) are one run with their means; other runs at the same profile, v and σ_coh: the one listed first stands for them.",
+        "**Slope**: the least-squares slope of ln p̄ against ln v over the highest velocities of each profile and \
          cohesion; its SE propagates each run's SE(p̄)/p̄ (the error of ln p̄ to first order) through the fit, \
-         √(Σ ((x_i − x̄)/Sxx)² (SE_i/p̄_i)²) with x = ln U, Sxx = Σ (x_i − x̄)², the runs taken as independent.",
+         √(Σ ((x_i − x̄)/Sxx)² (SE_i/p̄_i)²) with x = ln v, Sxx = Σ (x_i − x̄)², the runs taken as independent.",
         "**Mobilized domain** at threshold t: the streamwise slabs of the force profile contiguous from the pylon's \
          leading edge (starting at the slab touching it, walking upstream) whose time-averaged median normal contact \
          force exceeds t × the median contact force; empty when the slab at the edge does not. **Standoff \

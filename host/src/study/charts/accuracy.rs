@@ -71,6 +71,29 @@ fn moduli(a: &Accuracy) -> Vec<f64> {
 }
 
 impl ErrorCost<'_> {
+    /// Whether every point has an error on the face load (then the chart draws those).
+    fn on_face(&self) -> bool {
+        !self.a.points.is_empty() && self.a.points.iter().all(|p| p.face_error.is_some())
+    }
+
+    /// The error drawn for `p`.
+    fn error_of(&self, p: &Point) -> f64 {
+        if self.on_face() {
+            p.face_error.unwrap_or(p.error)
+        } else {
+            p.error
+        }
+    }
+
+    /// The reference's noise in the measure drawn.
+    fn noise(&self) -> Option<f64> {
+        if self.on_face() {
+            self.a.face_noise
+        } else {
+            self.a.noise
+        }
+    }
+
     fn entries(&self) -> Vec<(String, Mark)> {
         let a = self.a;
         let front_c = colour(3);
@@ -87,7 +110,7 @@ impl ErrorCost<'_> {
                 Mark::Dot(RGBColor(130, 130, 130)),
             ));
         }
-        if let Some(n) = a.noise {
+        if let Some(n) = self.noise() {
             entries.push((
                 format!("reference noise ({} %)", fmt_sig(100.0 * n, 3)),
                 Mark::Band(colour(0)),
@@ -106,7 +129,7 @@ impl ErrorCost<'_> {
                     "{}: {} ({} %)",
                     k + 1,
                     shorten(&p.label, 30),
-                    fmt_sig(100.0 * p.error, 2)
+                    fmt_sig(100.0 * self.error_of(p), 2)
                 ),
                 Mark::Dot(self.point_colour(p)),
             ));
@@ -168,13 +191,13 @@ impl Chart for ErrorCost<'_> {
         let positive: Vec<f64> = a
             .points
             .iter()
-            .map(|p| p.error)
+            .map(|p| self.error_of(p))
             .filter(|e| *e > 0.0)
             .collect();
         let floor = positive
             .iter()
             .copied()
-            .chain(a.noise.filter(|n| *n > 0.0))
+            .chain(self.noise().filter(|n| *n > 0.0))
             .fold(f64::INFINITY, f64::min);
         let floor = if floor.is_finite() {
             floor / 10.0
@@ -186,8 +209,8 @@ impl Chart for ErrorCost<'_> {
         let yr = log_range(
             a.points
                 .iter()
-                .map(|p| shown(p.error))
-                .chain(a.noise)
+                .map(|p| shown(self.error_of(p)))
+                .chain(self.noise())
                 .chain([floor]),
         );
         let (x0, x1, y0, y1) = (xr.start, xr.end, yr.start, yr.end);
@@ -197,10 +220,14 @@ impl Chart for ErrorCost<'_> {
         axes(
             &mut chart,
             "cost: wall time of the stepping loop (s)",
-            "error: relative RMS of the cell pressures vs the reference",
+            if self.on_face() {
+                "error: |Δ face load| / the reference's face load"
+            } else {
+                "error: relative RMS of the cell pressures vs the reference"
+            },
             [true, true],
         )?;
-        if let Some(n) = a.noise.filter(|n| *n > y0) {
+        if let Some(n) = self.noise().filter(|n| *n > y0) {
             chart
                 .draw_series(std::iter::once(Rectangle::new(
                     [(x0, y0), (x1, n)],
@@ -222,7 +249,7 @@ impl Chart for ErrorCost<'_> {
             .points
             .iter()
             .filter(|p| p.on_front)
-            .map(|p| (p.wall_s, shown(p.error)))
+            .map(|p| (p.wall_s, shown(self.error_of(p))))
             .collect();
         front.sort_by(|p, q| p.0.total_cmp(&q.0));
         chart
@@ -234,11 +261,11 @@ impl Chart for ErrorCost<'_> {
         let numbered = self.numbered();
         let pixels: Vec<(i32, i32)> = numbered
             .iter()
-            .map(|p| chart.backend_coord(&(p.wall_s, shown(p.error))))
+            .map(|p| chart.backend_coord(&(p.wall_s, shown(self.error_of(p)))))
             .collect();
         let mut placed: Vec<(i32, i32, i32, i32)> = Vec::new();
         for (k, p) in numbered.iter().enumerate() {
-            let at = (p.wall_s, shown(p.error));
+            let at = (p.wall_s, shown(self.error_of(p)));
             chart
                 .draw_series(std::iter::once(Circle::new(
                     at,
@@ -251,7 +278,7 @@ impl Chart for ErrorCost<'_> {
                     .draw_series(std::iter::once(Circle::new(at, 9, front_c.stroke_width(2))))
                     .map_err(err)?;
             }
-            let text = if p.error > 0.0 {
+            let text = if self.error_of(p) > 0.0 {
                 format!("{}", k + 1)
             } else {
                 format!("{} (identical)", k + 1)

@@ -144,7 +144,7 @@ impl Chart for PressureVelocity {
             .map_err(err)?;
         axes(
             &mut chart,
-            "imposed velocity U (m/s; project's: the surface value for shear)",
+            "depth-averaged imposed velocity v (m/s)",
             "p̄ over cells, depth-averaged (kPa)",
             [false, false],
         )?;
