@@ -660,3 +660,272 @@ fn bad_input_is_one_line() {
     refused(&d.join("nothing-here"), &[], "not a folder");
     assert!(!d.join("report.md").exists());
 }
+
+/// A sweep of three replicas (the packing seed varies) at each of two cohesions: the
+/// groups, their means, the run-to-run SE (std/√N), the within-run SE (√(Σ SE²)/N) and
+/// their ratio, and the decomposition over the group means.
+#[test]
+fn replicas_are_grouped_with_both_errors() {
+    let d = folder("replicas");
+    std::fs::write(
+        d.join("sweep.toml"),
+        "name = \"replicas\"\nscene = \"mini-plug\"\nkind = \"reference\"\n\
+         [grid]\n\"contact.sigma_coh\" = [0.0, 5000.0]\n\"particles.generate.seed\" = [1, 2, 3]\n",
+    )
+    .unwrap();
+    // p̄ of each replica: the synthetic profile scaled by 0.9, 1.0, 1.2
+    let scales = [0.9, 1.0, 1.2];
+    let mut lines = Vec::new();
+    let mut k = 0;
+    for sigma in [0.0, 5000.0] {
+        for (seed, scale) in [1, 2, 3].iter().zip(scales) {
+            let p: Vec<f64> = pressures(4.0, sigma).iter().map(|p| p * scale).collect();
+            let mut s = summary(4.0, sigma, &p, &[]);
+            // the face load, with a batch-means SE
+            let face = 1.1 * scale * p.iter().sum::<f64>() / p.len() as f64;
+            s["face_load"] = json!({"projected_area_m2": 0.9, "pressure_mean_pa": face,
+                "pressure_std_pa": 0.1 * face, "pressure_se_pa": 0.01 * face, "samples": 200,
+                "first_half": {"pressure_mean_pa": face, "pressure_std_pa": 1.0, "samples": 100},
+                "second_half": {"pressure_mean_pa": face, "pressure_std_pa": 1.0, "samples": 100},
+                "bands": []});
+            let id = format!("{k:03}-sigma_coh={sigma}-seed={seed}");
+            let params = json!({"contact.sigma_coh": sigma, "particles.generate.seed": seed});
+            lines.push(line(k, &id, None, params, "ok", None, Some(s)));
+            k += 1;
+        }
+    }
+    let dir = with_results(d, &lines);
+    let (text, f) = reported(&dir, &["loglog_pressure_velocity"]);
+    assert_eq!(f.groups.len(), 2, "two groups of three");
+    assert_eq!(f.merged.len(), 2);
+    for (g, sigma) in f.groups.iter().zip([0.0, 5000.0]) {
+        assert_eq!(g.ids.len(), 3);
+        assert_eq!(g.usable, 3);
+        let p0: f64 = pressures(4.0, sigma).iter().sum::<f64>() / 3.0;
+        let values: Vec<f64> = scales.iter().map(|s| s * p0).collect();
+        let mean = values.iter().sum::<f64>() / 3.0;
+        let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / 2.0;
+        let q = g.pressure.unwrap();
+        assert!((q.mean - mean).abs() < 1e-6 * mean, "{} vs {mean}", q.mean);
+        let r2r = (var / 3.0).sqrt();
+        assert!((q.run_to_run_se.unwrap() - r2r).abs() < 1e-6 * r2r);
+        // the within-run SE: each run's own SE(p̄), combined over the mean
+        let runs: Vec<&study::analysis::Run> =
+            f.runs.iter().filter(|r| g.ids.contains(&r.id)).collect();
+        let within = runs
+            .iter()
+            .map(|r| r.pressure_se_pa.unwrap().powi(2))
+            .sum::<f64>()
+            .sqrt()
+            / 3.0;
+        assert!((q.within_se.unwrap() - within).abs() < 1e-9 * within);
+        assert!((q.ratio().unwrap() - r2r / within).abs() < 1e-9);
+        // the face load: its batch-means SE, 1 % of each run's
+        let face = g.face.unwrap();
+        let fs: Vec<f64> = values.iter().zip(scales).map(|(_, s)| 1.1 * s * p0).collect();
+        let fw = fs.iter().map(|x| (0.01 * x).powi(2)).sum::<f64>().sqrt() / 3.0;
+        assert!((face.within_se.unwrap() - fw).abs() < 1e-9 * fw);
+        // the group's run carries the mean, with the run-to-run SE (3 runs)
+        assert!((g.run.pressure_pa.unwrap() - mean).abs() < 1e-6 * mean);
+        assert!(g.run.label.contains("mean of 3 replicas"), "{}", g.run.label);
+        assert!(!g.run.params.contains_key("particles.generate.seed"));
+    }
+    // one decomposition per cohesion, not one per replica
+    assert_eq!(f.decomposition.len(), 2);
+    let b = f.decomposition.iter().find(|x| x.sigma_coh_pa > 0.0).unwrap();
+    let ratio = f.groups[1].pressure.unwrap().mean / f.groups[0].pressure.unwrap().mean;
+    assert!((b.amplification - ratio).abs() < 1e-9, "{}", b.amplification);
+    assert!(text.contains("## Replicas"));
+    assert!(text.contains("## Face load (the low-noise load)"));
+    assert!(text.contains("against 1"));
+    // a single case is its own group
+    assert!(!study::replicas::any(&study::replicas::groups(&f.runs[..1])));
+    assert!(study::replicas::is_replica_key("particles.generate.seed"));
+    assert!(!study::replicas::is_replica_key("flow.velocity"));
+}
+
+/// The plan view of a case at mid-height (`mini-plug`: leading edge x = 2 m, centre
+/// line y = 0.9 m): a velocity field slowing towards the pylon and a ring of strong
+/// contacts at its nose; the chart is drawn, the mobilized domain in plan reaches the
+/// strong ring and no further, and the log–log chart is drawn beside it.
+#[test]
+fn plan_view_and_log_log_charts_from_a_constructed_case() {
+    let d = reference_fixture("plan");
+    let id = "004-velocity=4-sigma_coh=5000";
+    let case = d.join("cases").join(id);
+    let mut field = "x_m,y_m,u_mps,v_mps,samples\n".to_owned();
+    for i in 0..30 {
+        for j in 0..22 {
+            let (x, y) = (0.04 + 0.08 * f64::from(i), 0.04 + 0.08 * f64::from(j));
+            if (2.0..2.9).contains(&x) && (y - 0.9).abs() < 0.3 {
+                let _ = writeln!(field, "{x},{y},,,0");
+            } else {
+                let u = 4.0 * (1.0 - (-(2.0 - x).abs() / 0.5).exp()).max(0.1);
+                let _ = writeln!(field, "{x},{y},{u},{},12", 0.3 * (y - 0.9));
+            }
+        }
+    }
+    std::fs::write(case.join("plan_view.csv"), field).unwrap();
+    // strong contacts (10 × median) within 0.3 m of the nose on the centre line, weak elsewhere
+    let mut chains = "x0_m,y0_m,z0_m,x1_m,y1_m,z1_m,normal_force_n\n".to_owned();
+    for i in 0..25 {
+        for j in 0..22 {
+            let (x, y) = (0.02 + 0.08 * f64::from(i), 0.04 + 0.08 * f64::from(j));
+            let f = if x > 1.7 && (y - 0.9).abs() < 0.3 {
+                10.0 * MEDIAN
+            } else {
+                0.2 * MEDIAN
+            };
+            let _ = writeln!(chains, "{x},{y},0.75,{},{y},0.75,{f}", x + 0.04);
+        }
+    }
+    std::fs::write(case.join("plan_chains.csv"), chains).unwrap();
+    let stem = format!("plan_view_{id}");
+    let (text, f) = reported(&d, &[&stem, "loglog_pressure_velocity"]);
+    assert!(text.contains("Plan view at mid-height"), "the caption");
+    // the mobilized domain in plan at 1 × median, from these contacts
+    let r = f.runs.iter().find(|r| r.id == id).unwrap();
+    let outline = r.facts.outline.expect("mini-plug's pylon");
+    let chains = study::load::chains_in(&d, id, "plan_chains.csv").unwrap().unwrap();
+    let dom = study::plan::mobilized(&chains, MEDIAN, 1.0, &outline, 0.16).unwrap();
+    assert!(
+        dom.standoff_m > 0.15 && dom.standoff_m <= 0.33,
+        "standoff in plan {}",
+        dom.standoff_m
+    );
+    assert!(!dom.outline().is_empty());
+    // the chart's data: arrows in the open flow only, the pylon drawn
+    let field = study::plan::velocity_field(&d, id).unwrap().unwrap();
+    let c = study::charts::plan::chart(r, &field, &chains, Some(&dom)).unwrap();
+    assert!(!c.arrows.is_empty() && c.pylon.len() == 5);
+    assert!(c.max_speed > 3.0 && c.max_speed <= 4.0 + 1.0, "{}", c.max_speed);
+    let svg = std::fs::read_to_string(d.join(format!("charts/{stem}.svg"))).unwrap();
+    assert!(svg.contains("mobilized"), "the legend names the outline");
+    // the log–log chart's points are p at mid-depth: cells 0.25, 0.75, 1.25 → h/2 = 0.75
+    let (series, lines) = study::charts::loglog::series_of(&f.merged, None, "");
+    let zero = &series[0].1;
+    let at4 = zero.iter().find(|p| (p.0 - 4.0).abs() < 1e-9).unwrap();
+    assert!((at4.1 - pressures(4.0, 0.0)[1] * 1e-3).abs() < 1e-9, "{at4:?}");
+    assert_eq!(lines.len(), 1);
+    assert!((lines[0].1 - RHO).abs() < 1e-9, "ρ the cohesionless runs' bulk density");
+}
+
+/// `sionne run --plan-view --plan-chains` on a tiny plug flow (the `ci-plug` box, a few ms
+/// of flow from the start): the velocity grid of 2 r̄ cells over the whole width, filled
+/// only outside the pylon, moving downstream; the plan contacts in the mid-height slab.
+#[test]
+fn plan_view_output_of_a_short_pylon_run() {
+    let d = folder("plan-run");
+    let scene = d.join("tiny.toml");
+    std::fs::write(
+        &scene,
+        format!(
+            "base = \"mini-plug\"\n[flow]\nlength = 1.6\nwidth = 0.8\nheight = 0.6\n\
+             [pylon]\nx = 1.1\nlength = 0.3\n[sensors]\nlowest = 0.15\nspacing = 0.3\nstart = 0.0\n\
+             [run]\nduration = 0.005\n[particles]\ncache = \"{}\"\n",
+            d.parent().unwrap().join("plan-run-cache").display()
+        ),
+    )
+    .unwrap();
+    let (velocity, chains) = (d.join("plan_view.csv"), d.join("plan_chains.csv"));
+    execute(Cli::parse_from([
+        "sionne",
+        "run",
+        scene.to_str().unwrap(),
+        "--quiet",
+        "--threads",
+        "1",
+        "--plan-view",
+        velocity.to_str().unwrap(),
+        "--plan-chains",
+        chains.to_str().unwrap(),
+    ]))
+    .unwrap();
+    let cells = study::plan::parse_velocity(&std::fs::read_to_string(&velocity).unwrap()).unwrap();
+    // x from the domain's start (−0.5 m, walls mode) to 1 m behind the pylon's back, y over
+    // the width, cells of 0.08 m
+    let xs: std::collections::BTreeSet<i64> =
+        cells.iter().map(|c| (c.x_m * 1e4).round() as i64).collect();
+    let ys: std::collections::BTreeSet<i64> =
+        cells.iter().map(|c| (c.y_m * 1e4).round() as i64).collect();
+    assert_eq!(ys.len(), 10, "0.8 m / 0.08 m");
+    assert_eq!(xs.len() * ys.len(), cells.len(), "a whole grid");
+    assert!((cells[0].x_m - (-0.5 + 0.04)).abs() < 1e-9, "{}", cells[0].x_m);
+    let filled: Vec<_> = cells.iter().filter(|c| c.samples > 0).collect();
+    assert!(filled.len() > 20, "{} cells seen", filled.len());
+    let wedge = 0.5 * 0.6 / 45f64.to_radians().tan();
+    for c in &filled {
+        let inside = c.x_m > 1.1 + wedge + 0.06 && c.x_m < 1.1 + wedge + 0.3 - 0.06 && (c.y_m - 0.4).abs() < 0.3 - 0.06;
+        assert!(!inside, "a particle inside the pylon's body: {c:?}");
+        assert!(c.u_mps.unwrap().is_finite() && c.v_mps.unwrap().is_finite());
+    }
+    let upstream: Vec<f64> = filled
+        .iter()
+        .filter(|c| c.x_m < 0.8)
+        .map(|c| c.u_mps.unwrap())
+        .collect();
+    let mean = upstream.iter().sum::<f64>() / upstream.len() as f64;
+    assert!(mean > 0.5, "the flow moves downstream: {mean} m/s");
+    let text = std::fs::read_to_string(&chains).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("x0_m,y0_m,z0_m,x1_m,y1_m,z1_m,normal_force_n"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert!(rows.len() > 10, "{} plan contacts", rows.len());
+    for r in &rows {
+        // the contact point lies in the slab 0.3 ± 0.04 m; the centres within a diameter of it
+        let zmid = 0.5 * (r[2] + r[5]);
+        assert!((zmid - 0.3).abs() < 0.04 + 0.1, "{r:?}");
+        assert!(r[6] >= 0.0 && r[6].is_finite());
+    }
+}
+
+/// Every committed report regenerates byte for byte from its folder with the current
+/// `sionne report` (the folder copied without its report and charts).
+#[test]
+fn committed_reports_regenerate_byte_identically() {
+    let study = Path::new(env!("CARGO_MANIFEST_DIR")).join("../recordings/study");
+    let mut n = 0;
+    for sweep in std::fs::read_dir(&study).unwrap() {
+        let sweep = sweep.unwrap().path();
+        if !(sweep.join("report.md").is_file() && sweep.join("results.jsonl").is_file()) {
+            continue;
+        }
+        let name = sweep.file_name().unwrap().to_str().unwrap().to_owned();
+        let copy = folder(&format!("committed-{name}"));
+        copy_sweep(&sweep, &copy);
+        report(&copy, &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let want = std::fs::read_to_string(sweep.join("report.md")).unwrap();
+        let got = std::fs::read_to_string(copy.join("report.md")).unwrap();
+        assert!(
+            want == got,
+            "{name}: report.md differs from a regenerated one; rerun `sionne report recordings/study/{name}`"
+        );
+        n += 1;
+    }
+    assert!(n >= 7, "{n} reports");
+}
+
+/// Copy a sweep folder's inputs (no report, no charts, no packings).
+fn copy_sweep(from: &Path, to: &Path) {
+    for f in ["sweep.toml", "results.jsonl", "cases.json"] {
+        if from.join(f).is_file() {
+            std::fs::copy(from.join(f), to.join(f)).unwrap();
+        }
+    }
+    let Ok(cases) = std::fs::read_dir(from.join("cases")) else {
+        return;
+    };
+    for c in cases {
+        let c = c.unwrap().path();
+        let dst = to.join("cases").join(c.file_name().unwrap());
+        std::fs::create_dir_all(&dst).unwrap();
+        for f in std::fs::read_dir(&c).unwrap() {
+            let f = f.unwrap().path();
+            if f.extension().is_some_and(|e| e == "csv") {
+                std::fs::copy(&f, dst.join(f.file_name().unwrap())).unwrap();
+            }
+        }
+    }
+}
