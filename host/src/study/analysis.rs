@@ -15,7 +15,7 @@
 //!   pylon), or the imposed velocity there when the probe has none; SE(p̄) = √(Σ SE_k²)/K;
 //! - **decomposition** at velocity U (cells matched by height between a run and the
 //!   cohesionless run at the same profile and U): inertial_k = ρ·u(z_k)²/2 with u(z) the
-//!   imposed profile (plug: U; shear: U·z/h at the cell height) and ρ the measured bulk
+//!   imposed profile (plug: v; shear: 2v·z/h at the cell height) and ρ the measured bulk
 //!   density of that cohesionless run (or `--density`); frictional_k = p_k(σ=0) −
 //!   inertial_k; cohesive_k = p_k(σ) − p_k(σ=0); each depth-averaged like p̄;
 //! - **amplification** p̄(σ)/p̄(σ=0), plotted against Bo/Fr of the cohesive run;
@@ -24,6 +24,7 @@
 //!
 //! Several runs at the same profile, U and σ: the one listed first stands for them.
 
+use super::definitions::{self, StudyValues};
 use super::facts::{Facts, Profile};
 use super::load::{CaseRecord, HalfWindow, Status};
 use super::Notes;
@@ -69,6 +70,16 @@ pub struct HalfCell {
     pub standard_error_pa: f64,
 }
 
+/// The streamwise load on the pylon's whole upstream face per unit projected area: the
+/// low-noise load beside the cells.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Face {
+    /// Window mean, Pa.
+    pub pressure_mean_pa: f64,
+    /// Its batch-means standard error, Pa (None when not reported).
+    pub pressure_se_pa: Option<f64>,
+}
+
 /// One case, as the tables and charts need it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Run {
@@ -110,6 +121,13 @@ pub struct Run {
     pub particles: Option<u64>,
     /// Largest overlap over the radius during the flow.
     pub max_overlap_ratio: Option<f64>,
+    /// The run's numbers by the reference study's definitions.
+    pub study: Option<StudyValues>,
+    /// The load on the pylon's whole upstream face (None in summaries without it).
+    pub face: Option<Face>,
+    /// SE(p̄) from the cells' batch-means SE `pressure_se_pa`, √(Σ SE_k²)/K, Pa (None when
+    /// a cell has none).
+    pub pressure_batch_se_pa: Option<f64>,
     /// Whether a summary reported non-finite numbers (written as `null`) for sensor values.
     pub non_finite: bool,
     /// What the case sets: dotted scene keys to values (the sweep's `params`).
@@ -237,6 +255,20 @@ pub fn runs(
                 .map(|h| h.velocity_mean_mps)
                 .filter(|v| v.is_finite())
                 .collect();
+            let study = definitions::derive(
+                f,
+                p.and_then(|p| p.reference.as_ref()),
+                &heights,
+                p.and_then(|p| p.sigma_zz_pa),
+                p.and_then(|p| {
+                    p.force_profile
+                        .iter()
+                        .map(|s| s.mean_force_n)
+                        .filter(|x| x.is_finite())
+                        .reduce(f64::max)
+                }),
+                p.and_then(|p| p.contact_force_median_n),
+            );
             Run {
                 id: c.case.clone(),
                 index: c.index,
@@ -258,6 +290,23 @@ pub fn runs(
                 wall_s: s.map(|s| s.wall_s),
                 particles: s.map(|s| s.particles as u64),
                 max_overlap_ratio: p.map(|p| p.max_overlap_ratio_seen),
+                study,
+                face: p.and_then(|p| p.face_load.as_ref()).and_then(|l| {
+                    Some(Face {
+                        pressure_mean_pa: l.pressure_mean_pa?,
+                        pressure_se_pa: l.pressure_se_pa,
+                    })
+                }),
+                pressure_batch_se_pa: {
+                    let se: Option<Vec<f64>> = p
+                        .map_or(&[][..], |p| p.sensors.as_slice())
+                        .iter()
+                        .filter(|s| s.pressure_mean_pa.is_some())
+                        .map(|s| s.pressure_se_pa)
+                        .collect();
+                    se.filter(|e| !e.is_empty())
+                        .map(|e| e.iter().map(|x| x * x).sum::<f64>().sqrt() / e.len() as f64)
+                },
                 non_finite,
                 params: c.params.clone(),
             }
@@ -389,15 +438,41 @@ pub struct Decomposition {
     /// Standard error of the amplification from both runs' SE(p̄) over the matched cells
     /// (0 for the cohesionless run itself; None when a matched cell has no SE).
     pub amplification_se: Option<f64>,
+    /// SE of the run's p̄ over the matched cells, Pa (None when a cell has none).
+    pub pressure_se_pa: Option<f64>,
+    /// SE of the cohesionless run's p̄ over the matched cells, Pa: the frictional part's
+    /// SE (the inertial part is computed, not measured) (None when a cell has none).
+    pub cohesionless_se_pa: Option<f64>,
     /// Bond number of the run.
     pub bond_number: Option<f64>,
     /// Froude number of the run.
     pub froude: Option<f64>,
+    /// The run's Fr and Bo by the study's definitions (v/√(g·h/2); σ_coh/σzz_mid).
+    pub study_froude_bond: Option<(f64, Option<f64>)>,
     /// Per matched height, bottom up.
     pub heights: Vec<HeightParts>,
 }
 
 impl Decomposition {
+    /// Bo/Fr of the run by the study's definitions.
+    #[must_use]
+    pub fn study_bo_over_fr(&self) -> Option<f64> {
+        match self.study_froude_bond {
+            Some((f, Some(b))) if f > 0.0 => Some(b / f),
+            _ => None,
+        }
+    }
+
+    /// SE of the cohesive part p̄ − p̄₀, Pa: √(SE² + SE₀²) for a cohesive run (the two runs
+    /// independent), 0 for the cohesionless run itself.
+    #[must_use]
+    pub fn cohesive_se_pa(&self) -> Option<f64> {
+        if self.id == self.cohesionless_id {
+            return Some(0.0);
+        }
+        Some(self.pressure_se_pa?.hypot(self.cohesionless_se_pa?))
+    }
+
     /// Bo/Fr of the run.
     #[must_use]
     pub fn bo_over_fr(&self) -> Option<f64> {
@@ -478,23 +553,24 @@ pub fn decompose(
         let cohesive = mean(|x| x.cohesive_pa);
         let p0 = inertial + frictional;
         let amplification = if p0 == 0.0 { f64::NAN } else { p / p0 };
+        let (_, se) = depth_average(
+            heights
+                .iter()
+                .zip(&errors)
+                .map(|(x, e)| (x.pressure_pa, e.0)),
+        );
+        let (_, se0) = depth_average(
+            heights
+                .iter()
+                .zip(&errors)
+                .map(|(x, e)| (x.pressure_pa - x.cohesive_pa, e.1)),
+        );
         let amplification_se = if run.id == zero.id {
             Some(0.0)
         } else {
-            let (_, se) = depth_average(
-                heights
-                    .iter()
-                    .zip(&errors)
-                    .map(|(x, e)| (x.pressure_pa, e.0)),
-            );
-            let (_, se0) = depth_average(
-                heights
-                    .iter()
-                    .zip(&errors)
-                    .map(|(x, e)| (x.pressure_pa - x.cohesive_pa, e.1)),
-            );
             ratio_standard_error(p, se, p0, se0)
         };
+        let finite = |x: f64| x.is_finite().then_some(x);
         out.push(Decomposition {
             id: run.id.clone(),
             cohesionless_id: zero.id.clone(),
@@ -510,8 +586,11 @@ pub fn decompose(
             cohesive_pa: cohesive,
             amplification,
             amplification_se,
+            pressure_se_pa: finite(se),
+            cohesionless_se_pa: finite(se0),
             bond_number: run.bond_number,
             froude: run.froude,
+            study_froude_bond: run.study.map(|s| (s.froude, s.bond_number)),
             heights,
         });
     }

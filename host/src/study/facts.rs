@@ -25,13 +25,15 @@ pub const DEFAULT_RADIUS_M: f64 = 0.040;
 pub const DEFAULT_PARTICLE_DENSITY: f64 = 500.0;
 /// Sampling rate of the instruments when the scene cannot be read, Hz.
 pub const DEFAULT_RATE_HZ: f64 = 1000.0;
+/// Gravity's downward component when the scene cannot be read, m/s².
+pub const DEFAULT_GRAVITY_MPS2: f64 = 9.81;
 
 /// The imposed velocity profile.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Profile {
     /// u(z) = U.
     Plug,
-    /// u(z) = U·z/h.
+    /// u(z) = 2v·z/h (v the depth average, 2v at the surface).
     Shear,
 }
 
@@ -53,24 +55,39 @@ impl Profile {
         }
     }
 
-    /// The imposed streamwise velocity at height `z` (m) of a flow of surface velocity
-    /// `u` (m/s) and height `h` (m), m/s.
+    /// The imposed streamwise velocity at height `z` (m) of a flow of depth-averaged
+    /// velocity `v` (m/s) and height `h` (m), m/s.
     #[must_use]
-    pub fn velocity_at(self, u: f64, h: f64, z: f64) -> f64 {
+    pub fn velocity_at(self, v: f64, h: f64, z: f64) -> f64 {
         match self {
-            Profile::Plug => u,
-            Profile::Shear => u * (z / h).clamp(0.0, 1.0),
+            Profile::Plug => v,
+            Profile::Shear => 2.0 * v * (z / h).clamp(0.0, 1.0),
+        }
+    }
+
+    /// The surface velocity of a flow of depth-averaged velocity `v`, m/s.
+    #[must_use]
+    pub fn surface_velocity(self, v: f64) -> f64 {
+        match self {
+            Profile::Plug => v,
+            Profile::Shear => 2.0 * v,
         }
     }
 }
 
-/// The pylon's section through its centre line (x–z), m.
+/// The pylon's shape: its section through the centre line (x–z) and its plan (x–y), m.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Outline {
     /// Streamwise position of the leading edge (the wedge tip), m.
     pub leading_edge_m: f64,
     /// Streamwise length of the pylon from the tip to its back (wedge plus body), m.
     pub length_m: f64,
+    /// Streamwise depth of the wedge, m (0 for a flat face).
+    pub wedge_depth_m: f64,
+    /// Width of the pylon across the flow, m.
+    pub width_m: f64,
+    /// Position across the flow of the pylon's centre line, m.
+    pub centre_y_m: f64,
 }
 
 /// One case's coordinates and scene facts.
@@ -78,7 +95,8 @@ pub struct Outline {
 pub struct Facts {
     /// Velocity profile, if known.
     pub profile: Option<Profile>,
-    /// Imposed velocity U (surface value for shear), m/s.
+    /// Depth-averaged imposed velocity v, m/s (plug: U; shear: half the surface velocity;
+    /// the summary's, which reads an older shear summary's surface value as its half).
     pub velocity_mps: Option<f64>,
     /// Cohesion σ_coh, Pa.
     pub sigma_coh_pa: Option<f64>,
@@ -92,6 +110,11 @@ pub struct Facts {
     pub particle_density_kg_m3: f64,
     /// Instrument sampling rate, Hz.
     pub rate_hz: f64,
+    /// Gravity's downward component g, m/s².
+    pub gravity_mps2: f64,
+    /// The contact's effective modulus E, Pa (None: a stiffness-given contact law, or the
+    /// scene could not be read).
+    pub youngs_modulus_pa: Option<f64>,
     /// The pylon's section, when the scene could be read.
     pub outline: Option<Outline>,
     /// Kernel build: the case's `build`, else the summary's precision, else "f32".
@@ -118,7 +141,14 @@ pub fn facts(study: &Study, notes: &mut Notes) -> Vec<Facts> {
             let scene = base
                 .as_ref()
                 .and_then(|b| case_scene(b, &study.sweep.set, c, notes));
-            of(c, &study.sweep.set, scene.as_ref())
+            let modulus = scene.as_ref().and_then(|s| match s.contact {
+                crate::scene::ContactSpec::Linear { modulus, .. } => Some(modulus),
+                crate::scene::ContactSpec::Hooke { .. } => None,
+            });
+            Facts {
+                youngs_modulus_pa: modulus,
+                ..of(c, &study.sweep.set, scene.and_then(|s| s.pylon).as_ref())
+            }
         })
         .collect()
 }
@@ -169,9 +199,14 @@ fn of(c: &CaseRecord, set: &BTreeMap<String, Value>, scene: Option<&PylonScene>)
         rate_hz: num("sensors.rate")
             .or(scene.map(|p| p.sensors.rate))
             .unwrap_or(DEFAULT_RATE_HZ),
+        gravity_mps2: scene.map_or(DEFAULT_GRAVITY_MPS2, |p| p.gravity_down_mps2),
+        youngs_modulus_pa: None,
         outline: scene.map(|p| Outline {
             leading_edge_m: p.pylon.x,
             length_m: geometry::wedge_depth(p) + p.pylon.length,
+            wedge_depth_m: geometry::wedge_depth(p),
+            width_m: p.pylon.width,
+            centre_y_m: geometry::center_y(p),
         }),
         build: c
             .build
@@ -212,13 +247,13 @@ fn base_table(dir: &Path, scene: &str) -> Option<(toml::Table, std::path::PathBu
         })
 }
 
-/// The case's pylon scene: the base with `[set]` then the case's params laid over it.
+/// The case's scene: the base with `[set]` then the case's params laid over it.
 fn case_scene(
     base: &(toml::Table, std::path::PathBuf),
     set: &BTreeMap<String, Value>,
     c: &CaseRecord,
     notes: &mut Notes,
-) -> Option<PylonScene> {
+) -> Option<crate::scene::Scene> {
     let mut root = base.0.clone();
     for (key, value) in set.iter().chain(&c.params) {
         let Ok(v) = toml::Value::try_from(value) else {
@@ -228,7 +263,7 @@ fn case_scene(
     }
     let text = toml::to_string(&root).ok()?;
     match crate::scene::parse(&text, &c.case, &base.1) {
-        Ok(s) => s.pylon,
+        Ok(s) => Some(s),
         Err(e) => {
             notes.push(format!(
                 "case {}: its scene does not parse ({}); the reference values are used for its mean \
@@ -268,8 +303,10 @@ mod tests {
     #[test]
     fn shear_velocity_rises_linearly_and_plug_is_constant() {
         assert_eq!(Profile::Plug.velocity_at(4.0, 2.0, 0.5), 4.0);
-        assert!((Profile::Shear.velocity_at(20.0, 2.5, 1.25) - 10.0).abs() < 1e-12);
-        assert_eq!(Profile::Shear.velocity_at(20.0, 2.5, 3.0), 20.0);
+        // depth average 10 m/s: 10 at mid-depth, 20 at (and above) the surface
+        assert!((Profile::Shear.velocity_at(10.0, 2.5, 1.25) - 10.0).abs() < 1e-12);
+        assert_eq!(Profile::Shear.velocity_at(10.0, 2.5, 3.0), 20.0);
+        assert_eq!(Profile::Shear.surface_velocity(10.0), 20.0);
     }
 
     #[test]

@@ -4,7 +4,8 @@
 //! - the contact-force profile, the pressure profiles and the force-chain section are of
 //!   one velocity per profile, U*: the velocity with the most usable runs (ties: the
 //!   highest); the section is of the run at U* with the largest cohesion that has a
-//!   `force_chains.csv` (else the first run that has one).
+//!   `force_chains.csv` (else the first run that has one); the plan views are of every run
+//!   at U* that has a `plan_view.csv` or a `plan_chains.csv`.
 
 use super::{
     axes, builder, colour, err, frame, linear_range, log_range, polyline, Chart, Figure, Mark,
@@ -35,7 +36,7 @@ fn sigma_label(s: f64) -> String {
 
 /// Draw every reference chart that has data.
 pub fn all(f: &Findings, w: &mut Writer, notes: &mut Notes) -> Result<Vec<Figure>, String> {
-    let grid = analysis::grid(&f.runs, &mut Notes::default());
+    let grid = analysis::grid(&f.merged, &mut Notes::default());
     let profiles: Vec<Profile> = {
         let mut p: Vec<Profile> = grid.keys().map(|k| k.0).collect();
         p.dedup();
@@ -51,6 +52,7 @@ pub fn all(f: &Findings, w: &mut Writer, notes: &mut Notes) -> Result<Vec<Figure
     for &p in &profiles {
         figures.extend(pressure_velocity(f, &grid, p, w, notes)?);
     }
+    figures.extend(super::loglog::figure(f, w, notes)?);
     figures.extend(pressure_bond(f, w, notes)?);
     figures.extend(amplification(f, w, notes)?);
     figures.extend(standoff_froude(f, w, notes)?);
@@ -68,6 +70,10 @@ pub fn all(f: &Findings, w: &mut Writer, notes: &mut Notes) -> Result<Vec<Figure
         w,
         notes,
     )?);
+    for &p in &profiles {
+        let runs = at_velocity(&grid, p, u_star(&grid, p));
+        figures.extend(super::plan::figures(f, &runs, w, notes)?);
+    }
     Ok(figures)
 }
 
@@ -138,8 +144,8 @@ impl Chart for PressureVelocity {
             .map_err(err)?;
         axes(
             &mut chart,
-            "imposed velocity U (m/s)",
-            "depth-averaged cell pressure (kPa)",
+            "depth-averaged imposed velocity v (m/s)",
+            "p̄ over cells, depth-averaged (kPa)",
             [false, false],
         )?;
         let layers = [
@@ -409,14 +415,15 @@ fn pressure_bond(
     notes: &mut Notes,
 ) -> Result<Option<Figure>, String> {
     let pts: Vec<(f64, f64, f64)> = f
-        .runs
+        .merged
         .iter()
         .filter(|r| r.usable())
         .filter_map(|r| {
+            let st = r.study?;
             Some((
-                r.bond_number.filter(|b| *b > 0.0)?,
-                r.pressure_pa? * KPA,
-                r.froude?,
+                st.bond_number.filter(|b| *b > 0.0)?,
+                st.pressure_mid_pa? * KPA,
+                st.froude,
             ))
         })
         .collect();
@@ -444,8 +451,8 @@ fn pressure_bond(
         .collect();
     let chart = Scatter {
         title: "Pressure against Bond number, per Froude number".into(),
-        x_desc: "Bond number Bo = σ_coh/σzz".into(),
-        y_desc: "depth-averaged cell pressure (kPa)".into(),
+        x_desc: "Bo (study: σ_coh/σzz at mid-depth)".into(),
+        y_desc: "p at mid-depth (cells interpolated at h/2, kPa)".into(),
         log_x: true,
         log_y: false,
         series,
@@ -456,7 +463,8 @@ fn pressure_bond(
     Ok(Some(Figure {
         stem: "pressure_bond".into(),
         title: "Pressure against Bo per Fr".into(),
-        caption: "One colour per Froude bin; cohesionless runs (Bo = 0) are not on the log axis."
+        caption: "By the study's definitions: p at mid-depth, Bo with σzz at mid-depth, one colour per bin of \
+                  Fr = v/√(g·h/2) (v depth-averaged); cohesionless runs (Bo = 0) are not on the log axis."
             .into(),
     }))
 }
@@ -473,7 +481,7 @@ fn amplification(
         .iter()
         .filter(|d| d.sigma_coh_pa > 0.0 && d.amplification.is_finite())
     {
-        if let Some(x) = d.bo_over_fr().filter(|x| *x > 0.0) {
+        if let Some(x) = d.study_bo_over_fr().filter(|x| *x > 0.0) {
             by_u.entry((d.profile, (d.velocity_mps * 1e6).round() as i64))
                 .or_default()
                 .push((x, d.amplification, d.amplification_se.unwrap_or(f64::NAN)));
@@ -494,8 +502,8 @@ fn amplification(
         .collect();
     let chart = Scatter {
         title: "Cohesive amplification against Bo/Fr".into(),
-        x_desc: "Bo/Fr".into(),
-        y_desc: "pressure / cohesionless pressure (depth-averaged)".into(),
+        x_desc: "Bo/Fr (study: Fr = v/√(g h/2), Bo with σzz at mid-depth)".into(),
+        y_desc: "p̄/p̄₀ (p̄ over cells)".into(),
         log_x: true,
         log_y: false,
         series,
@@ -507,10 +515,48 @@ fn amplification(
         stem: "amplification".into(),
         title: "Cohesive amplification p̄/p̄₀ against Bo/Fr".into(),
         caption:
-            "One colour per imposed velocity; Bo and Fr of the cohesive run; bars: ± one standard \
-                  error of the ratio (Definitions)."
+            "One colour per imposed velocity; Bo and Fr of the cohesive run by the study's definitions (Fr with \
+                  the mid-flow depth h/2); the ratio of the depth-averaged cell pressures p̄ over the cells (lower noise \
+                  than the two cells about h/2); bars: ± one standard error of the ratio (Definitions)."
                 .into(),
     }))
+}
+
+/// The standoff at the first threshold against the study's Fr = v/√(g·h/2), one series
+/// per profile and cohesion, each legend after `tag`.
+pub(crate) fn standoff_series(f: &Findings, tag: &str) -> Vec<(String, Points)> {
+    let mut by: BTreeMap<(Option<Profile>, i64), Points> = BTreeMap::new();
+    for (r, s) in f.runs.iter().zip(&f.standoffs) {
+        let (Some(st), Some(first), Some(sig)) = (r.study, s.first(), r.facts.sigma_coh_pa) else {
+            continue;
+        };
+        by.entry((r.facts.profile, (sig * 1e3).round() as i64))
+            .or_default()
+            .push((st.froude, first.distance_m));
+    }
+    by.into_iter()
+        .map(|((p, s), v)| {
+            let p = p.map_or("", Profile::name);
+            (format!("{tag}{p} {}", sigma_label(s as f64 * 1e-3)), v)
+        })
+        .collect()
+}
+
+/// The chart of [`standoff_series`] at `thresholds[0]`.
+pub(crate) fn standoff_chart(thresholds: &[f64], series: Vec<(String, Points)>) -> impl Chart {
+    Scatter {
+        title: format!(
+            "Standoff distance against Froude number (threshold {} × median)",
+            fmt_num(thresholds[0])
+        ),
+        x_desc: "Fr (study: v/√(g h/2), v depth-averaged)".into(),
+        y_desc: "standoff distance (m)".into(),
+        log_x: false,
+        log_y: false,
+        series,
+        reference: None,
+        error_bars: Vec::new(),
+    }
 }
 
 fn standoff_froude(
@@ -519,49 +565,25 @@ fn standoff_froude(
     notes: &mut Notes,
 ) -> Result<Option<Figure>, String> {
     let t0 = f.opts.thresholds[0];
-    let mut by: BTreeMap<(Option<Profile>, i64), Points> = BTreeMap::new();
-    for (r, s) in f.runs.iter().zip(&f.standoffs) {
-        let (Some(fr), Some(first), Some(sig)) = (r.froude, s.first(), r.facts.sigma_coh_pa) else {
-            continue;
-        };
-        by.entry((r.facts.profile, (sig * 1e3).round() as i64))
-            .or_default()
-            .push((fr, first.distance_m));
-    }
-    if by.is_empty() {
+    let series = standoff_series(f, "");
+    if series.is_empty() {
         notes.push(
             "no usable run has a force profile, a median contact force and Fr: no standoff charts"
                 .into(),
         );
         return Ok(None);
     }
-    let series = by
-        .into_iter()
-        .map(|((p, s), v)| {
-            let p = p.map_or("", Profile::name);
-            (format!("{p} {}", sigma_label(s as f64 * 1e-3)), v)
-        })
-        .collect();
-    let chart = Scatter {
-        title: format!(
-            "Standoff distance against Froude number (threshold {} × median)",
-            fmt_num(t0)
-        ),
-        x_desc: "Froude number Fr = U/√(gh)".into(),
-        y_desc: "standoff distance (m)".into(),
-        log_x: false,
-        log_y: false,
-        series,
-        reference: None,
-        error_bars: Vec::new(),
-    };
-    w.write("standoff_froude", &chart)?;
+    w.write(
+        "standoff_froude",
+        &standoff_chart(&f.opts.thresholds, series),
+    )?;
     Ok(Some(Figure {
         stem: "standoff_froude".into(),
         title: "Standoff distance against Fr".into(),
         caption: format!(
             "The furthest upstream extent of the mobilized domain at {} × the median contact force, per cohesion \
-             (a run whose whole force profile is mobilized is drawn at the profile's length: a lower bound).",
+             (a run whose whole force profile is mobilized is drawn at the profile's length: a lower bound), \
+             against the study's Fr = v/√(g·h/2) with v the depth-averaged imposed velocity.",
             fmt_num(t0)
         ),
     }))
@@ -609,7 +631,7 @@ fn standoff_threshold(
 
 struct ForceProfile {
     title: String,
-    /// (legend, [(x, mean force)], threshold × median).
+    /// (legend, [(x, the slab's time-averaged median force)], threshold × median).
     series: Vec<(String, Points, Option<f64>)>,
     threshold: f64,
 }
@@ -644,7 +666,7 @@ impl Chart for ForceProfile {
         axes(
             &mut chart,
             "streamwise position from the leading edge x (m, upstream < 0)",
-            "mean normal contact force (N)",
+            "slab median of |Fₙ|, time-averaged (N)",
             [false, false],
         )?;
         chart
