@@ -435,24 +435,30 @@ mod tests {
         }
     }
 
+    /// The contact of a sphere of radius R at rest at `x` with `wall`, from history `side`.
+    fn touch(wall: &WallNow, x: Vec3, policy: OverlapPolicy, side: &mut u8) -> Option<WallHit> {
+        let mut shear = Vec3::ZERO;
+        wall_contact(
+            &body_at(x),
+            wall,
+            &undamped(),
+            1e-5,
+            policy,
+            &mut shear,
+            side,
+        )
+    }
+
     #[test]
     fn a_centre_inside_the_prism_is_pushed_out_of_its_nearest_face_with_the_true_overlap() {
         let wall = WallNow::at(&square(0.2), 0.0, 0.0);
-        let kn = E * math::PI * R; // the wall stiffness E·π·R
-                                   // A centre 0.5 R inside the face x = 0.3 (outward normal −x), off the medial axis.
+        // The wall stiffness E·π·R; centres 0.5 R and 1.5 R inside the face x = 0.3
+        // (outward normal −x), off the medial axis.
+        let kn = E * math::PI * R;
         for depth in [0.5 * R, 1.5 * R] {
             let x = Vec3::new(0.3 + depth, 0.45, 0.5);
-            let (mut shear, mut side) = (Vec3::ZERO, side::NONE);
-            let hit = wall_contact(
-                &body_at(x),
-                &wall,
-                &undamped(),
-                1e-5,
-                OverlapPolicy::Measure,
-                &mut shear,
-                &mut side,
-            )
-            .unwrap();
+            let mut side = side::NONE;
+            let hit = touch(&wall, x, OverlapPolicy::Measure, &mut side).unwrap();
             let d = -depth;
             let expected = kn * (R - d);
             assert!(
@@ -468,17 +474,7 @@ mod tests {
         }
         // Under Stop the law acts at 10⁻³ R: the force stops growing.
         let x = Vec3::new(0.3 + 0.5 * R, 0.45, 0.5);
-        let (mut shear, mut side) = (Vec3::ZERO, side::NONE);
-        let hit = wall_contact(
-            &body_at(x),
-            &wall,
-            &undamped(),
-            1e-5,
-            OverlapPolicy::Stop,
-            &mut shear,
-            &mut side,
-        )
-        .unwrap();
+        let hit = touch(&wall, x, OverlapPolicy::Stop, &mut { side::NONE }).unwrap();
         let clamped = kn * (R - 1e-3 * R);
         assert!(
             math::abs(hit.force.x + clamped) < 1e-5 * clamped,
@@ -492,21 +488,16 @@ mod tests {
         // Below face 3 (x = 0.3) at the last step, now 1 mm below face 0 (y = 0.3) and
         // 20 mm below face 3: the least-deep face changed less than a radius deep.
         let wall = WallNow::at(&square(0.2), 0.0, 0.0);
-        let (mut shear, mut side) = (Vec3::ZERO, side::INSIDE + 3);
+        let mut side = side::INSIDE + 3;
         let x = Vec3::new(0.32, 0.301, 0.5);
-        let hit = wall_contact(
-            &body_at(x),
-            &wall,
-            &undamped(),
-            1e-5,
-            OverlapPolicy::Measure,
-            &mut shear,
-            &mut side,
-        )
-        .unwrap();
+        let hit = touch(&wall, x, OverlapPolicy::Measure, &mut side).unwrap();
         assert_eq!(side, side::INSIDE);
         let expected = E * math::PI * R * (R + 0.001);
-        assert!(math::abs(hit.force.y + expected) < 1e-4 * expected, "{:?}", hit.force);
+        assert!(
+            math::abs(hit.force.y + expected) < 1e-4 * expected,
+            "{:?}",
+            hit.force
+        );
     }
 
     #[test]
@@ -514,16 +505,7 @@ mod tests {
         let wall = WallNow::at(&Wall::floor(0.0), 0.0, 0.0);
         let kn = E * math::PI * R;
         let contact = |z: Real, side: &mut u8| {
-            let mut shear = Vec3::ZERO;
-            wall_contact(
-                &body_at(Vec3::new(0.5, 0.5, z)),
-                &wall,
-                &undamped(),
-                1e-5,
-                OverlapPolicy::Measure,
-                &mut shear,
-                side,
-            )
+            touch(&wall, Vec3::new(0.5, 0.5, z), OverlapPolicy::Measure, side)
         };
         let mut s = side::NONE;
         let hit = contact(-0.5 * R, &mut s).unwrap();
@@ -542,17 +524,15 @@ mod tests {
         let seg = Wall::segment([0.1, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.5]);
         let wall = WallNow::at(&seg, 0.0, 0.0);
         let mut s = side::NONE;
-        let mut shear = Vec3::ZERO;
-        let at = |x: Real| body_at(Vec3::new(x, 0.5, 0.25));
-        let law = undamped();
-        let m = OverlapPolicy::Measure;
+        let at =
+            |x: Real, s: &mut u8| touch(&wall, Vec3::new(x, 0.5, 0.25), OverlapPolicy::Measure, s);
         // Entering the band while behind it: nothing to touch, no crossing.
-        assert!(wall_contact(&at(0.09), &wall, &law, 1e-5, m, &mut shear, &mut s).is_none());
+        assert!(at(0.09, &mut s).is_none());
         assert_eq!(s, side::NONE);
         // Touching from the front, then behind: crossed.
-        assert!(wall_contact(&at(0.12), &wall, &law, 1e-5, m, &mut shear, &mut s).is_some());
+        assert!(at(0.12, &mut s).is_some());
         assert_eq!(s, side::FRONT);
-        assert!(wall_contact(&at(0.099), &wall, &law, 1e-5, m, &mut shear, &mut s).is_none());
+        assert!(at(0.099, &mut s).is_none());
         assert_eq!(s, side::CROSSED);
     }
 

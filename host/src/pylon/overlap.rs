@@ -226,8 +226,14 @@ mod tests {
 
     #[test]
     fn pylon_scenes_measure_and_plain_scenes_stop_unless_told() {
-        assert_eq!(scene::load("mini-plug").unwrap().run.overlap, OverlapSpec::Measure);
-        assert_eq!(scene::load("bed-small").unwrap().run.overlap, OverlapSpec::Stop);
+        assert_eq!(
+            scene::load("mini-plug").unwrap().run.overlap,
+            OverlapSpec::Measure
+        );
+        assert_eq!(
+            scene::load("bed-small").unwrap().run.overlap,
+            OverlapSpec::Stop
+        );
         let text = include_str!("../../scenes/mini-plug.toml");
         let stop = text.replace("[run]\n", "[run]\noverlap = \"stop\"\n");
         let s = scene::parse(&stop, "t.toml", std::path::Path::new(".")).unwrap();
@@ -236,7 +242,10 @@ mod tests {
         let e = scene::parse(&bad, "t.toml", std::path::Path::new("."))
             .unwrap_err()
             .to_string();
-        assert!(e.contains("[run] overlap") && e.contains("\"measure\""), "{e}");
+        assert!(
+            e.contains("[run] overlap") && e.contains("\"measure\""),
+            "{e}"
+        );
     }
 
     #[test]
