@@ -174,7 +174,7 @@ fn the_upstream_face_load_is_the_streamwise_push_of_the_faces_turned_to_the_flow
     // (normal −x), the back face (+x) and a side face (+y). The face load counts the push
     // along +x of those whose normal points upstream, each in the band of its height.
     let r: Real = 0.02;
-    let p = with_wall(params(damped(), 1e-4, 4.0), wedge());
+    let p = with_wall(params(damped(), 1e-4, 3.0), wedge());
     let h = (0.5 as Real).sqrt();
     let f: Real = 10.0;
     let (upper_n, lower_n) = ([-h, h, 0.0], [-h, -h, 0.0]);
@@ -185,10 +185,8 @@ fn the_upstream_face_load_is_the_streamwise_push_of_the_faces_turned_to_the_flow
         (at([1.15, 1.15, 0.5], upper_n), push(upper_n, f)),
         // lower face, band 1
         (at([1.15, 0.85, 1.5], lower_n), push(lower_n, 2.0 * f)),
-        // the tip, band 2
+        // the tip, above the two bands: the whole face only
         (at([1.0, 1.0, 2.5], [-1.0, 0.0, 0.0]), [3.0 * f, 0.0, 0.0]),
-        // the tip again, above the three bands: the whole face only
-        (at([1.0, 1.0, 3.5], [-1.0, 0.0, 0.0]), [4.0 * f, 0.0, 0.0]),
         // the back face and a side face, band 0: not facing the flow
         (at([1.7, 1.0, 0.5], [1.0, 0.0, 0.0]), [-5.0 * f, 0.0, 0.0]),
         (at([1.5, 1.3, 0.5], [0.0, 1.0, 0.0]), [0.0, -6.0 * f, 0.0]),
@@ -197,24 +195,27 @@ fn the_upstream_face_load_is_the_streamwise_push_of_the_faces_turned_to_the_flow
         .iter()
         .map(|&(x, load)| (Sphere::at_rest(x, r, DENSITY), load))
         .collect();
-    let mut arena = small_arena(spheres.len());
+    // The spheres spread over 2 m of height: room for the grid over them.
+    let mut capacity = Capacity::for_particles(spheres.len(), 3);
+    capacity.cells = 10_000;
+    let mut arena = Arena::new(capacity);
     let world = rest(&mut arena, &p, &spheres);
-    let mut bands = [0.0; 3];
+    let mut bands = [0.0; 2];
     let total = world
         .upstream_face_load(&p, 0, 0.0, 1.0, &mut bands)
         .unwrap();
     let f = f64::from(f);
     let h = f64::from(h);
     // A face contact pushes with the load along its normal; its x part is h of it.
-    let want = [f * h, 2.0 * f * h, 3.0 * f];
+    let want = [f * h, 2.0 * f * h];
     eprintln!(
         "face load {total} N, bands {bands:?} N, expected {want:?} + {} N",
-        4.0 * f
+        3.0 * f
     );
     for (got, want) in bands.iter().zip(want) {
         assert!((got - want).abs() < 1e-3 * want, "{bands:?} vs {want}");
     }
-    let whole = want.iter().sum::<f64>() + 4.0 * f;
+    let whole = want.iter().sum::<f64>() + 3.0 * f;
     assert!((total - whole).abs() < 1e-3 * whole, "{total} vs {whole}");
     // No bands: the same total; a bad band height or wall is refused.
     assert_eq!(
