@@ -139,8 +139,8 @@ impl World<'_> {
         if wall as usize >= params.walls.len() {
             return bad("face load wall");
         }
-        if !bands.is_empty() && !(band_height.is_finite() && band_height > 0.0 && z_lo.is_finite())
-        {
+        let bands_ok = band_height.is_finite() && band_height > 0.0 && z_lo.is_finite();
+        if !bands.is_empty() && !bands_ok {
             return bad("face load bands");
         }
         bands.fill(0.0);
