@@ -722,7 +722,8 @@ fn replicas_are_grouped_with_both_errors() {
         assert!((q.ratio().unwrap() - r2r / within).abs() < 1e-9);
         // the face load: its batch-means SE, 1 % of each run's
         let face = g.face.unwrap();
-        let fs: Vec<f64> = values.iter().zip(scales).map(|(_, s)| 1.1 * s * p0).collect();
+        // each run's face load is 1.1 × its scale × its own p̄ (itself scaled)
+        let fs: Vec<f64> = values.iter().zip(scales).map(|(v, s)| 1.1 * s * v).collect();
         let fw = fs.iter().map(|x| (0.01 * x).powi(2)).sum::<f64>().sqrt() / 3.0;
         assert!((face.within_se.unwrap() - fw).abs() < 1e-9 * fw);
         // the group's run carries the mean, with the run-to-run SE (3 runs)
@@ -751,8 +752,10 @@ fn replicas_are_grouped_with_both_errors() {
 #[test]
 fn plan_view_and_log_log_charts_from_a_constructed_case() {
     let d = reference_fixture("plan");
-    let id = "004-velocity=4-sigma_coh=5000";
+    // a case at U*, the velocity with the most runs (ties: the highest)
+    let id = "010-velocity=8-sigma_coh=5000";
     let case = d.join("cases").join(id);
+    std::fs::create_dir_all(&case).unwrap();
     let mut field = "x_m,y_m,u_mps,v_mps,samples\n".to_owned();
     for i in 0..30 {
         for j in 0..22 {
