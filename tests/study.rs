@@ -723,24 +723,42 @@ fn replicas_are_grouped_with_both_errors() {
         // the face load: its batch-means SE, 1 % of each run's
         let face = g.face.unwrap();
         // each run's face load is 1.1 × its scale × its own p̄ (itself scaled)
-        let fs: Vec<f64> = values.iter().zip(scales).map(|(v, s)| 1.1 * s * v).collect();
+        let fs: Vec<f64> = values
+            .iter()
+            .zip(scales)
+            .map(|(v, s)| 1.1 * s * v)
+            .collect();
         let fw = fs.iter().map(|x| (0.01 * x).powi(2)).sum::<f64>().sqrt() / 3.0;
         assert!((face.within_se.unwrap() - fw).abs() < 1e-9 * fw);
         // the group's run carries the mean, with the run-to-run SE (3 runs)
         assert!((g.run.pressure_pa.unwrap() - mean).abs() < 1e-6 * mean);
-        assert!(g.run.label.contains("mean of 3 replicas"), "{}", g.run.label);
+        assert!(
+            g.run.label.contains("mean of 3 replicas"),
+            "{}",
+            g.run.label
+        );
         assert!(!g.run.params.contains_key("particles.generate.seed"));
     }
     // one decomposition per cohesion, not one per replica
     assert_eq!(f.decomposition.len(), 2);
-    let b = f.decomposition.iter().find(|x| x.sigma_coh_pa > 0.0).unwrap();
+    let b = f
+        .decomposition
+        .iter()
+        .find(|x| x.sigma_coh_pa > 0.0)
+        .unwrap();
     let ratio = f.groups[1].pressure.unwrap().mean / f.groups[0].pressure.unwrap().mean;
-    assert!((b.amplification - ratio).abs() < 1e-9, "{}", b.amplification);
+    assert!(
+        (b.amplification - ratio).abs() < 1e-9,
+        "{}",
+        b.amplification
+    );
     assert!(text.contains("## Replicas"));
     assert!(text.contains("## Face load (the low-noise load)"));
     assert!(text.contains("against 1"));
     // a single case is its own group
-    assert!(!study::replicas::any(&study::replicas::groups(&f.runs[..1])));
+    assert!(!study::replicas::any(&study::replicas::groups(
+        &f.runs[..1]
+    )));
     assert!(study::replicas::is_replica_key("particles.generate.seed"));
     assert!(!study::replicas::is_replica_key("flow.velocity"));
 }
@@ -789,7 +807,9 @@ fn plan_view_and_log_log_charts_from_a_constructed_case() {
     // the mobilized domain in plan at 1 × median, from these contacts
     let r = f.runs.iter().find(|r| r.id == id).unwrap();
     let outline = r.facts.outline.expect("mini-plug's pylon");
-    let chains = study::load::chains_in(&d, id, "plan_chains.csv").unwrap().unwrap();
+    let chains = study::load::chains_in(&d, id, "plan_chains.csv")
+        .unwrap()
+        .unwrap();
     let dom = study::plan::mobilized(&chains, MEDIAN, 1.0, &outline, 0.16).unwrap();
     assert!(
         dom.standoff_m > 0.15 && dom.standoff_m <= 0.33,
@@ -801,16 +821,26 @@ fn plan_view_and_log_log_charts_from_a_constructed_case() {
     let field = study::plan::velocity_field(&d, id).unwrap().unwrap();
     let c = study::charts::plan::chart(r, &field, &chains, Some(&dom)).unwrap();
     assert!(!c.arrows.is_empty() && c.pylon.len() == 5);
-    assert!(c.max_speed > 3.0 && c.max_speed <= 4.0 + 1.0, "{}", c.max_speed);
+    assert!(
+        c.max_speed > 3.0 && c.max_speed <= 4.0 + 1.0,
+        "{}",
+        c.max_speed
+    );
     let svg = std::fs::read_to_string(d.join(format!("charts/{stem}.svg"))).unwrap();
     assert!(svg.contains("mobilized"), "the legend names the outline");
     // the log–log chart's points are p at mid-depth: cells 0.25, 0.75, 1.25 → h/2 = 0.75
     let (series, lines) = study::charts::loglog::series_of(&f.merged, None, "");
     let zero = &series[0].1;
     let at4 = zero.iter().find(|p| (p.0 - 4.0).abs() < 1e-9).unwrap();
-    assert!((at4.1 - pressures(4.0, 0.0)[1] * 1e-3).abs() < 1e-9, "{at4:?}");
+    assert!(
+        (at4.1 - pressures(4.0, 0.0)[1] * 1e-3).abs() < 1e-9,
+        "{at4:?}"
+    );
     assert_eq!(lines.len(), 1);
-    assert!((lines[0].1 - RHO).abs() < 1e-9, "ρ the cohesionless runs' bulk density");
+    assert!(
+        (lines[0].1 - RHO).abs() < 1e-9,
+        "ρ the cohesionless runs' bulk density"
+    );
 }
 
 /// `sionne run --plan-view --plan-chains` on a tiny plug flow (the `ci-plug` box, a few ms
@@ -853,12 +883,18 @@ fn plan_view_output_of_a_short_pylon_run() {
         cells.iter().map(|c| (c.y_m * 1e4).round() as i64).collect();
     assert_eq!(ys.len(), 10, "0.8 m / 0.08 m");
     assert_eq!(xs.len() * ys.len(), cells.len(), "a whole grid");
-    assert!((cells[0].x_m - (-0.5 + 0.04)).abs() < 1e-9, "{}", cells[0].x_m);
+    assert!(
+        (cells[0].x_m - (-0.5 + 0.04)).abs() < 1e-9,
+        "{}",
+        cells[0].x_m
+    );
     let filled: Vec<_> = cells.iter().filter(|c| c.samples > 0).collect();
     assert!(filled.len() > 20, "{} cells seen", filled.len());
     let wedge = 0.5 * 0.6 / 45f64.to_radians().tan();
     for c in &filled {
-        let inside = c.x_m > 1.1 + wedge + 0.06 && c.x_m < 1.1 + wedge + 0.3 - 0.06 && (c.y_m - 0.4).abs() < 0.3 - 0.06;
+        let inside = c.x_m > 1.1 + wedge + 0.06
+            && c.x_m < 1.1 + wedge + 0.3 - 0.06
+            && (c.y_m - 0.4).abs() < 0.3 - 0.06;
         assert!(!inside, "a particle inside the pylon's body: {c:?}");
         assert!(c.u_mps.unwrap().is_finite() && c.v_mps.unwrap().is_finite());
     }
@@ -871,7 +907,10 @@ fn plan_view_output_of_a_short_pylon_run() {
     assert!(mean > 0.5, "the flow moves downstream: {mean} m/s");
     let text = std::fs::read_to_string(&chains).unwrap();
     let mut lines = text.lines();
-    assert_eq!(lines.next(), Some("x0_m,y0_m,z0_m,x1_m,y1_m,z1_m,normal_force_n"));
+    assert_eq!(
+        lines.next(),
+        Some("x0_m,y0_m,z0_m,x1_m,y1_m,z1_m,normal_force_n")
+    );
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
         .collect();
