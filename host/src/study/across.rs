@@ -15,7 +15,7 @@ use super::charts::{self, loglog, Figure, Writer};
 use super::{analyse, load, Findings, ReportOptions};
 use crate::study::analysis::fmt_num;
 use std::fmt::Write as _;
-use std::path::{Component, Path, PathBuf};
+use std::path::{Path, PathBuf};
 
 /// What [`across`] wrote.
 #[derive(Clone, Debug, PartialEq)]
@@ -120,17 +120,9 @@ fn relative(dir: &Path, out: &Path) -> String {
     ) else {
         return super::report::display_path(&dir.to_string_lossy());
     };
-    let dc: Vec<Component> = d.components().collect();
-    let oc: Vec<Component> = o.components().collect();
-    let common = dc.iter().zip(&oc).take_while(|(a, b)| a == b).count();
-    let mut rel = PathBuf::new();
-    for _ in common..oc.len() {
-        rel.push("..");
-    }
-    for c in &dc[common..] {
-        rel.push(c);
-    }
-    rel.to_string_lossy().into_owned()
+    crate::sweep::case::relative_path(&o, &d)
+        .to_string_lossy()
+        .into_owned()
 }
 
 fn page(all: &[(String, Findings)], figures: &[Figure]) -> String {

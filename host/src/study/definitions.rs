@@ -144,8 +144,8 @@ mod tests {
         // plug 2, 3, 4 m/s at h = 4 m: 0.45, 0.68, 0.90; shear 40 m/s depth-averaged at h = 2.5 m: 11.4
         let mut r = run("a", Profile::Plug, 2.0, 0.0, &[(0.5, 1.0)]);
         r.facts.flow_height_m = Some(4.0);
-        let fr = |r: &crate::study::analysis::Run, v: Option<f64>| {
-            derive(&r.facts, v, &r.heights, None, None, None)
+        let fr = |r: &crate::study::analysis::Run, reference: Option<&StudyReference>| {
+            derive(&r.facts, reference, &r.heights, None, None, None)
                 .unwrap()
                 .froude
         };

@@ -320,7 +320,7 @@ mod tests {
         set.insert("run.dt_ratio".to_owned(), Value::from(0.2));
         let mut notes = Notes::default();
         let scene = case_scene(&base, &set, &c, &mut notes).unwrap();
-        let f = of(&c, &set, Some(&scene));
+        let f = of(&c, &set, scene.pylon.as_ref());
         assert_eq!(f.velocity_mps, Some(6.0));
         assert_eq!(f.dt_ratio, Some(0.2));
         assert_eq!(f.particle_density_kg_m3, 450.0);

@@ -166,7 +166,11 @@ pub fn mobilized(
     outline: &Outline,
     cell_m: f64,
 ) -> Option<PlanDomain> {
-    if chains.is_empty() || !(median_n.is_finite() && median_n > 0.0) || !(cell_m > 0.0) {
+    if chains.is_empty()
+        || !(median_n.is_finite() && median_n > 0.0)
+        || cell_m.is_nan()
+        || cell_m <= 0.0
+    {
         return None;
     }
     let nose = outline.leading_edge_m;

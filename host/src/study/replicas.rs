@@ -111,8 +111,14 @@ pub struct Group {
     pub run: Run,
 }
 
+/// A group key: the params without the replica keys (key, value as JSON), and the build.
+type Key = (Vec<(String, String)>, String);
+
+/// A run's value of a quantity with its own SE.
+type Reading = Option<(f64, Option<f64>)>;
+
 /// The group key of a run: its params without the replica keys, and its build.
-fn key(r: &Run) -> (Vec<(String, String)>, String) {
+fn key(r: &Run) -> Key {
     let params = r
         .params
         .iter()
@@ -138,8 +144,8 @@ fn base_label(label: &str) -> String {
 /// The replica groups of `runs`, in the order of each group's first case.
 #[must_use]
 pub fn groups(runs: &[Run]) -> Vec<Group> {
-    let mut order: Vec<(Vec<(String, String)>, String)> = Vec::new();
-    let mut members: BTreeMap<(Vec<(String, String)>, String), Vec<&Run>> = BTreeMap::new();
+    let mut order: Vec<Key> = Vec::new();
+    let mut members: BTreeMap<Key, Vec<&Run>> = BTreeMap::new();
     for r in runs {
         let k = key(r);
         if !members.contains_key(&k) {
@@ -152,7 +158,7 @@ pub fn groups(runs: &[Run]) -> Vec<Group> {
 
 fn group(runs: &[&Run]) -> Group {
     let usable: Vec<&Run> = runs.iter().copied().filter(|r| r.usable()).collect();
-    let spread = |f: &dyn Fn(&Run) -> Option<(f64, Option<f64>)>| {
+    let spread = |f: &dyn Fn(&Run) -> Reading| {
         let v: Option<Vec<_>> = usable.iter().map(|r| f(r)).collect();
         v.and_then(|v| Spread::of(&v))
     };

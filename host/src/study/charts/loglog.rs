@@ -13,8 +13,10 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::collections::BTreeMap;
 
-/// One series: a legend and (v m/s, p kPa, SE kPa) points.
-pub type Series = (String, Vec<(f64, f64, f64)>);
+/// A point: v (m/s), p (kPa), SE (kPa).
+pub type Point = (f64, f64, f64);
+/// One series: a legend and its points.
+pub type Series = (String, Vec<Point>);
 
 /// The chart.
 pub struct LogLog {
@@ -33,12 +35,7 @@ impl Chart for LogLog {
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        let mut entries: Vec<(String, Mark)> = self
-            .series
-            .iter()
-            .enumerate()
-            .map(|(k, s)| (s.0.clone(), Mark::Line(colour(k))))
-            .collect();
+        let mut entries = super::line_entries(self.series.iter().map(|s| &s.0));
         let dark = |k: usize| {
             let g = (40 + 70 * k.min(2)) as u8;
             RGBColor(g, g, g)
@@ -115,7 +112,7 @@ pub fn series_of(
     tag: &str,
 ) -> (Vec<Series>, Vec<(String, f64)>) {
     let g = grid(runs, &mut Notes::default());
-    let mut by: BTreeMap<(Profile, i64), Vec<(f64, f64, f64)>> = BTreeMap::new();
+    let mut by: BTreeMap<(Profile, i64), Vec<Point>> = BTreeMap::new();
     let mut rho: BTreeMap<Profile, Vec<f64>> = BTreeMap::new();
     for (&(profile, _, sk), r) in &g {
         let Some(st) = r.study else { continue };

@@ -232,6 +232,14 @@ pub enum Mark {
     Band(RGBColor),
 }
 
+/// Legend entries of line series in the categorical colours, in order.
+pub fn line_entries<'a>(labels: impl Iterator<Item = &'a String>) -> Vec<(String, Mark)> {
+    labels
+        .enumerate()
+        .map(|(k, l)| (l.clone(), Mark::Line(colour(k))))
+        .collect()
+}
+
 /// Split `root` (below a title of `title`) into the plot area and a legend panel of
 /// `legend_px` on the right; the legend's entries are drawn there.
 pub fn frame<DB: DrawingBackend>(

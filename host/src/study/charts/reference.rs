@@ -638,12 +638,7 @@ struct ForceProfile {
 
 impl Chart for ForceProfile {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        let mut entries: Vec<(String, Mark)> = self
-            .series
-            .iter()
-            .enumerate()
-            .map(|(k, s)| (s.0.clone(), Mark::Line(colour(k))))
-            .collect();
+        let mut entries = super::line_entries(self.series.iter().map(|s| &s.0));
         entries.push((
             format!("dashed: {} × median force", fmt_num(self.threshold)),
             Mark::Dashed(BLACK),
