@@ -832,9 +832,9 @@ mod tests {
             d.iter().find(|x| x.id == "a").unwrap().amplification_se,
             Some(0.0)
         );
-        // shear: u(1 m) = 10·1/2 = 5 m/s → 0.5·300·25 = 3750.
+        // shear, v = 10 m/s depth-averaged: u(1 m) = 2·10·1/2 = 10 m/s → 0.5·300·100 = 15000.
         let c = d.iter().find(|x| x.id == "c").unwrap();
-        assert!((c.inertial_pa - 3750.0).abs() < 1e-9);
+        assert!((c.inertial_pa - 15000.0).abs() < 1e-9);
         assert_eq!(c.cohesive_pa, 0.0);
         // --density overrides.
         let d = decompose(&g, Some(100.0), &mut notes);
