@@ -18,6 +18,8 @@ use std::path::Path;
 
 /// The sweep parameter of the imposed velocity.
 pub const VELOCITY_PARAM: &str = "flow.velocity";
+/// The sweep parameter of the contact's modulus E.
+pub const MODULUS_PARAM: &str = "contact.modulus";
 
 /// Mean particle radius when the scene cannot be read, m.
 pub const DEFAULT_RADIUS_M: f64 = 0.040;
@@ -112,8 +114,10 @@ pub struct Facts {
     pub rate_hz: f64,
     /// Gravity's downward component g, m/s².
     pub gravity_mps2: f64,
-    /// The contact's effective modulus E, Pa (None: a stiffness-given contact law, or the
-    /// scene could not be read).
+    /// The contact's effective modulus E, Pa, when the sweep sets `contact.modulus` (its
+    /// `[set]` or the case's params); None otherwise (a stiffness-given contact law, a
+    /// scene that could not be read, or E left to the preset, which may have changed
+    /// since the case ran).
     pub youngs_modulus_pa: Option<f64>,
     /// The pylon's section, when the scene could be read.
     pub outline: Option<Outline>,
@@ -141,12 +145,16 @@ pub fn facts(study: &Study, notes: &mut Notes) -> Vec<Facts> {
             let scene = base
                 .as_ref()
                 .and_then(|b| case_scene(b, &study.sweep.set, c, notes));
+            // E as the sweep sets it (its `[set]` or the case's params): the scene read here
+            // is the preset as it is now, which need not be the one the case ran
             let modulus = scene.as_ref().and_then(|s| match s.contact {
                 crate::scene::ContactSpec::Linear { modulus, .. } => Some(modulus),
                 crate::scene::ContactSpec::Hooke { .. } => None,
             });
+            let set_here =
+                c.params.contains_key(MODULUS_PARAM) || study.sweep.set.contains_key(MODULUS_PARAM);
             Facts {
-                youngs_modulus_pa: modulus,
+                youngs_modulus_pa: modulus.filter(|_| set_here),
                 ..of(c, &study.sweep.set, scene.and_then(|s| s.pylon).as_ref())
             }
         })
