@@ -365,7 +365,9 @@ fn close(job: &mut AssembleJob<'_>, p: usize, shared: &Shared<'_>, stats: &mut A
     let wall_bonds = shared.bond.as_ref().filter(|l| l.bond.walls);
     for slot in &mut job.walls[lo..hi] {
         let w = &shared.walls_now[slot.wall as usize];
-        let hit = wall::wall_contact(b, w, shared.law, shared.history_dt, &mut slot.shear);
+        let mut shear = math::vec3(slot.shear);
+        let hit = wall::wall_contact(b, w, shared.law, shared.history_dt, &mut shear);
+        slot.shear = shear.to_array();
         if let Some(hit) = &hit {
             force += hit.force;
             torque += hit.torque;

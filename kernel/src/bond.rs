@@ -152,7 +152,71 @@ impl BondLaw {
 /// moment on `i`, when the bond is live after the step.
 #[inline]
 pub(crate) fn update(
-    slot: &mut BondSlot,
+    packed: &mut BondSlot,
+    a: &Body,
+    b: &Body,
+    del: Vec3,
+    touching: bool,
+    law: &BondLaw,
+    dt: Real,
+    events: &mut BondEvents,
+) -> Option<(Vec3, Vec3, Vec3)> {
+    let mut slot = BondState::load(packed);
+    let out = update_state(&mut slot, a, b, del, touching, law, dt, events);
+    slot.store(packed);
+    out
+}
+
+/// A [`BondSlot`] unpacked into vectors for the step.
+#[derive(Clone, Copy)]
+pub(crate) struct BondState {
+    pub state: u8,
+    /// Normal bond force F̄ₙ, N (compression positive).
+    pub normal: Real,
+    /// Shear bond force F̄ₛ on `i`, N.
+    pub shear: Vec3,
+    /// Twisting moment M̄ₜ on `i`, N·m.
+    pub twist: Vec3,
+    /// Bending moment M̄_b on `i`, N·m.
+    pub bend: Vec3,
+}
+
+impl BondState {
+    const ZERO: BondState = BondState {
+        state: NONE,
+        normal: 0.0,
+        shear: Vec3::ZERO,
+        twist: Vec3::ZERO,
+        bend: Vec3::ZERO,
+    };
+
+    #[inline(always)]
+    pub(crate) fn load(p: &BondSlot) -> BondState {
+        BondState {
+            state: p.state,
+            normal: p.normal,
+            shear: math::vec3(p.shear),
+            twist: math::vec3(p.twist),
+            bend: math::vec3(p.bend),
+        }
+    }
+
+    #[inline(always)]
+    fn store(&self, p: &mut BondSlot) {
+        *p = BondSlot {
+            state: self.state,
+            normal: self.normal,
+            shear: self.shear.to_array(),
+            twist: self.twist.to_array(),
+            bend: self.bend.to_array(),
+        };
+    }
+}
+
+/// [`update`] on the unpacked state.
+#[inline(always)]
+fn update_state(
+    slot: &mut BondState,
     a: &Body,
     b: &Body,
     del: Vec3,
@@ -170,9 +234,9 @@ pub(crate) fn update(
         }
         NONE => {
             if touching {
-                *slot = BondSlot {
+                *slot = BondState {
                     state: BONDED,
-                    ..BondSlot::ZERO
+                    ..BondState::ZERO
                 };
                 events.formed += 1;
                 events.bonds += 1;
@@ -217,9 +281,9 @@ pub(crate) fn update(
     let tau = math::length(slot.shear) / g.area + beta * math::length(slot.twist) * g.radius / j;
     let shear_strength = law.bond.cohesion + slot.normal / g.area * law.tan_phi;
     if sigma >= law.bond.tensile_strength || tau >= shear_strength {
-        *slot = BondSlot {
+        *slot = BondState {
             state: JUST_BROKEN,
-            ..BondSlot::ZERO
+            ..BondState::ZERO
         };
         events.broken += 1;
         return None;
@@ -249,9 +313,9 @@ impl BondSlot {
     /// The same bond seen with `i` and `j` exchanged.
     pub(crate) fn flipped(self) -> BondSlot {
         BondSlot {
-            shear: -self.shear,
-            twist: -self.twist,
-            bend: -self.bend,
+            shear: self.shear.map(|c| -c),
+            twist: self.twist.map(|c| -c),
+            bend: self.bend.map(|c| -c),
             ..self
         }
     }

@@ -46,36 +46,50 @@ impl Law {
     /// mass `meff`, kg.
     #[inline(always)]
     pub(crate) fn coefficients(&self, ri: Real, rj: Real, meff: Real) -> Coefficients {
-        match self.spec {
+        let (kn, kt) = self.stiffness(ri, rj);
+        let (cn, ct) = match self.spec {
             ContactLaw::Hooke {
-                kn,
-                kt,
-                gamma_n,
-                gamma_t,
-                ..
-            } => Coefficients {
-                kn,
-                kt,
-                cn: meff * gamma_n,
-                ct: meff * gamma_t,
-            },
+                gamma_n, gamma_t, ..
+            } => (meff * gamma_n, meff * gamma_t),
             ContactLaw::Linear {
-                modulus,
-                stiffness_ratio,
                 damping_normal,
                 damping_shear,
                 ..
+            } => (
+                2.0 * damping_normal * math::sqrt(meff * kn),
+                2.0 * damping_shear * math::sqrt(meff * kt),
+            ),
+        };
+        Coefficients { kn, kt, cn, ct }
+    }
+
+    /// Normal and tangential stiffness (kₙ, kₜ) of a contact of radii `ri`, `rj` (`rj = 0`
+    /// for a wall), N/m.
+    #[inline(always)]
+    pub(crate) fn stiffness(&self, ri: Real, rj: Real) -> (Real, Real) {
+        match self.spec {
+            ContactLaw::Hooke { kn, kt, .. } => (kn, kt),
+            ContactLaw::Linear {
+                modulus,
+                stiffness_ratio,
+                ..
             } => {
                 let kn = linear_normal_stiffness(modulus, ri, rj);
-                let kt = kn / stiffness_ratio;
-                Coefficients {
-                    kn,
-                    kt,
-                    cn: 2.0 * damping_normal * math::sqrt(meff * kn),
-                    ct: 2.0 * damping_shear * math::sqrt(meff * kt),
-                }
+                (kn, kn / stiffness_ratio)
             }
         }
+    }
+}
+
+/// Set the dashpots of every pair of `slots` for `law` (they depend only on the radii and
+/// masses, which never change, so they are set once per list build; same formula and bits
+/// as [`Law::coefficients`]).
+pub(crate) fn set_dashpots(slots: &mut [PairSlot], bodies: &[Body], law: &Law) {
+    for slot in slots {
+        let (a, b) = (&bodies[slot.i as usize], &bodies[slot.j as usize]);
+        let c = law.coefficients(a.radius, b.radius, effective_mass(a, b));
+        slot.cn = c.cn;
+        slot.ct = c.ct;
     }
 }
 
@@ -208,7 +222,7 @@ pub(crate) fn pair_contact(
     let rsq = del.length_squared();
     let radsum = a.radius + b.radius;
     if rsq >= radsum * radsum {
-        slot.shear = Vec3::ZERO;
+        slot.shear = [0.0; 3];
         return None;
     }
     let r = math::sqrt(rsq);
@@ -219,8 +233,16 @@ pub(crate) fn pair_contact(
         vrel: a.v - b.v,
         spin: a.w * a.radius + b.w * b.radius,
     };
-    let c = law.coefficients(a.radius, b.radius, slot.meff);
-    let out = force(&touch, &c, law, dt, &mut slot.shear);
+    let (kn, kt) = law.stiffness(a.radius, b.radius);
+    let c = Coefficients {
+        kn,
+        kt,
+        cn: slot.cn,
+        ct: slot.ct,
+    };
+    let mut shear = math::vec3(slot.shear);
+    let out = force(&touch, &c, law, dt, &mut shear);
+    slot.shear = shear.to_array();
 
     // Non-finite forces surface in the assembled sums; here only the overlap statistic.
     stats.contacts += 1;

@@ -90,8 +90,8 @@ impl World<'_> {
             let del = a.x - (b.x + images[slot.image as usize]);
             let overlap = a.radius + b.radius - math::length(del);
             if overlap > 0.0 {
-                let c = law.coefficients(a.radius, b.radius, slot.meff);
-                e += spring_energy(c.kn, overlap, c.kt, slot.shear.length_squared());
+                let (kn, kt) = law.stiffness(a.radius, b.radius);
+                e += spring_energy(kn, overlap, kt, math::vec3(slot.shear).length_squared());
             }
         }
         if let Some(bond) = params.bond {
@@ -108,9 +108,9 @@ impl World<'_> {
                 let (a, i) = (f64::from(g.area), f64::from(g.inertia));
                 let (kn, ks) = (f64::from(g.kn), f64::from(g.ks));
                 e += 0.5 * f64::from(b.normal) * f64::from(b.normal) / (kn * a)
-                    + 0.5 * f64::from(b.shear.length_squared()) / (ks * a)
-                    + 0.5 * f64::from(b.twist.length_squared()) / (ks * 2.0 * i)
-                    + 0.5 * f64::from(b.bend.length_squared()) / (kn * i);
+                    + 0.5 * f64::from(math::vec3(b.shear).length_squared()) / (ks * a)
+                    + 0.5 * f64::from(math::vec3(b.twist).length_squared()) / (ks * 2.0 * i)
+                    + 0.5 * f64::from(math::vec3(b.bend).length_squared()) / (kn * i);
             }
         }
         for slot in self.active_walls() {
@@ -125,7 +125,7 @@ impl World<'_> {
             let overlap = b.radius - closest.distance;
             if overlap > 0.0 {
                 let c = law.coefficients(b.radius, 0.0, b.mass);
-                e += spring_energy(c.kn, overlap, c.kt, slot.shear.length_squared());
+                e += spring_energy(c.kn, overlap, c.kt, math::vec3(slot.shear).length_squared());
             }
         }
         e

@@ -9,7 +9,6 @@
 //! (both sorted by `(i, j)`, resp. `(particle, wall)`), and the transpose index the gather
 //! reads is rebuilt — all in fixed orders.
 
-use crate::contact::effective_mass;
 use crate::error::Error;
 use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
 use crate::grid::Grid;
@@ -180,7 +179,7 @@ pub(crate) fn rebuild<E: Executor>(
     for (k, slot) in old_pairs.iter_mut().enumerate() {
         if slot.i > slot.j {
             core::mem::swap(&mut slot.i, &mut slot.j);
-            slot.shear = -slot.shear;
+            slot.shear = slot.shear.map(|c| -c);
             if bonded {
                 active_bonds[k] = active_bonds[k].flipped();
             }
@@ -286,7 +285,7 @@ pub(crate) fn rebuild<E: Executor>(
             &spare_pairs[..old_pair_count],
             &spare_walls[..old_wall_count],
         );
-        index_pairs(old_pairs, &mut t.aux[..n], t.pairs_by_j);
+        index_pairs(exec, old_pairs, &mut t.aux[..n], t.pairs_by_j);
         index_walls(old_walls, &mut t.aux[..n]);
         return Err(if new_pair_count > pair_cap {
             Error::PairTableFull {
@@ -322,7 +321,12 @@ pub(crate) fn rebuild<E: Executor>(
         &spare_walls[..old_wall_count],
         &mut new_walls[..new_wall_count],
     );
-    index_pairs(&new_pairs[..new_pair_count], &mut t.aux[..n], t.pairs_by_j);
+    index_pairs(
+        exec,
+        &new_pairs[..new_pair_count],
+        &mut t.aux[..n],
+        t.pairs_by_j,
+    );
     index_walls(&new_walls[..new_wall_count], &mut t.aux[..n]);
     lists.pair_half ^= 1;
     lists.pair_count = new_pair_count;
@@ -551,8 +555,7 @@ impl Search<'_> {
                                     i: i as u32,
                                     j: (lo + j) as u32,
                                     image,
-                                    meff: effective_mass(bi, bj),
-                                    shear: Vec3::ZERO,
+                                    ..PairSlot::ZERO
                                 };
                             }
                             count += 1;
@@ -614,20 +617,16 @@ fn sort_by_j(pairs: &mut [PairSlot], bonds: &mut [BondSlot]) {
 trait History {
     /// Sort key (`(i, j)` or `(particle, wall)`).
     fn key(&self) -> (u32, u32);
-    /// The tangential spring displacement, m.
-    fn shear(&mut self) -> &mut Vec3;
     /// Take over the persistent state of the same entry in the old table.
-    fn carry_from(&mut self, old: &mut Self) {
-        *self.shear() = *old.shear();
-    }
+    fn carry_from(&mut self, old: &Self);
 }
 
 impl History for PairSlot {
     fn key(&self) -> (u32, u32) {
         (self.i, self.j)
     }
-    fn shear(&mut self) -> &mut Vec3 {
-        &mut self.shear
+    fn carry_from(&mut self, old: &Self) {
+        self.shear = old.shear;
     }
 }
 
@@ -635,10 +634,7 @@ impl History for WallSlot {
     fn key(&self) -> (u32, u32) {
         (self.particle, u32::from(self.wall))
     }
-    fn shear(&mut self) -> &mut Vec3 {
-        &mut self.shear
-    }
-    fn carry_from(&mut self, old: &mut Self) {
+    fn carry_from(&mut self, old: &Self) {
         self.shear = old.shear;
         self.bond = old.bond;
     }
@@ -662,33 +658,135 @@ fn carry_history_with<T: History + Copy>(
             k += 1;
         }
         if k < old.len() && old[k].key() == want {
-            let mut from = old[k];
-            slot.carry_from(&mut from);
+            slot.carry_from(&old[k]);
             matched(k, d);
         }
     }
 }
 
 /// Per-particle ranges of the pair table, and the transpose index grouped by `j`
-/// (ascending pair number, hence ascending `i`, within each group).
-fn index_pairs(pairs: &[PairSlot], aux: &mut [Aux], by_j: &mut [u32]) {
+/// (ascending pair number, hence ascending `i`, within each group), built in parallel over
+/// ranges of `j`: the index is the same for any cut.
+fn index_pairs<E: Executor>(exec: &E, pairs: &[PairSlot], aux: &mut [Aux], by_j: &mut [u32]) {
     rows(pairs, aux, |p| p.i as usize, |a| &mut a.pairs);
-    for a in aux.iter_mut() {
-        a.pairs_as_j = (0, 0);
+    let n = aux.len();
+    let bounds = even_bounds(n, exec.chunks());
+    let ranges = bounds.len() - 1;
+    // The first row with a partner in each range of `j` (rows are sorted by `j`, so a row's
+    // last partner is its largest): the pairs of range t's groups are in rows
+    // `first[t] .. bounds[t + 1]`.
+    let mut first: heapless::Vec<usize, MAX_CHUNKS> = bounds[..ranges].iter().copied().collect();
+    let mut owner = 0;
+    for (i, a) in aux.iter().enumerate() {
+        if a.pairs.1 == a.pairs.0 {
+            continue;
+        }
+        while owner + 1 < ranges && i >= bounds[owner + 1] {
+            owner += 1;
+        }
+        let last_j = pairs[a.pairs.1 as usize - 1].j as usize;
+        for (r, f) in first.iter_mut().enumerate().skip(owner + 1) {
+            if bounds[r] > last_j {
+                break;
+            }
+            *f = (*f).min(i);
+        }
     }
-    for p in pairs {
-        aux[p.j as usize].pairs_as_j.1 += 1;
+    let row_start = |i: usize| {
+        if i < n {
+            aux[i].pairs.0 as usize
+        } else {
+            pairs.len()
+        }
+    };
+    let spans: heapless::Vec<(usize, usize), MAX_CHUNKS> = (0..ranges)
+        .map(|t| (row_start(first[t]), row_start(bounds[t + 1])))
+        .collect();
+    // Count each group's pairs, then place them, each range in its own part of the index.
+    let mut jobs: heapless::Vec<IndexJob<'_>, MAX_CHUNKS> = split_at_bounds(aux, &bounds)
+        .into_iter()
+        .enumerate()
+        .map(|(t, aux)| IndexJob {
+            start: bounds[t],
+            pair_base: spans[t].0,
+            pairs: &pairs[spans[t].0..spans[t].1],
+            aux,
+            count: 0,
+            index_base: 0,
+            by_j: &mut [],
+        })
+        .collect();
+    exec.run(&mut jobs, &|job| job.count_groups());
+    let mut index_bounds: heapless::Vec<usize, { MAX_CHUNKS + 1 }> = heapless::Vec::new();
+    let _ = index_bounds.push(0);
+    for job in &jobs {
+        let _ = index_bounds.push(index_bounds[index_bounds.len() - 1] + job.count);
     }
-    let mut start = 0u32;
-    for a in aux.iter_mut() {
-        let len = a.pairs_as_j.1;
-        a.pairs_as_j = (start, start);
-        start += len;
+    let total = index_bounds[ranges];
+    for ((job, part), &base) in jobs
+        .iter_mut()
+        .zip(split_at_bounds(&mut by_j[..total], &index_bounds))
+        .zip(index_bounds.iter())
+    {
+        job.index_base = base;
+        job.by_j = part;
     }
-    for (k, p) in pairs.iter().enumerate() {
-        let a = &mut aux[p.j as usize];
-        by_j[a.pairs_as_j.1 as usize] = k as u32;
-        a.pairs_as_j.1 += 1;
+    exec.run(&mut jobs, &|job| job.place());
+}
+
+/// The transpose index of one range of `j`.
+struct IndexJob<'a> {
+    /// First particle of the range.
+    start: usize,
+    /// Pair number of `pairs[0]`.
+    pair_base: usize,
+    /// Every row that can hold a pair of the range's groups.
+    pairs: &'a [PairSlot],
+    /// The range's particles (`pairs_as_j` is set here).
+    aux: &'a mut [Aux],
+    /// Pairs of the range's groups.
+    count: usize,
+    /// Position of the range's part in the whole index.
+    index_base: usize,
+    /// The range's part of the index.
+    by_j: &'a mut [u32],
+}
+
+impl IndexJob<'_> {
+    /// The group sizes, in `pairs_as_j.1`, and their sum.
+    fn count_groups(&mut self) {
+        for a in self.aux.iter_mut() {
+            a.pairs_as_j = (0, 0);
+        }
+        let end = self.start + self.aux.len();
+        let mut count = 0;
+        for p in self.pairs {
+            let j = p.j as usize;
+            if j >= self.start && j < end {
+                self.aux[j - self.start].pairs_as_j.1 += 1;
+                count += 1;
+            }
+        }
+        self.count = count;
+    }
+
+    /// The groups' ranges (offset by the earlier ranges' pairs) and their pair numbers.
+    fn place(&mut self) {
+        let end = self.start + self.aux.len();
+        let mut at = self.index_base as u32;
+        for a in self.aux.iter_mut() {
+            let len = a.pairs_as_j.1;
+            a.pairs_as_j = (at, at);
+            at += len;
+        }
+        for (k, p) in self.pairs.iter().enumerate() {
+            let j = p.j as usize;
+            if j >= self.start && j < end {
+                let a = &mut self.aux[j - self.start];
+                self.by_j[a.pairs_as_j.1 as usize - self.index_base] = (self.pair_base + k) as u32;
+                a.pairs_as_j.1 += 1;
+            }
+        }
     }
 }
 
@@ -713,5 +811,78 @@ fn rows<T>(
             k += 1;
         }
         *range(a) = (start as u32, k as u32);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Cuts every phase into a fixed number of chunks, run in reverse order.
+    struct Reversed(usize);
+
+    impl Executor for Reversed {
+        fn chunks(&self) -> usize {
+            self.0
+        }
+        fn run<C: Send>(&self, chunks: &mut [C], work: &(dyn Fn(&mut C) + Sync)) {
+            for c in chunks.iter_mut().rev() {
+                work(c);
+            }
+        }
+    }
+
+    #[test]
+    fn the_transpose_index_is_the_same_for_one_to_five_ranges() {
+        // 40 particles; particle i pairs with some of the next 12 (rows sorted by j), so
+        // groups of j gather pairs from rows of earlier ranges.
+        const N: usize = 40;
+        let mut pairs = [PairSlot::ZERO; 400];
+        let mut count = 0;
+        for i in 0..N {
+            for d in 1..13 {
+                let j = i + d;
+                if j < N && (i * 7 + d * 3) % 5 < 2 {
+                    pairs[count] = PairSlot {
+                        i: i as u32,
+                        j: j as u32,
+                        ..PairSlot::ZERO
+                    };
+                    count += 1;
+                }
+            }
+        }
+        let pairs = &pairs[..count];
+        // The index by definition: each group's pair numbers, ascending.
+        let mut expected = [0u32; 400];
+        let mut at = 0;
+        for j in 0..N {
+            for (k, p) in pairs.iter().enumerate() {
+                if p.j as usize == j {
+                    expected[at] = k as u32;
+                    at += 1;
+                }
+            }
+        }
+        assert_eq!(at, count);
+        for ranges in 1..=5 {
+            let mut aux = [Aux::ZERO; N];
+            let mut by_j = [u32::MAX; 400];
+            index_pairs(&Reversed(ranges), pairs, &mut aux, &mut by_j);
+            assert_eq!(&by_j[..count], &expected[..count], "{ranges} ranges");
+            for (j, a) in aux.iter().enumerate() {
+                let (lo, hi) = (a.pairs_as_j.0 as usize, a.pairs_as_j.1 as usize);
+                assert!(
+                    by_j[lo..hi]
+                        .iter()
+                        .all(|&q| pairs[q as usize].j as usize == j),
+                    "{ranges} ranges, group {j}"
+                );
+                let (r0, r1) = a.pairs;
+                assert!(pairs[r0 as usize..r1 as usize]
+                    .iter()
+                    .all(|p| p.i as usize == j));
+            }
+        }
     }
 }

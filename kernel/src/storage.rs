@@ -37,7 +37,13 @@ pub struct Body {
 
 // The cache-line layout above, checked at compile time.
 #[cfg(not(feature = "f64"))]
-const _: () = assert!(core::mem::size_of::<Body>() == 64 && core::mem::size_of::<Aux>() == 128);
+const _: () = assert!(
+    core::mem::size_of::<Body>() == 64
+        && core::mem::size_of::<Aux>() == 128
+        && core::mem::size_of::<BondSlot>() == 44
+        && core::mem::size_of::<WallSlot>() == 64
+        && core::mem::size_of::<PairSlot>() == 32
+);
 
 impl Body {
     /// An all-zero record (an empty pool slot).
@@ -101,19 +107,23 @@ impl Aux {
     };
 }
 
-/// Persistent state of one particle pair within reach (cutoff plus skin).
+/// Persistent state of one particle pair within reach (cutoff plus skin). 32 bytes in
+/// `f32`: the shear history is stored packed, which leaves room for the dashpots.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PairSlot {
     /// First particle (storage index), `i < j`.
     pub(crate) i: u32,
     /// Second particle (storage index).
     pub(crate) j: u32,
+    /// Normal dashpot cₙ of the pair, N·s/m (set once per list build from the radii and
+    /// the effective mass, which never change: [`crate::contact::set_dashpots`]).
+    pub(crate) cn: Real,
+    /// Tangential dashpot cₜ of the pair, N·s/m (set with `cn`).
+    pub(crate) ct: Real,
+    /// Tangential spring displacement (shear history), m.
+    pub(crate) shear: [Real; 3],
     /// Periodic image of `j` seen from `i` (index into the 27 image shifts; 13 = none).
     pub(crate) image: u8,
-    /// Effective mass m_c of the pair, kg (set at the list build; masses never change).
-    pub(crate) meff: Real,
-    /// Tangential spring displacement (shear history), m.
-    pub(crate) shear: Vec3,
 }
 
 impl PairSlot {
@@ -121,9 +131,10 @@ impl PairSlot {
     pub const ZERO: PairSlot = PairSlot {
         i: 0,
         j: 0,
+        cn: 0.0,
+        ct: 0.0,
+        shear: [0.0; 3],
         image: 0,
-        meff: 0.0,
-        shear: Vec3::ZERO,
     };
 }
 
@@ -148,6 +159,10 @@ impl PairOut {
 }
 
 /// Parallel-bond state of one listed pair (kept beside its [`PairSlot`], same index).
+///
+/// Stored packed (plain arrays, 44 bytes in `f32` instead of the 64 of three aligned
+/// vectors: a bonded run holds two of these per pair slot); [`crate::bond`] unpacks it into
+/// vectors for the step and packs it back, which changes no bit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BondSlot {
     /// [`crate::bond`] state: none, bonded, or broken (waiting for the pair to separate).
@@ -155,11 +170,11 @@ pub struct BondSlot {
     /// Normal bond force F̄ₙ, N (compression positive).
     pub(crate) normal: Real,
     /// Shear bond force F̄ₛ on `i`, N.
-    pub(crate) shear: Vec3,
+    pub(crate) shear: [Real; 3],
     /// Twisting moment M̄ₜ on `i` (along the normal), N·m.
-    pub(crate) twist: Vec3,
+    pub(crate) twist: [Real; 3],
     /// Bending moment M̄_b on `i` (in the contact plane), N·m.
-    pub(crate) bend: Vec3,
+    pub(crate) bend: [Real; 3],
 }
 
 impl BondSlot {
@@ -167,9 +182,9 @@ impl BondSlot {
     pub const ZERO: BondSlot = BondSlot {
         state: 0,
         normal: 0.0,
-        shear: Vec3::ZERO,
-        twist: Vec3::ZERO,
-        bend: Vec3::ZERO,
+        shear: [0.0; 3],
+        twist: [0.0; 3],
+        bend: [0.0; 3],
     };
 }
 
@@ -180,8 +195,9 @@ pub struct WallSlot {
     pub(crate) particle: u32,
     /// Wall index in [`crate::Params::walls`].
     pub(crate) wall: u8,
-    /// Tangential spring displacement, m.
-    pub(crate) shear: Vec3,
+    /// Tangential spring displacement, m (packed like [`BondSlot`]: 64 bytes a slot in
+    /// `f32` instead of 96).
+    pub(crate) shear: [Real; 3],
     /// Bond to the wall (only used when the run bonds walls).
     pub(crate) bond: BondSlot,
 }
@@ -191,7 +207,7 @@ impl WallSlot {
     pub const ZERO: WallSlot = WallSlot {
         particle: 0,
         wall: 0,
-        shear: Vec3::ZERO,
+        shear: [0.0; 3],
         bond: BondSlot::ZERO,
     };
 }

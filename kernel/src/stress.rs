@@ -551,7 +551,7 @@ impl World<'_> {
             ) else {
                 continue;
             };
-            let mut shear = slot.shear;
+            let mut shear = math::vec3(slot.shear);
             if let Some(hit) = wall::wall_contact(b, now, &law, 0.0, &mut shear) {
                 visit(slot.wall, b, &hit);
             }
@@ -588,13 +588,14 @@ impl World<'_> {
             let r = math::sqrt(rsq);
             // The step's own contact law, on a copy of the slot, with no history advance.
             let mut copy = *slot;
+            contact::set_dashpots(core::slice::from_mut(&mut copy), bodies, &law);
             let mut unused = contact::PairStats::default();
             let mut force = contact::pair_contact(&mut copy, a, b, del, &law, 0.0, &mut unused)
                 .map_or(Vec3::ZERO, |(f, _)| f);
             if let Some(bond) = bonded {
                 // The bond's forces are its state (updated by the last step): F̄ₙ along
                 // n (compression positive) plus F̄ₛ, on i.
-                force += del * (bond.normal / r) + bond.shear;
+                force += del * (bond.normal / r) + math::vec3(bond.shear);
             }
             let (l, rr) = (widen_v(del), f64::from(r));
             let inward = f64::from(a.radius) - 0.5 * (f64::from(radsum) - rr);

@@ -3,13 +3,13 @@
 
 use crate::assemble::{self, AssembleJob, AssembleStats, CrossJob, PreDrift, Shared, Span};
 use crate::bond::{BondBreak, BondEvents, BondLaw, BreakLog, MAX_BREAKS};
-use crate::contact::{Law, PairStats};
+use crate::contact::{self, Law, PairStats};
 use crate::error::{Cause, Error};
 use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
 use crate::integrate::{self, DriftJob};
 use crate::math::{self, Real, Vec3};
 use crate::neighbor::{self, Lists, Tables};
-use crate::params::{Domain, Forcing, Params, MAX_WALLS};
+use crate::params::{ContactLaw, Domain, Forcing, Params, MAX_WALLS};
 use crate::stability;
 use crate::storage::{Aux, Body, BondSlot, Capacity, PairOut, PairSlot, Storage, WallSlot};
 use crate::wall::WallNow;
@@ -108,6 +108,8 @@ pub struct World<'a> {
     /// Completed or attempted list builds (a rebuild renumbers the tables).
     list_builds: u64,
     spans: SpanCache,
+    /// The list build and contact law the pairs' dashpots were set for.
+    dashpots_for: Option<(u64, ContactLaw)>,
     list_key: Option<ListKey>,
     built_time: f64,
     primed: bool,
@@ -174,6 +176,7 @@ impl<'a> World<'a> {
             lists: Lists::default(),
             list_builds: 0,
             spans: SpanCache::default(),
+            dashpots_for: None,
             list_key: None,
             built_time: 0.0,
             primed: false,
@@ -297,6 +300,12 @@ impl<'a> World<'a> {
     /// Breakages of the last step beyond those kept by [`World::bond_breaks`].
     pub fn bond_breaks_dropped(&self) -> u32 {
         self.breaks_dropped
+    }
+
+    /// Entries of the active tables: particle pairs in reach and particle–wall pairs in
+    /// reach (what the capacities must hold at this state).
+    pub fn listed(&self) -> (usize, usize) {
+        (self.lists.pair_count, self.lists.wall_count)
     }
 
     /// Statistics of the last step.
@@ -711,6 +720,18 @@ impl World<'_> {
         let ranges = bounds.len() - 1;
         let mut pair_stats = PairStats::default();
         let mut bond_events = BondEvents::default();
+
+        // The pairs' dashpots, once per list build (or change of law).
+        if self.dashpots_for != Some((self.list_builds, params.contact)) {
+            let pair_bounds = even_bounds(pair_count, exec.chunks());
+            let mut chunks = split_at_bounds(
+                &mut self.pairs[pair_base..pair_base + pair_count],
+                &pair_bounds,
+            );
+            let bodies: &[Body] = &self.bodies[..n];
+            exec.run(&mut chunks, &|c| contact::set_dashpots(c, bodies, &law));
+            self.dashpots_for = Some((self.list_builds, params.contact));
+        }
 
         // The fused drift, part 1: the particles cross pairs read move first.
         self.refresh_spans(&bounds, pair_base);

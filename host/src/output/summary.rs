@@ -74,6 +74,10 @@ pub struct Summary {
     /// What stopped it early (absent before version 2).
     #[serde(default)]
     pub stop: Option<Stop>,
+    /// Bytes of the kernel's storage (particle records, pair, bond and wall tables, grid)
+    /// over the particles stepped, B (absent before version 3; `null` without particles).
+    #[serde(default)]
+    pub storage_bytes_per_particle: Option<f64>,
     /// The pylon scene's results, for a pylon scene (flattened into the same object).
     #[serde(flatten)]
     pub pylon: Option<PylonReport>,
@@ -257,6 +261,8 @@ impl Summary {
             state_hash: format!("{:016x}", world.state_hash()),
             error: outcome.error(),
             stop: outcome.stopped.as_ref().map(|(s, _)| *s),
+            storage_bytes_per_particle: (!world.is_empty())
+                .then(|| world.capacity().storage_bytes() as f64 / world.len() as f64),
             pylon: None,
         }
     }
