@@ -161,15 +161,86 @@ pub(crate) fn update(
     dt: Real,
     events: &mut BondEvents,
 ) -> Option<(Vec3, Vec3, Vec3)> {
-    let mut slot = BondState::load(packed);
-    let out = update_state(&mut slot, a, b, del, touching, law, dt, events);
-    slot.store(packed);
+    let mut state = BondState::load(packed);
+    let slot = &mut state;
+    let mut step = || -> Option<(Vec3, Vec3, Vec3)> {
+        match slot.state {
+            BROKEN | JUST_BROKEN => {
+                if !touching && law.bond.reform == Reform::AfterSeparation {
+                    slot.state = NONE;
+                }
+                return None;
+            }
+            NONE => {
+                if touching {
+                    *slot = BondState {
+                        state: BONDED,
+                        ..BondState::ZERO
+                    };
+                    events.formed += 1;
+                    events.bonds += 1;
+                }
+                // A new bond is stress-free: it carries load from the next step on.
+                return None;
+            }
+            _ => {}
+        }
+
+        let g = law.geometry(a.radius, b.radius);
+        let r = math::length(del);
+        let n = del * (1.0 / r);
+
+        // Carry the vector quantities into the current contact frame (magnitudes kept).
+        slot.shear = onto_plane(slot.shear, n);
+        slot.bend = onto_plane(slot.bend, n);
+        let twist = math::length(slot.twist);
+        slot.twist = n * if slot.twist.dot(n) < 0.0 {
+            -twist
+        } else {
+            twist
+        };
+
+        // Increments: overlap, tangential displacement at the contact, relative rotation.
+        let vrel = a.v - b.v;
+        let vn = vrel.dot(n);
+        let vt = vrel - n * vn;
+        let vtr = vt + n.cross(a.w * a.radius + b.w * b.radius);
+        let dtheta = (a.w - b.w) * dt;
+        let dtwist = n * dtheta.dot(n);
+        let dbend = dtheta - dtwist;
+        let j = 2.0 * g.inertia;
+        slot.normal -= g.kn * g.area * vn * dt;
+        slot.shear -= vtr * (g.ks * g.area * dt);
+        slot.twist -= dtwist * (g.ks * j);
+        slot.bend -= dbend * (g.kn * g.inertia);
+
+        // Edge stresses and brittle failure.
+        let beta = law.bond.moment_factor;
+        let sigma = -slot.normal / g.area + beta * math::length(slot.bend) * g.radius / g.inertia;
+        let tau =
+            math::length(slot.shear) / g.area + beta * math::length(slot.twist) * g.radius / j;
+        let shear_strength = law.bond.cohesion + slot.normal / g.area * law.tan_phi;
+        if sigma >= law.bond.tensile_strength || tau >= shear_strength {
+            *slot = BondState {
+                state: JUST_BROKEN,
+                ..BondState::ZERO
+            };
+            events.broken += 1;
+            return None;
+        }
+        events.bonds += 1;
+        let force = n * slot.normal + slot.shear;
+        Some((force, n.cross(slot.shear), slot.twist + slot.bend))
+    };
+    let out = step();
+    state.store(packed);
     out
 }
 
 /// A [`BondSlot`] unpacked into vectors for the step.
 #[derive(Clone, Copy)]
 pub(crate) struct BondState {
+    /// [`crate::bond`] state: none, bonded, or broken.
     pub state: u8,
     /// Normal bond force F̄ₙ, N (compression positive).
     pub normal: Real,
@@ -211,86 +282,6 @@ impl BondState {
             bend: self.bend.to_array(),
         };
     }
-}
-
-/// [`update`] on the unpacked state.
-#[inline(always)]
-fn update_state(
-    slot: &mut BondState,
-    a: &Body,
-    b: &Body,
-    del: Vec3,
-    touching: bool,
-    law: &BondLaw,
-    dt: Real,
-    events: &mut BondEvents,
-) -> Option<(Vec3, Vec3, Vec3)> {
-    match slot.state {
-        BROKEN | JUST_BROKEN => {
-            if !touching && law.bond.reform == Reform::AfterSeparation {
-                slot.state = NONE;
-            }
-            return None;
-        }
-        NONE => {
-            if touching {
-                *slot = BondState {
-                    state: BONDED,
-                    ..BondState::ZERO
-                };
-                events.formed += 1;
-                events.bonds += 1;
-            }
-            // A new bond is stress-free: it carries load from the next step on.
-            return None;
-        }
-        _ => {}
-    }
-
-    let g = law.geometry(a.radius, b.radius);
-    let r = math::length(del);
-    let n = del * (1.0 / r);
-
-    // Carry the vector quantities into the current contact frame (magnitudes kept).
-    slot.shear = onto_plane(slot.shear, n);
-    slot.bend = onto_plane(slot.bend, n);
-    let twist = math::length(slot.twist);
-    slot.twist = n * if slot.twist.dot(n) < 0.0 {
-        -twist
-    } else {
-        twist
-    };
-
-    // Increments: overlap, tangential displacement at the contact, relative rotation.
-    let vrel = a.v - b.v;
-    let vn = vrel.dot(n);
-    let vt = vrel - n * vn;
-    let vtr = vt + n.cross(a.w * a.radius + b.w * b.radius);
-    let dtheta = (a.w - b.w) * dt;
-    let dtwist = n * dtheta.dot(n);
-    let dbend = dtheta - dtwist;
-    let j = 2.0 * g.inertia;
-    slot.normal -= g.kn * g.area * vn * dt;
-    slot.shear -= vtr * (g.ks * g.area * dt);
-    slot.twist -= dtwist * (g.ks * j);
-    slot.bend -= dbend * (g.kn * g.inertia);
-
-    // Edge stresses and brittle failure.
-    let beta = law.bond.moment_factor;
-    let sigma = -slot.normal / g.area + beta * math::length(slot.bend) * g.radius / g.inertia;
-    let tau = math::length(slot.shear) / g.area + beta * math::length(slot.twist) * g.radius / j;
-    let shear_strength = law.bond.cohesion + slot.normal / g.area * law.tan_phi;
-    if sigma >= law.bond.tensile_strength || tau >= shear_strength {
-        *slot = BondState {
-            state: JUST_BROKEN,
-            ..BondState::ZERO
-        };
-        events.broken += 1;
-        return None;
-    }
-    events.bonds += 1;
-    let force = n * slot.normal + slot.shear;
-    Some((force, n.cross(slot.shear), slot.twist + slot.bend))
 }
 
 /// `v` projected onto the plane normal to `n`, with its magnitude restored.
