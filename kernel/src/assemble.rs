@@ -371,15 +371,17 @@ fn close(job: &mut AssembleJob<'_>, p: usize, shared: &Shared<'_>, stats: &mut A
     let wall_bonds = shared.bond.as_ref().filter(|l| l.bond.walls);
     for slot in &mut job.walls[lo..hi] {
         let w = &shared.walls_now[slot.wall as usize];
+        let mut shear = math::vec3(slot.shear);
         let hit = wall::wall_contact(
             b,
             w,
             shared.law,
             shared.history_dt,
             shared.overlap,
-            &mut slot.shear,
+            &mut shear,
             &mut slot.side,
         );
+        slot.shear = shear.to_array();
         if slot.side == wall::side::CROSSED && stats.crossed.0 == 0 {
             stats.crossed = (job.start + p as u32 + 1, slot.wall);
         }

@@ -152,7 +152,7 @@ impl BondLaw {
 /// moment on `i`, when the bond is live after the step.
 #[inline]
 pub(crate) fn update(
-    slot: &mut BondSlot,
+    packed: &mut BondSlot,
     a: &Body,
     b: &Body,
     del: Vec3,
@@ -161,72 +161,127 @@ pub(crate) fn update(
     dt: Real,
     events: &mut BondEvents,
 ) -> Option<(Vec3, Vec3, Vec3)> {
-    match slot.state {
-        BROKEN | JUST_BROKEN => {
-            if !touching && law.bond.reform == Reform::AfterSeparation {
-                slot.state = NONE;
+    let mut state = BondState::load(packed);
+    let slot = &mut state;
+    let mut step = || -> Option<(Vec3, Vec3, Vec3)> {
+        match slot.state {
+            BROKEN | JUST_BROKEN => {
+                if !touching && law.bond.reform == Reform::AfterSeparation {
+                    slot.state = NONE;
+                }
+                return None;
             }
+            NONE => {
+                if touching {
+                    *slot = BondState {
+                        state: BONDED,
+                        ..BondState::ZERO
+                    };
+                    events.formed += 1;
+                    events.bonds += 1;
+                }
+                // A new bond is stress-free: it carries load from the next step on.
+                return None;
+            }
+            _ => {}
+        }
+
+        let g = law.geometry(a.radius, b.radius);
+        let r = math::length(del);
+        let n = del * (1.0 / r);
+
+        // Carry the vector quantities into the current contact frame (magnitudes kept).
+        slot.shear = onto_plane(slot.shear, n);
+        slot.bend = onto_plane(slot.bend, n);
+        let twist = math::length(slot.twist);
+        slot.twist = n * if slot.twist.dot(n) < 0.0 {
+            -twist
+        } else {
+            twist
+        };
+
+        // Increments: overlap, tangential displacement at the contact, relative rotation.
+        let vrel = a.v - b.v;
+        let vn = vrel.dot(n);
+        let vt = vrel - n * vn;
+        let vtr = vt + n.cross(a.w * a.radius + b.w * b.radius);
+        let dtheta = (a.w - b.w) * dt;
+        let dtwist = n * dtheta.dot(n);
+        let dbend = dtheta - dtwist;
+        let j = 2.0 * g.inertia;
+        slot.normal -= g.kn * g.area * vn * dt;
+        slot.shear -= vtr * (g.ks * g.area * dt);
+        slot.twist -= dtwist * (g.ks * j);
+        slot.bend -= dbend * (g.kn * g.inertia);
+
+        // Edge stresses and brittle failure.
+        let beta = law.bond.moment_factor;
+        let sigma = -slot.normal / g.area + beta * math::length(slot.bend) * g.radius / g.inertia;
+        let tau =
+            math::length(slot.shear) / g.area + beta * math::length(slot.twist) * g.radius / j;
+        let shear_strength = law.bond.cohesion + slot.normal / g.area * law.tan_phi;
+        if sigma >= law.bond.tensile_strength || tau >= shear_strength {
+            *slot = BondState {
+                state: JUST_BROKEN,
+                ..BondState::ZERO
+            };
+            events.broken += 1;
             return None;
         }
-        NONE => {
-            if touching {
-                *slot = BondSlot {
-                    state: BONDED,
-                    ..BondSlot::ZERO
-                };
-                events.formed += 1;
-                events.bonds += 1;
-            }
-            // A new bond is stress-free: it carries load from the next step on.
-            return None;
-        }
-        _ => {}
-    }
+        events.bonds += 1;
+        let force = n * slot.normal + slot.shear;
+        Some((force, n.cross(slot.shear), slot.twist + slot.bend))
+    };
+    let out = step();
+    state.store(packed);
+    out
+}
 
-    let g = law.geometry(a.radius, b.radius);
-    let r = math::length(del);
-    let n = del * (1.0 / r);
+/// A [`BondSlot`] unpacked into vectors for the step.
+#[derive(Clone, Copy)]
+pub(crate) struct BondState {
+    /// [`crate::bond`] state: none, bonded, or broken.
+    pub state: u8,
+    /// Normal bond force F̄ₙ, N (compression positive).
+    pub normal: Real,
+    /// Shear bond force F̄ₛ on `i`, N.
+    pub shear: Vec3,
+    /// Twisting moment M̄ₜ on `i`, N·m.
+    pub twist: Vec3,
+    /// Bending moment M̄_b on `i`, N·m.
+    pub bend: Vec3,
+}
 
-    // Carry the vector quantities into the current contact frame (magnitudes kept).
-    slot.shear = onto_plane(slot.shear, n);
-    slot.bend = onto_plane(slot.bend, n);
-    let twist = math::length(slot.twist);
-    slot.twist = n * if slot.twist.dot(n) < 0.0 {
-        -twist
-    } else {
-        twist
+impl BondState {
+    const ZERO: BondState = BondState {
+        state: NONE,
+        normal: 0.0,
+        shear: Vec3::ZERO,
+        twist: Vec3::ZERO,
+        bend: Vec3::ZERO,
     };
 
-    // Increments: overlap, tangential displacement at the contact, relative rotation.
-    let vrel = a.v - b.v;
-    let vn = vrel.dot(n);
-    let vt = vrel - n * vn;
-    let vtr = vt + n.cross(a.w * a.radius + b.w * b.radius);
-    let dtheta = (a.w - b.w) * dt;
-    let dtwist = n * dtheta.dot(n);
-    let dbend = dtheta - dtwist;
-    let j = 2.0 * g.inertia;
-    slot.normal -= g.kn * g.area * vn * dt;
-    slot.shear -= vtr * (g.ks * g.area * dt);
-    slot.twist -= dtwist * (g.ks * j);
-    slot.bend -= dbend * (g.kn * g.inertia);
-
-    // Edge stresses and brittle failure.
-    let beta = law.bond.moment_factor;
-    let sigma = -slot.normal / g.area + beta * math::length(slot.bend) * g.radius / g.inertia;
-    let tau = math::length(slot.shear) / g.area + beta * math::length(slot.twist) * g.radius / j;
-    let shear_strength = law.bond.cohesion + slot.normal / g.area * law.tan_phi;
-    if sigma >= law.bond.tensile_strength || tau >= shear_strength {
-        *slot = BondSlot {
-            state: JUST_BROKEN,
-            ..BondSlot::ZERO
-        };
-        events.broken += 1;
-        return None;
+    #[inline(always)]
+    pub(crate) fn load(p: &BondSlot) -> BondState {
+        BondState {
+            state: p.state,
+            normal: p.normal,
+            shear: math::vec3(p.shear),
+            twist: math::vec3(p.twist),
+            bend: math::vec3(p.bend),
+        }
     }
-    events.bonds += 1;
-    let force = n * slot.normal + slot.shear;
-    Some((force, n.cross(slot.shear), slot.twist + slot.bend))
+
+    #[inline(always)]
+    fn store(&self, p: &mut BondSlot) {
+        *p = BondSlot {
+            state: self.state,
+            normal: self.normal,
+            shear: self.shear.to_array(),
+            twist: self.twist.to_array(),
+            bend: self.bend.to_array(),
+        };
+    }
 }
 
 /// `v` projected onto the plane normal to `n`, with its magnitude restored.
@@ -249,9 +304,9 @@ impl BondSlot {
     /// The same bond seen with `i` and `j` exchanged.
     pub(crate) fn flipped(self) -> BondSlot {
         BondSlot {
-            shear: -self.shear,
-            twist: -self.twist,
-            bend: -self.bend,
+            shear: self.shear.map(|c| -c),
+            twist: self.twist.map(|c| -c),
+            bend: self.bend.map(|c| -c),
             ..self
         }
     }
