@@ -65,7 +65,7 @@ fn overhead_ratios() {
     let preset: String = env("SIONNE_BENCH_SCENE", "bed".to_owned());
     let steps: u64 = env("SIONNE_BENCH_STEPS", 1000);
     let threads: usize = env("SIONNE_BENCH_THREADS", 2);
-    let scene = sionne_host::scene::load(&preset).expect("the bench scene");
+    let scene = sionne_host::scene_file::load(&preset).expect("the bench scene");
     let opts = RunOptions {
         length: Some(Length::Steps(steps)),
         threads,

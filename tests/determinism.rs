@@ -3,9 +3,17 @@
 
 use sionne_host::run::{run, Length, RunOptions, Summary};
 use sionne_host::scene;
+use sionne_host::scene_file::{self, LoadedScene};
+
+fn bed_small() -> scene::Scene {
+    let LoadedScene::Plain(scene) = scene_file::load("bed-small").expect("preset") else {
+        panic!("bed-small is a plain scene")
+    };
+    scene
+}
 
 fn run_bed(threads: usize, steps: u64) -> Summary {
-    run_scene(scene::load("bed-small").expect("preset"), threads, steps)
+    run_scene(bed_small(), threads, steps)
 }
 
 fn run_scene(scene: scene::Scene, threads: usize, steps: u64) -> Summary {
@@ -17,7 +25,7 @@ fn run_scene(scene: scene::Scene, threads: usize, steps: u64) -> Summary {
         progress: false,
         force_chains: None,
     };
-    let s = run(&scene, &opts).expect("run");
+    let s = run(&LoadedScene::Plain(scene), &opts).expect("run");
     assert!(s.error.is_none(), "{:?}", s.error);
     s
 }
@@ -59,7 +67,7 @@ fn golden_hash() {
 
 #[test]
 fn bonds_keep_the_same_bits_for_one_two_and_three_threads() {
-    let mut scene = scene::load("bed-small").expect("preset");
+    let mut scene = bed_small();
     scene.bond = Some(scene::BondSpec {
         modulus: None,
         stiffness_ratio: None,

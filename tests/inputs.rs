@@ -184,13 +184,14 @@ fn a_packing_larger_than_the_memory_is_refused_before_parsing() {
     // that no machine holds, and takes a few.
     let dir = Scratch::new("memory-packing");
     dir.write("p.csv", "x,y,z,r\n0.5,0.5,0.5,0.04\n");
-    let scene = sionne_host::scene::parse(PLAIN, "s.toml", &dir.0).expect("parses");
+    let loaded = sionne_host::scene_file::parse(PLAIN, "s.toml", &dir.0).expect("parses");
+    let scene = loaded.scene();
     let many = 1usize << 40;
-    let e = check_memory(&scene, capacity(&scene, many, 0, 0.0, 0.0), many, 0, "x")
+    let e = check_memory(scene, capacity(scene, many, 0, 0.0, 0.0), many, 0, "x")
         .expect_err("a trillion particles do not fit");
     assert_eq!(e.particles, many);
     assert!(e.to_string().contains("[particles] packing"), "{e}");
-    check_memory(&scene, capacity(&scene, 10, 0, 0.0, 0.0), 10, 0, "x").expect("ten fit");
+    check_memory(scene, capacity(scene, 10, 0, 0.0, 0.0), 10, 0, "x").expect("ten fit");
 }
 
 // ---- 1: an empty measurement window is refused ---------------------------------------
@@ -414,7 +415,7 @@ fn segment_and_cache_messages_name_the_scene_file() {
 
 mod any_value_at_any_key {
     use proptest::prelude::*;
-    use sionne_host::{build, packing, run, scene};
+    use sionne_host::{build, packing, run, scene_file};
     use std::path::{Path, PathBuf};
 
     /// The shipped scene files (every preset and the file scenes beside them).
@@ -546,16 +547,17 @@ mod any_value_at_any_key {
     /// (a pylon scene's settling steps are left out: minutes each) — and, for a plain
     /// scene that passes, two steps run.
     fn take(text: &str, dir: &Path) -> Result<(), String> {
-        let scene = scene::parse(text, "case.toml", dir).map_err(|e| e.0)?;
-        let particles = packing::load_particles(&scene).map_err(|e| e.0)?;
-        let built = build::build(&scene, &particles)?;
+        let loaded = scene_file::parse(text, "case.toml", dir).map_err(|e| e.0)?;
+        let scene = loaded.scene();
+        let particles = packing::load_particles(scene).map_err(|e| e.0)?;
+        let built = build::build(scene, &particles)?;
         if let Some(available) = build::available_memory() {
             assert!(
                 built.capacity.storage_bytes() <= available,
                 "sized storage beyond the memory"
             );
         }
-        if scene.pylon.is_some() {
+        if loaded.pylon().is_some() {
             return Ok(());
         }
         let opts = run::RunOptions {
@@ -566,7 +568,7 @@ mod any_value_at_any_key {
             progress: false,
             force_chains: None,
         };
-        match run::run(&scene, &opts)?.error {
+        match run::run(&loaded, &opts)?.error {
             Some(e) => Err(e),
             None => Ok(()),
         }

@@ -338,7 +338,7 @@ fn reproducible(rec: &Recording) -> Vec<(u64, String, Event)> {
 
 /// Record `preset` for `steps` steps in process (the regeneration recipe of `recordings/`).
 pub fn record_in_process(preset: &str, steps: u64, every: u64, frames: u64, path: &Path) {
-    let scene = sionne_host::scene::load(preset).expect("preset");
+    let scene = sionne_host::scene_file::load(preset).expect("preset");
     let opts = RunOptions {
         length: Some(Length::Steps(steps)),
         threads: 1,
@@ -608,7 +608,7 @@ fn the_shipped_recording_regenerates() {
     let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../recordings/mini-plug.mcap");
     let dir = Scratch::new("regenerate");
     let path = dir.path("mini-plug.mcap");
-    let scene = sionne_host::scene::load("mini-plug").expect("preset");
+    let scene = sionne_host::scene_file::load("mini-plug").expect("preset");
     let opts = RunOptions {
         length: Some(Length::Duration(0.1)),
         threads: 2,

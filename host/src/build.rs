@@ -132,22 +132,13 @@ pub fn build(scene: &Scene, particles: &[ParticleInit]) -> Result<Built, String>
     })
 }
 
-/// Largest neighbour skin a scene may ask for, in mean radii. The list is rebuilt when a
-/// particle may have moved half the skin, so a skin of 8 radii already lets a particle
-/// travel 4 radii between rebuilds — rebuilds are rare long before that — while the pairs
-/// listed grow with the cube of the reach 2 + skin: 320 a particle at 8, forty times the
-/// default's 8. Beyond it the pair table only grows (at 1 000 the table of `bed-small`
-/// alone would need terabytes).
-pub const MAX_SKIN_RATIO: f64 = 8.0;
-
-/// Largest `run.pairs_per_particle` a scene may ask for: the pairs in reach of a particle
-/// at [`MAX_SKIN_RATIO`] are about 320, with bonds kept to their breaking stretch a few more.
-pub const MAX_PAIRS_PER_PARTICLE: u64 = 1024;
+/// The limits a scene's `[run]` keys are checked against (defined with those checks).
+pub use crate::scene::{MAX_PAIRS_PER_PARTICLE, MAX_SKIN_RATIO};
 
 /// The storage capacities of `scene` for `particles` particles (largest radius `r_max` and
 /// mean radius `mean_radius`, m; `r_max = 0` when not known yet: the grid then gets the
-/// default cells) touching `walls` walls. A pylon scene's flow touches the floor, the end
-/// walls and the pylon: three wall slots a particle.
+/// default cells) touching `walls` walls. A tiled scene's flow (a pylon scene) touches the
+/// floor, the end walls and the pylon: [`crate::scene::Tiling::wall_contacts_per_particle`] slots a particle.
 #[must_use]
 pub fn capacity(
     scene: &Scene,
@@ -160,8 +151,10 @@ pub fn capacity(
     // arithmetic below exact (the estimate is then refused, never wrapped).
     let particles = particles.min(1 << 40);
     let mut capacity = Capacity::for_particles(particles, walls);
-    if scene.pylon.is_some() {
-        capacity.wall_contacts = particles.saturating_mul(3).saturating_add(64);
+    if let Some(t) = scene.tiling {
+        capacity.wall_contacts = particles
+            .saturating_mul(t.wall_contacts_per_particle)
+            .saturating_add(64);
     }
     capacity.bonds = scene.bond.is_some();
     let floor = match scene.run.pairs_per_particle {
@@ -189,7 +182,7 @@ pub fn capacity(
 #[must_use]
 pub fn host_bytes_per_particle(scene: &Scene) -> u64 {
     let init = std::mem::size_of::<ParticleInit>() as u64;
-    let lists = if scene.pylon.is_some() { 3 } else { 1 };
+    let lists = if scene.tiling.is_some() { 3 } else { 1 };
     lists * init + 16 + std::mem::size_of::<Sphere>() as u64
 }
 
@@ -296,7 +289,7 @@ pub fn check_memory(
     if fits {
         return Ok(());
     }
-    let fewer = if scene.pylon.is_some() {
+    let fewer = if scene.tiling.is_some() {
         "a smaller flow ([flow] length, width or height)"
     } else {
         match scene.particles.source {

@@ -5,6 +5,7 @@ use crate::output::{self, stdout};
 use crate::probe::{ProbeOptions, DEFAULT_SAMPLE_EVERY};
 use crate::run::{self, Length, RunOptions};
 use crate::scene;
+use crate::scene_file;
 use crate::telemetry::{TelemetryOptions, DEFAULT_PREFIX};
 use clap::{Parser, Subcommand};
 use std::fmt::Write as _;
@@ -407,11 +408,11 @@ fn run_command(args: &RunArgs) -> Result<(), Error> {
     if args.particles_every == Some(0) {
         return Err("--particles-every must be at least 1".into());
     }
-    let scene = scene::load(&args.scene).map_err(|e| e.to_string())?;
-    if args.force_chains.is_some() && scene.pylon.is_none() {
+    let loaded = scene_file::load(&args.scene).map_err(|e| e.to_string())?;
+    if args.force_chains.is_some() && loaded.pylon().is_none() {
         return Err(format!(
             "--force-chains: {} is not a pylon scene (no [flow] section)",
-            scene.origin
+            loaded.scene().origin
         )
         .into());
     }
@@ -425,7 +426,7 @@ fn run_command(args: &RunArgs) -> Result<(), Error> {
     .into_iter()
     .filter_map(|(o, p)| p.map(|p| (o, p)))
     .collect();
-    let checked = output::check(&named, &inputs(args, &scene))?;
+    let checked = output::check(&named, &inputs(args, loaded.scene()))?;
     let summary_path = checked.iter().find(|o| o.option == "--summary");
     let opts = RunOptions {
         length: args
@@ -448,7 +449,7 @@ fn run_command(args: &RunArgs) -> Result<(), Error> {
         telemetry,
         sample_every: args.sample_every,
     });
-    let summary = run::run_with(&scene, &opts, probe.as_ref())?;
+    let summary = run::run_with(&loaded, &opts, probe.as_ref())?;
     if let Some(path) = summary_path {
         path.write_whole(summary.to_json().as_bytes())?;
     }

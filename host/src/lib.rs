@@ -22,6 +22,7 @@ pub mod pylon;
 pub mod replay;
 pub mod run;
 pub mod scene;
+pub mod scene_file;
 pub mod stand_in;
 pub mod study;
 pub mod sweep;

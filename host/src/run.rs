@@ -8,6 +8,7 @@ use crate::error::Error;
 use crate::output::set::{Outputs, TelemetrySetup};
 use crate::probe::{self, ProbeOptions};
 use crate::scene::Scene;
+use crate::scene_file::LoadedScene;
 use crate::threads::Threads;
 use sionne_kernel::{Params, World};
 
@@ -36,7 +37,7 @@ impl Scenario for Plain<'_> {
 /// # Errors
 ///
 /// One line for a scene that cannot run (before any step).
-pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, Error> {
+pub fn run(scene: &LoadedScene, opts: &RunOptions) -> Result<Summary, Error> {
     run_with(scene, opts, None)
 }
 
@@ -47,14 +48,22 @@ pub fn run(scene: &Scene, opts: &RunOptions) -> Result<Summary, Error> {
 ///
 /// As [`run`], and telemetry that cannot be opened.
 pub fn run_with(
-    scene: &Scene,
+    scene: &LoadedScene,
     opts: &RunOptions,
     telemetry: Option<&ProbeOptions>,
 ) -> Result<Summary, Error> {
     crate::interrupt::install()?;
-    if let Some(ps) = &scene.pylon {
-        return crate::pylon::flow::run(scene, ps, opts, telemetry);
+    match scene {
+        LoadedScene::Plain(scene) => run_plain(scene, opts, telemetry),
+        LoadedScene::Pylon(scene, ps) => crate::pylon::flow::run(scene, ps, opts, telemetry),
     }
+}
+
+fn run_plain(
+    scene: &Scene,
+    opts: &RunOptions,
+    telemetry: Option<&ProbeOptions>,
+) -> Result<Summary, Error> {
     let particles = crate::packing::load_particles(scene).map_err(|e| e.to_string())?;
     let Built {
         params,

@@ -71,11 +71,8 @@ fn check_generated_fits(
     spec: &GenerateSpec,
     count: usize,
 ) -> Result<(), SceneError> {
-    let (n, walls) = match &scene.pylon {
-        Some(ps) => {
-            let t = crate::pylon::geometry::tile(ps);
-            (count.saturating_mul(t.n[0]).saturating_mul(t.n[1]), 3)
-        }
+    let (n, walls) = match scene.tiling {
+        Some(t) => (count.saturating_mul(t.copies), 3),
         None => (count, scene.walls.len() + usize::from(scene.domain.floor)),
     };
     let capacity = crate::build::capacity(scene, n, walls, spec.radius_max, spec.radius_mean);
@@ -197,7 +194,7 @@ fn check_particles(
                 "radius {:?} m with density {rho} kg/m³ gives {what} beyond the range of the \
                  kernel's {} arithmetic: give the radius in metres",
                 p.radius,
-                crate::run::precision()
+                sionne_kernel::math::PRECISION
             )));
         }
         if p.kind == 0 {
@@ -243,7 +240,7 @@ fn check_particles(
             labels.label(b),
             labels.place(a),
             particles[b].position,
-            crate::run::precision()
+            sionne_kernel::math::PRECISION
         )));
     }
     Ok(())

@@ -1,4 +1,9 @@
-use super::super::scene::{self, parse, ContactSpec, DomainSpec, RunSpec, WallSpec};
+use super::super::scene::{self, ContactSpec, DomainSpec, RunSpec, Scene, SceneError, WallSpec};
+
+/// A plain scene from TOML `text`, as the scene loader reads one.
+fn parse(text: &str, origin: &str, base: &Path) -> Result<Scene, SceneError> {
+    scene::parse_plain(&scene::root_table(text, origin, base)?, origin, text, base)
+}
 use super::rng::*;
 use super::*;
 use std::path::PathBuf;
@@ -57,7 +62,7 @@ fn scene_with(source: ParticleSource, periodic: [bool; 3], walls: Vec<WallSpec>)
         walls,
         bond: None,
         source_text: String::new(),
-        pylon: None,
+        tiling: None,
     }
 }
 
@@ -323,18 +328,6 @@ fn load_particles_generates_and_validates() {
             && e.contains("penetrates [[wall]] #1 by more than its radius"),
         "{e}"
     );
-}
-
-#[test]
-fn presets_generate_valid_packings() {
-    for (name, _) in scene::presets() {
-        let sc = scene::load(name).expect("preset");
-        let p = load_particles(&sc).expect("preset particles");
-        assert!(!p.is_empty(), "{name}");
-    }
-    let bed = scene::load("bed").expect("bed");
-    let p = load_particles(&bed).expect("bed particles");
-    assert_eq!(p.len(), 23 * 23 * 42);
 }
 
 #[test]

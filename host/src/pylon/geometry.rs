@@ -481,10 +481,9 @@ pub fn approach_probes_over(s: &PylonScene, (x0, x1): (f64, f64)) -> Vec<Velocit
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene;
 
     fn mini() -> PylonScene {
-        scene::load("mini-plug").unwrap().pylon.unwrap()
+        super::super::parse::preset("mini-plug").1
     }
 
     #[test]
@@ -536,7 +535,7 @@ mod tests {
         assert_eq!(t.n, [2, 1]);
         assert!((t.size[0] * t.n[0] as f64 - s.flow.length).abs() < 1e-12);
         assert_eq!(cell_heights(&s), vec![0.25, 0.75, 1.25]);
-        let full = scene::load("vdls-plug").unwrap().pylon.unwrap();
+        let full = super::super::parse::preset("vdls-plug").1;
         assert_eq!(cell_heights(&full), vec![0.5, 1.5, 2.5, 3.5]);
         assert_eq!(tile(&full).n, [5, 4]);
     }
@@ -573,7 +572,7 @@ mod tests {
     #[test]
     fn shear_segments_move_with_the_profile_at_their_mid_height() {
         // vdls-shear's geometry in walls mode (the preset runs recirculating).
-        let mut s = scene::load("vdls-shear").unwrap().pylon.unwrap();
+        let mut s = super::super::parse::preset("vdls-shear").1;
         s.flow.mode = Mode::Walls;
         let (walls, pylon) = walls(&s, true).unwrap();
         assert_eq!(pylon, walls.len() - 1);

@@ -257,11 +257,10 @@ fn near_pylon(ps: &PylonScene, p: [f64; 2]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::window_samples;
-    use crate::scene;
 
     #[test]
     fn the_window_counts_the_samples_the_instruments_take() {
-        let mut ps = scene::load("mini-plug").unwrap().pylon.unwrap();
+        let mut ps = super::super::parse::preset("mini-plug").1;
         ps.sensors.rate = 1000.0;
         ps.sensors.start = 0.1;
         // dt = 1e-4 s: a sample every 10 steps, at 0.1 s (step 1000) … 0.3 s (step 3000).

@@ -7,18 +7,25 @@
 use super::{FlowSpec, GrainSpec, Mode, ProfileKind, PylonScene, PylonSpec, SensorSpec};
 use crate::scene::{
     self, DomainSpec, GenerateSpec, ParticleSource, ParticleSpec, RunDefaults, RunSpec, Scene,
-    SceneError, Section,
+    SceneError, Section, Tiling,
 };
 use sionne_kernel::MAX_CELLS;
 use std::path::Path;
 use toml::Table;
 
-/// Parse a pylon scene from its (base-merged) root table.
+/// Parse a pylon scene from its base-merged root table ([`scene::root_table`]): the
+/// generic scene the kernel runs (the settling's domain and generator) and the pylon
+/// scene's own tables.
 ///
 /// # Errors
 ///
 /// A one-line [`SceneError`] naming the scene, the table and the key.
-pub fn parse(root: &Table, origin: &str, text: &str, base: &Path) -> Result<Scene, SceneError> {
+pub fn parse(
+    root: &Table,
+    origin: &str,
+    text: &str,
+    base: &Path,
+) -> Result<(Scene, PylonScene), SceneError> {
     let top = Section::new(
         origin,
         String::new(),
@@ -126,7 +133,8 @@ pub fn parse(root: &Table, origin: &str, text: &str, base: &Path) -> Result<Scen
         density: g.density,
         fixed_types: Vec::new(),
     };
-    Ok(Scene {
+    let tile = super::geometry::tile(&pylon_scene);
+    let scene = Scene {
         origin: origin.to_owned(),
         domain: DomainSpec {
             lo: domain.lo,
@@ -140,8 +148,24 @@ pub fn parse(root: &Table, origin: &str, text: &str, base: &Path) -> Result<Scen
         walls: Vec::new(),
         bond,
         source_text: text.to_owned(),
-        pylon: Some(pylon_scene),
-    })
+        tiling: Some(Tiling {
+            copies: tile.n[0].saturating_mul(tile.n[1]),
+            wall_contacts_per_particle: 3,
+        }),
+    };
+    Ok((scene, pylon_scene))
+}
+
+/// The preset `name` parsed as a pylon scene (for the pylon's unit tests).
+#[cfg(test)]
+pub(crate) fn preset(name: &str) -> (Scene, PylonScene) {
+    let (_, _, text) = scene::PRESETS
+        .iter()
+        .find(|p| p.0 == name)
+        .expect("a preset");
+    let origin = format!("preset:{name}");
+    let root = scene::root_table(text, &origin, Path::new(".")).expect("parses");
+    parse(&root, &origin, text, Path::new(".")).expect("a pylon preset")
 }
 
 /// The checks that need more than one table: the end walls and the pylon as the kernel

@@ -25,39 +25,12 @@ pub(crate) use tables::{
     parse_bond, parse_contact, parse_domain, parse_particles, parse_run, parse_walls, run_spec,
     RunDefaults, BOND_KEYS, CONTACT_KEYS,
 };
+pub use tables::{MAX_PAIRS_PER_PARTICLE, MAX_SKIN_RATIO};
 
 use std::path::Path;
 use toml::Table;
 
-/// Load a scene from a TOML file or a preset name.
-///
-/// An existing file wins over a preset of the same name; relative paths in a file
-/// resolve against the file's folder.
-///
-/// # Errors
-///
-/// A one-line [`SceneError`] when the file cannot be read, the text does not parse or
-/// validate (see [`parse`]), or the name is neither a file nor a preset.
-pub fn load(name_or_path: &str) -> Result<Scene, SceneError> {
-    let path = Path::new(name_or_path);
-    let preset = PRESETS.iter().any(|p| p.0 == name_or_path);
-    if path.is_file() || (path.exists() && !preset) {
-        let text = read_scene_text(path).map_err(|e| SceneError(format!("{name_or_path}: {e}")))?;
-        let base = match path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
-        return parse(&text, name_or_path, base);
-    }
-    if let Some((name, _, text)) = PRESETS.iter().find(|p| p.0 == name_or_path) {
-        return parse(text, &format!("preset:{name}"), Path::new("."));
-    }
-    Err(SceneError(format!(
-        "unknown scene '{name_or_path}': not a file and not a preset (sionne scenes lists them)"
-    )))
-}
-
-/// The `[run]` keys of every scene (a pylon scene adds `dt_ratio`).
+/// The `[run]` keys of every scene (a scene with `[flow]` adds `dt_ratio`).
 pub(crate) const RUN_KEYS: &[&str] = &[
     "dt",
     "gravity",
@@ -69,14 +42,13 @@ pub(crate) const RUN_KEYS: &[&str] = &[
     "pairs_per_particle",
 ];
 
-/// Parse scene TOML text; `base` is the folder relative paths resolve against.
+/// The root table of scene TOML `text` from `origin` (whose folder is `base`), with its
+/// `base = …` merged in: what [`parse_plain`] and a scene with a `[flow]` table start from.
 ///
 /// # Errors
 ///
-/// A one-line [`SceneError`] naming `origin`, the table and the key: TOML syntax,
-/// unknown keys, wrong types, non-finite or out-of-range values, inconsistent
-/// geometry (walls, floor, generator region) or a missing packing file.
-pub fn parse(text: &str, origin: &str, base: &Path) -> Result<Scene, SceneError> {
+/// A one-line [`SceneError`] naming `origin`: TOML syntax, or a `base` that cannot be read.
+pub fn root_table(text: &str, origin: &str, base: &Path) -> Result<Table, SceneError> {
     let mut root: Table = text
         .parse()
         .map_err(|e: toml::de::Error| syntax_error(origin, text, &e))?;
@@ -85,13 +57,28 @@ pub fn parse(text: &str, origin: &str, base: &Path) -> Result<Scene, SceneError>
         merge(&mut merged, root);
         root = merged;
     }
-    if root.contains_key("flow") {
-        return crate::pylon::parse::parse(&root, origin, text, base);
-    }
+    Ok(root)
+}
+
+/// Parse a plain scene (no `[flow]` table) from its base-merged `root` table
+/// ([`root_table`]); `text` is the scene's own text, `base` the folder relative paths
+/// resolve against.
+///
+/// # Errors
+///
+/// A one-line [`SceneError`] naming `origin`, the table and the key: unknown keys, wrong
+/// types, non-finite or out-of-range values, inconsistent geometry (walls, floor,
+/// generator region) or a missing packing file.
+pub fn parse_plain(
+    root: &Table,
+    origin: &str,
+    text: &str,
+    base: &Path,
+) -> Result<Scene, SceneError> {
     let top = Section::new(
         origin,
         String::new(),
-        &root,
+        root,
         &["domain", "particles", "contact", "run", "wall"],
     )?;
 
@@ -137,7 +124,7 @@ pub fn parse(text: &str, origin: &str, base: &Path) -> Result<Scene, SceneError>
         walls,
         bond,
         source_text: text.to_owned(),
-        pylon: None,
+        tiling: None,
     })
 }
 

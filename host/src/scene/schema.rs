@@ -21,8 +21,20 @@ pub struct Scene {
     pub bond: Option<BondSpec>,
     /// The original text of the scene (for recording as an attachment later).
     pub source_text: String,
-    /// The pylon scene's flow, obstacle and instruments, when the scene has `[flow]`.
-    pub pylon: Option<crate::pylon::PylonScene>,
+    /// Set when the generated particles are one tile, settled and then copied across the
+    /// domain (a scene with `[flow]`): what the memory estimates need to count; None for a
+    /// plain scene, whose particles are placed as generated or read.
+    pub tiling: Option<Tiling>,
+}
+
+/// Generated particles settled as one tile and copied across the domain, flowing past an
+/// obstacle between end walls.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Tiling {
+    /// Copies of the tile placed across the domain.
+    pub copies: usize,
+    /// Wall contacts a particle may have at once (the floor, an end wall and the obstacle).
+    pub wall_contacts_per_particle: usize,
 }
 
 /// Simulation box.

@@ -8,6 +8,18 @@ use super::{
 use std::path::{Path, PathBuf};
 use toml::Value;
 
+/// Largest neighbour skin a scene may ask for, in mean radii. The list is rebuilt when a
+/// particle may have moved half the skin, so a skin of 8 radii already lets a particle
+/// travel 4 radii between rebuilds — rebuilds are rare long before that — while the pairs
+/// listed grow with the cube of the reach 2 + skin: 320 a particle at 8, forty times the
+/// default's 8. Beyond it the pair table only grows (at 1 000 the table of `bed-small`
+/// alone would need terabytes).
+pub const MAX_SKIN_RATIO: f64 = 8.0;
+
+/// Largest `run.pairs_per_particle` a scene may ask for: the pairs in reach of a particle
+/// at [`MAX_SKIN_RATIO`] are about 320, with bonds kept to their breaking stretch a few more.
+pub const MAX_PAIRS_PER_PARTICLE: u64 = 1024;
+
 /// Axis names for messages.
 const AXES: [&str; 3] = ["x", "y", "z"];
 
@@ -376,23 +388,19 @@ pub(crate) fn run_spec(s: &Section, dt: f64, d: RunDefaults) -> Result<RunSpec, 
         "skin_ratio",
         s.f64_opt("skin_ratio")?.unwrap_or(d.skin_ratio),
     )?;
-    if skin_ratio > crate::build::MAX_SKIN_RATIO {
+    if skin_ratio > MAX_SKIN_RATIO {
         return Err(s.err(
             "skin_ratio",
             format!(
                 "must be at most {} (mean radii), found {skin_ratio}: a particle may then move \
                  {} radii between list rebuilds, and a larger skin only grows the pair table \
                  (with the cube of 2 + skin_ratio)",
-                crate::build::MAX_SKIN_RATIO,
-                0.5 * crate::build::MAX_SKIN_RATIO
+                MAX_SKIN_RATIO,
+                0.5 * MAX_SKIN_RATIO
             ),
         ));
     }
-    let pairs_per_particle = s.int_opt(
-        "pairs_per_particle",
-        1,
-        crate::build::MAX_PAIRS_PER_PARTICLE,
-    )?;
+    let pairs_per_particle = s.int_opt("pairs_per_particle", 1, MAX_PAIRS_PER_PARTICLE)?;
     let dt_safety = s.positive(
         "dt_safety",
         s.f64_opt("dt_safety")?

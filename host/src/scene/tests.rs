@@ -59,6 +59,11 @@ fn temp_dir(name: &str) -> PathBuf {
     dir
 }
 
+/// A plain scene from TOML `text` (its `base` merged), as the scene loader reads one.
+fn parse(text: &str, origin: &str, base: &Path) -> Result<Scene, SceneError> {
+    parse_plain(&root_table(text, origin, base)?, origin, text, base)
+}
+
 fn parse_gen(text: &str) -> Result<Scene, SceneError> {
     parse(text, "t.toml", Path::new("."))
 }
@@ -576,82 +581,6 @@ fn syntax_errors_are_one_line_with_position() {
 }
 
 #[test]
-fn presets_all_parse_and_are_self_contained() {
-    let names: Vec<_> = presets().iter().map(|p| p.0).collect();
-    assert!(names.contains(&"bed"));
-    assert!(names.contains(&"bed-small"));
-    for (name, description) in presets() {
-        assert!(!description.is_empty());
-        let s = load(name).expect("preset loads");
-        assert_eq!(s.origin, format!("preset:{name}"));
-        assert!(
-            matches!(s.particles.source, ParticleSource::Generate(_)),
-            "preset {name} must generate its particles"
-        );
-        if let Some(ps) = &s.pylon {
-            let mode = ps.flow.mode.name();
-            assert!(
-                description.contains(mode),
-                "preset {name} runs {mode} mode, its description says {description:?}"
-            );
-        }
-    }
-    let bed = load("bed").expect("bed");
-    assert_eq!(bed.domain.hi, [2.4, 2.4, 4.27]);
-    assert_eq!(bed.domain.periodic, [true, true, false]);
-    assert!(bed.domain.floor);
-    assert_eq!(bed.run.steps, Some(2000));
-    assert_eq!(bed.run.dt, 1e-4);
-    assert_eq!(
-        bed.contact,
-        ContactSpec::Hooke {
-            kn: 6283.0,
-            kt: 2513.0,
-            gamma_n: 20.0,
-            gamma_t: 10.0,
-            mu: 0.5
-        }
-    );
-    let ParticleSource::Generate(g) = &bed.particles.source else {
-        unreachable!()
-    };
-    assert_eq!(
-        (
-            g.seed,
-            g.radius_mean,
-            g.radius_std,
-            g.radius_min,
-            g.radius_max
-        ),
-        (1, 0.040, 0.004, 0.032, 0.048)
-    );
-    let small = load("bed-small").expect("bed-small");
-    assert_eq!(small.domain.hi, [0.8, 0.8, 1.0]);
-    assert_eq!((small.contact, small.run), (bed.contact, bed.run));
-}
-
-#[test]
-fn load_file_and_unknown() {
-    let dir = temp_dir("load");
-    std::fs::write(dir.join("p.csv"), "x,y,z,r\n0.5,0.5,0.5,0.04\n").expect("write");
-    let text = edit("[particles.generate]\nseed = 7\n", "packing = 'p.csv'\n");
-    let file = dir.join("s.toml");
-    std::fs::write(&file, &text).expect("write");
-    let name = file.display().to_string();
-    let s = load(&name).expect("loads");
-    assert_eq!(s.origin, name);
-    assert_eq!(
-        s.particles.source,
-        ParticleSource::Packing(dir.join("p.csv"))
-    );
-    assert_eq!(
-        load("no-such-scene").expect_err("unknown").0,
-        "unknown scene 'no-such-scene': not a file and not a preset (sionne scenes lists them)"
-    );
-    let _ = std::fs::remove_dir_all(&dir);
-}
-
-#[test]
 fn normalize_is_lexical() {
     let n = |p: &str| normalize(Path::new(p)).display().to_string();
     assert_eq!(n("/a/b/../c/./d"), "/a/c/d");
@@ -678,12 +607,12 @@ fn base_may_be_a_scene_file_with_its_own_base_and_paths() {
     );
     // A preset as the base of the base.
     std::fs::write(
-        dir.join("sub/deeper/plug.toml"),
-        "base = 'mini-plug'\n[flow]\nvelocity = 2.0\n",
+        dir.join("sub/deeper/small.toml"),
+        "base = 'bed-small'\n[run]\nsteps = 5\n",
     )
     .expect("write");
-    let s = parse("base = 'sub/deeper/plug.toml'\n", "t.toml", &dir).expect("parses");
-    assert_eq!(s.pylon.expect("pylon").flow.velocity, 2.0);
+    let s = parse("base = 'sub/deeper/small.toml'\n", "t.toml", &dir).expect("parses");
+    assert_eq!((s.run.steps, s.domain.hi), (Some(5), [0.8, 0.8, 1.0]));
     // Errors name the file and the base.
     let e = parse("base = 'nope.toml'\n", "t.toml", &dir).expect_err("missing");
     assert!(
@@ -696,30 +625,4 @@ fn base_may_be_a_scene_file_with_its_own_base_and_paths() {
     let e = parse("base = 'no-such'\n", "t.toml", &dir).expect_err("preset");
     assert!(e.0.contains("unknown preset 'no-such'"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
-}
-
-#[test]
-fn shipped_file_scene_loads() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/drop.toml");
-    let s = load(&path.display().to_string()).expect("drop.toml loads");
-    assert!(matches!(s.particles.source, ParticleSource::Packing(_)));
-}
-
-#[test]
-fn the_format_doc_examples_parse() {
-    let doc = include_str!("../../../docs/scene-format.md");
-    let blocks: Vec<&str> = doc
-        .split("```toml\n")
-        .skip(1)
-        .map(|b| b.split("```").next().unwrap_or(""))
-        .collect();
-    assert_eq!(blocks.len(), 3, "the base, plain and pylon examples");
-    for b in &blocks {
-        let s = parse(b, "scene-format.md", Path::new(".")).unwrap_or_else(|e| panic!("{e}"));
-        assert_eq!(s.origin, "scene-format.md");
-    }
-    let plain = parse(blocks[1], "p", Path::new(".")).expect("plain");
-    assert!(plain.pylon.is_none() && plain.walls.len() == 1);
-    let pylon = parse(blocks[2], "q", Path::new(".")).expect("pylon");
-    assert_eq!(pylon.pylon.expect("pylon").sigma_coh, 15600.0);
 }

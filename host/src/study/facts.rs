@@ -227,8 +227,8 @@ fn case_scene(
         put(&mut root, key, v);
     }
     let text = toml::to_string(&root).ok()?;
-    match crate::scene::parse(&text, &c.case, &base.1) {
-        Ok(s) => s.pylon,
+    match crate::scene_file::parse(&text, &c.case, &base.1) {
+        Ok(s) => s.into_pylon(),
         Err(e) => {
             notes.push(format!(
                 "case {}: its scene does not parse ({}); the reference values are used for its mean \

@@ -19,7 +19,7 @@ pub struct Binary {
 /// The name of the build this executable is.
 #[must_use]
 pub fn current_name() -> &'static str {
-    crate::run::precision()
+    sionne_kernel::math::PRECISION
 }
 
 /// The environment variable that points at build `name`'s executable.

@@ -6,7 +6,8 @@
 //! no absolute path (a scene file base is named relative to the case folder).
 
 use super::spec::{CaseSpec, SceneRef, Spec};
-use crate::scene::{self, Scene};
+use crate::scene;
+use crate::scene_file::{self, LoadedScene};
 use std::path::{Component, Path, PathBuf};
 use toml::{Table, Value};
 
@@ -36,7 +37,7 @@ pub struct Case {
     /// The text of its `scene.toml`.
     pub scene_text: String,
     /// The scene it loads to (checked before anything runs).
-    pub scene: Scene,
+    pub scene: LoadedScene,
 }
 
 impl Case {
@@ -57,7 +58,7 @@ pub enum Stored {
 }
 
 /// The cases of `spec` for output folder `out` (absolute): ids, scene texts, and every
-/// scene loaded with [`scene::parse`].
+/// scene loaded with [`scene_file::parse`].
 ///
 /// # Errors
 ///
@@ -81,7 +82,7 @@ pub fn prepare(spec: &Spec, out: &Path) -> Result<Vec<Case>, String> {
         let origin = format!("{}: case {id}", spec.origin);
         let scene_text =
             scene_text(spec, &c, &id, &build, &dir).map_err(|e| format!("{origin}: {e}"))?;
-        let scene = scene::parse(&scene_text, &origin, &dir).map_err(|e| e.to_string())?;
+        let scene = scene_file::parse(&scene_text, &origin, &dir).map_err(|e| e.to_string())?;
         out_cases.push(Case {
             spec: c,
             id,
@@ -339,13 +340,13 @@ mod tests {
             "{}",
             c.scene_text
         );
-        assert_eq!(c.scene.pylon.as_ref().expect("pylon").grains.seed, 3);
-        assert_eq!(c.scene.run.duration, Some(0.1));
+        assert_eq!(c.scene.pylon().expect("pylon").grains.seed, 3);
+        assert_eq!(c.scene.scene().run.duration, Some(0.1));
         // Written out, it loads on its own.
         lay_out(&out, c).expect("lays out");
-        let again = scene::load(&out.join(c.folder()).join(SCENE_FILE).display().to_string())
+        let again = scene_file::load(&out.join(c.folder()).join(SCENE_FILE).display().to_string())
             .expect("reloads");
-        assert_eq!(again.pylon, c.scene.pylon);
+        assert_eq!(again.pylon(), c.scene.pylon());
         assert_eq!(stored(&out, c), Ok(Stored::Pending));
         std::fs::write(out.join(c.folder()).join(RESULT_FILE), "{\"case\":1}\n").expect("write");
         assert_eq!(stored(&out, c), Ok(Stored::Done("{\"case\":1}".into())));

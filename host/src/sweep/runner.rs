@@ -9,7 +9,7 @@
 use super::binary::{self, Binary};
 use super::case::{self, Case, Stored, STDERR_FILE, SUMMARY_FILE};
 use super::results::{self, Status};
-use crate::scene::Scene;
+use crate::scene_file::LoadedScene;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::{HashMap, VecDeque};
 use std::ffi::OsString;
@@ -27,8 +27,8 @@ const POLL: Duration = Duration::from_millis(20);
 /// folder, the run's working directory) whose scene is `scene`: the force-chain section
 /// for a pylon scene.
 #[must_use]
-pub fn extra_run_args(case_dir: &Path, scene: &Scene) -> Vec<OsString> {
-    if scene.pylon.is_some() {
+pub fn extra_run_args(case_dir: &Path, scene: &LoadedScene) -> Vec<OsString> {
+    if scene.pylon().is_some() {
         vec![
             OsString::from("--force-chains"),
             case_dir.join("force_chains.csv").into_os_string(),

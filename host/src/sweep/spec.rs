@@ -752,9 +752,9 @@ label = "fine"
                 .unwrap_or_else(|e| panic!("{name}: {e}"));
             assert!(!cases.is_empty(), "{name}");
             for c in &cases {
-                let ps = c.scene.pylon.as_ref().expect("pylon scenes");
+                let ps = c.scene.pylon().expect("pylon scenes");
                 if ps.flow.mode == crate::pylon::Mode::Walls {
-                    let duration = c.scene.run.duration.expect("a duration");
+                    let duration = c.scene.scene().run.duration.expect("a duration");
                     let travel =
                         ps.flow.velocity * crate::pylon::geometry::drive_travel(ps, duration);
                     let room = ps.pylon.x - ps.flow.wall_clearance;

@@ -230,7 +230,10 @@ fn open(path: &Path, info: &RunInfo) -> Result<Writer<BufWriter<File>>, String> 
     let program = BTreeMap::from([
         ("name".to_owned(), "sionne".to_owned()),
         ("version".to_owned(), env!("CARGO_PKG_VERSION").to_owned()),
-        ("precision".to_owned(), crate::run::precision().to_owned()),
+        (
+            "precision".to_owned(),
+            sionne_kernel::math::PRECISION.to_owned(),
+        ),
         ("scene".to_owned(), info.scene_origin.clone()),
         ("epoch_ns".to_owned(), EPOCH_NS.to_string()),
     ]);
