@@ -82,7 +82,7 @@ struct Client {
 
 /// Serve until Ctrl-C.
 pub fn bridge(opts: &BridgeOptions) -> Result<(), String> {
-    crate::interrupt::install()?;
+    crate::interrupt::install().map_err(|e| e.to_string())?;
     let listener =
         TcpListener::bind(opts.listen).map_err(|e| format!("--listen {}: {e}", opts.listen))?;
     let addr = listener

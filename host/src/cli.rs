@@ -408,7 +408,7 @@ fn run_command(args: &RunArgs) -> Result<(), Error> {
     if args.particles_every == Some(0) {
         return Err("--particles-every must be at least 1".into());
     }
-    let loaded = scene_file::load(&args.scene).map_err(|e| e.to_string())?;
+    let loaded = scene_file::load(&args.scene)?;
     if args.force_chains.is_some() && loaded.pylon().is_none() {
         return Err(format!(
             "--force-chains: {} is not a pylon scene (no [flow] section)",

@@ -49,6 +49,14 @@ pub enum Error {
     StdoutClosed,
     /// A command-line usage error (clap's first line).
     Usage(String),
+    /// A scene refused (the line names the file, the table and the key).
+    Scene(crate::scene::SceneError),
+    /// A sweep stopped (the line names the sweep file, the case or the folder).
+    Sweep(crate::sweep::SweepError),
+    /// The stop signals cannot be handled.
+    Signals(crate::interrupt::InstallError),
+    /// No pool of worker threads (`--threads`).
+    Threads(crate::threads::ThreadsError),
     /// Any other one-line message (scene, kernel, telemetry).
     Message(String),
 }
@@ -148,12 +156,40 @@ impl fmt::Display for Error {
                 }
             }
             Error::StdoutClosed => write!(f, "stdout closed"),
+            Error::Scene(e) => e.fmt(f),
+            Error::Sweep(e) => e.fmt(f),
+            Error::Signals(e) => e.fmt(f),
+            Error::Threads(e) => e.fmt(f),
             Error::Usage(m) | Error::Message(m) => f.write_str(m),
         }
     }
 }
 
 impl std::error::Error for Error {}
+
+impl From<crate::scene::SceneError> for Error {
+    fn from(e: crate::scene::SceneError) -> Error {
+        Error::Scene(e)
+    }
+}
+
+impl From<crate::sweep::SweepError> for Error {
+    fn from(e: crate::sweep::SweepError) -> Error {
+        Error::Sweep(e)
+    }
+}
+
+impl From<crate::interrupt::InstallError> for Error {
+    fn from(e: crate::interrupt::InstallError) -> Error {
+        Error::Signals(e)
+    }
+}
+
+impl From<crate::threads::ThreadsError> for Error {
+    fn from(e: crate::threads::ThreadsError) -> Error {
+        Error::Threads(e)
+    }
+}
 
 impl From<String> for Error {
     fn from(m: String) -> Error {

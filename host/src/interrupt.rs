@@ -16,7 +16,7 @@ use std::sync::OnceLock;
 static REQUESTED: AtomicBool = AtomicBool::new(false);
 /// Which signal: an index into [`NAMES`] + 1 (0: none yet).
 static WHICH: AtomicU8 = AtomicU8::new(0);
-static INSTALLED: OnceLock<Result<(), String>> = OnceLock::new();
+static INSTALLED: OnceLock<Result<(), InstallError>> = OnceLock::new();
 
 /// The signals, as the messages name them.
 const NAMES: [(Signal, &str); 3] = [
@@ -24,6 +24,30 @@ const NAMES: [(Signal, &str); 3] = [
     (Signal::SIGTERM, "SIGTERM"),
     (Signal::SIGHUP, "SIGHUP"),
 ];
+
+/// Why the stop signals cannot be handled (the system refused; nothing in a scene or an
+/// option fixes it, so the message says what failed).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum InstallError {
+    /// Blocking SIGINT, SIGTERM and SIGHUP in the calling thread failed.
+    Block(nix::errno::Errno),
+    /// The thread that waits for the signals could not be started.
+    Thread(String),
+    /// The process-wide Ctrl-C handler could not be installed.
+    Handler(String),
+}
+
+impl std::fmt::Display for InstallError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            InstallError::Block(e) => write!(f, "cannot block the stop signals: {e}"),
+            InstallError::Thread(e) => write!(f, "cannot start the signal thread: {e}"),
+            InstallError::Handler(e) => write!(f, "cannot install the Ctrl-C handler: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for InstallError {}
 
 fn on_signal(which: u8) {
     if REQUESTED.load(Ordering::SeqCst) {
@@ -38,15 +62,14 @@ fn on_signal(which: u8) {
 /// # Errors
 ///
 /// One line when the handler cannot be installed.
-pub fn install() -> Result<(), String> {
+pub fn install() -> Result<(), InstallError> {
     INSTALLED
         .get_or_init(|| {
             let mut set = SigSet::empty();
             for (s, _) in NAMES {
                 set.add(s);
             }
-            set.thread_block()
-                .map_err(|e| format!("cannot block the stop signals: {e}"))?;
+            set.thread_block().map_err(InstallError::Block)?;
             std::thread::Builder::new()
                 .name("sionne-signals".into())
                 .spawn(move || {
@@ -55,9 +78,8 @@ pub fn install() -> Result<(), String> {
                         on_signal(k as u8);
                     }
                 })
-                .map_err(|e| format!("cannot start the signal thread: {e}"))?;
-            ctrlc::set_handler(|| on_signal(1))
-                .map_err(|e| format!("cannot install the Ctrl-C handler: {e}"))
+                .map_err(|e| InstallError::Thread(e.to_string()))?;
+            ctrlc::set_handler(|| on_signal(1)).map_err(|e| InstallError::Handler(e.to_string()))
         })
         .clone()
 }

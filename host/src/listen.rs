@@ -152,7 +152,7 @@ pub fn listen(opts: &ListenOptions) -> Result<(), String> {
     if opts.count == Some(0) {
         return Err("--count must be at least 1".into());
     }
-    crate::interrupt::install()?;
+    crate::interrupt::install().map_err(|e| e.to_string())?;
     let subs = Subscribers::open(&opts.service_prefix, false)?;
     let tty = std::io::stdout().is_terminal();
     if !tty {

@@ -70,7 +70,7 @@ impl Probe {
         if opts.telemetry.particles_every == Some(0) {
             return Err("--particles-every must be at least 1".into());
         }
-        crate::interrupt::install()?;
+        crate::interrupt::install().map_err(|e| e.to_string())?;
         Ok(Probe {
             telemetry: Some(Telemetry::open(&opts.telemetry, info)?),
             instruments,

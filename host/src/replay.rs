@@ -55,7 +55,7 @@ pub fn replay(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, String>
             None => format!("{}: the recording has no messages", path.display()),
         });
     }
-    crate::interrupt::install()?;
+    crate::interrupt::install().map_err(|e| e.to_string())?;
     let mut live = Publishers::open(&opts.service_prefix)?;
     let mut report = ReplayReport::default();
     if opts.wait_for_subscriber && live.subscribers() == 0 {

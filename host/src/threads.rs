@@ -7,6 +7,43 @@ use sionne_kernel::Executor;
 /// thread's stack is reserved per worker; 10 000 workers make a 5-step run take 30 s).
 pub const MAX_THREADS: usize = 1024;
 
+/// Why a pool of worker threads cannot be had; the message names `--threads`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ThreadsError {
+    /// Zero threads.
+    Zero,
+    /// More than [`MAX_THREADS`].
+    TooMany {
+        /// The threads asked for.
+        threads: usize,
+    },
+    /// The system would not start them.
+    Start {
+        /// The threads asked for.
+        threads: usize,
+        /// rayon's message.
+        why: String,
+    },
+}
+
+impl std::fmt::Display for ThreadsError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ThreadsError::Zero => f.write_str("--threads must be at least 1"),
+            ThreadsError::TooMany { threads } => write!(
+                f,
+                "--threads {threads}: at most {MAX_THREADS} (this machine has {} cores)",
+                std::thread::available_parallelism().map_or(1, std::num::NonZero::get)
+            ),
+            ThreadsError::Start { threads, why } => {
+                write!(f, "cannot start {threads} threads: {why}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for ThreadsError {}
+
 /// Runs each phase's chunks on `threads` worker threads.
 pub struct Threads {
     pool: Option<rayon::ThreadPool>,
@@ -15,15 +52,16 @@ pub struct Threads {
 
 impl Threads {
     /// A pool of `threads` workers (1: run on the calling thread, no pool).
-    pub fn new(threads: usize) -> Result<Threads, String> {
+    ///
+    /// # Errors
+    ///
+    /// No threads, more than [`MAX_THREADS`], or a pool the system would not start.
+    pub fn new(threads: usize) -> Result<Threads, ThreadsError> {
         if threads == 0 {
-            return Err("--threads must be at least 1".into());
+            return Err(ThreadsError::Zero);
         }
         if threads > MAX_THREADS {
-            return Err(format!(
-                "--threads {threads}: at most {MAX_THREADS} (this machine has {} cores)",
-                std::thread::available_parallelism().map_or(1, std::num::NonZero::get)
-            ));
+            return Err(ThreadsError::TooMany { threads });
         }
         let pool = if threads > 1 {
             Some(
@@ -31,7 +69,10 @@ impl Threads {
                     .num_threads(threads)
                     .thread_name(|k| format!("sionne-{k}"))
                     .build()
-                    .map_err(|e| format!("cannot start {threads} threads: {e}"))?,
+                    .map_err(|e| ThreadsError::Start {
+                        threads,
+                        why: e.to_string(),
+                    })?,
             )
         } else {
             None

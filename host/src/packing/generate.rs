@@ -27,16 +27,102 @@ pub(super) struct Lattice {
     pub(super) total: usize,
 }
 
+/// Why a generator cannot fill its region (displayed without the scene's prefix; each
+/// message names the `[particles.generate]` key to change).
+#[derive(Debug, Clone, PartialEq)]
+pub enum GenerateError {
+    /// Not 0 < `radius_min` ≤ `radius_max` (finite).
+    RadiusBounds {
+        /// `radius_min`, m.
+        min: f64,
+        /// `radius_max`, m.
+        max: f64,
+    },
+    /// `radius_mean` outside the bounds.
+    MeanOutside {
+        /// `radius_mean`, m.
+        mean: f64,
+    },
+    /// A negative or non-finite `radius_std`.
+    Std {
+        /// `radius_std`, m.
+        std: f64,
+    },
+    /// The region holds no lattice cell along an axis.
+    RegionTooSmall {
+        /// The region's length along the axis, m.
+        len: f64,
+        /// The axis.
+        axis: &'static str,
+        /// The lattice pitch, m.
+        pitch: f64,
+    },
+    /// More than [`MAX_GENERATED`] particles.
+    TooMany {
+        /// The particles the region would hold.
+        total: usize,
+    },
+    /// The truncation rejects almost every draw.
+    Truncation {
+        /// `radius_min`, m.
+        min: f64,
+        /// `radius_max`, m.
+        max: f64,
+        /// `radius_mean`, m.
+        mean: f64,
+        /// `radius_std`, m.
+        std: f64,
+    },
+}
+
+impl std::fmt::Display for GenerateError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            GenerateError::RadiusBounds { min, max } => write!(
+                f,
+                "radius_min, radius_max: need 0 < radius_min <= radius_max, found {min}, {max}"
+            ),
+            GenerateError::MeanOutside { mean } => write!(
+                f,
+                "radius_mean: must lie in [radius_min, radius_max], found {mean}"
+            ),
+            GenerateError::Std { std } => write!(f, "radius_std: must be >= 0, found {std}"),
+            GenerateError::RegionTooSmall { len, axis, pitch } => write!(
+                f,
+                "region: {len} m along {axis} holds no lattice cell of {pitch} m \
+                 (2·radius_max + gap)"
+            ),
+            GenerateError::TooMany { total } => write!(
+                f,
+                "region: would generate {total} particles (limit {MAX_GENERATED}); \
+                 set count or shrink the region"
+            ),
+            GenerateError::Truncation {
+                min,
+                max,
+                mean,
+                std,
+            } => write!(
+                f,
+                "radius_std: the truncation [{min}, {max}] rejects almost every draw of \
+                 N({mean}, {std}²)"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for GenerateError {}
+
 impl Lattice {
     /// The lattice of `spec` (see the module docs), checked against [`MAX_GENERATED`]
-    /// before anything is allocated. Errors are messages without the scene prefix.
+    /// before anything is allocated.
     // Lattice counts are checked against MAX_GENERATED before the casts.
     #[allow(
         clippy::cast_possible_truncation,
         clippy::cast_sign_loss,
         clippy::cast_precision_loss
     )]
-    pub(super) fn of(spec: &GenerateSpec) -> Result<Lattice, String> {
+    pub(super) fn of(spec: &GenerateSpec) -> Result<Lattice, GenerateError> {
         let (rmin, rmax, mean, std) = (
             spec.radius_min,
             spec.radius_max,
@@ -44,17 +130,16 @@ impl Lattice {
             spec.radius_std,
         );
         if !(rmin > 0.0 && rmin <= rmax && rmax.is_finite()) {
-            return Err(format!(
-                "radius_min, radius_max: need 0 < radius_min <= radius_max, found {rmin}, {rmax}"
-            ));
+            return Err(GenerateError::RadiusBounds {
+                min: rmin,
+                max: rmax,
+            });
         }
         if !(rmin <= mean && mean <= rmax) {
-            return Err(format!(
-                "radius_mean: must lie in [radius_min, radius_max], found {mean}"
-            ));
+            return Err(GenerateError::MeanOutside { mean });
         }
         if !(std >= 0.0 && std.is_finite()) {
-            return Err(format!("radius_std: must be >= 0, found {std}"));
+            return Err(GenerateError::Std { std });
         }
         let pitch = rmax * (2.0 + GAP_RATIO);
         let mut n = [0_usize; 3];
@@ -63,11 +148,11 @@ impl Lattice {
             let len = spec.hi[k] - spec.lo[k];
             let m = (len / pitch).floor();
             if !(m >= 1.0 && len.is_finite()) {
-                return Err(format!(
-                    "region: {len} m along {} holds no lattice cell of {pitch} m \
-                     (2·radius_max + gap)",
-                    AXES[k]
-                ));
+                return Err(GenerateError::RegionTooSmall {
+                    len,
+                    axis: AXES[k],
+                    pitch,
+                });
             }
             // Larger counts are refused below anyway; this keeps the cast exact.
             n[k] = m.min(MAX_GENERATED as f64 + 1.0) as usize;
@@ -76,19 +161,16 @@ impl Lattice {
         let sites = n[0].saturating_mul(n[1]).saturating_mul(n[2]);
         let total = spec.count.map_or(sites, |c| c.min(sites));
         if total > MAX_GENERATED {
-            return Err(format!(
-                "region: would generate {total} particles (limit {MAX_GENERATED}); \
-                 set count or shrink the region"
-            ));
+            return Err(GenerateError::TooMany { total });
         }
         Ok(Lattice { n, cell, total })
     }
 }
 
 /// Fill the generator's region with a jittered simple-cubic lattice (see the module
-/// docs). Errors are messages without the scene prefix.
+/// docs).
 #[cfg(test)]
-pub(super) fn generate(spec: &GenerateSpec) -> Result<Vec<ParticleInit>, String> {
+pub(super) fn generate(spec: &GenerateSpec) -> Result<Vec<ParticleInit>, GenerateError> {
     generate_on(spec, &Lattice::of(spec)?)
 }
 
@@ -97,7 +179,7 @@ pub(super) fn generate(spec: &GenerateSpec) -> Result<Vec<ParticleInit>, String>
 pub(super) fn generate_on(
     spec: &GenerateSpec,
     lattice: &Lattice,
-) -> Result<Vec<ParticleInit>, String> {
+) -> Result<Vec<ParticleInit>, GenerateError> {
     let Lattice { n, cell, total } = *lattice;
     let mut rng = Rng::new(spec.seed);
     let mut out = Vec::with_capacity(total);
@@ -130,7 +212,7 @@ pub(super) fn generate_on(
 }
 
 /// A radius from the normal distribution truncated (by rejection) to the bounds.
-fn draw_radius(rng: &mut Rng, spec: &GenerateSpec) -> Result<f64, String> {
+fn draw_radius(rng: &mut Rng, spec: &GenerateSpec) -> Result<f64, GenerateError> {
     if spec.radius_std <= 0.0 || spec.radius_min >= spec.radius_max {
         return Ok(spec.radius_mean.max(spec.radius_min).min(spec.radius_max));
     }
@@ -140,8 +222,10 @@ fn draw_radius(rng: &mut Rng, spec: &GenerateSpec) -> Result<f64, String> {
             return Ok(r);
         }
     }
-    Err(format!(
-        "radius_std: the truncation [{}, {}] rejects almost every draw of N({}, {}²)",
-        spec.radius_min, spec.radius_max, spec.radius_mean, spec.radius_std
-    ))
+    Err(GenerateError::Truncation {
+        min: spec.radius_min,
+        max: spec.radius_max,
+        mean: spec.radius_mean,
+        std: spec.radius_std,
+    })
 }

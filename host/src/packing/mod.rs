@@ -31,6 +31,7 @@ pub use lammps::write_lammps_data;
 use csv::parse_csv;
 #[cfg(test)]
 use generate::generate;
+pub use generate::GenerateError;
 use generate::{generate_on, Lattice};
 use lammps::parse_lammps_data;
 

@@ -281,13 +281,18 @@ fn generator_edge_cases() {
         ..s.clone()
     })
     .expect_err("too thin");
-    assert!(e.contains("along y holds no lattice cell"), "{e}");
+    assert!(
+        matches!(e, GenerateError::RegionTooSmall { axis: "y", .. })
+            && e.to_string().contains("along y holds no lattice cell"),
+        "{e}"
+    );
     let e = generate(&GenerateSpec {
         hi: [1e4, 1e4, 1e4],
         ..s.clone()
     })
     .expect_err("too many");
-    assert!(e.contains("would generate"), "{e}");
+    assert!(matches!(e, GenerateError::TooMany { .. }), "{e}");
+    assert!(e.to_string().contains("would generate"), "{e}");
     generate(&GenerateSpec {
         hi: [1e4, 1e4, 1e4],
         count: Some(10),
@@ -299,7 +304,8 @@ fn generator_edge_cases() {
         ..s
     })
     .expect_err("min > max");
-    assert!(e.contains("radius_min"), "{e}");
+    assert!(matches!(e, GenerateError::RadiusBounds { .. }), "{e}");
+    assert!(e.to_string().contains("radius_min"), "{e}");
 }
 
 #[test]

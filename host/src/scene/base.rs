@@ -9,23 +9,49 @@ use toml::{Table, Value};
 /// not one (reading it whole would only fill the memory).
 pub(crate) const MAX_SCENE_BYTES: u64 = 4 << 20;
 
+/// Why a scene file's text cannot be read (displayed without the file's name: the caller
+/// puts it in front).
+#[derive(Debug)]
+pub(crate) enum UnreadableScene {
+    /// The system's error.
+    Io(std::io::Error),
+    /// A device, FIFO or folder.
+    NotAFile,
+    /// Larger than [`MAX_SCENE_BYTES`].
+    TooLarge {
+        /// Its size, bytes.
+        bytes: u64,
+    },
+}
+
+impl std::fmt::Display for UnreadableScene {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            UnreadableScene::Io(e) => write!(f, "cannot read: {e}"),
+            UnreadableScene::NotAFile => {
+                f.write_str("not a regular file (a device, FIFO or folder): a scene is a TOML file")
+            }
+            UnreadableScene::TooLarge { bytes } => write!(
+                f,
+                "{bytes} bytes, more than a scene file holds (at most {MAX_SCENE_BYTES}): is \
+                 this a scene?"
+            ),
+        }
+    }
+}
+
 /// The text of a scene file: a regular file (a symlink to one is fine) of at most
 /// [`MAX_SCENE_BYTES`]; a device (`/dev/zero`), FIFO or folder is refused without reading,
-/// so that it can neither fill the memory nor block. Errors are messages without a prefix.
-pub(crate) fn read_scene_text(path: &Path) -> Result<String, String> {
-    let meta = std::fs::metadata(path).map_err(|e| format!("cannot read: {e}"))?;
+/// so that it can neither fill the memory nor block.
+pub(crate) fn read_scene_text(path: &Path) -> Result<String, UnreadableScene> {
+    let meta = std::fs::metadata(path).map_err(UnreadableScene::Io)?;
     if !meta.is_file() {
-        return Err(
-            "not a regular file (a device, FIFO or folder): a scene is a TOML file".to_owned(),
-        );
+        return Err(UnreadableScene::NotAFile);
     }
     if meta.len() > MAX_SCENE_BYTES {
-        return Err(format!(
-            "{} bytes, more than a scene file holds (at most {MAX_SCENE_BYTES}): is this a scene?",
-            meta.len()
-        ));
+        return Err(UnreadableScene::TooLarge { bytes: meta.len() });
     }
-    std::fs::read_to_string(path).map_err(|e| format!("cannot read: {e}"))
+    std::fs::read_to_string(path).map_err(UnreadableScene::Io)
 }
 
 /// How deep `base` may chain (a file whose base is a file …), to catch cycles.

@@ -61,6 +61,52 @@ pub fn cargo_command(name: &str) -> String {
     }
 }
 
+/// Why a build's executable is not there; the message names where it was looked for and
+/// the command that makes it.
+#[derive(Debug)]
+pub enum BinaryError {
+    /// `SIONNE_BIN_<NAME>` names something that is not a file.
+    NotAFile {
+        /// The build.
+        name: String,
+        /// The environment variable.
+        var: String,
+        /// Its value.
+        value: String,
+    },
+    /// Neither the variable nor `sionne-NAME` beside this executable.
+    NotFound {
+        /// The build.
+        name: String,
+        /// The environment variable.
+        var: String,
+        /// The file name looked for beside this executable.
+        sibling: String,
+    },
+    /// This executable cannot be found.
+    CurrentExe(std::io::Error),
+}
+
+impl std::fmt::Display for BinaryError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            BinaryError::NotAFile { name, var, value } => {
+                write!(f, "build '{name}': {var} = {value} is not a file")
+            }
+            BinaryError::NotFound { name, var, sibling } => write!(
+                f,
+                "build '{name}' not found: no {var} and no {sibling} beside this executable \
+                 ({} build); make it with: {}",
+                current_name(),
+                cargo_command(name)
+            ),
+            BinaryError::CurrentExe(e) => write!(f, "cannot find this executable: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for BinaryError {}
+
 /// The executable of build `name` (None: the current build), given the current
 /// executable `current` and the environment lookup `env`.
 ///
@@ -71,7 +117,7 @@ pub fn resolve_with(
     name: Option<&str>,
     current: &Path,
     env: impl Fn(&str) -> Option<String>,
-) -> Result<Binary, String> {
+) -> Result<Binary, BinaryError> {
     let name = name.unwrap_or(current_name());
     let var = env_var(name);
     if let Some(p) = env(&var).filter(|p| !p.is_empty()) {
@@ -82,7 +128,11 @@ pub fn resolve_with(
                 path,
             });
         }
-        return Err(format!("build '{name}': {var} = {p} is not a file"));
+        return Err(BinaryError::NotAFile {
+            name: name.to_owned(),
+            var,
+            value: p,
+        });
     }
     if name == current_name() {
         return Ok(Binary {
@@ -97,14 +147,13 @@ pub fn resolve_with(
             path: sibling,
         });
     }
-    Err(format!(
-        "build '{name}' not found: no {var} and no {} beside this executable ({} build); make it with: {}",
-        sibling
+    Err(BinaryError::NotFound {
+        name: name.to_owned(),
+        var,
+        sibling: sibling
             .file_name()
             .map_or_else(String::new, |f| f.to_string_lossy().into_owned()),
-        current_name(),
-        cargo_command(name)
-    ))
+    })
 }
 
 /// [`resolve_with`] for this process: `std::env::current_exe()` and the environment.
@@ -112,9 +161,8 @@ pub fn resolve_with(
 /// # Errors
 ///
 /// As [`resolve_with`], or when the current executable cannot be found.
-pub fn resolve(name: Option<&str>) -> Result<Binary, String> {
-    let current =
-        std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
+pub fn resolve(name: Option<&str>) -> Result<Binary, BinaryError> {
+    let current = std::env::current_exe().map_err(BinaryError::CurrentExe)?;
     resolve_with(name, &current, |v| std::env::var(v).ok())
 }
 
@@ -134,7 +182,9 @@ mod tests {
             (current_name(), exe.as_path())
         );
         assert_eq!(env_var("f32-approx"), "SIONNE_BUILD_F32_APPROX");
-        let e = resolve_with(Some("f32-approx"), &exe, none).expect_err("missing");
+        let e = resolve_with(Some("f32-approx"), &exe, none)
+            .expect_err("missing")
+            .to_string();
         assert!(!e.contains('\n'));
         assert!(
             e.starts_with("build 'f32-approx' not found: no SIONNE_BUILD_F32_APPROX"),
@@ -149,7 +199,9 @@ mod tests {
         let o = other.display().to_string();
         let b = resolve_with(Some("f32-approx"), &exe, |_| Some(o.clone())).expect("var");
         assert_eq!(b.path, other);
-        let e = resolve_with(Some("x"), &exe, |_| Some("/no/such/file".into())).expect_err("bad");
+        let e = resolve_with(Some("x"), &exe, |_| Some("/no/such/file".into()))
+            .expect_err("bad")
+            .to_string();
         assert!(
             e.contains("SIONNE_BUILD_X = /no/such/file is not a file"),
             "{e}"

@@ -5,6 +5,7 @@
 //! overrides, so that `sionne run DIR/cases/<id>/scene.toml` reruns it alone; it holds
 //! no absolute path (a scene file base is named relative to the case folder).
 
+use super::error::{OverrideConflict, SweepError};
 use super::spec::{CaseSpec, SceneRef, Spec};
 use crate::scene;
 use crate::scene_file::{self, LoadedScene};
@@ -63,7 +64,7 @@ pub enum Stored {
 /// # Errors
 ///
 /// One line naming the sweep file and the case: conflicting keys, or the scene refused.
-pub fn prepare(spec: &Spec, out: &Path) -> Result<Vec<Case>, String> {
+pub fn prepare(spec: &Spec, out: &Path) -> Result<Vec<Case>, SweepError> {
     let cases = spec.expand();
     let width = (cases.len().saturating_sub(1)).to_string().len().max(3);
     let keys: Vec<&str> = cases
@@ -81,8 +82,11 @@ pub fn prepare(spec: &Spec, out: &Path) -> Result<Vec<Case>, String> {
         let dir = out.join(CASES).join(&id);
         let origin = format!("{}: case {id}", spec.origin);
         let scene_text =
-            scene_text(spec, &c, &id, &build, &dir).map_err(|e| format!("{origin}: {e}"))?;
-        let scene = scene_file::parse(&scene_text, &origin, &dir).map_err(|e| e.to_string())?;
+            scene_text(spec, &c, &id, &build, &dir).map_err(|why| SweepError::Overrides {
+                origin: origin.clone(),
+                why,
+            })?;
+        let scene = scene_file::parse(&scene_text, &origin, &dir)?;
         out_cases.push(Case {
             spec: c,
             id,
@@ -154,7 +158,7 @@ fn scene_text(
     id: &str,
     build: &str,
     dir: &Path,
-) -> Result<String, String> {
+) -> Result<String, OverrideConflict> {
     let base = match &spec.scene {
         SceneRef::Preset(name) => name.clone(),
         SceneRef::File(path) => relative_path(&scene::normalize(dir), path)
@@ -165,7 +169,7 @@ fn scene_text(
     for (key, value) in &c.overrides {
         insert_dotted(&mut table, key, value.clone())?;
     }
-    let body = toml::to_string(&table).map_err(|e| format!("cannot write the scene: {e}"))?;
+    let body = toml::to_string(&table).map_err(|e| OverrideConflict::Write(e.to_string()))?;
     Ok(format!(
         "# Sweep case {id} (build {build}); rerun it alone, from the sweep's output\n\
          # folder, with: sionne run {CASES}/{id}/{SCENE_FILE}\n\
@@ -175,24 +179,26 @@ fn scene_text(
 }
 
 /// Set `a.b.c = value` in `table`, creating the tables on the way.
-fn insert_dotted(table: &mut Table, key: &str, value: Value) -> Result<(), String> {
+fn insert_dotted(table: &mut Table, key: &str, value: Value) -> Result<(), OverrideConflict> {
     let parts: Vec<&str> = key.split('.').collect();
-    let (last, path) = parts.split_last().ok_or("empty key")?;
+    let (last, path) = parts.split_last().ok_or(OverrideConflict::Empty)?;
     let mut t = table;
     for (k, p) in path.iter().enumerate() {
         let entry = t
             .entry((*p).to_owned())
             .or_insert_with(|| Value::Table(Table::new()));
         let Value::Table(inner) = entry else {
-            return Err(format!(
-                "{key}: conflicts with the key {} (a value, not a table)",
-                parts[..=k].join(".")
-            ));
+            return Err(OverrideConflict::BelowValue {
+                key: key.to_owned(),
+                at: parts[..=k].join("."),
+            });
         };
         t = inner;
     }
     if matches!(t.get(*last), Some(Value::Table(_))) {
-        return Err(format!("{key}: conflicts with keys below it ({key}.…)"));
+        return Err(OverrideConflict::AboveKeys {
+            key: key.to_owned(),
+        });
     }
     t.insert((*last).to_owned(), value);
     Ok(())
@@ -221,7 +227,7 @@ pub fn relative_path(from: &Path, to: &Path) -> PathBuf {
 ///
 /// One line when the folder has a result whose scene is not this case's (the sweep
 /// changed: results must not mix), or an unreadable result.
-pub fn stored(out: &Path, case: &Case) -> Result<Stored, String> {
+pub fn stored(out: &Path, case: &Case) -> Result<Stored, SweepError> {
     let dir = out.join(case.folder());
     let result = dir.join(RESULT_FILE);
     if !result.is_file() {
@@ -230,22 +236,18 @@ pub fn stored(out: &Path, case: &Case) -> Result<Stored, String> {
     let shown = Path::new(CASES).join(&case.id);
     let scene = std::fs::read_to_string(dir.join(SCENE_FILE)).unwrap_or_default();
     if scene != case.scene_text {
-        return Err(format!(
-            "{}: holds a result for a different scene than this sweep makes for case {} (the \
-             sweep changed since it ran): use another --out folder, or remove that case folder \
-             to rerun it",
-            shown.display(),
-            case.id
-        ));
+        return Err(SweepError::OtherScene {
+            folder: shown,
+            case: case.id.clone(),
+        });
     }
     let line = std::fs::read_to_string(&result)
-        .map_err(|e| format!("{}/{RESULT_FILE}: cannot read: {e}", shown.display()))?;
+        .map_err(|e| SweepError::file(shown.join(RESULT_FILE), "cannot read", e))?;
     let line = line.trim_end().to_owned();
     if serde_json::from_str::<serde_json::Value>(&line).is_err() || line.contains('\n') {
-        return Err(format!(
-            "{}/{RESULT_FILE}: not a one-line JSON result (remove it to rerun the case)",
-            shown.display()
-        ));
+        return Err(SweepError::BadResult {
+            file: shown.join(RESULT_FILE),
+        });
     }
     // A run that a signal or an output failure ended is run again.
     if super::results::Status::of_line(&line) == Some(super::results::Status::Failed) {
@@ -260,13 +262,13 @@ pub fn stored(out: &Path, case: &Case) -> Result<Stored, String> {
 /// # Errors
 ///
 /// One line naming the file that could not be written.
-pub fn lay_out(out: &Path, case: &Case) -> Result<(), String> {
+pub fn lay_out(out: &Path, case: &Case) -> Result<(), SweepError> {
     let dir = out.join(case.folder());
-    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    std::fs::create_dir_all(&dir).map_err(|e| SweepError::file(&dir, "", e))?;
     for stale in [SUMMARY_FILE, RESULT_FILE] {
         let p = dir.join(stale);
         if p.exists() {
-            std::fs::remove_file(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+            std::fs::remove_file(&p).map_err(|e| SweepError::file(&p, "", e))?;
         }
     }
     write_atomic(&dir.join(SCENE_FILE), &case.scene_text)
@@ -278,11 +280,11 @@ pub fn lay_out(out: &Path, case: &Case) -> Result<(), String> {
 /// # Errors
 ///
 /// One line naming the file.
-pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
+pub fn write_atomic(path: &Path, text: &str) -> Result<(), SweepError> {
     let tmp = path.with_extension(format!("tmp{}", std::process::id()));
     std::fs::write(&tmp, text)
         .and_then(|()| std::fs::rename(&tmp, path))
-        .map_err(|e| format!("{}: cannot write: {e}", path.display()))
+        .map_err(|e| SweepError::file(path, "cannot write", e))
 }
 
 #[cfg(test)]
@@ -347,15 +349,18 @@ mod tests {
         let again = scene_file::load(&out.join(c.folder()).join(SCENE_FILE).display().to_string())
             .expect("reloads");
         assert_eq!(again.pylon(), c.scene.pylon());
-        assert_eq!(stored(&out, c), Ok(Stored::Pending));
+        assert_eq!(stored(&out, c).ok(), Some(Stored::Pending));
         std::fs::write(out.join(c.folder()).join(RESULT_FILE), "{\"case\":1}\n").expect("write");
-        assert_eq!(stored(&out, c), Ok(Stored::Done("{\"case\":1}".into())));
+        assert_eq!(
+            stored(&out, c).ok(),
+            Some(Stored::Done("{\"case\":1}".into()))
+        );
         std::fs::write(
             out.join(c.folder()).join(SCENE_FILE),
             "base = 'mini-shear'\n",
         )
         .expect("write");
-        let e = stored(&out, c).expect_err("conflict");
+        let e = stored(&out, c).expect_err("conflict").to_string();
         assert!(e.contains("different scene"), "{e}");
         let _ = std::fs::remove_dir_all(&root);
     }
@@ -369,7 +374,9 @@ mod tests {
             "s",
         )
         .expect("parses");
-        let e = prepare(&s, Path::new("/tmp/x")).expect_err("conflict");
+        let e = prepare(&s, Path::new("/tmp/x"))
+            .expect_err("conflict")
+            .to_string();
         assert!(e.starts_with("s.toml: case 000-"), "{e}");
         assert!(e.contains("conflicts"), "{e}");
         let s = spec::parse(
@@ -379,7 +386,9 @@ mod tests {
             "s",
         )
         .expect("parses");
-        let e = prepare(&s, Path::new("/tmp/x")).expect_err("refused");
+        let e = prepare(&s, Path::new("/tmp/x"))
+            .expect_err("refused")
+            .to_string();
         assert!(
             e.starts_with("s.toml: case 001-steps=-1: [run] steps:"),
             "{e}"

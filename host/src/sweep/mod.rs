@@ -15,11 +15,13 @@
 
 pub mod binary;
 pub mod case;
+pub mod error;
 pub mod results;
 pub mod runner;
 pub mod slurm;
 pub mod spec;
 
+pub use error::SweepError;
 use std::path::{Path, PathBuf};
 
 /// What `sionne sweep` does.
@@ -58,17 +60,16 @@ pub struct SweepOptions {
 ///
 /// A bad sweep file, a case scene that does not load, a missing build, a case folder
 /// holding another scene's result, a file that cannot be written, or Ctrl-C.
-pub fn sweep(opts: &SweepOptions) -> Result<(), String> {
+pub fn sweep(opts: &SweepOptions) -> Result<(), SweepError> {
     let spec = spec::load(&opts.sweep)?;
     let out = std::path::absolute(&opts.out)
         .map(|p| crate::scene::normalize(&p))
-        .map_err(|e| format!("--out {}: {e}", opts.out.display()))?;
+        .map_err(|source| out_error(&opts.out, source))?;
     let cases = case::prepare(&spec, &out)?;
     let shown = opts.out.display();
     match opts.action {
         Action::Collect => {
-            let missing =
-                results::collect(&out, &spec, &cases).map_err(|e| format!("{shown}/{e}"))?;
+            let missing = results::collect(&out, &spec, &cases).map_err(|e| e.in_out(&opts.out))?;
             note_strangers(&out, &opts.out, &cases);
             let done = cases.len() - missing.len();
             println!(
@@ -85,12 +86,12 @@ pub fn sweep(opts: &SweepOptions) -> Result<(), String> {
             Ok(())
         }
         Action::EmitSlurm => {
-            std::fs::create_dir_all(&out).map_err(|e| format!("--out {shown}: {e}"))?;
+            std::fs::create_dir_all(&out).map_err(|source| out_error(&opts.out, source))?;
             results::write_index(&out, &spec, &cases)?;
             let binary = match std::env::var("SIONNE") {
                 Ok(s) if !s.is_empty() => s,
                 _ => std::env::current_exe()
-                    .map_err(|e| format!("cannot find this executable: {e}"))?
+                    .map_err(SweepError::CurrentExe)?
                     .display()
                     .to_string(),
             };
@@ -108,18 +109,17 @@ pub fn sweep(opts: &SweepOptions) -> Result<(), String> {
         }
         Action::Task(k) => {
             let Some(case) = cases.get(k) else {
-                return Err(format!(
-                    "--task {k}: the sweep has {} cases (0 to {})",
-                    cases.len(),
-                    cases.len().saturating_sub(1)
-                ));
+                return Err(SweepError::NoSuchTask {
+                    task: k,
+                    cases: cases.len(),
+                });
             };
             let bins = runner::binaries(&spec.origin, std::slice::from_ref(case))?;
             std::fs::create_dir_all(out.join(case::CASES))
-                .map_err(|e| format!("--out {shown}: {e}"))?;
+                .map_err(|source| out_error(&opts.out, source))?;
             let (status, skipped) =
                 runner::run_task(&out, case, &bins[&case.build].path, spec.threads)
-                    .map_err(|e| format!("{shown}/{e}"))?;
+                    .map_err(|e| e.in_out(&opts.out))?;
             let status = status.map_or("unknown", results::Status::name);
             let how = if skipped {
                 " (had a result: skipped)"
@@ -135,9 +135,9 @@ pub fn sweep(opts: &SweepOptions) -> Result<(), String> {
                 .iter()
                 .map(|c| case::stored(&out, c))
                 .collect::<Result<Vec<_>, _>>()
-                .map_err(|e| format!("{shown}/{e}"))?;
+                .map_err(|e| e.in_out(&opts.out))?;
             std::fs::create_dir_all(out.join(case::CASES))
-                .map_err(|e| format!("--out {shown}: {e}"))?;
+                .map_err(|source| out_error(&opts.out, source))?;
             results::write_index(&out, &spec, &cases)?;
             note_strangers(&out, &opts.out, &cases);
             let tally = runner::run_local(
@@ -158,10 +158,9 @@ pub fn sweep(opts: &SweepOptions) -> Result<(), String> {
             );
             print!("{}", tally.table());
             if tally.not_run > 0 {
-                return Err(format!(
-                    "interrupted: {} case(s) not run; the same command resumes",
-                    tally.not_run
-                ));
+                return Err(SweepError::Interrupted {
+                    not_run: tally.not_run,
+                });
             }
             Ok(())
         }
@@ -169,13 +168,20 @@ pub fn sweep(opts: &SweepOptions) -> Result<(), String> {
 }
 
 /// How the Slurm task names the sweep: a shipped name as is, a file by absolute path.
-fn sweep_argument(spec: &spec::Spec) -> Result<String, String> {
+fn sweep_argument(spec: &spec::Spec) -> Result<String, SweepError> {
     if spec.origin.starts_with("sweep:") {
         return Ok(spec.argument.clone());
     }
     std::path::absolute(Path::new(&spec.argument))
         .map(|p| crate::scene::normalize(&p).display().to_string())
-        .map_err(|e| format!("{}: {e}", spec.argument))
+        .map_err(|e| SweepError::file(&spec.argument, "", e))
+}
+
+fn out_error(out: &Path, source: std::io::Error) -> SweepError {
+    SweepError::Out {
+        out: out.to_owned(),
+        source,
+    }
 }
 
 /// Say how many folders in `out/cases` are not cases of this sweep (they are ignored).

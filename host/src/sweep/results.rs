@@ -12,6 +12,7 @@
 //! it again).
 
 use super::case::{self, Case, Stored};
+use super::error::SweepError;
 use super::spec::Spec;
 use serde::ser::{SerializeMap, Serializer};
 use serde::Serialize;
@@ -208,7 +209,7 @@ fn stderr_line(stderr: &str, exit_code: i32) -> String {
 /// # Errors
 ///
 /// One line naming the file that could not be written.
-pub fn write_all(out: &Path, cases: &[Case], lines: &[Option<String>]) -> Result<(), String> {
+pub fn write_all(out: &Path, cases: &[Case], lines: &[Option<String>]) -> Result<(), SweepError> {
     let mut jsonl = String::new();
     for line in lines.iter().flatten() {
         jsonl.push_str(line);
@@ -343,7 +344,7 @@ fn push_row<'a>(text: &mut String, cells: impl Iterator<Item = &'a str>) {
 /// # Errors
 ///
 /// One line naming the file that could not be written.
-pub fn write_index(out: &Path, spec: &Spec, cases: &[Case]) -> Result<(), String> {
+pub fn write_index(out: &Path, spec: &Spec, cases: &[Case]) -> Result<(), SweepError> {
     #[derive(Serialize)]
     struct Entry<'a> {
         #[serde(flatten)]
@@ -370,7 +371,7 @@ pub fn write_index(out: &Path, spec: &Spec, cases: &[Case]) -> Result<(), String
 /// # Errors
 ///
 /// A case folder with a result of another scene (see [`case::stored`]), or a write error.
-pub fn collect(out: &Path, spec: &Spec, cases: &[Case]) -> Result<Vec<String>, String> {
+pub fn collect(out: &Path, spec: &Spec, cases: &[Case]) -> Result<Vec<String>, SweepError> {
     let mut lines = Vec::with_capacity(cases.len());
     let mut missing = Vec::new();
     for c in cases {
@@ -382,7 +383,7 @@ pub fn collect(out: &Path, spec: &Spec, cases: &[Case]) -> Result<Vec<String>, S
             }
         }
     }
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    std::fs::create_dir_all(out).map_err(|e| SweepError::file(out, "", e))?;
     write_index(out, spec, cases)?;
     write_all(out, cases, &lines)?;
     Ok(missing)

@@ -8,6 +8,7 @@
 
 use super::binary::{self, Binary};
 use super::case::{self, Case, Stored, STDERR_FILE, SUMMARY_FILE};
+use super::error::SweepError;
 use super::results::{self, Status};
 use crate::scene_file::LoadedScene;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -56,12 +57,15 @@ pub enum Outcome {
 ///
 /// One line naming the sweep file, the first case of a missing build and the cargo
 /// command that makes it.
-pub fn binaries(origin: &str, cases: &[Case]) -> Result<HashMap<String, Binary>, String> {
+pub fn binaries(origin: &str, cases: &[Case]) -> Result<HashMap<String, Binary>, SweepError> {
     let mut out = HashMap::new();
     for c in cases {
         if !out.contains_key(&c.build) {
-            let b = binary::resolve(Some(&c.build))
-                .map_err(|e| format!("{origin}: case {}: {e}", c.id))?;
+            let b = binary::resolve(Some(&c.build)).map_err(|why| SweepError::Binary {
+                origin: origin.to_owned(),
+                case: c.id.clone(),
+                why,
+            })?;
             out.insert(c.build.clone(), b);
         }
     }
@@ -74,12 +78,17 @@ pub fn binaries(origin: &str, cases: &[Case]) -> Result<HashMap<String, Binary>,
 /// # Errors
 ///
 /// One line when a file of the case cannot be written or read back.
-pub fn run_case(out: &Path, case: &Case, binary: &Path, threads: usize) -> Result<Outcome, String> {
+pub fn run_case(
+    out: &Path,
+    case: &Case,
+    binary: &Path,
+    threads: usize,
+) -> Result<Outcome, SweepError> {
     let folder = case.folder();
     let dir = out.join(&folder);
     let stderr_path = dir.join(STDERR_FILE);
-    let stderr = std::fs::File::create(&stderr_path)
-        .map_err(|e| format!("{}: {e}", stderr_path.display()))?;
+    let stderr =
+        std::fs::File::create(&stderr_path).map_err(|e| SweepError::file(&stderr_path, "", e))?;
     let mut cmd = Command::new(binary);
     cmd.current_dir(out)
         .arg("run")
@@ -122,7 +131,12 @@ pub fn run_case(out: &Path, case: &Case, binary: &Path, threads: usize) -> Resul
                     return Ok(Outcome::Interrupted);
                 }
                 Ok(None) => std::thread::sleep(POLL),
-                Err(e) => return Err(format!("case {}: waiting for the run: {e}", case.id)),
+                Err(source) => {
+                    return Err(SweepError::Wait {
+                        case: case.id.clone(),
+                        source,
+                    })
+                }
             }
         },
     };
@@ -148,14 +162,14 @@ pub fn run_if_pending(
     case: &Case,
     binary: &Path,
     threads: usize,
-) -> Result<Outcome, String> {
+) -> Result<Outcome, SweepError> {
     match case::stored(out, case)? {
         Stored::Done(line) => Ok(Outcome::FoundDone(line)),
         Stored::Pending => run_case(out, case, binary, threads),
     }
 }
 
-fn finish(dir: &Path, status: Status, text: String) -> Result<Outcome, String> {
+fn finish(dir: &Path, status: Status, text: String) -> Result<Outcome, SweepError> {
     case::write_atomic(&dir.join(case::RESULT_FILE), &format!("{text}\n"))?;
     Ok(Outcome::Finished(status, text))
 }
@@ -250,7 +264,7 @@ pub fn run_local(
     stored: Vec<Stored>,
     bins: &HashMap<String, Binary, impl std::hash::BuildHasher + Sync>,
     opts: &LocalOptions,
-) -> Result<Tally, String> {
+) -> Result<Tally, SweepError> {
     crate::interrupt::install()?;
     let mut tally = Tally::default();
     let mut lines: Vec<Option<String>> = Vec::with_capacity(cases.len());
@@ -288,7 +302,7 @@ pub fn run_local(
         say(format!("{skipped} case(s) have a result already: skipped"));
     }
     let queue = Mutex::new(pending);
-    let (tx, rx) = mpsc::channel::<(usize, Result<Outcome, String>, Duration)>();
+    let (tx, rx) = mpsc::channel::<(usize, Result<Outcome, SweepError>, Duration)>();
     let mut failure = None;
     std::thread::scope(|scope| {
         for _ in 0..jobs {
@@ -380,7 +394,7 @@ pub fn run_task(
     case: &Case,
     binary: &Path,
     threads: usize,
-) -> Result<(Option<Status>, bool), String> {
+) -> Result<(Option<Status>, bool), SweepError> {
     crate::interrupt::install()?;
     if let Stored::Done(line) = case::stored(out, case)? {
         return Ok((Status::of_line(&line), true));
@@ -389,10 +403,9 @@ pub fn run_task(
     match run_case(out, case, binary, threads)? {
         Outcome::Finished(status, _) => Ok((Some(status), false)),
         Outcome::FoundDone(line) => Ok((Status::of_line(&line), true)),
-        Outcome::Interrupted => Err(format!(
-            "case {}: interrupted; run the task again to redo it",
-            case.id
-        )),
+        Outcome::Interrupted => Err(SweepError::TaskInterrupted {
+            case: case.id.clone(),
+        }),
     }
 }
 

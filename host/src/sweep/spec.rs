@@ -189,17 +189,30 @@ pub fn shipped() -> Vec<(&'static str, &'static str)> {
     SHIPPED.iter().map(|&(n, d, _)| (n, d)).collect()
 }
 
+/// A refused sweep file: one line naming the file (or the shipped sweep), the table and the
+/// key, and what to write instead.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SpecError(pub String);
+
+impl std::fmt::Display for SpecError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for SpecError {}
+
 /// Load a sweep file, or a shipped sweep by name (an existing file wins).
 ///
 /// # Errors
 ///
 /// One line: the file cannot be read, does not parse or check (see [`parse`]), or the name
 /// is neither a file nor a shipped sweep.
-pub fn load(name_or_path: &str) -> Result<Spec, String> {
+pub fn load(name_or_path: &str) -> Result<Spec, SpecError> {
     let path = Path::new(name_or_path);
     if path.is_file() {
         let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("{name_or_path}: cannot read: {e}"))?;
+            .map_err(|e| SpecError(format!("{name_or_path}: cannot read: {e}")))?;
         let dir = match path.parent() {
             Some(p) if !p.as_os_str().is_empty() => p,
             _ => Path::new("."),
@@ -220,9 +233,9 @@ pub fn load(name_or_path: &str) -> Result<Spec, String> {
             ..spec
         });
     }
-    Err(format!(
+    Err(SpecError(format!(
         "unknown sweep '{name_or_path}': not a file and not a shipped sweep (sionne sweeps lists them)"
-    ))
+    )))
 }
 
 /// Parse and check sweep TOML text from `origin`; `dir` is the folder a scene file
@@ -233,40 +246,42 @@ pub fn load(name_or_path: &str) -> Result<Spec, String> {
 /// One line naming `origin` and the key: TOML syntax, unknown top-level keys, wrong
 /// types, an empty grid list, a key that is not dotted, a key both in `[set]` and
 /// `[grid]`, no cases at all, or a scene that is neither a file nor a preset.
-pub fn parse(text: &str, origin: &str, dir: &Path, default_name: &str) -> Result<Spec, String> {
+pub fn parse(text: &str, origin: &str, dir: &Path, default_name: &str) -> Result<Spec, SpecError> {
     let root: Table = text
         .parse()
-        .map_err(|e: toml::de::Error| scene::syntax_error(origin, text, &e).0)?;
+        .map_err(|e: toml::de::Error| SpecError(scene::syntax_error(origin, text, &e).0))?;
     let order = Order::of(text);
     if let Some(key) = root.keys().find(|k| !TOP_KEYS.contains(&k.as_str())) {
-        return Err(format!(
+        return Err(SpecError(format!(
             "{origin}: unknown key '{key}' at the top level (known: {})",
             TOP_KEYS.join(", ")
-        ));
+        )));
     }
-    let string = |key: &str| -> Result<Option<&str>, String> {
+    let string = |key: &str| -> Result<Option<&str>, SpecError> {
         match root.get(key) {
             None => Ok(None),
             Some(Value::String(s)) => Ok(Some(s.as_str())),
-            Some(v) => Err(format!(
+            Some(v) => Err(SpecError(format!(
                 "{origin}: {key}: expected a string, found {}",
                 describe(v)
-            )),
+            ))),
         }
     };
     let name = string("name")?.unwrap_or(default_name).to_owned();
     if name.trim().is_empty() {
-        return Err(format!("{origin}: name: must not be empty"));
+        return Err(SpecError(format!("{origin}: name: must not be empty")));
     }
     let scene_name = string("scene")?.ok_or_else(|| {
-        format!("{origin}: scene: missing (required): a preset name or a scene file")
+        SpecError(format!(
+            "{origin}: scene: missing (required): a preset name or a scene file"
+        ))
     })?;
     let scene = resolve_scene(scene_name, origin, dir)?;
     let kind_name = string("kind")?.unwrap_or("reference");
     let kind = Kind::from_name(kind_name).ok_or_else(|| {
-        format!(
+        SpecError(format!(
             "{origin}: kind: unknown kind \"{kind_name}\" (expected \"reference\", \"accuracy\" or \"stability\")"
-        )
+        ))
     })?;
     let threads = match root.get("threads") {
         None => 1,
@@ -274,27 +289,27 @@ pub fn parse(text: &str, origin: &str, dir: &Path, default_name: &str) -> Result
             *t as usize
         }
         Some(Value::Integer(t)) => {
-            return Err(format!(
+            return Err(SpecError(format!(
                 "{origin}: threads: must be in 1..={}, found {t}",
                 crate::threads::MAX_THREADS
-            ))
+            )))
         }
         Some(v) => {
-            return Err(format!(
+            return Err(SpecError(format!(
                 "{origin}: threads: expected an integer, found {}",
                 describe(v)
-            ))
+            )))
         }
     };
 
-    let table = |key: &str| -> Result<Option<&Table>, String> {
+    let table = |key: &str| -> Result<Option<&Table>, SpecError> {
         match root.get(key) {
             None => Ok(None),
             Some(Value::Table(t)) => Ok(Some(t)),
-            Some(v) => Err(format!(
+            Some(v) => Err(SpecError(format!(
                 "{origin}: {key}: expected a table ([{key}]), found {}",
                 describe(v)
-            )),
+            ))),
         }
     };
     let mut set = Vec::new();
@@ -317,15 +332,15 @@ pub fn parse(text: &str, origin: &str, dir: &Path, default_name: &str) -> Result
             let place = format!("[grid] {key}");
             check_key(&key, origin, &place)?;
             let Value::Array(values) = value else {
-                return Err(format!(
+                return Err(SpecError(format!(
                     "{origin}: {place}: expected a list of values, found {}",
                     describe(value)
-                ));
+                )));
             };
             if values.is_empty() {
-                return Err(format!(
+                return Err(SpecError(format!(
                     "{origin}: {place}: empty list (give at least one value)"
-                ));
+                )));
             }
             for v in values {
                 check_scalar(v, origin, &place)?;
@@ -334,18 +349,18 @@ pub fn parse(text: &str, origin: &str, dir: &Path, default_name: &str) -> Result
                 }
             }
             if key == BUILD_KEY && build.is_some() || set.iter().any(|(k, _)| *k == key) {
-                return Err(format!(
+                return Err(SpecError(format!(
                     "{origin}: {place}: also in [set] (a key is either fixed or swept)"
-                ));
+                )));
             }
             grid.push((key, values.clone()));
         }
     }
     let cases = parse_cases(&root, &order, origin)?;
     if grid.is_empty() && cases.is_empty() {
-        return Err(format!(
+        return Err(SpecError(format!(
             "{origin}: nothing to run: give a [grid] or at least one [[case]]"
-        ));
+        )));
     }
     Ok(Spec {
         origin: origin.to_owned(),
@@ -362,25 +377,25 @@ pub fn parse(text: &str, origin: &str, dir: &Path, default_name: &str) -> Result
     })
 }
 
-fn parse_cases(root: &Table, order: &Order, origin: &str) -> Result<Vec<Explicit>, String> {
+fn parse_cases(root: &Table, order: &Order, origin: &str) -> Result<Vec<Explicit>, SpecError> {
     let items = match root.get("case") {
         None => return Ok(Vec::new()),
         Some(Value::Array(a)) => a,
         Some(v) => {
-            return Err(format!(
+            return Err(SpecError(format!(
                 "{origin}: case: expected an array of tables ([[case]]), found {}",
                 describe(v)
-            ))
+            )))
         }
     };
     let mut cases = Vec::with_capacity(items.len());
     for (k, item) in items.iter().enumerate() {
         let Value::Table(t) = item else {
-            return Err(format!(
+            return Err(SpecError(format!(
                 "{origin}: case: expected an array of tables ([[case]]), element {} is {}",
                 k + 1,
                 describe(item)
-            ));
+            )));
         };
         let mut case = Explicit {
             label: None,
@@ -393,10 +408,10 @@ fn parse_cases(root: &Table, order: &Order, origin: &str) -> Result<Vec<Explicit
                 "label" => match value {
                     Value::String(s) if !s.trim().is_empty() => case.label = Some(s.clone()),
                     _ => {
-                        return Err(format!(
+                        return Err(SpecError(format!(
                             "{origin}: {place}: expected a non-empty string, found {}",
                             describe(value)
-                        ))
+                        )))
                     }
                 },
                 BUILD_KEY => {
@@ -411,10 +426,10 @@ fn parse_cases(root: &Table, order: &Order, origin: &str) -> Result<Vec<Explicit
             }
         }
         if case.params.is_empty() && case.build.is_none() {
-            return Err(format!(
+            return Err(SpecError(format!(
                 "{origin}: [[case]] #{}: no scene key and no build (a case must change something)",
                 k + 1
-            ));
+            )));
         }
         cases.push(case);
     }
@@ -422,53 +437,53 @@ fn parse_cases(root: &Table, order: &Order, origin: &str) -> Result<Vec<Explicit
 }
 
 /// The scene of `scene = name`: a file relative to `dir` (it wins), else a preset.
-fn resolve_scene(name: &str, origin: &str, dir: &Path) -> Result<SceneRef, String> {
+fn resolve_scene(name: &str, origin: &str, dir: &Path) -> Result<SceneRef, SpecError> {
     let joined = dir.join(name);
     if !name.trim().is_empty() && joined.is_file() {
         let abs = std::path::absolute(&joined)
-            .map_err(|e| format!("{origin}: scene: cannot resolve '{name}': {e}"))?;
+            .map_err(|e| SpecError(format!("{origin}: scene: cannot resolve '{name}': {e}")))?;
         return Ok(SceneRef::File(scene::normalize(&abs)));
     }
     if scene::presets().iter().any(|(p, _)| *p == name) {
         return Ok(SceneRef::Preset(name.to_owned()));
     }
-    Err(format!(
+    Err(SpecError(format!(
         "{origin}: scene: '{name}' is neither a scene file (relative to the sweep file) nor a \
          preset (sionne scenes lists them)"
-    ))
+    )))
 }
 
 /// A scene override key must be dotted: `section.key`.
-fn check_key(key: &str, origin: &str, place: &str) -> Result<(), String> {
+fn check_key(key: &str, origin: &str, place: &str) -> Result<(), SpecError> {
     if key == BUILD_KEY {
         return Ok(());
     }
     let parts: Vec<&str> = key.split('.').collect();
     if parts.len() < 2 || parts.iter().any(|p| p.trim().is_empty()) {
-        return Err(format!(
+        return Err(SpecError(format!(
             "{origin}: {place}: not a scene key: expected 'section.key' (e.g. \"flow.velocity\") or 'build'"
-        ));
+        )));
     }
     if parts[0] == "base" {
-        return Err(format!(
+        return Err(SpecError(format!(
             "{origin}: {place}: the base of a case is the sweep's scene"
-        ));
+        )));
     }
     Ok(())
 }
 
-fn check_scalar(v: &Value, origin: &str, place: &str) -> Result<(), String> {
+fn check_scalar(v: &Value, origin: &str, place: &str) -> Result<(), SpecError> {
     match v {
         Value::Integer(_) | Value::Float(_) | Value::String(_) | Value::Boolean(_) => Ok(()),
-        _ => Err(format!(
+        _ => Err(SpecError(format!(
             "{origin}: {place}: expected a number, a string or a boolean, found {}",
             describe(v)
-        )),
+        ))),
     }
 }
 
 /// A build name: a non-empty string of lowercase letters, digits and `-`.
-fn build_name(v: &Value, origin: &str, place: &str) -> Result<String, String> {
+fn build_name(v: &Value, origin: &str, place: &str) -> Result<String, SpecError> {
     match v {
         Value::String(s)
             if !s.is_empty()
@@ -477,11 +492,11 @@ fn build_name(v: &Value, origin: &str, place: &str) -> Result<String, String> {
         {
             Ok(s.clone())
         }
-        _ => Err(format!(
+        _ => Err(SpecError(format!(
             "{origin}: {place}: expected a build name such as \"f32\", \"f64\" or \"f32-approx\" \
              (lowercase letters, digits, -), found {}",
             describe(v)
-        )),
+        ))),
     }
 }
 
@@ -633,12 +648,12 @@ impl Order {
 mod tests {
     use super::*;
 
-    fn spec(text: &str) -> Result<Spec, String> {
+    fn spec(text: &str) -> Result<Spec, SpecError> {
         parse(text, "s.toml", Path::new("."), "s")
     }
 
     fn err(text: &str) -> String {
-        let e = spec(text).expect_err("expected an error");
+        let e = spec(text).expect_err("expected an error").0;
         assert!(!e.contains('\n'), "multi-line: {e}");
         assert!(e.starts_with("s.toml"), "does not name the file: {e}");
         e
