@@ -6,16 +6,14 @@
 //! study's reader.
 
 use sionne_host::output::summary::{Stop, Summary};
-use sionne_tests::Scratch;
+use sionne_tests::{sionne_bin, Scratch};
 use std::os::unix::fs::FileTypeExt;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::Duration;
 
-const BIN: &str = env!("CARGO_BIN_EXE_sionne-for-tests");
-
 fn sionne(args: &[&str]) -> Output {
-    Command::new(BIN)
+    Command::new(sionne_bin!())
         .args(args)
         .stdin(Stdio::null())
         .output()
@@ -32,7 +30,7 @@ fn bed(steps: u64, args: &[&str]) -> Output {
 
 /// `sionne ARGS` started (stdin closed, stderr piped).
 fn spawn(args: &[&str]) -> std::process::Child {
-    Command::new(BIN)
+    Command::new(sionne_bin!())
         .args(args)
         .stdin(Stdio::null())
         .stderr(Stdio::piped())
@@ -373,7 +371,7 @@ fn a_full_or_closed_stdout_never_panics() {
         .write(true)
         .open("/dev/full")
         .unwrap();
-    let o = Command::new(BIN)
+    let o = Command::new(sionne_bin!())
         .arg("scenes")
         .stdout(full)
         .output()
@@ -384,7 +382,7 @@ fn a_full_or_closed_stdout_never_panics() {
     // the rest of the output): every write fails with a broken pipe.
     let (reader, writer) = nix::unistd::pipe().unwrap();
     drop(reader);
-    let child = Command::new(BIN)
+    let child = Command::new(sionne_bin!())
         .args(["inspect", s(&shipped), "--window", "0.0001"])
         .stdout(Stdio::from(writer))
         .stderr(Stdio::piped())

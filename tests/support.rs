@@ -144,3 +144,23 @@ pub const PLUG_REFERENCE_CHARTS: &[&str] = &[
     "pressure_profiles_plug",
     "force_chains",
 ];
+
+/// The `sionne` executable the end-to-end tests run as a subprocess: the one named by the
+/// environment variable `SIONNE_TEST_BIN` when it is set (to show a test failing on an
+/// older build), else `built`, this build's (what [`sionne_bin!`] passes).
+pub fn test_binary(built: &'static str) -> &'static str {
+    static CHOSEN: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    CHOSEN.get_or_init(|| match std::env::var("SIONNE_TEST_BIN") {
+        Ok(path) if !path.is_empty() => path,
+        _ => built.to_owned(),
+    })
+}
+
+/// The `sionne` executable of the end-to-end tests ([`test_binary`] of this build's
+/// `sionne-for-tests`); a macro because `CARGO_BIN_EXE_*` is known only to the test crate.
+#[macro_export]
+macro_rules! sionne_bin {
+    () => {
+        $crate::test_binary(env!("CARGO_BIN_EXE_sionne-for-tests"))
+    };
+}

@@ -6,15 +6,13 @@
 //! shipped `ci-plug` sweep of pylon scenes.
 
 use serde_json::Value;
-use sionne_tests::Scratch;
+use sionne_tests::{sionne_bin, Scratch};
 use std::path::Path;
 use std::process::{Command, Output};
 
-const BIN: &str = env!("CARGO_BIN_EXE_sionne-for-tests");
-
 /// `sionne ARGS` with extra environment variables.
 fn sionne(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut c = Command::new(BIN);
+    let mut c = Command::new(sionne_bin!());
     c.args(args);
     for (k, v) in env {
         c.env(k, v);
@@ -165,7 +163,7 @@ fn a_sweep_runs_resumes_and_reruns_a_removed_case() {
     assert_eq!(cases[3]["case"], IDS[3]);
 
     // Rerun alone from the output folder: the same state.
-    let alone = Command::new(BIN)
+    let alone = Command::new(sionne_bin!())
         .current_dir(&out)
         .args(["run", &format!("cases/{}/scene.toml", IDS[1]), "--quiet"])
         .args(["--summary", "alone.json"])
@@ -287,7 +285,7 @@ fn the_slurm_script_runs_every_task_under_bash_and_collect_gathers_them() {
     // Without a task id the script refuses.
     let none = Command::new("bash")
         .arg(&script)
-        .env("SIONNE", BIN)
+        .env("SIONNE", sionne_bin!())
         .output()
         .expect("bash");
     assert!(!none.status.success());
@@ -296,7 +294,7 @@ fn the_slurm_script_runs_every_task_under_bash_and_collect_gathers_them() {
     for k in [2, 0, 3, 1] {
         let o = Command::new("bash")
             .arg(&script)
-            .env("SIONNE", BIN)
+            .env("SIONNE", sionne_bin!())
             .env("SLURM_ARRAY_TASK_ID", k.to_string())
             .output()
             .expect("bash");
@@ -340,7 +338,7 @@ fn the_slurm_script_runs_every_task_under_bash_and_collect_gathers_them() {
     // A task again: its case has a result, so it is skipped.
     let o = Command::new("bash")
         .arg(&script)
-        .env("SIONNE", BIN)
+        .env("SIONNE", sionne_bin!())
         .env("SLURM_ARRAY_TASK_ID", "1")
         .output()
         .expect("bash");
@@ -497,7 +495,10 @@ fn a_build_runs_the_executable_its_variable_names() {
         "scene = 'bed-small'\n[set]\n'run.steps' = 3\n[grid]\nbuild = ['mine', 'other']\n",
     );
     let out = dir.path("out");
-    let env = [("SIONNE_BUILD_MINE", BIN), ("SIONNE_BUILD_OTHER", BIN)];
+    let env = [
+        ("SIONNE_BUILD_MINE", sionne_bin!()),
+        ("SIONNE_BUILD_OTHER", sionne_bin!()),
+    ];
     let o = sionne(&["sweep", s(&sweep), "--out", s(&out), "--quiet"], &env);
     assert_ok(&o);
     let rows = results(&out);
@@ -523,7 +524,7 @@ fn ctrl_c_stops_the_sweep_and_keeps_what_finished() {
         "scene = 'bed-small'\n[grid]\n'run.steps' = [3, 1000000]\n",
     );
     let out = dir.path("out");
-    let mut child = Command::new(BIN)
+    let mut child = Command::new(sionne_bin!())
         .args([
             "sweep",
             s(&sweep),
@@ -689,7 +690,7 @@ fn a_killed_case_is_failed_and_rerun_on_resume() {
     // Resume with a binary that runs: the failed case runs again and is ok.
     let o = sionne(
         &["sweep", s(&sweep), "--out", s(&out), "--quiet"],
-        &[("SIONNE_BUILD_K", BIN)],
+        &[("SIONNE_BUILD_K", sionne_bin!())],
     );
     assert_ok(&o);
     let rows = results(&out);
