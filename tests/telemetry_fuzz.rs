@@ -102,6 +102,7 @@ fn read_case(bytes: &[u8], case: &str) -> Result<(usize, Option<String>), String
             Ok((rec.messages.len(), rec.problem))
         }
         Err(e) => {
+            let e = e.to_string();
             assert!(
                 !e.contains('\n') && !e.is_empty(),
                 "{case}: one line: {e:?}"

@@ -57,6 +57,8 @@ pub enum Error {
     Signals(crate::interrupt::InstallError),
     /// No pool of worker threads (`--threads`).
     Threads(crate::threads::ThreadsError),
+    /// The settled packing of a pylon scene cannot be had.
+    Settle(crate::pylon::settle::SettleError),
     /// Any other one-line message (scene, kernel, telemetry).
     Message(String),
 }
@@ -160,6 +162,7 @@ impl fmt::Display for Error {
             Error::Sweep(e) => e.fmt(f),
             Error::Signals(e) => e.fmt(f),
             Error::Threads(e) => e.fmt(f),
+            Error::Settle(e) => e.fmt(f),
             Error::Usage(m) | Error::Message(m) => f.write_str(m),
         }
     }
@@ -188,6 +191,12 @@ impl From<crate::interrupt::InstallError> for Error {
 impl From<crate::threads::ThreadsError> for Error {
     fn from(e: crate::threads::ThreadsError) -> Error {
         Error::Threads(e)
+    }
+}
+
+impl From<crate::pylon::settle::SettleError> for Error {
+    fn from(e: crate::pylon::settle::SettleError) -> Error {
+        Error::Settle(e)
     }
 }
 

@@ -263,7 +263,7 @@ pub fn inspect(path: &Path, window: Option<f64>) -> Result<String, (Option<Strin
             ));
         }
     }
-    let rec = read::read_file(path).map_err(|e| (None, e))?;
+    let rec = read::read_file(path).map_err(|e| (None, e.to_string()))?;
     let mut text = report(&path.display().to_string(), &rec);
     if let Some(w) = window {
         text.push_str(&window_report(&rec, w));

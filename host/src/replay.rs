@@ -48,7 +48,7 @@ pub fn replay(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, String>
     if !(opts.speed.is_finite() && opts.speed > 0.0) {
         return Err(format!("--speed {}: must be a positive number", opts.speed));
     }
-    let rec = read::read_file(path)?;
+    let rec = read::read_file(path).map_err(|e| e.to_string())?;
     if rec.messages.is_empty() {
         return Err(match &rec.problem {
             Some(p) => format!("{}: nothing to replay: {p}", path.display()),

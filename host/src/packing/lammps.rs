@@ -1,6 +1,6 @@
 //! The LAMMPS/LIGGGHTS data file: read (`atom_style sphere` or `granular`) and written.
 
-use super::{parse_f64, parse_type, AXES};
+use super::{parse_f64, parse_type, ValueError, AXES};
 use crate::scene::{DomainSpec, ParticleInit, SceneError};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -80,10 +80,147 @@ pub(super) fn parse_lammps_data(
     let mut reader = DataReader::default();
     // The first line is a title, always skipped (as LAMMPS does).
     for (i, raw) in text.lines().enumerate().skip(1) {
-        reader.line(i + 1, raw).map_err(|m| err(i + 1, m))?;
+        reader
+            .line(i + 1, raw)
+            .map_err(|m| err(i + 1, m.to_string()))?;
     }
     reader.finish(name)
 }
+
+/// What is wrong with one line of a LAMMPS data file (displayed without the file and the
+/// line, which the caller puts in front).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum LineError {
+    /// A value of a column.
+    Column {
+        /// The column, as the format names it.
+        column: &'static str,
+        /// What is wrong with it.
+        why: ValueError,
+    },
+    /// A box bound of the header (`xlo`, …).
+    Bound {
+        /// The bound's name.
+        bound: String,
+        /// What is wrong with it.
+        why: ValueError,
+    },
+    /// A tilt factor of the header.
+    Tilt(ValueError),
+    /// Another number of columns than the section has.
+    Columns {
+        /// The columns the section takes, in words.
+        expected: &'static str,
+        /// The columns found.
+        found: usize,
+    },
+    /// An atom id that is not an integer ≥ 1.
+    Id(String),
+    /// A type above the header's `atom types`.
+    TypeAbove {
+        /// The type.
+        kind: u32,
+        /// The header's count.
+        types: u32,
+    },
+    /// An image flag that is not an integer.
+    ImageFlag {
+        /// The column.
+        column: &'static str,
+        /// Its text.
+        value: String,
+    },
+    /// An atom id given twice.
+    DuplicateAtom {
+        /// The id.
+        id: u64,
+        /// The line it was first given on.
+        first: usize,
+    },
+    /// A velocity given twice.
+    DuplicateVelocity {
+        /// The atom id.
+        id: u64,
+        /// The line it was first given on.
+        first: usize,
+    },
+    /// A second `Atoms` or `Velocities` section.
+    SecondSection(&'static str),
+    /// An atom style other than sphere or granular.
+    AtomStyle(String),
+    /// A line that is neither a section nor a header line.
+    UnknownSection(String),
+    /// A header count that is not an integer.
+    Count {
+        /// `atom count` or `atom type count`.
+        what: &'static str,
+        /// Its text.
+        value: String,
+    },
+    /// A box whose lower bound is not below its upper.
+    BoxOrder {
+        /// The lower bound's name.
+        lo_name: String,
+        /// The lower bound.
+        lo: String,
+        /// The upper bound's name.
+        hi_name: String,
+        /// The upper bound.
+        hi: String,
+    },
+    /// A tilted box.
+    Triclinic,
+}
+
+impl std::fmt::Display for LineError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LineError::Column { column, why } => write!(f, "column '{column}': {why}"),
+            LineError::Bound { bound, why } => write!(f, "{bound}: {why}"),
+            LineError::Tilt(why) => write!(f, "{why}"),
+            LineError::Columns { expected, found } => {
+                write!(f, "expected {expected}, found {found}")
+            }
+            LineError::Id(s) => write!(f, "column 'id': not an atom id (an integer >= 1): '{s}'"),
+            LineError::TypeAbove { kind, types } => write!(
+                f,
+                "column 'type': type {kind} exceeds the header's {types} atom types"
+            ),
+            LineError::ImageFlag { column, value } => write!(
+                f,
+                "column '{column}': not an image flag (an integer): '{value}'"
+            ),
+            LineError::DuplicateAtom { id, first } => {
+                write!(f, "atom id {id} appears twice (first on line {first})")
+            }
+            LineError::DuplicateVelocity { id, first } => write!(
+                f,
+                "velocity of atom id {id} given twice (first on line {first})"
+            ),
+            LineError::SecondSection(name) => write!(f, "second {name} section"),
+            LineError::AtomStyle(style) => write!(
+                f,
+                "Atoms style '{style}' is not supported (need atom_style sphere or granular)"
+            ),
+            LineError::UnknownSection(k) => write!(f, "unknown section or header line '{k}'"),
+            LineError::Count { what, value } => write!(f, "{what} is not an integer: '{value}'"),
+            LineError::BoxOrder {
+                lo_name,
+                lo,
+                hi_name,
+                hi,
+            } => write!(
+                f,
+                "box bound {lo_name} = {lo} is not below {hi_name} = {hi}"
+            ),
+            LineError::Triclinic => {
+                f.write_str("triclinic boxes are not supported (non-zero tilt)")
+            }
+        }
+    }
+}
+
+impl std::error::Error for LineError {}
 
 /// State of a LAMMPS data file being read.
 struct DataReader {
@@ -113,8 +250,8 @@ impl Default for DataReader {
 }
 
 impl DataReader {
-    /// One line (after the title); errors are messages without file and line.
-    fn line(&mut self, ln: usize, raw: &str) -> Result<(), String> {
+    /// One line (after the title).
+    fn line(&mut self, ln: usize, raw: &str) -> Result<(), LineError> {
         let (body, comment) = match raw.split_once('#') {
             Some((b, c)) => (b.trim(), c.trim()),
             None => (raw.trim(), ""),
@@ -133,9 +270,7 @@ impl DataReader {
             Part::Atoms => {
                 let (id, p) = parse_atom_line(&tokens, self.n_types)?;
                 if let Some((first, _)) = self.atoms.get(&id) {
-                    return Err(format!(
-                        "atom id {id} appears twice (first on line {first})"
-                    ));
+                    return Err(LineError::DuplicateAtom { id, first: *first });
                 }
                 self.atoms.insert(id, (ln, p));
                 Ok(())
@@ -143,9 +278,7 @@ impl DataReader {
             Part::Velocities => {
                 let (id, v) = parse_velocity_line(&tokens)?;
                 if let Some((first, _)) = self.velocities.get(&id) {
-                    return Err(format!(
-                        "velocity of atom id {id} given twice (first on line {first})"
-                    ));
+                    return Err(LineError::DuplicateVelocity { id, first: *first });
                 }
                 self.velocities.insert(id, (ln, v));
                 Ok(())
@@ -154,30 +287,27 @@ impl DataReader {
     }
 
     /// A section header line such as `Atoms # sphere`.
-    fn section(&mut self, keyword: &str, comment: &str) -> Result<(), String> {
+    fn section(&mut self, keyword: &str, comment: &str) -> Result<(), LineError> {
         self.part = match keyword {
             "Atoms" => {
                 if self.seen_atoms {
-                    return Err("second Atoms section".to_owned());
+                    return Err(LineError::SecondSection("Atoms"));
                 }
                 if !comment.is_empty() && comment != "sphere" && comment != "granular" {
-                    return Err(format!(
-                        "Atoms style '{comment}' is not supported \
-                         (need atom_style sphere or granular)"
-                    ));
+                    return Err(LineError::AtomStyle(comment.to_owned()));
                 }
                 self.seen_atoms = true;
                 Part::Atoms
             }
             "Velocities" => {
                 if self.seen_velocities {
-                    return Err("second Velocities section".to_owned());
+                    return Err(LineError::SecondSection("Velocities"));
                 }
                 self.seen_velocities = true;
                 Part::Velocities
             }
             k if SKIPPED_SECTIONS.contains(&k) => Part::Skip,
-            _ => return Err(format!("unknown section or header line '{keyword}'")),
+            _ => return Err(LineError::UnknownSection(keyword.to_owned())),
         };
         Ok(())
     }
@@ -228,28 +358,28 @@ impl DataReader {
 }
 
 /// `id vx vy vz wx wy wz`.
-fn parse_velocity_line(tokens: &[&str]) -> Result<(u64, [f64; 6]), String> {
+fn parse_velocity_line(tokens: &[&str]) -> Result<(u64, [f64; 6]), LineError> {
     if tokens.len() != VELOCITY_COLUMNS.len() {
-        return Err(format!(
-            "expected 7 columns (id vx vy vz wx wy wz), found {}",
-            tokens.len()
-        ));
+        return Err(LineError::Columns {
+            expected: "7 columns (id vx vy vz wx wy wz)",
+            found: tokens.len(),
+        });
     }
     let id = parse_id(tokens[0])?;
     let mut v = [0.0; 6];
     for (k, slot) in v.iter_mut().enumerate() {
-        *slot = parse_f64(tokens[k + 1])
-            .map_err(|m| format!("column '{}': {m}", VELOCITY_COLUMNS[k + 1]))?;
+        *slot = parse_f64(tokens[k + 1]).map_err(|why| LineError::Column {
+            column: VELOCITY_COLUMNS[k + 1],
+            why,
+        })?;
     }
     Ok((id, v))
 }
 
-fn parse_id(s: &str) -> Result<u64, String> {
+fn parse_id(s: &str) -> Result<u64, LineError> {
     match s.parse::<u64>() {
         Ok(id) if id >= 1 => Ok(id),
-        _ => Err(format!(
-            "column 'id': not an atom id (an integer >= 1): '{s}'"
-        )),
+        _ => Err(LineError::Id(s.to_owned())),
     }
 }
 
@@ -258,31 +388,40 @@ fn parse_header_line(
     tokens: &[&str],
     n_atoms: &mut Option<u64>,
     n_types: &mut Option<u32>,
-) -> Result<(), String> {
+) -> Result<(), LineError> {
     match tokens {
         [n, "atoms"] => {
-            *n_atoms = Some(
-                n.parse()
-                    .map_err(|_| format!("atom count is not an integer: '{n}'"))?,
-            );
+            *n_atoms = Some(n.parse().map_err(|_| LineError::Count {
+                what: "atom count",
+                value: (*n).to_owned(),
+            })?);
         }
         [n, "atom", "types"] => {
-            *n_types = Some(
-                n.parse()
-                    .map_err(|_| format!("atom type count is not an integer: '{n}'"))?,
-            );
+            *n_types = Some(n.parse().map_err(|_| LineError::Count {
+                what: "atom type count",
+                value: (*n).to_owned(),
+            })?);
         }
         [lo, hi, a, b] if a.ends_with("lo") && b.ends_with("hi") && a.len() == 3 => {
-            let lo = parse_f64(lo).map_err(|m| format!("{a}: {m}"))?;
-            let hi = parse_f64(hi).map_err(|m| format!("{b}: {m}"))?;
+            let bound = |name: &str, why| LineError::Bound {
+                bound: name.to_owned(),
+                why,
+            };
+            let lo = parse_f64(lo).map_err(|why| bound(a, why))?;
+            let hi = parse_f64(hi).map_err(|why| bound(b, why))?;
             if lo >= hi {
-                return Err(format!("box bound {a} = {lo} is not below {b} = {hi}"));
+                return Err(LineError::BoxOrder {
+                    lo_name: (*a).to_owned(),
+                    lo: lo.to_string(),
+                    hi_name: (*b).to_owned(),
+                    hi: hi.to_string(),
+                });
             }
         }
         [xy, xz, yz, "xy", "xz", "yz"] => {
             for t in [xy, xz, yz] {
-                if parse_f64(t)? != 0.0 {
-                    return Err("triclinic boxes are not supported (non-zero tilt)".to_owned());
+                if parse_f64(t).map_err(LineError::Tilt)? != 0.0 {
+                    return Err(LineError::Triclinic);
                 }
             }
         }
@@ -292,33 +431,39 @@ fn parse_header_line(
 }
 
 /// `id type diameter density x y z [ix iy iz]`.
-fn parse_atom_line(tokens: &[&str], n_types: Option<u32>) -> Result<(u64, ParticleInit), String> {
+fn parse_atom_line(
+    tokens: &[&str],
+    n_types: Option<u32>,
+) -> Result<(u64, ParticleInit), LineError> {
     if tokens.len() != 7 && tokens.len() != 10 {
-        return Err(format!(
-            "expected 7 or 10 columns (id type diameter density x y z [ix iy iz]), found {}",
-            tokens.len()
-        ));
+        return Err(LineError::Columns {
+            expected: "7 or 10 columns (id type diameter density x y z [ix iy iz])",
+            found: tokens.len(),
+        });
     }
     let id = parse_id(tokens[0])?;
-    let kind = parse_type(tokens[1]).map_err(|m| format!("column 'type': {m}"))?;
+    let kind = parse_type(tokens[1]).map_err(|why| LineError::Column {
+        column: "type",
+        why,
+    })?;
     if let Some(n) = n_types {
         if kind > n {
-            return Err(format!(
-                "column 'type': type {kind} exceeds the header's {n} atom types"
-            ));
+            return Err(LineError::TypeAbove { kind, types: n });
         }
     }
-    let num =
-        |k: usize| parse_f64(tokens[k]).map_err(|m| format!("column '{}': {m}", ATOM_COLUMNS[k]));
+    let num = |k: usize| {
+        parse_f64(tokens[k]).map_err(|why| LineError::Column {
+            column: ATOM_COLUMNS[k],
+            why,
+        })
+    };
     let diameter = num(2)?;
     let density = num(3)?;
     let position = [num(4)?, num(5)?, num(6)?];
     for k in 7..tokens.len() {
-        tokens[k].parse::<i64>().map_err(|_| {
-            format!(
-                "column '{}': not an image flag (an integer): '{}'",
-                ATOM_COLUMNS[k], tokens[k]
-            )
+        tokens[k].parse::<i64>().map_err(|_| LineError::ImageFlag {
+            column: ATOM_COLUMNS[k],
+            value: tokens[k].to_owned(),
         })?;
     }
     Ok((
@@ -344,19 +489,49 @@ fn fmt_f64(x: f64) -> String {
     }
 }
 
-fn format_lammps_data(domain: &DomainSpec, particles: &[ParticleInit]) -> Result<String, String> {
+/// A particle a LAMMPS data file cannot hold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Unwritable {
+    /// Type 0 (LAMMPS types start at 1); the particle's 1-based index.
+    TypeZero(usize),
+    /// No density.
+    NoDensity(usize),
+    /// A non-finite value.
+    NonFinite(usize),
+    /// The text could not be formatted.
+    Format,
+}
+
+impl std::fmt::Display for Unwritable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Unwritable::TypeZero(n) => {
+                write!(f, "particle {n}: atom type 0 (LAMMPS types start at 1)")
+            }
+            Unwritable::NoDensity(n) => write!(
+                f,
+                "particle {n}: no density (fill it from the scene before writing)"
+            ),
+            Unwritable::NonFinite(n) => write!(f, "particle {n}: non-finite value"),
+            Unwritable::Format => write!(f, "{}", std::fmt::Error),
+        }
+    }
+}
+
+impl std::error::Error for Unwritable {}
+
+fn format_lammps_data(
+    domain: &DomainSpec,
+    particles: &[ParticleInit],
+) -> Result<String, Unwritable> {
     let mut types = 1;
     for (i, p) in particles.iter().enumerate() {
         let n = i + 1;
         if p.kind == 0 {
-            return Err(format!(
-                "particle {n}: atom type 0 (LAMMPS types start at 1)"
-            ));
+            return Err(Unwritable::TypeZero(n));
         }
         let Some(rho) = p.density else {
-            return Err(format!(
-                "particle {n}: no density (fill it from the scene before writing)"
-            ));
+            return Err(Unwritable::NoDensity(n));
         };
         let scalars = [p.radius, rho];
         let mut all = p
@@ -366,11 +541,11 @@ fn format_lammps_data(domain: &DomainSpec, particles: &[ParticleInit]) -> Result
             .chain(&p.omega)
             .chain(&scalars);
         if !all.all(|c| c.is_finite()) {
-            return Err(format!("particle {n}: non-finite value"));
+            return Err(Unwritable::NonFinite(n));
         }
         types = types.max(p.kind);
     }
-    build_lammps_text(domain, particles, types).map_err(|e| e.to_string())
+    build_lammps_text(domain, particles, types).map_err(|_| Unwritable::Format)
 }
 
 fn build_lammps_text(

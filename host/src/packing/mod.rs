@@ -34,6 +34,7 @@ use generate::generate;
 pub use generate::GenerateError;
 use generate::{generate_on, Lattice};
 use lammps::parse_lammps_data;
+pub use lammps::LineError;
 
 use std::path::Path;
 
@@ -335,18 +336,41 @@ fn read_packing(
     }
 }
 
-pub(super) fn parse_f64(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(x) if x.is_finite() => Ok(x),
-        Ok(_) => Err(format!("not finite: '{s}'")),
-        Err(_) => Err(format!("not a number: '{s}'")),
+/// What is wrong with one value of a packing file (the caller names the column).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ValueError {
+    /// A number that is infinite or NaN.
+    NotFinite(String),
+    /// Not a number.
+    NotANumber(String),
+    /// Not an atom type (an integer ≥ 1).
+    NotAType(String),
+}
+
+impl std::fmt::Display for ValueError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ValueError::NotFinite(s) => write!(f, "not finite: '{s}'"),
+            ValueError::NotANumber(s) => write!(f, "not a number: '{s}'"),
+            ValueError::NotAType(s) => write!(f, "not an atom type (an integer >= 1): '{s}'"),
+        }
     }
 }
 
-pub(super) fn parse_type(s: &str) -> Result<u32, String> {
+impl std::error::Error for ValueError {}
+
+pub(super) fn parse_f64(s: &str) -> Result<f64, ValueError> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        Ok(_) => Err(ValueError::NotFinite(s.to_owned())),
+        Err(_) => Err(ValueError::NotANumber(s.to_owned())),
+    }
+}
+
+pub(super) fn parse_type(s: &str) -> Result<u32, ValueError> {
     match s.parse::<u32>() {
         Ok(t) if t >= 1 => Ok(t),
-        _ => Err(format!("not an atom type (an integer >= 1): '{s}'")),
+        _ => Err(ValueError::NotAType(s.to_owned())),
     }
 }
 

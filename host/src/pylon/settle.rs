@@ -47,18 +47,84 @@ pub struct Settled {
 }
 
 /// Generate and settle (or read from the cache) the packing of a pylon scene.
+/// Why the settled packing cannot be had; one line naming the scene and the key.
+#[derive(Debug)]
+pub enum SettleError {
+    /// The generator's particles, or a cached packing, refused.
+    Packing(crate::scene::SceneError),
+    /// The `[particles] cache` folder or file cannot be written.
+    Cache {
+        /// The scene.
+        origin: String,
+        /// The folder or file.
+        path: PathBuf,
+        /// The system's error.
+        source: std::io::Error,
+    },
+    /// The settling's storage cannot be laid out (the kernel's message).
+    Storage(sionne_kernel::Error),
+    /// The kernel refused a particle or stopped the settling: its explanation, naming the
+    /// scene key that fixes it.
+    Kernel(String),
+    /// The packing settled below the flow height.
+    TooFewParticles {
+        /// The scene.
+        origin: String,
+        /// The packing's top, m.
+        top_m: f64,
+        /// The flow height, m.
+        height_m: f64,
+    },
+}
+
+impl std::fmt::Display for SettleError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SettleError::Packing(e) => e.fmt(f),
+            SettleError::Cache {
+                origin,
+                path,
+                source,
+            } => write!(
+                f,
+                "{origin}: [particles] cache {}: {source}",
+                path.display()
+            ),
+            SettleError::Storage(e) => e.fmt(f),
+            SettleError::Kernel(line) => f.write_str(line),
+            SettleError::TooFewParticles {
+                origin,
+                top_m,
+                height_m,
+            } => write!(
+                f,
+                "{origin}: settling: the packing settled to {top_m:.3} m, below the flow height \
+                 {height_m} m: the generator made too few particles"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SettleError {}
+
+impl From<crate::scene::SceneError> for SettleError {
+    fn from(e: crate::scene::SceneError) -> Self {
+        SettleError::Packing(e)
+    }
+}
+
 /// `params` are the cohesionless step parameters of the settling (walls at rest).
 ///
 /// # Errors
 ///
-/// A one-line message: generator, kernel or cache-file errors.
+/// [`SettleError`]: generator, kernel or cache-file errors.
 pub fn settled_packing(
     scene: &Scene,
     ps: &PylonScene,
     params: &Params,
     threads: &Threads,
     progress: bool,
-) -> Result<Settling, String> {
+) -> Result<Settling, SettleError> {
     let generated = generate(scene, ps)?;
     let place = |tile: &[ParticleInit]| place(ps, tile);
     let cache_file = ps
@@ -67,7 +133,7 @@ pub fn settled_packing(
         .as_ref()
         .map(|dir| dir.join(format!("settled-{:016x}.data", cache_key(ps, params))));
     if let Some(path) = cache_file.as_ref().filter(|p| p.is_file()) {
-        let tile = packing::read_packing_file(path).map_err(|e| e.to_string())?;
+        let tile = packing::read_packing_file(path)?;
         return Ok(Settling::Done(Settled {
             particles: place(&tile),
             cache_file,
@@ -85,8 +151,10 @@ pub fn settled_packing(
     let wall_s = start.elapsed().as_secs_f64();
     if let Some(path) = &cache_file {
         if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir).map_err(|e| {
-                format!("{}: [particles] cache {}: {e}", scene.origin, dir.display())
+            std::fs::create_dir_all(dir).map_err(|source| SettleError::Cache {
+                origin: scene.origin.clone(),
+                path: dir.to_owned(),
+                source,
             })?;
         }
         // Write to a temporary name first: a sweep running cases in parallel never reads
@@ -98,12 +166,10 @@ pub fn settled_packing(
         };
         packing::write_lammps_data(&tmp, &domain, &settled)
             .and_then(|()| std::fs::rename(&tmp, path))
-            .map_err(|e| {
-                format!(
-                    "{}: [particles] cache {}: {e}",
-                    scene.origin,
-                    path.display()
-                )
+            .map_err(|source| SettleError::Cache {
+                origin: scene.origin.clone(),
+                path: path.clone(),
+                source,
             })?;
     }
     Ok(Settling::Done(Settled {
@@ -144,8 +210,8 @@ impl Scenario for SettleScenario<'_> {
 }
 
 /// The generator's particles for one tile.
-fn generate(scene: &Scene, ps: &PylonScene) -> Result<Vec<ParticleInit>, String> {
-    let mut particles = packing::load_particles(scene).map_err(|e| e.to_string())?;
+fn generate(scene: &Scene, ps: &PylonScene) -> Result<Vec<ParticleInit>, SettleError> {
+    let mut particles = packing::load_particles(scene)?;
     for p in &mut particles {
         p.density = Some(ps.grains.density);
     }
@@ -191,13 +257,13 @@ fn settle(
     threads: &Threads,
     progress: bool,
     generated: &[ParticleInit],
-) -> Result<Settle, String> {
+) -> Result<Settle, SettleError> {
     let mut capacity = sionne_kernel::Capacity::for_particles(generated.len(), params.walls.len());
     capacity.pairs =
         crate::build::pair_capacity(generated.len(), scene.run.skin_ratio, false, capacity.pairs);
     capacity.cells = capacity.cells.max(cell_count(params, ps.grains.radius_max));
     let mut arena = Arena::new(capacity);
-    let mut world = arena.world().map_err(|e| e.to_string())?;
+    let mut world = arena.world().map_err(SettleError::Storage)?;
     for p in generated {
         world
             .spawn(Sphere {
@@ -208,7 +274,9 @@ fn settle(
                 density: ps.grains.density as Real,
                 fixed: false,
             })
-            .map_err(|e| super::limits::explain_setup(&e, scene, ps, params, true))?;
+            .map_err(|e| {
+                SettleError::Kernel(super::limits::explain_setup(&e, scene, ps, params, true))
+            })?;
     }
     let steps = (ps.flow.settle_time / f64::from(params.dt)).ceil() as u64;
     let mut bar = Progress::new(steps, progress);
@@ -229,7 +297,7 @@ fn settle(
             let summary = Summary::of(&scene.origin, &world, params, dt, threads, &outcome);
             return Ok(Err(Box::new(summary)));
         }
-        Some((_, line)) => return Err(line.clone()),
+        Some((_, line)) => return Err(SettleError::Kernel(line.clone())),
     }
     let speeds: f64 = (0..world.len())
         .filter_map(|id| world.velocity(id))
@@ -262,11 +330,11 @@ fn settle(
         .map(|x| f64::from(x[2]))
         .fold(0.0, f64::max);
     if top < cut {
-        return Err(format!(
-            "{}: settling: the packing settled to {top:.3} m, below the flow height {} m: \
-             the generator made too few particles",
-            scene.origin, ps.flow.height
-        ));
+        return Err(SettleError::TooFewParticles {
+            origin: scene.origin.clone(),
+            top_m: top,
+            height_m: ps.flow.height,
+        });
     }
     Ok(Ok((out, mean_speed)))
 }

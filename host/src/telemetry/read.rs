@@ -12,7 +12,7 @@ use mcap::records::Record;
 use serde_json::Value;
 use sionne_kernel::{ParticleRecord, PressureSample, RunStatus, VelocitySample, MAX_CELLS};
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// A message of a recording: decoded by the reader, or on its way to the recorder's writer.
 #[derive(Clone, Debug, PartialEq)]
@@ -74,18 +74,106 @@ pub struct Recording {
     pub problem: Option<String>,
 }
 
-/// Read the file at `path` (a regular file, or a link to one).
-pub fn read_file(path: &Path) -> Result<Recording, String> {
-    let name = path.display();
-    let meta = std::fs::metadata(path).map_err(|e| format!("{name}: {e}"))?;
-    if !meta.is_file() {
-        return Err(format!(
-            "{name}: not a regular file ({}); give an MCAP recording",
-            kind(meta.file_type())
-        ));
+/// Why a file is not a recording at all (one that is cut short or damaged is read as far
+/// as it goes instead, see [`Recording::problem`]).
+#[derive(Debug)]
+pub enum ReadError {
+    /// The file cannot be read.
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The system's error.
+        source: std::io::Error,
+    },
+    /// A folder, FIFO, device or socket.
+    NotAFile {
+        /// The file.
+        path: PathBuf,
+        /// What it is, in words.
+        kind: &'static str,
+    },
+    /// No MCAP magic at the start (`path` is None for bytes held in memory).
+    NotMcap {
+        /// The file.
+        path: Option<PathBuf>,
+    },
+    /// MCAP magic, but the records cannot be read at all.
+    Unreadable {
+        /// The file (None for bytes held in memory).
+        path: Option<PathBuf>,
+        /// The MCAP reader's message.
+        why: String,
+    },
+}
+
+impl ReadError {
+    /// The error of bytes read from the file `path`.
+    fn at(self, file: &Path) -> ReadError {
+        match self {
+            ReadError::NotMcap { .. } => ReadError::NotMcap {
+                path: Some(file.to_owned()),
+            },
+            ReadError::Unreadable { why, .. } => ReadError::Unreadable {
+                path: Some(file.to_owned()),
+                why,
+            },
+            other => other,
+        }
     }
-    let bytes = std::fs::read(path).map_err(|e| format!("{name}: {e}"))?;
-    read_bytes(&bytes).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+impl std::fmt::Display for ReadError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ReadError::Io { path, source } => write!(f, "{}: {source}", path.display()),
+            ReadError::NotAFile { path, kind } => write!(
+                f,
+                "{}: not a regular file ({kind}); give an MCAP recording",
+                path.display()
+            ),
+            ReadError::NotMcap { path } | ReadError::Unreadable { path, .. } => {
+                if let Some(p) = path {
+                    write!(f, "{}: ", p.display())?;
+                }
+                match self {
+                    ReadError::Unreadable { why, .. } => {
+                        write!(f, "not a readable MCAP file ({why})")
+                    }
+                    _ => f.write_str("not an MCAP file (no MCAP magic at the start)"),
+                }
+            }
+        }
+    }
+}
+
+impl std::error::Error for ReadError {}
+
+/// Read the file at `path` (a regular file, or a link to one).
+///
+/// # Errors
+///
+/// The file cannot be read, is not a regular file, or is not MCAP.
+pub fn read_file(path: &Path) -> Result<Recording, ReadError> {
+    let io = |source| ReadError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if !meta.is_file() {
+        return Err(ReadError::NotAFile {
+            path: path.to_owned(),
+            kind: kind(meta.file_type()),
+        });
+    }
+    let bytes = std::fs::read(path).map_err(io)?;
+    read_bytes(&bytes).map_err(|e| e.at(path))
+}
+
+fn unreadable(e: &mcap::McapError) -> ReadError {
+    ReadError::Unreadable {
+        path: None,
+        why: e.to_string(),
+    }
 }
 
 /// What a file that is not a regular file is, in words.
@@ -107,9 +195,14 @@ fn kind(t: std::fs::FileType) -> &'static str {
 const MAGIC: &[u8] = b"\x89MCAP0\r\n";
 
 /// Read a recording held in memory; `Err` only when it is not an MCAP file at all.
-pub fn read_bytes(bytes: &[u8]) -> Result<Recording, String> {
+///
+/// # Errors
+///
+/// [`ReadError::NotMcap`] when the bytes do not start with the MCAP magic,
+/// [`ReadError::Unreadable`] when their records cannot be read at all.
+pub fn read_bytes(bytes: &[u8]) -> Result<Recording, ReadError> {
     if bytes.len() < MAGIC.len() || !bytes.starts_with(MAGIC) {
-        return Err("not an MCAP file (no MCAP magic at the start)".into());
+        return Err(ReadError::NotMcap { path: None });
     }
     let mut rec = Recording::default();
     if let Ok(Some(summary)) = mcap::Summary::read(bytes) {
@@ -147,13 +240,13 @@ pub fn read_bytes(bytes: &[u8]) -> Result<Recording, String> {
                 }
             }
         }
-        Err(e) => return Err(format!("not a readable MCAP file ({e})")),
+        Err(e) => return Err(unreadable(&e)),
     }
     let stream = mcap::MessageStream::new_with_options(
         bytes,
         Options::IgnoreEndMagic | Options::ValidateChunkCrcs,
     )
-    .map_err(|e| format!("not a readable MCAP file ({e})"))?;
+    .map_err(|e| unreadable(&e))?;
     for m in stream {
         if let Some((n, why)) = &bad_chunk {
             if rec.messages.len() == *n {
@@ -251,9 +344,64 @@ fn channel_info(c: &mcap::Channel<'_>) -> ChannelInfo {
     }
 }
 
+/// What is wrong with one recorded message (the field, as the schema names it).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum DecodeError {
+    /// Not JSON.
+    Json(String),
+    /// A float field holds something else.
+    NotANumber(String),
+    /// An unsigned integer field is missing or holds something else.
+    NoUnsigned(String),
+    /// An integer field beyond the u32 range.
+    AboveU32(String),
+    /// More cells than the sample type holds.
+    CountAbove(u32),
+    /// `cells` is not an array.
+    NoCells,
+    /// `cells` holds another number of entries than `count`.
+    CellsForCount {
+        /// Entries in `cells`.
+        cells: usize,
+        /// `count`.
+        count: u32,
+    },
+    /// A particle frame without its `data` string.
+    NoData,
+    /// `data` is not base64.
+    Base64(String),
+    /// `data` is not a whole number of 32-byte points.
+    Points,
+}
+
+impl std::fmt::Display for DecodeError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            DecodeError::Json(e) => write!(f, "bad JSON: {e}"),
+            DecodeError::NotANumber(key) => write!(f, "{key}: not a number"),
+            DecodeError::NoUnsigned(key) => write!(f, "no unsigned integer field {key}"),
+            DecodeError::AboveU32(key) => write!(f, "{key}: above the u32 range"),
+            DecodeError::CountAbove(count) => write!(f, "count {count} above {MAX_CELLS}"),
+            DecodeError::NoCells => f.write_str("no array field cells"),
+            DecodeError::CellsForCount { cells, count } => {
+                write!(f, "{cells} cells for count {count}")
+            }
+            DecodeError::NoData => f.write_str("no string field data"),
+            DecodeError::Base64(e) => write!(f, "data: bad base64 ({e})"),
+            DecodeError::Points => f.write_str("data: not a whole number of 32-byte points"),
+        }
+    }
+}
+
+impl std::error::Error for DecodeError {}
+
 /// Decode one message of `topic` (JSON).
-pub fn decode(topic: &str, data: &[u8]) -> Result<Event, String> {
-    let v: Value = serde_json::from_slice(data).map_err(|e| format!("bad JSON: {e}"))?;
+///
+/// # Errors
+///
+/// The message is not JSON, or a field of its topic is missing or out of range.
+pub fn decode(topic: &str, data: &[u8]) -> Result<Event, DecodeError> {
+    let v: Value = serde_json::from_slice(data).map_err(|e| DecodeError::Json(e.to_string()))?;
     Ok(match topic {
         schema::PRESSURE_TOPIC => {
             let (time_s, step, count, p, h) = cells(&v, "pressure_pa")?;
@@ -293,12 +441,11 @@ pub fn decode(topic: &str, data: &[u8]) -> Result<Event, String> {
             let data = v
                 .get("data")
                 .and_then(Value::as_str)
-                .ok_or("no string field data")?;
+                .ok_or(DecodeError::NoData)?;
             let raw = base64::engine::general_purpose::STANDARD
                 .decode(data)
-                .map_err(|e| format!("data: bad base64 ({e})"))?;
-            let p = schema::particles_from_bytes(&raw)
-                .ok_or("data: not a whole number of 32-byte points")?;
+                .map_err(|e| DecodeError::Base64(e.to_string()))?;
+            let p = schema::particles_from_bytes(&raw).ok_or(DecodeError::Points)?;
             Event::Particles(float(&v, "time_s")?, uint(&v, "step")?, p)
         }
         schema::BONDS_TOPIC => {
@@ -309,36 +456,41 @@ pub fn decode(topic: &str, data: &[u8]) -> Result<Event, String> {
 }
 
 /// A float field: left out (or `null`, as older recordings wrote it) when it was not finite.
-fn float(v: &Value, key: &str) -> Result<f64, String> {
+fn float(v: &Value, key: &str) -> Result<f64, DecodeError> {
     match v.get(key) {
         None | Some(Value::Null) => Ok(f64::NAN),
-        Some(x) => x.as_f64().ok_or_else(|| format!("{key}: not a number")),
+        Some(x) => x
+            .as_f64()
+            .ok_or_else(|| DecodeError::NotANumber(key.to_owned())),
     }
 }
 
-fn uint(v: &Value, key: &str) -> Result<u64, String> {
+fn uint(v: &Value, key: &str) -> Result<u64, DecodeError> {
     v.get(key)
         .and_then(Value::as_u64)
-        .ok_or_else(|| format!("no unsigned integer field {key}"))
+        .ok_or_else(|| DecodeError::NoUnsigned(key.to_owned()))
 }
 
-fn u32_of(v: &Value, key: &str) -> Result<u32, String> {
-    u32::try_from(uint(v, key)?).map_err(|_| format!("{key}: above the u32 range"))
+fn u32_of(v: &Value, key: &str) -> Result<u32, DecodeError> {
+    u32::try_from(uint(v, key)?).map_err(|_| DecodeError::AboveU32(key.to_owned()))
 }
 
 type Cells = (f64, u64, u32, [f64; MAX_CELLS], [f64; MAX_CELLS]);
 
-fn cells(v: &Value, key: &str) -> Result<Cells, String> {
+fn cells(v: &Value, key: &str) -> Result<Cells, DecodeError> {
     let count = u32_of(v, "count")?;
     if count as usize > MAX_CELLS {
-        return Err(format!("count {count} above {MAX_CELLS}"));
+        return Err(DecodeError::CountAbove(count));
     }
     let list = v
         .get("cells")
         .and_then(Value::as_array)
-        .ok_or("no array field cells")?;
+        .ok_or(DecodeError::NoCells)?;
     if list.len() != count as usize {
-        return Err(format!("{} cells for count {count}", list.len()));
+        return Err(DecodeError::CellsForCount {
+            cells: list.len(),
+            count,
+        });
     }
     let (mut values, mut heights) = ([0.0; MAX_CELLS], [0.0; MAX_CELLS]);
     for (i, c) in list.iter().enumerate() {
