@@ -9,6 +9,7 @@ use std::path::Path;
 /// A loaded scene: plain, or a pylon scene (the generic scene the kernel runs — the
 /// settling's domain and generator — and the pylon scene's own tables).
 #[derive(Debug, Clone, PartialEq)]
+#[allow(clippy::large_enum_variant)] // one a run, held by reference: boxing would buy nothing
 pub enum LoadedScene {
     /// A scene of `[domain]`, `[particles]`, `[contact]`, `[run]` and walls.
     Plain(Scene),

@@ -28,8 +28,8 @@ pub enum SweepError {
         origin: String,
         /// The case.
         case: String,
-        /// Where it was looked for and how to make it.
-        why: BinaryError,
+        /// Where it was looked for and how to make it (boxed: the largest variant).
+        why: Box<BinaryError>,
     },
     /// This executable cannot be found (to run the cases with, or to name in a script).
     CurrentExe(std::io::Error),
@@ -239,5 +239,14 @@ impl From<SceneError> for SweepError {
 impl From<InstallError> for SweepError {
     fn from(e: InstallError) -> Self {
         SweepError::Signals(e)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_sweep_error_stays_small() {
+        // The host's `Error` carries it; clippy's large-error bound is 128 bytes.
+        assert!(std::mem::size_of::<super::SweepError>() <= 96);
     }
 }

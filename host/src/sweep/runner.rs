@@ -64,7 +64,7 @@ pub fn binaries(origin: &str, cases: &[Case]) -> Result<HashMap<String, Binary>,
             let b = binary::resolve(Some(&c.build)).map_err(|why| SweepError::Binary {
                 origin: origin.to_owned(),
                 case: c.id.clone(),
-                why,
+                why: Box::new(why),
             })?;
             out.insert(c.build.clone(), b);
         }
