@@ -51,14 +51,14 @@ pub enum Error {
     Usage(String),
     /// A scene refused (the line names the file, the table and the key).
     Scene(crate::scene::SceneError),
-    /// A sweep stopped (the line names the sweep file, the case or the folder).
-    Sweep(crate::sweep::SweepError),
     /// The stop signals cannot be handled.
     Signals(crate::interrupt::InstallError),
     /// No pool of worker threads (`--threads`).
     Threads(crate::threads::ThreadsError),
-    /// The settled packing of a pylon scene cannot be had.
-    Settle(crate::pylon::settle::SettleError),
+    /// A typed error of a layer above this one (a sweep's `SweepError`, a pylon scene's
+    /// `SettleError`), displayed as its one line; those layers convert into it, so that
+    /// this module names none of them.
+    Layer(Box<dyn std::error::Error + Send + Sync>),
     /// Any other one-line message (scene, kernel, telemetry).
     Message(String),
 }
@@ -159,10 +159,9 @@ impl fmt::Display for Error {
             }
             Error::StdoutClosed => write!(f, "stdout closed"),
             Error::Scene(e) => e.fmt(f),
-            Error::Sweep(e) => e.fmt(f),
             Error::Signals(e) => e.fmt(f),
             Error::Threads(e) => e.fmt(f),
-            Error::Settle(e) => e.fmt(f),
+            Error::Layer(e) => e.fmt(f),
             Error::Usage(m) | Error::Message(m) => f.write_str(m),
         }
     }
@@ -176,12 +175,6 @@ impl From<crate::scene::SceneError> for Error {
     }
 }
 
-impl From<crate::sweep::SweepError> for Error {
-    fn from(e: crate::sweep::SweepError) -> Error {
-        Error::Sweep(e)
-    }
-}
-
 impl From<crate::interrupt::InstallError> for Error {
     fn from(e: crate::interrupt::InstallError) -> Error {
         Error::Signals(e)
@@ -191,12 +184,6 @@ impl From<crate::interrupt::InstallError> for Error {
 impl From<crate::threads::ThreadsError> for Error {
     fn from(e: crate::threads::ThreadsError) -> Error {
         Error::Threads(e)
-    }
-}
-
-impl From<crate::pylon::settle::SettleError> for Error {
-    fn from(e: crate::pylon::settle::SettleError) -> Error {
-        Error::Settle(e)
     }
 }
 

@@ -107,6 +107,12 @@ impl std::fmt::Display for SettleError {
 
 impl std::error::Error for SettleError {}
 
+impl From<SettleError> for crate::error::Error {
+    fn from(e: SettleError) -> Self {
+        crate::error::Error::Layer(Box::new(e))
+    }
+}
+
 impl From<crate::scene::SceneError> for SettleError {
     fn from(e: crate::scene::SceneError) -> Self {
         SettleError::Packing(e)

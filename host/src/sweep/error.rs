@@ -224,6 +224,12 @@ impl fmt::Display for SweepError {
 
 impl std::error::Error for SweepError {}
 
+impl From<SweepError> for crate::error::Error {
+    fn from(e: SweepError) -> Self {
+        crate::error::Error::Layer(Box::new(e))
+    }
+}
+
 impl From<SpecError> for SweepError {
     fn from(e: SpecError) -> Self {
         SweepError::Spec(e)
