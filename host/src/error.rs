@@ -49,6 +49,16 @@ pub enum Error {
     StdoutClosed,
     /// A command-line usage error (clap's first line).
     Usage(String),
+    /// A scene refused (the line names the file, the table and the key).
+    Scene(crate::scene::SceneError),
+    /// The stop signals cannot be handled.
+    Signals(crate::interrupt::InstallError),
+    /// No pool of worker threads (`--threads`).
+    Threads(crate::threads::ThreadsError),
+    /// A typed error of a layer above this one (a sweep's `SweepError`, a pylon scene's
+    /// `SettleError`), displayed as its one line; those layers convert into it, so that
+    /// this module names none of them.
+    Layer(Box<dyn std::error::Error + Send + Sync>),
     /// Any other one-line message (scene, kernel, telemetry).
     Message(String),
 }
@@ -148,12 +158,34 @@ impl fmt::Display for Error {
                 }
             }
             Error::StdoutClosed => write!(f, "stdout closed"),
+            Error::Scene(e) => e.fmt(f),
+            Error::Signals(e) => e.fmt(f),
+            Error::Threads(e) => e.fmt(f),
+            Error::Layer(e) => e.fmt(f),
             Error::Usage(m) | Error::Message(m) => f.write_str(m),
         }
     }
 }
 
 impl std::error::Error for Error {}
+
+impl From<crate::scene::SceneError> for Error {
+    fn from(e: crate::scene::SceneError) -> Error {
+        Error::Scene(e)
+    }
+}
+
+impl From<crate::interrupt::InstallError> for Error {
+    fn from(e: crate::interrupt::InstallError) -> Error {
+        Error::Signals(e)
+    }
+}
+
+impl From<crate::threads::ThreadsError> for Error {
+    fn from(e: crate::threads::ThreadsError) -> Error {
+        Error::Threads(e)
+    }
+}
 
 impl From<String> for Error {
     fn from(m: String) -> Error {

@@ -31,8 +31,10 @@ pub use lammps::write_lammps_data;
 use csv::parse_csv;
 #[cfg(test)]
 use generate::generate;
+pub use generate::GenerateError;
 use generate::{generate_on, Lattice};
 use lammps::parse_lammps_data;
+pub use lammps::LineError;
 
 use std::path::Path;
 
@@ -71,11 +73,8 @@ fn check_generated_fits(
     spec: &GenerateSpec,
     count: usize,
 ) -> Result<(), SceneError> {
-    let (n, walls) = match &scene.pylon {
-        Some(ps) => {
-            let t = crate::pylon::geometry::tile(ps);
-            (count.saturating_mul(t.n[0]).saturating_mul(t.n[1]), 3)
-        }
+    let (n, walls) = match scene.tiling {
+        Some(t) => (count.saturating_mul(t.copies), 3),
         None => (count, scene.walls.len() + usize::from(scene.domain.floor)),
     };
     let capacity = crate::build::capacity(scene, n, walls, spec.radius_max, spec.radius_mean);
@@ -197,7 +196,7 @@ fn check_particles(
                 "radius {:?} m with density {rho} kg/m³ gives {what} beyond the range of the \
                  kernel's {} arithmetic: give the radius in metres",
                 p.radius,
-                crate::run::precision()
+                sionne_kernel::math::PRECISION
             )));
         }
         if p.kind == 0 {
@@ -243,7 +242,7 @@ fn check_particles(
             labels.label(b),
             labels.place(a),
             particles[b].position,
-            crate::run::precision()
+            sionne_kernel::math::PRECISION
         )));
     }
     Ok(())
@@ -337,18 +336,41 @@ fn read_packing(
     }
 }
 
-pub(super) fn parse_f64(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(x) if x.is_finite() => Ok(x),
-        Ok(_) => Err(format!("not finite: '{s}'")),
-        Err(_) => Err(format!("not a number: '{s}'")),
+/// What is wrong with one value of a packing file (the caller names the column).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ValueError {
+    /// A number that is infinite or NaN.
+    NotFinite(String),
+    /// Not a number.
+    NotANumber(String),
+    /// Not an atom type (an integer ≥ 1).
+    NotAType(String),
+}
+
+impl std::fmt::Display for ValueError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ValueError::NotFinite(s) => write!(f, "not finite: '{s}'"),
+            ValueError::NotANumber(s) => write!(f, "not a number: '{s}'"),
+            ValueError::NotAType(s) => write!(f, "not an atom type (an integer >= 1): '{s}'"),
+        }
     }
 }
 
-pub(super) fn parse_type(s: &str) -> Result<u32, String> {
+impl std::error::Error for ValueError {}
+
+pub(super) fn parse_f64(s: &str) -> Result<f64, ValueError> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        Ok(_) => Err(ValueError::NotFinite(s.to_owned())),
+        Err(_) => Err(ValueError::NotANumber(s.to_owned())),
+    }
+}
+
+pub(super) fn parse_type(s: &str) -> Result<u32, ValueError> {
     match s.parse::<u32>() {
         Ok(t) if t >= 1 => Ok(t),
-        _ => Err(format!("not an atom type (an integer >= 1): '{s}'")),
+        _ => Err(ValueError::NotAType(s.to_owned())),
     }
 }
 

@@ -147,7 +147,7 @@ pub fn facts(study: &Study, notes: &mut Notes) -> Vec<Facts> {
                 .and_then(|b| case_scene(b, &study.sweep.set, c, notes));
             // E as the sweep sets it (its `[set]` or the case's params): the scene read here
             // is the preset as it is now, which need not be the one the case ran
-            let modulus = scene.as_ref().and_then(|s| match s.contact {
+            let modulus = scene.as_ref().and_then(|s| match s.scene().contact {
                 crate::scene::ContactSpec::Linear { modulus, .. } => Some(modulus),
                 crate::scene::ContactSpec::Hooke { .. } => None,
             });
@@ -155,7 +155,7 @@ pub fn facts(study: &Study, notes: &mut Notes) -> Vec<Facts> {
                 c.params.contains_key(MODULUS_PARAM) || study.sweep.set.contains_key(MODULUS_PARAM);
             Facts {
                 youngs_modulus_pa: modulus.filter(|_| set_here),
-                ..of(c, &study.sweep.set, scene.and_then(|s| s.pylon).as_ref())
+                ..of(c, &study.sweep.set, scene.as_ref().and_then(|s| s.pylon()))
             }
         })
         .collect()
@@ -261,7 +261,7 @@ fn case_scene(
     set: &BTreeMap<String, Value>,
     c: &CaseRecord,
     notes: &mut Notes,
-) -> Option<crate::scene::Scene> {
+) -> Option<crate::scene_file::LoadedScene> {
     let mut root = base.0.clone();
     for (key, value) in set.iter().chain(&c.params) {
         let Ok(v) = toml::Value::try_from(value) else {
@@ -270,7 +270,7 @@ fn case_scene(
         put(&mut root, key, v);
     }
     let text = toml::to_string(&root).ok()?;
-    match crate::scene::parse(&text, &c.case, &base.1) {
+    match crate::scene_file::parse(&text, &c.case, &base.1) {
         Ok(s) => Some(s),
         Err(e) => {
             notes.push(format!(
@@ -328,7 +328,7 @@ mod tests {
         set.insert("run.dt_ratio".to_owned(), Value::from(0.2));
         let mut notes = Notes::default();
         let scene = case_scene(&base, &set, &c, &mut notes).unwrap();
-        let f = of(&c, &set, scene.pylon.as_ref());
+        let f = of(&c, &set, scene.pylon());
         assert_eq!(f.velocity_mps, Some(6.0));
         assert_eq!(f.dt_ratio, Some(0.2));
         assert_eq!(f.particle_density_kg_m3, 450.0);

@@ -5,8 +5,10 @@
 //! overrides, so that `sionne run DIR/cases/<id>/scene.toml` reruns it alone; it holds
 //! no absolute path (a scene file base is named relative to the case folder).
 
+use super::error::{OverrideConflict, ReplicaProblem, SweepError};
 use super::spec::{CaseSpec, SceneRef, Spec};
-use crate::scene::{self, Scene};
+use crate::scene;
+use crate::scene_file::{self, LoadedScene};
 use std::path::{Component, Path, PathBuf};
 use toml::{Table, Value};
 
@@ -25,11 +27,13 @@ pub const RESULT_FILE: &str = "result.json";
 const SEED_KEY: &str = "particles.seed";
 
 /// The seed a scene's packing is generated from (None: it is read from a file).
-fn packing_seed(scene: &Scene) -> Option<u64> {
-    match (&scene.pylon, &scene.particles.source) {
-        (Some(ps), _) => Some(ps.grains.seed),
-        (None, crate::scene::ParticleSource::Generate(g)) => Some(g.seed),
-        (None, crate::scene::ParticleSource::Packing(_)) => None,
+fn packing_seed(scene: &LoadedScene) -> Option<u64> {
+    match scene {
+        LoadedScene::Pylon(_, ps) => Some(ps.grains.seed),
+        LoadedScene::Plain(s) => match &s.particles.source {
+            scene::ParticleSource::Generate(g) => Some(g.seed),
+            scene::ParticleSource::Packing(_) => None,
+        },
     }
 }
 
@@ -48,7 +52,7 @@ pub struct Case {
     /// The text of its `scene.toml`.
     pub scene_text: String,
     /// The scene it loads to (checked before anything runs).
-    pub scene: Scene,
+    pub scene: LoadedScene,
     /// The packing seed of a replica (None: the sweep has no `replicas`).
     pub seed: Option<u64>,
 }
@@ -71,14 +75,14 @@ pub enum Stored {
 }
 
 /// The cases of `spec` for output folder `out` (absolute): ids, scene texts, and every
-/// scene loaded with [`scene::parse`]. Replica r of a case runs on the packing of seed
+/// scene loaded with [`scene_file::parse`]. Replica r of a case runs on the packing of seed
 /// s + r, s the seed its replica 0 has (the scene's `[particles] seed`, or the case's own
 /// `particles.seed`): replica 0 is the case as it would be without `replicas`.
 ///
 /// # Errors
 ///
 /// One line naming the sweep file and the case: conflicting keys, or the scene refused.
-pub fn prepare(spec: &Spec, out: &Path) -> Result<Vec<Case>, String> {
+pub fn prepare(spec: &Spec, out: &Path) -> Result<Vec<Case>, SweepError> {
     let cases = spec.expand();
     let width = (cases.len().saturating_sub(1)).to_string().len().max(3);
     let keys: Vec<&str> = cases
@@ -108,22 +112,26 @@ pub fn prepare(spec: &Spec, out: &Path) -> Result<Vec<Case>, String> {
         let dir = out.join(CASES).join(&id);
         let origin = format!("{}: case {id}", spec.origin);
         let scene_text =
-            scene_text(spec, &c, &id, &build, &dir).map_err(|e| format!("{origin}: {e}"))?;
-        let scene = scene::parse(&scene_text, &origin, &dir).map_err(|e| e.to_string())?;
+            scene_text(spec, &c, &id, &build, &dir).map_err(|why| SweepError::Overrides {
+                origin: origin.clone(),
+                why,
+            })?;
+        let scene = scene_file::parse(&scene_text, &origin, &dir)?;
         let seed = match c.replica {
             Some(0) => {
-                let s0 = packing_seed(&scene).ok_or_else(|| {
-                    format!(
-                        "{origin}: replicas: the scene's particles come from a file, not from a \
-                         seed; give a generated packing or remove replicas"
-                    )
+                let s0 = packing_seed(&scene).ok_or_else(|| SweepError::Replicas {
+                    origin: origin.clone(),
+                    why: ReplicaProblem::PackingFromFile,
                 })?;
                 // Room for every replica's seed.
                 if s0 > (i64::MAX as u64) - spec.replicas as u64 {
-                    return Err(format!(
-                        "{origin}: replicas: seed {s0} + {} replicas passes the largest seed",
-                        spec.replicas
-                    ));
+                    return Err(SweepError::Replicas {
+                        origin,
+                        why: ReplicaProblem::SeedOverflow {
+                            seed: s0,
+                            replicas: spec.replicas,
+                        },
+                    });
                 }
                 first_seed = Some(s0);
                 Some(s0)
@@ -205,7 +213,7 @@ fn scene_text(
     id: &str,
     build: &str,
     dir: &Path,
-) -> Result<String, String> {
+) -> Result<String, OverrideConflict> {
     let base = match &spec.scene {
         SceneRef::Preset(name) => name.clone(),
         SceneRef::File(path) => relative_path(&scene::normalize(dir), path)
@@ -216,7 +224,7 @@ fn scene_text(
     for (key, value) in &c.overrides {
         insert_dotted(&mut table, key, value.clone())?;
     }
-    let body = toml::to_string(&table).map_err(|e| format!("cannot write the scene: {e}"))?;
+    let body = toml::to_string(&table).map_err(|e| OverrideConflict::Write(e.to_string()))?;
     Ok(format!(
         "# Sweep case {id} (build {build}); rerun it alone, from the sweep's output\n\
          # folder, with: sionne run {CASES}/{id}/{SCENE_FILE}\n\
@@ -226,24 +234,26 @@ fn scene_text(
 }
 
 /// Set `a.b.c = value` in `table`, creating the tables on the way.
-fn insert_dotted(table: &mut Table, key: &str, value: Value) -> Result<(), String> {
+fn insert_dotted(table: &mut Table, key: &str, value: Value) -> Result<(), OverrideConflict> {
     let parts: Vec<&str> = key.split('.').collect();
-    let (last, path) = parts.split_last().ok_or("empty key")?;
+    let (last, path) = parts.split_last().ok_or(OverrideConflict::Empty)?;
     let mut t = table;
     for (k, p) in path.iter().enumerate() {
         let entry = t
             .entry((*p).to_owned())
             .or_insert_with(|| Value::Table(Table::new()));
         let Value::Table(inner) = entry else {
-            return Err(format!(
-                "{key}: conflicts with the key {} (a value, not a table)",
-                parts[..=k].join(".")
-            ));
+            return Err(OverrideConflict::BelowValue {
+                key: key.to_owned(),
+                at: parts[..=k].join("."),
+            });
         };
         t = inner;
     }
     if matches!(t.get(*last), Some(Value::Table(_))) {
-        return Err(format!("{key}: conflicts with keys below it ({key}.…)"));
+        return Err(OverrideConflict::AboveKeys {
+            key: key.to_owned(),
+        });
     }
     t.insert((*last).to_owned(), value);
     Ok(())
@@ -272,7 +282,7 @@ pub fn relative_path(from: &Path, to: &Path) -> PathBuf {
 ///
 /// One line when the folder has a result whose scene is not this case's (the sweep
 /// changed: results must not mix), or an unreadable result.
-pub fn stored(out: &Path, case: &Case) -> Result<Stored, String> {
+pub fn stored(out: &Path, case: &Case) -> Result<Stored, SweepError> {
     let dir = out.join(case.folder());
     let result = dir.join(RESULT_FILE);
     if !result.is_file() {
@@ -281,22 +291,18 @@ pub fn stored(out: &Path, case: &Case) -> Result<Stored, String> {
     let shown = Path::new(CASES).join(&case.id);
     let scene = std::fs::read_to_string(dir.join(SCENE_FILE)).unwrap_or_default();
     if scene != case.scene_text {
-        return Err(format!(
-            "{}: holds a result for a different scene than this sweep makes for case {} (the \
-             sweep changed since it ran): use another --out folder, or remove that case folder \
-             to rerun it",
-            shown.display(),
-            case.id
-        ));
+        return Err(SweepError::OtherScene {
+            folder: shown,
+            case: case.id.clone(),
+        });
     }
     let line = std::fs::read_to_string(&result)
-        .map_err(|e| format!("{}/{RESULT_FILE}: cannot read: {e}", shown.display()))?;
+        .map_err(|e| SweepError::file(shown.join(RESULT_FILE), "cannot read", e))?;
     let line = line.trim_end().to_owned();
     if serde_json::from_str::<serde_json::Value>(&line).is_err() || line.contains('\n') {
-        return Err(format!(
-            "{}/{RESULT_FILE}: not a one-line JSON result (remove it to rerun the case)",
-            shown.display()
-        ));
+        return Err(SweepError::BadResult {
+            file: shown.join(RESULT_FILE),
+        });
     }
     // A run that a signal or an output failure ended is run again.
     if super::results::Status::of_line(&line) == Some(super::results::Status::Failed) {
@@ -311,13 +317,13 @@ pub fn stored(out: &Path, case: &Case) -> Result<Stored, String> {
 /// # Errors
 ///
 /// One line naming the file that could not be written.
-pub fn lay_out(out: &Path, case: &Case) -> Result<(), String> {
+pub fn lay_out(out: &Path, case: &Case) -> Result<(), SweepError> {
     let dir = out.join(case.folder());
-    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    std::fs::create_dir_all(&dir).map_err(|e| SweepError::file(&dir, "", e))?;
     for stale in [SUMMARY_FILE, RESULT_FILE] {
         let p = dir.join(stale);
         if p.exists() {
-            std::fs::remove_file(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+            std::fs::remove_file(&p).map_err(|e| SweepError::file(&p, "", e))?;
         }
     }
     write_atomic(&dir.join(SCENE_FILE), &case.scene_text)
@@ -329,11 +335,11 @@ pub fn lay_out(out: &Path, case: &Case) -> Result<(), String> {
 /// # Errors
 ///
 /// One line naming the file.
-pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
+pub fn write_atomic(path: &Path, text: &str) -> Result<(), SweepError> {
     let tmp = path.with_extension(format!("tmp{}", std::process::id()));
     std::fs::write(&tmp, text)
         .and_then(|()| std::fs::rename(&tmp, path))
-        .map_err(|e| format!("{}: cannot write: {e}", path.display()))
+        .map_err(|e| SweepError::file(path, "cannot write", e))
 }
 
 #[cfg(test)]
@@ -391,22 +397,25 @@ mod tests {
             "{}",
             c.scene_text
         );
-        assert_eq!(c.scene.pylon.as_ref().expect("pylon").grains.seed, 3);
-        assert_eq!(c.scene.run.duration, Some(0.1));
+        assert_eq!(c.scene.pylon().expect("pylon").grains.seed, 3);
+        assert_eq!(c.scene.scene().run.duration, Some(0.1));
         // Written out, it loads on its own.
         lay_out(&out, c).expect("lays out");
-        let again = scene::load(&out.join(c.folder()).join(SCENE_FILE).display().to_string())
+        let again = scene_file::load(&out.join(c.folder()).join(SCENE_FILE).display().to_string())
             .expect("reloads");
-        assert_eq!(again.pylon, c.scene.pylon);
-        assert_eq!(stored(&out, c), Ok(Stored::Pending));
+        assert_eq!(again.pylon(), c.scene.pylon());
+        assert_eq!(stored(&out, c).ok(), Some(Stored::Pending));
         std::fs::write(out.join(c.folder()).join(RESULT_FILE), "{\"case\":1}\n").expect("write");
-        assert_eq!(stored(&out, c), Ok(Stored::Done("{\"case\":1}".into())));
+        assert_eq!(
+            stored(&out, c).ok(),
+            Some(Stored::Done("{\"case\":1}".into()))
+        );
         std::fs::write(
             out.join(c.folder()).join(SCENE_FILE),
             "base = 'mini-shear'\n",
         )
         .expect("write");
-        let e = stored(&out, c).expect_err("conflict");
+        let e = stored(&out, c).expect_err("conflict").to_string();
         assert!(e.contains("different scene"), "{e}");
         let _ = std::fs::remove_dir_all(&root);
     }
@@ -492,7 +501,9 @@ mod tests {
             "s",
         )
         .expect("parses");
-        let e = prepare(&s, Path::new("/tmp/x")).expect_err("conflict");
+        let e = prepare(&s, Path::new("/tmp/x"))
+            .expect_err("conflict")
+            .to_string();
         assert!(e.starts_with("s.toml: case 000-"), "{e}");
         assert!(e.contains("conflicts"), "{e}");
         let s = spec::parse(
@@ -502,7 +513,9 @@ mod tests {
             "s",
         )
         .expect("parses");
-        let e = prepare(&s, Path::new("/tmp/x")).expect_err("refused");
+        let e = prepare(&s, Path::new("/tmp/x"))
+            .expect_err("refused")
+            .to_string();
         assert!(
             e.starts_with("s.toml: case 001-steps=-1: [run] steps:"),
             "{e}"
