@@ -222,24 +222,25 @@ pub fn format(o: &OverlapReport) -> String {
 #[cfg(test)]
 mod tests {
     use super::Histogram;
-    use crate::scene::{self, OverlapSpec};
+    use crate::scene::OverlapSpec;
+    use crate::scene_file;
 
     #[test]
     fn pylon_scenes_measure_and_plain_scenes_stop_unless_told() {
         assert_eq!(
-            scene::load("mini-plug").unwrap().run.overlap,
+            scene_file::load("mini-plug").unwrap().scene().run.overlap,
             OverlapSpec::Measure
         );
         assert_eq!(
-            scene::load("bed-small").unwrap().run.overlap,
+            scene_file::load("bed-small").unwrap().scene().run.overlap,
             OverlapSpec::Stop
         );
         let text = include_str!("../../scenes/mini-plug.toml");
         let stop = text.replace("[run]\n", "[run]\noverlap = \"stop\"\n");
-        let s = scene::parse(&stop, "t.toml", std::path::Path::new(".")).unwrap();
-        assert_eq!(s.run.overlap, OverlapSpec::Stop);
+        let s = scene_file::parse(&stop, "t.toml", std::path::Path::new(".")).unwrap();
+        assert_eq!(s.scene().run.overlap, OverlapSpec::Stop);
         let bad = text.replace("[run]\n", "[run]\noverlap = \"ignore\"\n");
-        let e = scene::parse(&bad, "t.toml", std::path::Path::new("."))
+        let e = scene_file::parse(&bad, "t.toml", std::path::Path::new("."))
             .unwrap_err()
             .to_string();
         assert!(

@@ -445,7 +445,7 @@ mod tests {
                 "008-seeded-seed=10-replica=2",
             ]
         );
-        let seed = |c: &Case| c.scene.pylon.as_ref().expect("pylon").grains.seed;
+        let seed = |c: &Case| c.scene.pylon().expect("pylon").grains.seed;
         // mini-plug's seed is 1: replicas 1, 2, 3; a case's own seed 10: 10, 11, 12.
         for (c, want) in cases.iter().zip([1, 2, 3, 1, 2, 3, 10, 11, 12]) {
             assert_eq!((seed(c), c.seed), (want, Some(want)), "{}", c.id);
@@ -459,15 +459,16 @@ mod tests {
         .expect("prepares");
         let (a, b) = (&single[0].scene, &cases[0].scene);
         assert_eq!(
-            (&a.pylon, &a.particles, &a.contact),
-            (&b.pylon, &b.particles, &b.contact)
+            (a.pylon(), &a.scene().particles, &a.scene().contact),
+            (b.pylon(), &b.scene().particles, &b.scene().contact)
         );
         assert_eq!((single[0].seed, single[0].spec.replica), (None, None));
         for bad in ["replicas = 0", "replicas = 2.5", "replicas = 1001"] {
             let e = parse(&format!(
                 "scene = 'mini-plug'\n{bad}\n[grid]\n'flow.velocity' = [2.0]\n"
             ))
-            .expect_err(bad);
+            .expect_err(bad)
+            .to_string();
             assert!(
                 e.starts_with("s.toml: replicas: expected an integer in 1..=1000"),
                 "{e}"
@@ -485,7 +486,8 @@ mod tests {
             .expect("parses"),
             &out,
         )
-        .expect_err("no seed");
+        .expect_err("no seed")
+        .to_string();
         assert!(
             e.contains("replicas: the scene's particles come from a file"),
             "{e}"
