@@ -133,8 +133,9 @@ pub struct PylonReport {
     pub dt_ratio: f64,
     /// Steps between instrument samples: `[sensors] rate` in steps of dt.
     pub sample_every_steps: u64,
-    /// Estimated overlap of a grain of mean radius meeting the pylon at U, over its radius:
-    /// U·√(4ρ/3E) for the linear law.
+    /// Estimated overlap of a grain of mean radius meeting the pylon at the surface
+    /// velocity U_s, over its radius: U_s·√(4ρ/3E) for the linear law (before version 3,
+    /// at `[flow] velocity`, which for shear was the surface velocity too).
     pub impact_overlap_ratio: f64,
     /// Largest overlap over the smaller radius seen during the flow.
     pub max_overlap_ratio_seen: f64,

@@ -15,8 +15,9 @@ use super::{geometry, Mode, PylonScene};
 use crate::scene::{ContactSpec, Scene};
 use sionne_kernel::{Cause, Error, Params, World};
 
-/// The estimated impact overlap over the radius at the flow velocity for the mean
-/// particle against a wall (linear law; for hooke, with its kₙ).
+/// The estimated impact overlap over the radius for the mean particle meeting a wall at
+/// the profile's fastest velocity, the surface's (twice the depth average in shear flow;
+/// linear law; for hooke, with its kₙ).
 #[must_use]
 pub fn impact_overlap_ratio(scene: &Scene, ps: &PylonScene) -> f64 {
     let r = ps.grains.radius_mean;
@@ -25,7 +26,7 @@ pub fn impact_overlap_ratio(scene: &Scene, ps: &PylonScene) -> f64 {
         ContactSpec::Linear { modulus, .. } => modulus * std::f64::consts::PI * r,
         ContactSpec::Hooke { kn, .. } => kn,
     };
-    ps.flow.velocity * (m / kn).sqrt() / r
+    geometry::surface_velocity(ps) * (m / kn).sqrt() / r
 }
 
 /// A one-line explanation of a kernel stop during the flow phase.
