@@ -550,7 +550,7 @@ mod any_value_at_any_key {
         let loaded = scene_file::parse(text, "case.toml", dir).map_err(|e| e.0)?;
         let scene = loaded.scene();
         let particles = packing::load_particles(scene).map_err(|e| e.0)?;
-        let built = build::build(scene, &particles)?;
+        let built = build::build(scene, &particles).map_err(|e| e.to_string())?;
         if let Some(available) = build::available_memory() {
             assert!(
                 built.capacity.storage_bytes() <= available,

@@ -16,8 +16,49 @@ pub struct Built {
     pub capacity: Capacity,
 }
 
+/// Why a scene cannot be converted for the kernel; one line naming the scene.
+#[derive(Clone, Debug, PartialEq)]
+pub enum BuildError {
+    /// The floor and the `[[walls]]` pass the kernel's wall table.
+    TooManyWalls {
+        /// The scene (file path or `preset:NAME`).
+        origin: String,
+    },
+    /// The storage would not fit in this machine's memory (boxed: the largest variant).
+    OutOfMemory(Box<OutOfMemory>),
+}
+
+impl std::fmt::Display for BuildError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            BuildError::TooManyWalls { origin } => {
+                write!(f, "{origin}: more than {} walls", sionne_kernel::MAX_WALLS)
+            }
+            BuildError::OutOfMemory(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for BuildError {}
+
+impl From<OutOfMemory> for BuildError {
+    fn from(e: OutOfMemory) -> Self {
+        BuildError::OutOfMemory(Box::new(e))
+    }
+}
+
+impl From<BuildError> for crate::error::Error {
+    fn from(e: BuildError) -> Self {
+        crate::error::Error::Layer(Box::new(e))
+    }
+}
+
 /// Convert a scene and its particles for the kernel.
-pub fn build(scene: &Scene, particles: &[ParticleInit]) -> Result<Built, String> {
+///
+/// # Errors
+///
+/// [`BuildError`]: more walls than the kernel holds, or storage beyond the memory.
+pub fn build(scene: &Scene, particles: &[ParticleInit]) -> Result<Built, BuildError> {
     let r3 = |a: [f64; 3]| a.map(|c| c as Real);
     let contact = match scene.contact {
         ContactSpec::Hooke {
@@ -48,12 +89,8 @@ pub fn build(scene: &Scene, particles: &[ParticleInit]) -> Result<Built, String>
         },
     };
     let mut walls = heapless::Vec::<Wall, { sionne_kernel::MAX_WALLS }>::new();
-    let too_many = || {
-        format!(
-            "{}: more than {} walls",
-            scene.origin,
-            sionne_kernel::MAX_WALLS
-        )
+    let too_many = || BuildError::TooManyWalls {
+        origin: scene.origin.clone(),
     };
     if scene.domain.floor {
         walls
@@ -254,12 +291,6 @@ impl std::fmt::Display for OutOfMemory {
 }
 
 impl std::error::Error for OutOfMemory {}
-
-impl From<OutOfMemory> for String {
-    fn from(e: OutOfMemory) -> String {
-        e.to_string()
-    }
-}
 
 impl From<OutOfMemory> for crate::scene::SceneError {
     fn from(e: OutOfMemory) -> Self {

@@ -12,6 +12,7 @@
 //!    `sensors.start`;
 //! 5. a kernel stop is explained by [`super::limits`].
 
+use super::error::FlowError;
 use super::force_field::{ForceChains, ForceField};
 use super::instruments::{Instruments, Reading, Stats, FACE_BAND_M};
 use super::limits;
@@ -125,7 +126,7 @@ pub fn run(
     settle_params
         .walls
         .push(sionne_kernel::Wall::floor(0.0))
-        .map_err(|_| "wall table".to_owned())?;
+        .map_err(|_| FlowError::WallTable)?;
     settle_params.bond = None;
     settle_params.forcing = Some(geometry::settle_drag(ps));
     let settle_box = geometry::settle_domain(ps, &geometry::fill_region(ps));
@@ -158,7 +159,7 @@ pub fn run(
         .cells
         .max(settle::cell_count(&params, ps.grains.radius_max));
     let mut arena = Arena::new(capacity);
-    let mut world = arena.world().map_err(|e| e.to_string())?;
+    let mut world = arena.world().map_err(FlowError::Kernel)?;
     params.ramp_time = ps.flow.ramp_time as Real;
     let start_fraction = if ps.flow.ramp_time > 0.0 { 0.0 } else { 1.0 };
     for p in &settled.particles {
@@ -315,15 +316,14 @@ fn flow_params(
     ps: &PylonScene,
     particles: &[ParticleInit],
     moving: bool,
-) -> Result<Params, String> {
+) -> Result<Params, FlowError> {
     let Built { mut params, .. } = build::build(scene, particles)?;
     let (walls, _) = geometry::walls(ps, moving)?;
     params.walls.clear();
     for w in walls {
-        params
-            .walls
-            .push(w)
-            .map_err(|_| format!("{}: too many walls", scene.origin))?;
+        params.walls.push(w).map_err(|_| FlowError::TooManyWalls {
+            origin: scene.origin.clone(),
+        })?;
     }
     params.forcing = geometry::forcing(ps);
     params.domain = domain(&geometry::flow_domain(ps, 0.0));
@@ -345,7 +345,7 @@ fn time_step(
     ps: &PylonScene,
     params: &Params,
     particles: &[ParticleInit],
-) -> Result<(f64, f64), String> {
+) -> Result<(f64, f64), FlowError> {
     let dt_crit = critical_step(params, particles, ps.grains.density)?;
     match ps.dt_ratio {
         Some(r) => Ok((r * dt_crit, r)),
@@ -355,34 +355,36 @@ fn time_step(
 
 /// The critical step of `params` for `particles` (it depends only on the lightest and
 /// the heaviest particle, so a world of those two is enough).
-fn critical_step(params: &Params, particles: &[ParticleInit], density: f64) -> Result<f64, String> {
+fn critical_step(
+    params: &Params,
+    particles: &[ParticleInit],
+    density: f64,
+) -> Result<f64, FlowError> {
     let by_radius = |a: &&ParticleInit, b: &&ParticleInit| a.radius.total_cmp(&b.radius);
     let (Some(small), Some(large)) = (
         particles.iter().min_by(by_radius),
         particles.iter().max_by(by_radius),
     ) else {
-        return Err("no particles".into());
+        return Err(FlowError::NoParticles);
     };
     let mut arena = Arena::new(sionne_kernel::Capacity::for_particles(2, 1));
-    let mut world = arena.world().map_err(|e| e.to_string())?;
+    let mut world = arena.world()?;
     for (k, p) in [small, large].iter().enumerate() {
-        world
-            .spawn(Sphere {
-                position: [k as Real, 0.0, 0.0],
-                velocity: [0.0; 3],
-                omega: [0.0; 3],
-                radius: p.radius as Real,
-                density: p.density.unwrap_or(density) as Real,
-                fixed: false,
-            })
-            .map_err(|e| e.to_string())?;
+        world.spawn(Sphere {
+            position: [k as Real, 0.0, 0.0],
+            velocity: [0.0; 3],
+            omega: [0.0; 3],
+            radius: p.radius as Real,
+            density: p.density.unwrap_or(density) as Real,
+            fixed: false,
+        })?;
     }
     Ok(world.critical_step(params))
 }
 
 /// Walls mode: the upstream wall (its fastest segment) must stay `wall_clearance` away
 /// from the pylon's leading edge for the whole run.
-fn check_wall_travel(scene: &Scene, ps: &PylonScene, duration: f64) -> Result<(), String> {
+fn check_wall_travel(scene: &Scene, ps: &PylonScene, duration: f64) -> Result<(), FlowError> {
     if ps.flow.mode != Mode::Walls || ps.flow.velocity <= 0.0 {
         return Ok(());
     }
@@ -391,15 +393,14 @@ fn check_wall_travel(scene: &Scene, ps: &PylonScene, duration: f64) -> Result<()
     let u = geometry::surface_velocity(ps);
     let travel = u * geometry::drive_travel(ps, duration);
     if travel > room * (1.0 + 1e-9) {
-        return Err(format!(
-            "{}: walls mode: in {duration:.3} s the upstream wall travels {travel:.2} m at {u} m/s and would come \
-             within {} m ([flow] wall_clearance) of the pylon at x = {} m: run at most {:.3} s, \
-             lengthen the flow ([flow] length, [pylon] x) or use mode = \"recirculating\"",
-            scene.origin,
-            ps.flow.wall_clearance,
-            ps.pylon.x,
-            room / u
-        ));
+        return Err(FlowError::WallTravel {
+            origin: scene.origin.clone(),
+            duration,
+            travel,
+            speed: u,
+            clearance: ps.flow.wall_clearance,
+            pylon_x: ps.pylon.x,
+        });
     }
     Ok(())
 }

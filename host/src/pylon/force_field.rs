@@ -4,6 +4,7 @@
 //! what the mobilized domain and the standoff distance are read from — and the force-chain
 //! section written at the end of a run.
 
+use super::error::FlowError;
 use super::{geometry, PylonScene};
 use crate::driver::{Frame, Output};
 use crate::error::Error;
@@ -82,7 +83,7 @@ impl ForceField {
     /// # Errors
     ///
     /// A kernel error other than a short scratch buffer (which is grown and retried).
-    pub fn sample(&mut self, world: &World<'_>, params: &Params) -> Result<(), String> {
+    pub fn sample(&mut self, world: &World<'_>, params: &Params) -> Result<(), FlowError> {
         let used = loop {
             match world.normal_force_profile(
                 params,
@@ -96,7 +97,7 @@ impl ForceField {
                 Err(sionne_kernel::Error::StorageMismatch { required, .. }) => {
                     self.scratch.resize(required, 0.0);
                 }
-                Err(e) => return Err(format!("contact-force profile: {e}")),
+                Err(e) => return Err(FlowError::ForceProfile(e)),
             }
         };
         for (k, s) in self.slabs.iter().enumerate() {

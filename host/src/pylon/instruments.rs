@@ -5,6 +5,7 @@
 //! mean), and the reference diagnostics of the undisturbed flow (σzz at mid-depth, bulk
 //! density).
 
+use super::error::FlowError;
 use super::force_field::ForceField;
 use super::{geometry, PylonScene};
 use crate::output::summary::FACE_LOAD_BATCHES;
@@ -205,7 +206,7 @@ impl Instruments {
         ps: &PylonScene,
         step: u64,
         time_s: f64,
-    ) -> Result<Option<Reading>, String> {
+    ) -> Result<Option<Reading>, FlowError> {
         let counted = time_s >= self.start_s - 1e-12;
         if counted && step % self.diagnostics_every == 0 {
             self.diagnose(world, params, ps, time_s);
@@ -249,20 +250,16 @@ impl Instruments {
         params: &Params,
         step: u64,
         time_s: f64,
-    ) -> Result<Reading, String> {
-        world
-            .cell_pressures(params, &self.cells, &mut self.pressure_now)
-            .map_err(|e| e.to_string())?;
+    ) -> Result<Reading, FlowError> {
+        world.cell_pressures(params, &self.cells, &mut self.pressure_now)?;
         world.probe_velocities(&self.probes, &mut self.velocity_now);
-        let face_n = world
-            .upstream_face_load(
-                params,
-                self.pylon,
-                0.0,
-                FACE_BAND_M as Real,
-                &mut self.face_now,
-            )
-            .map_err(|e| e.to_string())?;
+        let face_n = world.upstream_face_load(
+            params,
+            self.pylon,
+            0.0,
+            FACE_BAND_M as Real,
+            &mut self.face_now,
+        )?;
         let band_area = self.face_width_m * FACE_BAND_M;
         Ok(Reading {
             time_s,

@@ -11,6 +11,7 @@
 //! ([`super::overlap`]) and a run stops only on a broken state: a grain through another
 //! (coincident centres), a particle through the floor, an end wall or the pylon.
 
+use super::error::FlowError;
 use super::{geometry, Mode, PylonScene};
 use crate::scene::{ContactSpec, Scene};
 use sionne_kernel::{Cause, Error, Params, World};
@@ -228,14 +229,14 @@ pub fn explain_setup(
 ///
 /// # Errors
 ///
-/// A message naming the scene keys to change when the window holds no sample: a flow
-/// whose summary would otherwise report pressures and velocities never measured.
+/// [`EmptyWindow`], naming the scene keys to change, when the window holds no sample: a
+/// flow whose summary would otherwise report pressures and velocities never measured.
 #[allow(
     clippy::cast_precision_loss,
     clippy::cast_possible_truncation,
     clippy::cast_sign_loss
 )]
-pub fn window_samples(ps: &PylonScene, duration: f64, dt: Option<f64>) -> Result<u64, String> {
+pub fn window_samples(ps: &PylonScene, duration: f64, dt: Option<f64>) -> Result<u64, EmptyWindow> {
     let (rate, start) = (ps.sensors.rate, ps.sensors.start);
     let (period, last) = match dt {
         Some(dt) => {
@@ -249,21 +250,67 @@ pub fn window_samples(ps: &PylonScene, duration: f64, dt: Option<f64>) -> Result
     if last >= first {
         return Ok(last - first + 1);
     }
-    let fix = if start >= duration {
-        format!(
-            "[sensors] start = {start} s is not before the end of the {duration} s flow: start the \
-             window earlier or run longer ([run] duration or --duration)"
-        )
+    Err(if start >= duration {
+        EmptyWindow::StartsAtEnd { start, duration }
     } else {
-        format!(
-            "[sensors] rate = {rate} Hz samples every {period:.4e} s, and the window from [sensors] \
-             start = {start} s to the end of the {duration} s flow holds no sample: raise the rate \
-             (at least {:.4e} Hz), start earlier or run longer",
-            1.0 / (duration - start).max(f64::MIN_POSITIVE)
-        )
-    };
-    Err(format!("the measurement window is empty: {fix}"))
+        EmptyWindow::NoSample {
+            rate,
+            period,
+            start,
+            duration,
+        }
+    })
 }
+
+/// Why the measurement window holds no sample (the keys to change).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum EmptyWindow {
+    /// `[sensors] start` is not before the end of the flow.
+    StartsAtEnd {
+        /// `[sensors] start`, s.
+        start: f64,
+        /// The flow's length, s.
+        duration: f64,
+    },
+    /// The sampling period is longer than the window.
+    NoSample {
+        /// `[sensors] rate`, Hz.
+        rate: f64,
+        /// The sampling period the instruments take, s.
+        period: f64,
+        /// `[sensors] start`, s.
+        start: f64,
+        /// The flow's length, s.
+        duration: f64,
+    },
+}
+
+impl std::fmt::Display for EmptyWindow {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("the measurement window is empty: ")?;
+        match *self {
+            EmptyWindow::StartsAtEnd { start, duration } => write!(
+                f,
+                "[sensors] start = {start} s is not before the end of the {duration} s flow: start \
+                 the window earlier or run longer ([run] duration or --duration)"
+            ),
+            EmptyWindow::NoSample {
+                rate,
+                period,
+                start,
+                duration,
+            } => write!(
+                f,
+                "[sensors] rate = {rate} Hz samples every {period:.4e} s, and the window from \
+                 [sensors] start = {start} s to the end of the {duration} s flow holds no sample: \
+                 raise the rate (at least {:.4e} Hz), start earlier or run longer",
+                1.0 / (duration - start).max(f64::MIN_POSITIVE)
+            ),
+        }
+    }
+}
+
+impl std::error::Error for EmptyWindow {}
 
 /// [`window_samples`] for a flow of `duration` s at time step `dt` (s; None before the
 /// settling, when the step is not known yet): the run checks the length it was given
@@ -277,10 +324,13 @@ pub fn check_window(
     ps: &PylonScene,
     duration: f64,
     dt: Option<f64>,
-) -> Result<(), String> {
+) -> Result<(), FlowError> {
     window_samples(ps, duration, dt)
         .map(|_| ())
-        .map_err(|e| format!("{}: {e}", scene.origin))
+        .map_err(|why| FlowError::Window {
+            origin: scene.origin.clone(),
+            why,
+        })
 }
 
 /// Whether the point (x, y) lies inside the pylon's cross-section.
@@ -317,12 +367,16 @@ mod tests {
         ps.sensors.start = 0.3;
         assert_eq!(window_samples(&ps, 0.3, Some(1e-4)), Ok(1));
         ps.sensors.start = 0.31;
-        let e = window_samples(&ps, 0.3, Some(1e-4)).unwrap_err();
+        let e = window_samples(&ps, 0.3, Some(1e-4))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("[sensors] start = 0.31 s"), "{e}");
         // A sampling period longer than the flow.
         ps.sensors.start = 0.0;
         ps.sensors.rate = 2.0;
-        let e = window_samples(&ps, 0.3, Some(1e-4)).unwrap_err();
+        let e = window_samples(&ps, 0.3, Some(1e-4))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("[sensors] rate = 2 Hz"), "{e}");
     }
 }

@@ -12,6 +12,7 @@
 //! - [`flow`]: the flow phase, and the report (table and summary fields);
 //! - [`plan_view`]: the plan-view section at mid-height (velocity field, force chains).
 
+pub mod error;
 pub mod flow;
 pub mod force_field;
 pub mod geometry;
