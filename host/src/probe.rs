@@ -9,6 +9,7 @@ use crate::telemetry::{RunInfo, Telemetry, TelemetryOptions};
 use sionne_kernel::{
     Domain, ParticleRecord, PressureSample, RunStatus, StepStats, VelocitySample, World,
 };
+use std::fmt;
 use std::time::Instant;
 
 /// Default steps between samples (`--sample-every`).
@@ -63,16 +64,16 @@ impl Probe {
         domain: Domain,
         dt: f64,
         instruments: bool,
-    ) -> Result<Probe, String> {
+    ) -> Result<Probe, ProbeError> {
         if opts.sample_every == 0 {
-            return Err("--sample-every must be at least 1".into());
+            return Err(ProbeError::Zero("--sample-every"));
         }
         if opts.telemetry.particles_every == Some(0) {
-            return Err("--particles-every must be at least 1".into());
+            return Err(ProbeError::Zero("--particles-every"));
         }
-        crate::interrupt::install().map_err(|e| e.to_string())?;
+        crate::interrupt::install()?;
         Ok(Probe {
-            telemetry: Some(Telemetry::open(&opts.telemetry, info)?),
+            telemetry: Some(Telemetry::open(&opts.telemetry, info).map_err(ProbeError::sink)?),
             instruments,
             sample_every: opts.sample_every,
             particles_every: opts.telemetry.particles_every,
@@ -84,12 +85,16 @@ impl Probe {
     }
 
     /// After the priming evaluation (step 0) and after every step (the stand-in sensor).
-    pub fn observe(&mut self, world: &World<'_>, stats: &StepStats) -> Result<(), String> {
+    pub fn observe(&mut self, world: &World<'_>, stats: &StepStats) -> Result<(), ProbeError> {
         let step = world.step_count();
         if step % self.sample_every == 0 {
             let (p, u) = crate::stand_in::stand_in_samples(world, &self.domain, self.dt);
-            sink(&mut self.telemetry)?.pressure(&p)?;
-            sink(&mut self.telemetry)?.velocity(&u)?;
+            sink(&mut self.telemetry)?
+                .pressure(&p)
+                .map_err(ProbeError::sink)?;
+            sink(&mut self.telemetry)?
+                .velocity(&u)
+                .map_err(ProbeError::sink)?;
         }
         self.observe_run(world, stats)
     }
@@ -101,20 +106,26 @@ impl Probe {
         world: &World<'_>,
         stats: &StepStats,
         readings: Option<(&PressureSample, &VelocitySample)>,
-    ) -> Result<(), String> {
+    ) -> Result<(), ProbeError> {
         if let Some((p, u)) = readings {
-            sink(&mut self.telemetry)?.pressure(p)?;
-            sink(&mut self.telemetry)?.velocity(u)?;
+            sink(&mut self.telemetry)?
+                .pressure(p)
+                .map_err(ProbeError::sink)?;
+            sink(&mut self.telemetry)?
+                .velocity(u)
+                .map_err(ProbeError::sink)?;
         }
         self.observe_run(world, stats)
     }
 
     /// Bond events, the run status and particle frames.
-    fn observe_run(&mut self, world: &World<'_>, stats: &StepStats) -> Result<(), String> {
+    fn observe_run(&mut self, world: &World<'_>, stats: &StepStats) -> Result<(), ProbeError> {
         let step = world.step_count();
         let time_s = step as f64 * self.dt;
         if stats.bonds_broken > 0 {
-            sink(&mut self.telemetry)?.bond_breaks(time_s, step, u64::from(stats.bonds_broken))?;
+            sink(&mut self.telemetry)?
+                .bond_breaks(time_s, step, u64::from(stats.bonds_broken))
+                .map_err(ProbeError::sink)?;
         }
         if step % self.sample_every == 0 {
             let now = Instant::now();
@@ -124,17 +135,19 @@ impl Probe {
             };
             self.last = Some((now, step));
             let (kt, kr) = world.kinetic_energy();
-            sink(&mut self.telemetry)?.status(&RunStatus {
-                step,
-                time_s,
-                steps_per_s,
-                kinetic_energy_j: kt + kr,
-                contacts: stats.contacts + stats.wall_contacts,
-                bonds: stats.bonds,
-                bonds_broken: world.bond_totals().0,
-                particles: world.len() as u32,
-                pad: 0,
-            })?;
+            sink(&mut self.telemetry)?
+                .status(&RunStatus {
+                    step,
+                    time_s,
+                    steps_per_s,
+                    kinetic_energy_j: kt + kr,
+                    contacts: stats.contacts + stats.wall_contacts,
+                    bonds: stats.bonds,
+                    bonds_broken: world.bond_totals().0,
+                    particles: world.len() as u32,
+                    pad: 0,
+                })
+                .map_err(ProbeError::sink)?;
         }
         if self.particles_every.is_some_and(|k| step % k == 0) {
             self.frame.clear();
@@ -151,23 +164,72 @@ impl Probe {
                     id: id as u32,
                 });
             }
-            sink(&mut self.telemetry)?.particles(time_s, step, &self.frame)?;
+            sink(&mut self.telemetry)?
+                .particles(time_s, step, &self.frame)
+                .map_err(ProbeError::sink)?;
         }
         Ok(())
     }
 
     /// Close the sinks (the recording's summary); later calls do nothing.
-    pub fn finish(&mut self) -> Result<(), String> {
+    pub fn finish(&mut self) -> Result<(), ProbeError> {
         match self.telemetry.take() {
-            Some(t) => t.finish(),
+            Some(t) => t.finish().map_err(ProbeError::sink),
             None => Ok(()),
         }
     }
 }
 
-fn sink(t: &mut Option<Telemetry>) -> Result<&mut Telemetry, String> {
-    t.as_mut()
-        .ok_or_else(|| "telemetry already finished".to_owned())
+fn sink(t: &mut Option<Telemetry>) -> Result<&mut Telemetry, ProbeError> {
+    t.as_mut().ok_or(ProbeError::Finished)
+}
+
+/// Why the run's telemetry cannot be opened or fed; one line naming the option.
+#[derive(Debug)]
+pub enum ProbeError {
+    /// A rate option (`--sample-every`, `--particles-every`) given as 0.
+    Zero(&'static str),
+    /// The stop signals cannot be handled.
+    Signals(crate::interrupt::InstallError),
+    /// A sample after the sinks were closed (a bug of the caller).
+    Finished,
+    /// A live publisher or the recorder failed (its own line).
+    Sink(Box<dyn std::error::Error + Send + Sync>),
+}
+
+impl ProbeError {
+    /// A failure of a sink (the telemetry layer's error, or its message).
+    pub fn sink(e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> ProbeError {
+        ProbeError::Sink(e.into())
+    }
+}
+
+impl fmt::Display for ProbeError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ProbeError::Zero(option) => write!(f, "{option} must be at least 1"),
+            ProbeError::Signals(e) => e.fmt(f),
+            ProbeError::Finished => f.write_str("telemetry already finished"),
+            ProbeError::Sink(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for ProbeError {}
+
+impl From<crate::interrupt::InstallError> for ProbeError {
+    fn from(e: crate::interrupt::InstallError) -> Self {
+        ProbeError::Signals(e)
+    }
+}
+
+impl From<ProbeError> for crate::error::Error {
+    fn from(e: ProbeError) -> Self {
+        match e {
+            ProbeError::Signals(e) => crate::error::Error::Signals(e),
+            e => crate::error::Error::Layer(Box::new(e)),
+        }
+    }
 }
 
 impl crate::driver::Output for Probe {

@@ -66,7 +66,7 @@ impl Outputs {
         let probe = match telemetry {
             Some(t) if failed.is_none() => {
                 Probe::open(t.options, &t.info, t.domain, dt, t.instruments)
-                    .map_err(|e| failed = Some(Error::Message(e)))
+                    .map_err(|e| failed = Some(Error::from(e)))
                     .ok()
             }
             _ => None,
