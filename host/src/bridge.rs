@@ -17,6 +17,7 @@
 //! pulls tokio, tungstenite and rustls into the build and needs Rust 1.88, for the dozen
 //! messages the bridge needs; the schemas are the same official ones either way.
 
+use crate::live_error::LiveError;
 use crate::telemetry::publish::{Received, Subscribers};
 use crate::telemetry::schema;
 use base64::Engine as _;
@@ -81,17 +82,13 @@ struct Client {
 }
 
 /// Serve until Ctrl-C.
-pub fn bridge(opts: &BridgeOptions) -> Result<(), String> {
-    crate::interrupt::install().map_err(|e| e.to_string())?;
-    let listener =
-        TcpListener::bind(opts.listen).map_err(|e| format!("--listen {}: {e}", opts.listen))?;
-    let addr = listener
-        .local_addr()
-        .map_err(|e| format!("--listen {}: {e}", opts.listen))?;
-    listener
-        .set_nonblocking(true)
-        .map_err(|e| format!("--listen {addr}: {e}"))?;
-    let subs = Subscribers::open(&opts.service_prefix, true)?;
+pub fn bridge(opts: &BridgeOptions) -> Result<(), LiveError> {
+    crate::interrupt::install()?;
+    let listen = |addr: SocketAddr| move |source| LiveError::Listen { addr, source };
+    let listener = TcpListener::bind(opts.listen).map_err(listen(opts.listen))?;
+    let addr = listener.local_addr().map_err(listen(opts.listen))?;
+    listener.set_nonblocking(true).map_err(listen(addr))?;
+    let subs = Subscribers::open(&opts.service_prefix, true).map_err(LiveError::telemetry)?;
     eprintln!(
         "sionne bridge: {}/… on ws://{addr} (Foxglove WebSocket; Ctrl-C to quit)",
         opts.service_prefix
@@ -106,7 +103,7 @@ pub fn bridge(opts: &BridgeOptions) -> Result<(), String> {
                     Err(e) => eprintln!("sionne bridge: {peer}: {e}"),
                 },
                 Err(e) if e.kind() == ErrorKind::WouldBlock => break,
-                Err(e) => return Err(format!("--listen {addr}: {e}")),
+                Err(e) => return Err(listen(addr)(e)),
             }
         }
         clients.retain_mut(|c| match c.poll() {
@@ -116,7 +113,7 @@ pub fn bridge(opts: &BridgeOptions) -> Result<(), String> {
                 false
             }
         });
-        let batch = subs.drain()?;
+        let batch = subs.drain().map_err(LiveError::telemetry)?;
         for r in &batch {
             let (channel, time_s) = encode(r, &mut buf, &mut scratch);
             let stamp = schema::stamp_ns(time_s);
@@ -166,9 +163,46 @@ pub fn accept_key(key: &str) -> String {
     base64::engine::general_purpose::STANDARD.encode(h.digest().bytes())
 }
 
+/// Why a client is dropped (printed as `sionne bridge: PEER: LINE`; the bridge goes on).
+#[derive(Debug)]
+enum ClientError {
+    /// The upgrade could not be read or answered.
+    Handshake(std::io::Error),
+    /// The connection ended (or passed 16 KiB) before a whole HTTP request.
+    IncompleteRequest,
+    /// An HTTP request without `Sec-WebSocket-Key`.
+    NotWebSocket,
+    /// Sending a frame failed.
+    Send(std::io::Error),
+    /// Reading from the client failed.
+    Receive(std::io::Error),
+    /// The client closed the connection.
+    Closed,
+    /// More than 1 MiB without a whole frame.
+    FrameTooLong,
+}
+
+impl std::fmt::Display for ClientError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ClientError::Handshake(e) => write!(f, "handshake: {e}"),
+            ClientError::IncompleteRequest => {
+                f.write_str("handshake: no complete HTTP upgrade request")
+            }
+            ClientError::NotWebSocket => {
+                f.write_str("not a WebSocket upgrade request (no Sec-WebSocket-Key)")
+            }
+            ClientError::Send(e) => write!(f, "send: {e}"),
+            ClientError::Receive(e) => write!(f, "receive: {e}"),
+            ClientError::Closed => f.write_str("closed the connection"),
+            ClientError::FrameTooLong => f.write_str("sent more than 1 MiB without a whole frame"),
+        }
+    }
+}
+
 /// Read the client's upgrade request, answer it, and greet it (`serverInfo`, `advertise`).
-fn handshake(mut stream: TcpStream, peer: SocketAddr) -> Result<Client, String> {
-    let io = |e: std::io::Error| format!("handshake: {e}");
+fn handshake(mut stream: TcpStream, peer: SocketAddr) -> Result<Client, ClientError> {
+    let io = ClientError::Handshake;
     stream.set_nonblocking(false).map_err(io)?;
     stream
         .set_read_timeout(Some(Duration::from_secs(2)))
@@ -179,7 +213,7 @@ fn handshake(mut stream: TcpStream, peer: SocketAddr) -> Result<Client, String> 
     while !request.windows(4).any(|w| w == b"\r\n\r\n") {
         let n = stream.read(&mut byte).map_err(io)?;
         if n == 0 || request.len() > 16 * 1024 {
-            return Err("handshake: no complete HTTP upgrade request".into());
+            return Err(ClientError::IncompleteRequest);
         }
         request.extend_from_slice(&byte[..n]);
     }
@@ -196,7 +230,7 @@ fn handshake(mut stream: TcpStream, peer: SocketAddr) -> Result<Client, String> 
         let _ = stream.write_all(
             b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\nConnection: close\r\n\r\n",
         );
-        return Err("not a WebSocket upgrade request (no Sec-WebSocket-Key)".into());
+        return Err(ClientError::NotWebSocket);
     };
     let protocols = header("Sec-WebSocket-Protocol").unwrap_or_default();
     let protocol_line = if protocols.split(',').any(|p| p.trim() == SUBPROTOCOL) {
@@ -288,16 +322,21 @@ pub fn frame_header(opcode: u8, len: usize) -> Vec<u8> {
 }
 
 impl Client {
-    fn send_frame(&mut self, opcode: u8, payload: &[u8]) -> Result<(), String> {
+    fn send_frame(&mut self, opcode: u8, payload: &[u8]) -> Result<(), ClientError> {
         let head = frame_header(opcode, payload.len());
         self.stream
             .write_all(&head)
             .and_then(|()| self.stream.write_all(payload))
-            .map_err(|e| format!("send: {e}"))
+            .map_err(ClientError::Send)
     }
 
     /// Send a sample to each subscription of `channel`.
-    fn send_message(&mut self, channel: u32, stamp_ns: u64, data: &[u8]) -> Result<(), String> {
+    fn send_message(
+        &mut self,
+        channel: u32,
+        stamp_ns: u64,
+        data: &[u8],
+    ) -> Result<(), ClientError> {
         let subs: Vec<u32> = self
             .subscriptions
             .iter()
@@ -314,23 +353,23 @@ impl Client {
                 .write_all(&frame)
                 .and_then(|()| self.stream.write_all(&head))
                 .and_then(|()| self.stream.write_all(data))
-                .map_err(|e| format!("send: {e}"))?;
+                .map_err(ClientError::Send)?;
         }
         Ok(())
     }
 
     /// Take what the client sent: subscriptions, pings, a close.
-    fn poll(&mut self) -> Result<(), String> {
+    fn poll(&mut self) -> Result<(), ClientError> {
         let mut chunk = [0u8; 4096];
         loop {
             match self.stream.read(&mut chunk) {
-                Ok(0) => return Err("closed the connection".into()),
+                Ok(0) => return Err(ClientError::Closed),
                 Ok(n) => self.inbox.extend_from_slice(&chunk[..n]),
                 Err(e) if matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut) => break,
-                Err(e) => return Err(format!("receive: {e}")),
+                Err(e) => return Err(ClientError::Receive(e)),
             }
             if self.inbox.len() > 1 << 20 {
-                return Err("sent more than 1 MiB without a whole frame".into());
+                return Err(ClientError::FrameTooLong);
             }
         }
         while let Some((opcode, payload, used)) = parse_frame(&self.inbox) {
@@ -339,7 +378,7 @@ impl Client {
                 1 => self.command(&payload),
                 8 => {
                     let _ = self.send_frame(8, &[]);
-                    return Err("closed the connection".into());
+                    return Err(ClientError::Closed);
                 }
                 9 => self.send_frame(10, &payload)?,
                 _ => {}

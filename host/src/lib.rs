@@ -14,6 +14,7 @@ pub mod error;
 pub mod inspect;
 pub mod interrupt;
 pub mod listen;
+pub mod live_error;
 pub mod output;
 pub mod packing;
 pub mod probe;

@@ -5,6 +5,7 @@
 //! profile view. It waits for a publisher that is not there yet and keeps listening
 //! when one goes away (a new run or replay is picked up); Ctrl-C exits cleanly.
 
+use crate::live_error::LiveError;
 use crate::telemetry::publish::{Received, Subscribers};
 use sionne_kernel::{PressureSample, RunStatus, VelocitySample};
 use std::fmt::Write as _;
@@ -148,12 +149,16 @@ pub fn render(view: &View, prefix: &str, idle: Option<Duration>) -> String {
 }
 
 /// Listen until Ctrl-C (or `count`/`once`).
-pub fn listen(opts: &ListenOptions) -> Result<(), String> {
+///
+/// # Errors
+///
+/// [`LiveError`]: `--count 0`, a failure of the live services or of stdout.
+pub fn listen(opts: &ListenOptions) -> Result<(), LiveError> {
     if opts.count == Some(0) {
-        return Err("--count must be at least 1".into());
+        return Err(LiveError::CountZero);
     }
-    crate::interrupt::install().map_err(|e| e.to_string())?;
-    let subs = Subscribers::open(&opts.service_prefix, false)?;
+    crate::interrupt::install()?;
+    let subs = Subscribers::open(&opts.service_prefix, false).map_err(LiveError::telemetry)?;
     let tty = std::io::stdout().is_terminal();
     if !tty {
         eprintln!(
@@ -167,9 +172,9 @@ pub fn listen(opts: &ListenOptions) -> Result<(), String> {
     let mut shown = [false; 3];
     let mut last_sample = Instant::now();
     let mut last_draw: Option<Instant> = None;
-    let io = |e: std::io::Error| format!("stdout: {e}");
+    let io = LiveError::Stdout;
     while !crate::interrupt::requested() {
-        let batch = subs.drain()?;
+        let batch = subs.drain().map_err(LiveError::telemetry)?;
         let mut done = false;
         for r in &batch {
             let stream = match r {

@@ -10,6 +10,7 @@
 //! events and the 3D scene have no live service and are skipped. A recording cut short is
 //! replayed up to the cut, then the command fails with the reason; Ctrl-C stops it.
 
+use crate::live_error::LiveError;
 use crate::telemetry::publish::Publishers;
 use crate::telemetry::read::{self, Event, Recording};
 use std::path::Path;
@@ -44,19 +45,24 @@ pub struct ReplayReport {
 }
 
 /// Replay the recording at `path`.
-pub fn replay(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, String> {
+///
+/// # Errors
+///
+/// [`LiveError`]: a bad `--speed`, a recording without messages or cut short, a failure
+/// of the live services.
+pub fn replay(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, LiveError> {
     if !(opts.speed.is_finite() && opts.speed > 0.0) {
-        return Err(format!("--speed {}: must be a positive number", opts.speed));
+        return Err(LiveError::Speed(opts.speed));
     }
-    let rec = read::read_file(path).map_err(|e| e.to_string())?;
+    let rec = read::read_file(path).map_err(LiveError::telemetry)?;
     if rec.messages.is_empty() {
-        return Err(match &rec.problem {
-            Some(p) => format!("{}: nothing to replay: {p}", path.display()),
-            None => format!("{}: the recording has no messages", path.display()),
+        return Err(LiveError::NothingToReplay {
+            path: path.to_owned(),
+            problem: rec.problem.clone(),
         });
     }
-    crate::interrupt::install().map_err(|e| e.to_string())?;
-    let mut live = Publishers::open(&opts.service_prefix)?;
+    crate::interrupt::install()?;
+    let mut live = Publishers::open(&opts.service_prefix).map_err(LiveError::telemetry)?;
     let mut report = ReplayReport::default();
     if opts.wait_for_subscriber && live.subscribers() == 0 {
         eprintln!(
@@ -83,11 +89,11 @@ pub fn replay(path: &Path, opts: &ReplayOptions) -> Result<ReplayReport, String>
     }
     drop(live);
     match &rec.problem {
-        Some(p) => Err(format!(
-            "{}: replayed {} messages up to where reading stopped: {p}",
-            path.display(),
-            report.published
-        )),
+        Some(p) => Err(LiveError::CutShort {
+            path: path.to_owned(),
+            published: report.published,
+            problem: p.clone(),
+        }),
         None => Ok(report),
     }
 }
@@ -98,7 +104,7 @@ fn play(
     live: &mut Publishers,
     speed: f64,
     report: &mut ReplayReport,
-) -> Result<bool, String> {
+) -> Result<bool, LiveError> {
     let first = rec.messages.first().map_or(0, |m| m.log_time_ns);
     let start = Instant::now();
     for m in &rec.messages {
@@ -115,15 +121,16 @@ fn play(
             std::thread::sleep((due - now).min(Duration::from_millis(50)));
         }
         match &m.event {
-            Event::Pressure(s) => live.pressure(s)?,
-            Event::Velocity(s) => live.velocity(s)?,
-            Event::Status(s) => live.status(s)?,
-            Event::Particles(t, step, p) => live.particles(*t, *step, p)?,
+            Event::Pressure(s) => live.pressure(s),
+            Event::Velocity(s) => live.velocity(s),
+            Event::Status(s) => live.status(s),
+            Event::Particles(t, step, p) => live.particles(*t, *step, p),
             Event::BondBreaks(..) | Event::Other(_) => {
                 report.skipped += 1;
                 continue;
             }
         }
+        .map_err(LiveError::telemetry)?;
         report.published += 1;
     }
     Ok(true)
