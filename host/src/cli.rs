@@ -250,9 +250,9 @@ pub fn execute(cli: Cli) -> Result<(), Error> {
         }
         Command::Inspect(args) => match crate::inspect::inspect(&args.file, args.window) {
             Ok(text) => stdout::print(&text),
-            Err((text, e)) => {
-                if let Some(t) = text {
-                    stdout::print(&t)?;
+            Err(e) => {
+                if let Some(t) = e.report() {
+                    stdout::print(t)?;
                 }
                 Err(e.into())
             }

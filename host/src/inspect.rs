@@ -251,25 +251,83 @@ pub fn report(name: &str, rec: &Recording) -> String {
     s
 }
 
-/// Inspect the recording at `path`: the report (with the pressure by window of `window` s
-/// when given), or `Err` (after printing the report of what could be read) when the file is
-/// cut short, damaged or not MCAP, or the window is not a positive number of seconds.
-pub fn inspect(path: &Path, window: Option<f64>) -> Result<String, (Option<String>, String)> {
-    if let Some(w) = window {
-        if !is_window(w) {
-            return Err((
-                None,
-                format!("--window {w}: must be a positive number of seconds"),
-            ));
+/// Why a recording cannot be inspected whole; one line naming the option or file.
+#[derive(Debug)]
+pub enum InspectError {
+    /// `--window` not a positive number of seconds.
+    Window(f64),
+    /// The file cannot be read as a recording (the telemetry layer's line).
+    Read(Box<dyn std::error::Error + Send + Sync>),
+    /// The recording is cut short or damaged: the report of what could be read, and why
+    /// reading stopped.
+    Damaged {
+        /// The recording.
+        path: std::path::PathBuf,
+        /// The report of the messages read before the damage.
+        report: String,
+        /// Why reading stopped.
+        problem: String,
+    },
+}
+
+impl InspectError {
+    /// The report of what could be read, to print before the error line.
+    #[must_use]
+    pub fn report(&self) -> Option<&str> {
+        match self {
+            InspectError::Damaged { report, .. } => Some(report),
+            _ => None,
         }
     }
-    let rec = read::read_file(path).map_err(|e| (None, e.to_string()))?;
+}
+
+impl std::fmt::Display for InspectError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            InspectError::Window(w) => {
+                write!(f, "--window {w}: must be a positive number of seconds")
+            }
+            InspectError::Read(e) => e.fmt(f),
+            InspectError::Damaged { path, problem, .. } => {
+                write!(f, "{}: {problem}", path.display())
+            }
+        }
+    }
+}
+
+impl std::error::Error for InspectError {}
+
+impl From<InspectError> for crate::error::Error {
+    fn from(e: InspectError) -> Self {
+        crate::error::Error::Layer(Box::new(e))
+    }
+}
+
+/// Inspect the recording at `path`: the report (with the pressure by window of `window` s
+/// when given).
+///
+/// # Errors
+///
+/// [`InspectError`] (holding the report of what could be read, to print first) when the
+/// file is cut short, damaged or not MCAP, or the window is not a positive number of
+/// seconds.
+pub fn inspect(path: &Path, window: Option<f64>) -> Result<String, InspectError> {
+    if let Some(w) = window {
+        if !is_window(w) {
+            return Err(InspectError::Window(w));
+        }
+    }
+    let rec = read::read_file(path).map_err(|e| InspectError::Read(e.into()))?;
     let mut text = report(&path.display().to_string(), &rec);
     if let Some(w) = window {
         text.push_str(&window_report(&rec, w));
     }
     match rec.problem {
-        Some(p) => Err((Some(text), format!("{}: {p}", path.display()))),
+        Some(problem) => Err(InspectError::Damaged {
+            path: path.to_owned(),
+            report: text,
+            problem,
+        }),
         None => Ok(text),
     }
 }
