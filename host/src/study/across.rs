@@ -12,6 +12,7 @@
 //! (else their names), never absolute.
 
 use super::charts::{self, loglog, Figure, Writer};
+use super::error::StudyError;
 use super::{analyse, load, Findings, ReportOptions};
 use crate::study::analysis::fmt_num;
 use std::fmt::Write as _;
@@ -32,17 +33,25 @@ pub struct AcrossOutcome {
 ///
 /// One line: fewer than one folder, a folder that is not a sweep folder (as
 /// `sionne report` says it), the font missing, or a file that cannot be written.
-pub fn across(dirs: &[PathBuf], out: &Path, opts: &ReportOptions) -> Result<AcrossOutcome, String> {
+pub fn across(
+    dirs: &[PathBuf],
+    out: &Path,
+    opts: &ReportOptions,
+) -> Result<AcrossOutcome, StudyError> {
     super::check(opts)?;
     if dirs.is_empty() {
-        return Err("--sweeps: give at least one sweep folder".into());
+        return Err(StudyError::NoSweeps);
     }
     let mut all: Vec<(String, Findings)> = Vec::new();
     for d in dirs {
         let f = analyse(load::study(d)?, opts.clone());
         all.push((relative(d, out), f));
     }
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: cannot create: {e}", out.display()))?;
+    std::fs::create_dir_all(out).map_err(|source| StudyError::File {
+        path: out.to_owned(),
+        doing: "cannot create",
+        source,
+    })?;
     let mut w = Writer::new(out)?;
     let mut figures: Vec<Figure> = Vec::new();
     let (mut series, mut inertial) = (Vec::new(), Vec::new());
@@ -93,7 +102,11 @@ pub fn across(dirs: &[PathBuf], out: &Path, opts: &ReportOptions) -> Result<Acro
     }
     let text = page(&all, &figures);
     let path = out.join("report.md");
-    std::fs::write(&path, text).map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+    std::fs::write(&path, text).map_err(|source| StudyError::File {
+        path: path.clone(),
+        doing: "cannot write",
+        source,
+    })?;
     Ok(AcrossOutcome {
         report: path,
         charts: w

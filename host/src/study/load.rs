@@ -10,6 +10,7 @@
 //! file, a line that is not the expected JSON, or an unknown `kind` is an error of one
 //! line naming the file and line.
 
+use super::error::{StudyError, TableFault, TableProblem};
 use serde::Deserialize;
 use serde_json::Value;
 use std::collections::BTreeMap;
@@ -134,9 +135,9 @@ impl Study {
 ///
 /// One line naming the file (and line) when a file is missing or unreadable, a line is
 /// not a case record, or the spec's `kind` is missing or unknown.
-pub fn study(dir: &Path) -> Result<Study, String> {
+pub fn study(dir: &Path) -> Result<Study, StudyError> {
     if !dir.is_dir() {
-        return Err(format!("{}: not a folder", dir.display()));
+        return Err(StudyError::NotFolder(dir.to_owned()));
     }
     let sweep = sweep(dir)?;
     let cases = results(&dir.join("results.jsonl"))?;
@@ -151,12 +152,12 @@ pub fn study(dir: &Path) -> Result<Study, String> {
 
 /// The case ids of `cases.json` (an array of objects with a `case` string); none when
 /// the file does not exist.
-fn planned(path: &Path) -> Result<Vec<String>, String> {
+fn planned(path: &Path) -> Result<Vec<String>, StudyError> {
     if !path.is_file() {
         return Ok(Vec::new());
     }
     let text = read(path)?;
-    let bad = || format!("{}: not a list of cases with a \"case\" id", path.display());
+    let bad = || TableFault::file(TableProblem::NotCaseList).of(path);
     let value: serde_json::Value = serde_json::from_str(&text).map_err(|_| bad())?;
     value
         .as_array()
@@ -171,33 +172,37 @@ fn planned(path: &Path) -> Result<Vec<String>, String> {
         .collect()
 }
 
-fn read(path: &Path) -> Result<String, String> {
-    std::fs::read_to_string(path).map_err(|e| {
-        if e.kind() == std::io::ErrorKind::NotFound {
-            format!("{}: not found", path.display())
+fn read(path: &Path) -> Result<String, StudyError> {
+    std::fs::read_to_string(path).map_err(|source| {
+        if source.kind() == std::io::ErrorKind::NotFound {
+            StudyError::NotFound(path.to_owned())
         } else {
-            format!("{}: cannot read: {e}", path.display())
+            StudyError::File {
+                path: path.to_owned(),
+                doing: "cannot read",
+                source,
+            }
         }
     })
 }
 
 /// Parse `DIR/sweep.toml`: `name`, `scene`, `kind`, `[set]` (other keys are the sweep's
 /// and are not needed here).
-fn sweep(dir: &Path) -> Result<Sweep, String> {
+fn sweep(dir: &Path) -> Result<Sweep, StudyError> {
     let path = dir.join("sweep.toml");
     let text = read(&path)?;
-    let p = path.display();
+    let fault = |why| TableFault::file(why).of(&path);
     let root: toml::Table = text
         .parse()
-        .map_err(|e: toml::de::Error| format!("{p}: {}", one_line(e.message())))?;
-    let string = |key: &str| -> Result<Option<String>, String> {
+        .map_err(|e: toml::de::Error| fault(TableProblem::Parse(one_line(e.message()))))?;
+    let string = |key: &str| -> Result<Option<String>, StudyError> {
         match root.get(key) {
             None => Ok(None),
             Some(toml::Value::String(s)) => Ok(Some(s.clone())),
-            Some(v) => Err(format!(
-                "{p}: `{key}` must be a string, not {}",
-                v.type_str()
-            )),
+            Some(v) => Err(fault(TableProblem::NotString {
+                key: key.to_owned(),
+                found: v.type_str(),
+            })),
         }
     };
     let name = string("name")?.unwrap_or_else(|| {
@@ -207,14 +212,13 @@ fn sweep(dir: &Path) -> Result<Sweep, String> {
     let scene = string("scene")?.unwrap_or_default();
     // The sweep's default kind is reference.
     let kind_name = string("kind")?.unwrap_or_else(|| Kind::Reference.name().to_owned());
-    let kind = Kind::from_name(&kind_name).ok_or_else(|| {
-        format!("{p}: unknown kind \"{kind_name}\" (reference, accuracy or stability)")
-    })?;
+    let kind = Kind::from_name(&kind_name)
+        .ok_or_else(|| fault(TableProblem::UnknownKind(kind_name.clone())))?;
     let mut set = BTreeMap::new();
     match root.get("set") {
         None => {}
         Some(toml::Value::Table(t)) => flatten("", t, &mut set),
-        Some(v) => return Err(format!("{p}: [set] must be a table, not {}", v.type_str())),
+        Some(v) => return Err(fault(TableProblem::SetNotTable(v.type_str()))),
     }
     Ok(Sweep {
         name,
@@ -244,15 +248,16 @@ fn flatten(prefix: &str, t: &toml::Table, out: &mut BTreeMap<String, Value>) {
 }
 
 /// Parse `results.jsonl`: one case record per non-blank line.
-fn results(path: &Path) -> Result<Vec<CaseRecord>, String> {
+fn results(path: &Path) -> Result<Vec<CaseRecord>, StudyError> {
     let text = read(path)?;
     let mut cases = Vec::new();
     for (k, line) in text.lines().enumerate() {
         if line.trim().is_empty() {
             continue;
         }
-        let mut case: CaseRecord = serde_json::from_str(line)
-            .map_err(|e| format!("{}:{}: {}", path.display(), k + 1, one_line(&e.to_string())))?;
+        let mut case: CaseRecord = serde_json::from_str(line).map_err(|e| {
+            TableFault::line(k + 1, TableProblem::Parse(one_line(&e.to_string()))).of(path)
+        })?;
         // An older summary in this version's meaning (a shear summary's velocities).
         if let Some(summary) = case.summary.as_mut() {
             summary.upgrade();
@@ -260,7 +265,7 @@ fn results(path: &Path) -> Result<Vec<CaseRecord>, String> {
         cases.push(case);
     }
     if cases.is_empty() {
-        return Err(format!("{}: no cases", path.display()));
+        return Err(TableFault::file(TableProblem::NoCases).of(path));
     }
     Ok(cases)
 }
@@ -271,7 +276,7 @@ fn results(path: &Path) -> Result<Vec<CaseRecord>, String> {
 /// # Errors
 ///
 /// One line naming the file and line when it is there but not such a table.
-pub fn chains(dir: &Path, case: &str) -> Result<Option<Vec<Chain>>, String> {
+pub fn chains(dir: &Path, case: &str) -> Result<Option<Vec<Chain>>, StudyError> {
     chains_in(dir, case, "force_chains.csv")
 }
 
@@ -281,17 +286,16 @@ pub fn chains(dir: &Path, case: &str) -> Result<Option<Vec<Chain>>, String> {
 /// # Errors
 ///
 /// As [`chains`].
-pub fn chains_in(dir: &Path, case: &str, file: &str) -> Result<Option<Vec<Chain>>, String> {
+pub fn chains_in(dir: &Path, case: &str, file: &str) -> Result<Option<Vec<Chain>>, StudyError> {
     let path = dir.join("cases").join(case).join(file);
     if !path.is_file() {
         return Ok(None);
     }
     let text = read(&path)?;
-    let p = path.display();
     let mut lines = text.lines().enumerate();
     let header: Vec<&str> = match lines.next() {
         Some((_, h)) => h.split(',').map(str::trim).collect(),
-        None => return Err(format!("{p}: empty (no header)")),
+        None => return Err(TableFault::file(TableProblem::NoHeader).of(&path)),
     };
     let names = [
         "x0_m",
@@ -307,7 +311,7 @@ pub fn chains_in(dir: &Path, case: &str, file: &str) -> Result<Option<Vec<Chain>
         *c = header
             .iter()
             .position(|h| *h == name)
-            .ok_or_else(|| format!("{p}: no column `{name}` in the header"))?;
+            .ok_or_else(|| TableFault::file(TableProblem::NoColumn(name)).of(&path))?;
     }
     let mut out = Vec::new();
     for (k, line) in lines {
@@ -317,10 +321,9 @@ pub fn chains_in(dir: &Path, case: &str, file: &str) -> Result<Option<Vec<Chain>
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
         let mut v = [0.0f64; 7];
         for (x, &c) in v.iter_mut().zip(&col) {
-            *x = fields
-                .get(c)
-                .and_then(|f| f.parse().ok())
-                .ok_or_else(|| format!("{p}:{}: expected {} numbers", k + 1, header.len()))?;
+            *x = fields.get(c).and_then(|f| f.parse().ok()).ok_or_else(|| {
+                TableFault::line(k + 1, TableProblem::ExpectedNumbers(header.len())).of(&path)
+            })?;
         }
         out.push(Chain {
             from: [v[0], v[1], v[2]],

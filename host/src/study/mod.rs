@@ -26,6 +26,7 @@ pub mod across;
 pub mod analysis;
 pub mod charts;
 pub mod definitions;
+pub mod error;
 pub mod facts;
 pub mod load;
 pub mod plan;
@@ -36,6 +37,7 @@ pub mod standoff;
 pub mod steadiness;
 
 use analysis::{Decomposition, DensityRange, Run, Slope};
+use error::StudyError;
 use load::{Kind, Study};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -131,7 +133,7 @@ pub struct Findings {
 /// One line: bad options, a missing or malformed `sweep.toml` or `results.jsonl`
 /// (naming the file and line), an unknown `kind`, the chart font missing, or a file that
 /// cannot be written.
-pub fn report(dir: &Path, opts: &ReportOptions) -> Result<ReportOutcome, String> {
+pub fn report(dir: &Path, opts: &ReportOptions) -> Result<ReportOutcome, StudyError> {
     check(opts)?;
     let findings = analyse(load::study(dir)?, opts.clone());
     let mut writer = charts::Writer::new(dir)?;
@@ -139,7 +141,11 @@ pub fn report(dir: &Path, opts: &ReportOptions) -> Result<ReportOutcome, String>
     let figures = charts::draw(&findings, &mut writer, &mut notes)?;
     let text = report::markdown(&findings, &figures, &notes);
     let path = dir.join("report.md");
-    std::fs::write(&path, text).map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+    std::fs::write(&path, text).map_err(|source| StudyError::File {
+        path: path.clone(),
+        doing: "cannot write",
+        source,
+    })?;
     let charts = writer
         .written
         .iter()
@@ -158,22 +164,20 @@ pub fn report(dir: &Path, opts: &ReportOptions) -> Result<ReportOutcome, String>
     })
 }
 
-pub(crate) fn check(opts: &ReportOptions) -> Result<(), String> {
+pub(crate) fn check(opts: &ReportOptions) -> Result<(), StudyError> {
     if opts.thresholds.is_empty() {
-        return Err("--thresholds: give at least one threshold".into());
+        return Err(StudyError::NoThresholds);
     }
     if let Some(t) = opts
         .thresholds
         .iter()
         .find(|t| !(t.is_finite() && **t > 0.0))
     {
-        return Err(format!("--thresholds: {t} is not a positive number"));
+        return Err(StudyError::Threshold(*t));
     }
     if let Some(d) = opts.density_kg_m3 {
         if !(d.is_finite() && d > 0.0) {
-            return Err(format!(
-                "--density {d}: must be a positive density in kg/m³"
-            ));
+            return Err(StudyError::Density(d));
         }
     }
     Ok(())

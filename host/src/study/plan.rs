@@ -16,6 +16,7 @@
 //! profile: the shape is what the plan adds (circular upstream, or pushed downstream as
 //! a bow wave), not a second measurement of the distance.
 
+use super::error::{StudyError, TableFault, TableProblem};
 use super::facts::Outline;
 use super::load::Chain;
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
@@ -45,29 +46,29 @@ pub struct VelocityCell {
 /// # Errors
 ///
 /// One line naming the file and line when it is there but not such a table.
-pub fn velocity_field(dir: &Path, case: &str) -> Result<Option<Vec<VelocityCell>>, String> {
+pub fn velocity_field(dir: &Path, case: &str) -> Result<Option<Vec<VelocityCell>>, StudyError> {
     let path = dir.join("cases").join(case).join("plan_view.csv");
     if !path.is_file() {
         return Ok(None);
     }
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
-    parse_velocity(&text)
-        .map(Some)
-        .map_err(|e| format!("{}{e}", path.display()))
+    let text = std::fs::read_to_string(&path).map_err(|source| StudyError::File {
+        path: path.clone(),
+        doing: "cannot read",
+        source,
+    })?;
+    parse_velocity(&text).map(Some).map_err(|f| f.of(path))
 }
 
-/// The rows of a `plan_view.csv` text; an error starts with `:` (the caller puts the file
-/// name before it).
+/// The rows of a `plan_view.csv` text (the caller names the file).
 ///
 /// # Errors
 ///
 /// A missing column or a field that is not a number.
-pub fn parse_velocity(text: &str) -> Result<Vec<VelocityCell>, String> {
+pub fn parse_velocity(text: &str) -> Result<Vec<VelocityCell>, TableFault> {
     let mut lines = text.lines().enumerate();
     let header: Vec<&str> = match lines.next() {
         Some((_, h)) => h.split(',').map(str::trim).collect(),
-        None => return Err(": empty (no header)".into()),
+        None => return Err(TableFault::file(TableProblem::NoHeader)),
     };
     let mut col = [0usize; 5];
     for (c, name) in col
@@ -77,7 +78,7 @@ pub fn parse_velocity(text: &str) -> Result<Vec<VelocityCell>, String> {
         *c = header
             .iter()
             .position(|h| *h == name)
-            .ok_or_else(|| format!(": no column `{name}` in the header"))?;
+            .ok_or_else(|| TableFault::file(TableProblem::NoColumn(name)))?;
     }
     let mut out = Vec::new();
     for (k, line) in lines {
@@ -85,16 +86,10 @@ pub fn parse_velocity(text: &str) -> Result<Vec<VelocityCell>, String> {
             continue;
         }
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        let bad = || {
-            format!(
-                ":{}: expected {} fields (u, v may be empty)",
-                k + 1,
-                header.len()
-            )
-        };
+        let bad = || TableFault::line(k + 1, TableProblem::ExpectedFields(header.len()));
         let field = |c: usize| fields.get(c).copied().ok_or_else(bad);
         let number = |c: usize| field(c)?.parse::<f64>().map_err(|_| bad());
-        let optional = |c: usize| -> Result<Option<f64>, String> {
+        let optional = |c: usize| -> Result<Option<f64>, TableFault> {
             let f = field(c)?;
             if f.is_empty() {
                 Ok(None)
@@ -288,8 +283,8 @@ mod tests {
         assert_eq!(rows[1].u_mps, None);
         assert_eq!(rows[1].samples, 0);
         let e = parse_velocity("x_m,y_m\n").unwrap_err();
-        assert!(e.contains("u_mps"), "{e}");
+        assert_eq!(e, TableFault::file(TableProblem::NoColumn("u_mps")));
         let e = parse_velocity("x_m,y_m,u_mps,v_mps,samples\n1,x,,,0\n").unwrap_err();
-        assert!(e.starts_with(":2:"), "{e}");
+        assert_eq!(e, TableFault::line(2, TableProblem::ExpectedFields(5)));
     }
 }

@@ -5,6 +5,7 @@
 //! so no case label runs into another, and every legend line is cut to fit its panel.
 //! When the cases differ in their contact modulus E, the points are coloured by E.
 
+use super::ChartError;
 use super::{axes, builder, colour, err, frame, log_range, Chart, Figure, Mark, Writer};
 use crate::study::accuracy::{Accuracy, Point};
 use crate::study::analysis::fmt_sig;
@@ -182,7 +183,7 @@ impl Chart for ErrorCost<'_> {
         (1300, (120 + 26 * rows).max(700))
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), ChartError> {
         let a = self.a;
         let front_c = colour(3);
         let band_c = colour(0);
@@ -297,7 +298,7 @@ impl Chart for ErrorCost<'_> {
 }
 
 /// The accuracy chart, if there is anything to compare.
-pub fn all(f: &Findings, w: &mut Writer, notes: &mut Notes) -> Result<Vec<Figure>, String> {
+pub fn all(f: &Findings, w: &mut Writer, notes: &mut Notes) -> Result<Vec<Figure>, ChartError> {
     let Some(a) = f.accuracy.as_ref() else {
         return Ok(Vec::new());
     };

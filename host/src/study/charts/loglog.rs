@@ -5,6 +5,7 @@
 //! cohesionless runs, or `--density`). A sweep's report draws its own profile; the
 //! study-level page ([`crate::study::across`]) draws plug and shear together.
 
+use super::ChartError;
 use super::{axes, builder, colour, err, frame, log_range, Chart, Figure, Mark, Writer};
 use crate::study::analysis::{fmt_num, fmt_sig, grid, Run};
 use crate::study::facts::Profile;
@@ -34,7 +35,7 @@ impl Chart for LogLog {
         (1200, (120 + 26 * rows).max(660))
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), ChartError> {
         let mut entries = super::line_entries(self.series.iter().map(|s| &s.0));
         let dark = |k: usize| {
             let g = (40 + 70 * k.min(2)) as u8;
@@ -164,7 +165,11 @@ pub fn series_of(
 /// # Errors
 ///
 /// One line when the chart cannot be written.
-pub fn figure(f: &Findings, w: &mut Writer, notes: &mut Notes) -> Result<Option<Figure>, String> {
+pub fn figure(
+    f: &Findings,
+    w: &mut Writer,
+    notes: &mut Notes,
+) -> Result<Option<Figure>, ChartError> {
     let (series, inertial) = series_of(&f.merged, f.opts.density_kg_m3, "");
     if series.is_empty() {
         notes.push("no usable run has a positive pressure at mid-depth: no log–log chart".into());

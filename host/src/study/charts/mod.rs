@@ -7,6 +7,7 @@
 //! data.
 
 pub mod accuracy;
+pub mod error;
 pub mod loglog;
 pub mod plan;
 pub mod reference;
@@ -14,31 +15,33 @@ pub mod section;
 pub mod stability;
 
 use super::analysis::fmt_num;
+pub use error::ChartError;
 use plotters::coord::ranged1d::ValueFormatter;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 /// The font file the charts' text is laid out and rasterised with.
 pub const FONT: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
 
 /// Register [`FONT`] as plotters' "sans-serif" once per process.
-fn font() -> Result<(), String> {
-    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
+fn font() -> Result<(), ChartError> {
+    static DONE: OnceLock<Result<(), ChartError>> = OnceLock::new();
     DONE.get_or_init(|| {
         let bytes = read_font(FONT)?;
         plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
-            .map_err(|_| format!("{FONT}: not a TrueType font (reinstall fonts-dejavu-core)"))
+            .map_err(|_| ChartError::NotTrueType { path: FONT })
     })
     .clone()
 }
 
 /// The font file's bytes, kept for the life of the process (plotters wants `'static`).
-fn read_font(path: &str) -> Result<&'static [u8], String> {
-    let bytes = std::fs::read(path).map_err(|e| {
-        format!("charts need the font {path} ({e}): install the Debian package fonts-dejavu-core")
+fn read_font(path: &'static str) -> Result<&'static [u8], ChartError> {
+    let bytes = std::fs::read(path).map_err(|e| ChartError::FontMissing {
+        path,
+        source: Arc::new(e),
     })?;
     Ok(Box::leak(bytes.into_boxed_slice()))
 }
@@ -50,7 +53,7 @@ pub trait Chart {
         (1100, 660)
     }
     /// Draw on `root` (already filled white).
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), ChartError>;
 }
 
 /// Writes charts into `DIR/charts/` and remembers their stems.
@@ -67,11 +70,13 @@ impl Writer {
     /// # Errors
     ///
     /// One line when the folder cannot be made or the font is missing.
-    pub fn new(report_dir: &Path) -> Result<Writer, String> {
+    pub fn new(report_dir: &Path) -> Result<Writer, ChartError> {
         font()?;
         let dir = report_dir.join("charts");
-        std::fs::create_dir_all(&dir)
-            .map_err(|e| format!("{}: cannot create: {e}", dir.display()))?;
+        std::fs::create_dir_all(&dir).map_err(|e| ChartError::CreateDir {
+            dir: dir.clone(),
+            source: Arc::new(e),
+        })?;
         Ok(Writer {
             dir,
             written: Vec::new(),
@@ -84,7 +89,7 @@ impl Writer {
     /// # Errors
     ///
     /// One line naming the file when drawing or writing fails.
-    pub fn write(&mut self, stem: &str, chart: &impl Chart) -> Result<String, String> {
+    pub fn write(&mut self, stem: &str, chart: &impl Chart) -> Result<String, ChartError> {
         let size = chart.size();
         let svg = self.dir.join(format!("{stem}.svg"));
         render(SVGBackend::new(&svg, size).into_drawing_area(), chart, &svg)?;
@@ -99,9 +104,9 @@ impl Writer {
     }
 }
 
-/// Any plotters error as text.
-pub fn err<E: std::fmt::Display>(e: E) -> String {
-    e.to_string()
+/// Any plotters error, as its text.
+pub fn err<E: std::fmt::Display>(e: E) -> ChartError {
+    ChartError::Draw(e.to_string())
 }
 
 /// Fill `root` white, draw `chart` on it and write it out to `path` (for the messages).
@@ -109,11 +114,14 @@ fn render<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     chart: &impl Chart,
     path: &Path,
-) -> Result<(), String> {
-    let named = |e: String| format!("{}: {e}", path.display());
+) -> Result<(), ChartError> {
+    let named = |why: ChartError| ChartError::File {
+        path: path.to_owned(),
+        why: Box::new(why),
+    };
     root.fill(&WHITE).map_err(err)?;
     chart.draw(&root).map_err(named)?;
-    root.present().map_err(|e| named(e.to_string()))
+    root.present().map_err(|e| named(err(e)))
 }
 
 /// A categorical colour by index: Tableau 10, then the same ten darker (20 distinct).
@@ -247,7 +255,7 @@ pub fn frame<DB: DrawingBackend>(
     title: &str,
     legend_px: u32,
     entries: &[(String, Mark)],
-) -> Result<DrawingArea<DB, Shift>, String> {
+) -> Result<DrawingArea<DB, Shift>, ChartError> {
     let area = root.titled(title, title_font()).map_err(err)?;
     let (w, _) = area.dim_in_pixel();
     let (plot, side) = area.split_horizontally(w.saturating_sub(legend_px));
@@ -259,7 +267,7 @@ pub fn frame<DB: DrawingBackend>(
 pub fn legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     entries: &[(String, Mark)],
-) -> Result<(), String> {
+) -> Result<(), ChartError> {
     let x0 = 8;
     for (k, (text, mark)) in entries.iter().enumerate() {
         let y = 40 + 26 * k as i32;
@@ -328,7 +336,7 @@ pub fn axes<DB, X, Y>(
     x_desc: &str,
     y_desc: &str,
     log: [bool; 2],
-) -> Result<(), String>
+) -> Result<(), ChartError>
 where
     DB: DrawingBackend,
     X: Ranged<ValueType = f64> + ValueFormatter<f64>,
@@ -364,7 +372,7 @@ pub fn polyline<DB, X, Y>(
     pts: &[(f64, f64)],
     colour: RGBColor,
     dot: u32,
-) -> Result<(), String>
+) -> Result<(), ChartError>
 where
     DB: DrawingBackend,
     X: Ranged<ValueType = f64>,
@@ -408,7 +416,7 @@ pub fn draw(
     f: &super::Findings,
     w: &mut Writer,
     notes: &mut super::Notes,
-) -> Result<Vec<Figure>, String> {
+) -> Result<Vec<Figure>, ChartError> {
     match f.study.sweep.kind {
         super::load::Kind::Reference => reference::all(f, w, notes),
         super::load::Kind::Accuracy => accuracy::all(f, w, notes),
@@ -422,7 +430,9 @@ mod tests {
 
     #[test]
     fn a_missing_font_names_the_package() {
-        let e = read_font("/nonexistent/DejaVuSans.ttf").unwrap_err();
+        let e = read_font("/nonexistent/DejaVuSans.ttf")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("fonts-dejavu-core") && !e.contains('\n'), "{e}");
     }
 

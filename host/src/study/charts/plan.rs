@@ -8,6 +8,7 @@
 //! pylon's plan in grey and the mobilized domain's outline in plan at the first threshold
 //! ([`crate::study::plan`]), black.
 
+use super::ChartError;
 use super::{axes, builder, err, frame, Chart, Figure, Mark, Writer};
 use crate::study::analysis::{fmt_num, Run};
 use crate::study::facts::Outline;
@@ -80,7 +81,7 @@ impl PlanChart {
         &self,
         area: &DrawingArea<DB, Shift>,
         chains: bool,
-    ) -> Result<(), String> {
+    ) -> Result<(), ChartError> {
         let mut chart = builder(area)
             .build_cartesian_2d(self.x.0..self.x.1, self.y.0..self.y.1)
             .map_err(err)?;
@@ -149,7 +150,7 @@ impl Chart for PlanChart {
         (WIDTH, 2 * self.panel_px() + 48)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), ChartError> {
         let entries = vec![
             ("top: force chains".to_owned(), Mark::Line(heat(0.1))),
             (
@@ -316,15 +317,15 @@ pub fn figures(
     runs: &[&Run],
     w: &mut Writer,
     notes: &mut Notes,
-) -> Result<Vec<Figure>, String> {
+) -> Result<Vec<Figure>, ChartError> {
     let t0 = f.opts.thresholds[0];
     let mut out = Vec::new();
     for r in runs {
         let dir = &f.study.dir;
-        let named = |e: String| {
+        let named = |e: crate::study::error::StudyError| {
             format!(
                 "{}: the plan view of case {} is not drawn",
-                crate::study::report::strip_dirs(&e),
+                crate::study::report::strip_dirs(&e.to_string()),
                 r.id
             )
         };

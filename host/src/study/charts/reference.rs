@@ -7,6 +7,7 @@
 //!   `force_chains.csv` (else the first run that has one); the plan views are of every run
 //!   at U* that has a `plan_view.csv` or a `plan_chains.csv`.
 
+use super::ChartError;
 use super::{
     axes, builder, colour, err, frame, linear_range, log_range, polyline, Chart, Figure, Mark,
     Writer,
@@ -35,7 +36,7 @@ fn sigma_label(s: f64) -> String {
 }
 
 /// Draw every reference chart that has data.
-pub fn all(f: &Findings, w: &mut Writer, notes: &mut Notes) -> Result<Vec<Figure>, String> {
+pub fn all(f: &Findings, w: &mut Writer, notes: &mut Notes) -> Result<Vec<Figure>, ChartError> {
     let grid = analysis::grid(&f.merged, &mut Notes::default());
     let profiles: Vec<Profile> = {
         let mut p: Vec<Profile> = grid.keys().map(|k| k.0).collect();
@@ -114,7 +115,7 @@ struct PressureVelocity {
 }
 
 impl Chart for PressureVelocity {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), ChartError> {
         let band = [
             RGBColor(70, 130, 220),
             RGBColor(240, 150, 40),
@@ -188,7 +189,7 @@ fn pressure_velocity(
     p: Profile,
     w: &mut Writer,
     notes: &mut Notes,
-) -> Result<Option<Figure>, String> {
+) -> Result<Option<Figure>, ChartError> {
     let mut by_sigma: BTreeMap<i64, Vec<(f64, f64)>> = BTreeMap::new();
     for (k, r) in grid.iter().filter(|(k, _)| k.0 == p) {
         if let Some(pr) = r.pressure_pa {
@@ -267,7 +268,7 @@ impl Scatter {
         &self,
         chart: &mut ChartContext<'_, DB, Cartesian2d<X, Y>>,
         x_range: (f64, f64),
-    ) -> Result<(), String>
+    ) -> Result<(), ChartError>
     where
         X: Ranged<ValueType = f64> + ValueFormatter<f64>,
         Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
@@ -303,7 +304,7 @@ impl Scatter {
 }
 
 impl Chart for Scatter {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), ChartError> {
         let mut entries: Vec<(String, Mark)> = self
             .series
             .iter()
@@ -413,7 +414,7 @@ fn pressure_bond(
     f: &Findings,
     w: &mut Writer,
     notes: &mut Notes,
-) -> Result<Option<Figure>, String> {
+) -> Result<Option<Figure>, ChartError> {
     let pts: Vec<(f64, f64, f64)> = f
         .merged
         .iter()
@@ -473,7 +474,7 @@ fn amplification(
     f: &Findings,
     w: &mut Writer,
     notes: &mut Notes,
-) -> Result<Option<Figure>, String> {
+) -> Result<Option<Figure>, ChartError> {
     // (Bo/Fr, amplification, its SE) per profile and velocity.
     let mut by_u: BTreeMap<(Profile, i64), ErrorPoints> = BTreeMap::new();
     for d in f
@@ -563,7 +564,7 @@ fn standoff_froude(
     f: &Findings,
     w: &mut Writer,
     notes: &mut Notes,
-) -> Result<Option<Figure>, String> {
+) -> Result<Option<Figure>, ChartError> {
     let t0 = f.opts.thresholds[0];
     let series = standoff_series(f, "");
     if series.is_empty() {
@@ -593,7 +594,7 @@ fn standoff_threshold(
     f: &Findings,
     w: &mut Writer,
     _notes: &mut Notes,
-) -> Result<Option<Figure>, String> {
+) -> Result<Option<Figure>, ChartError> {
     let series: Vec<(String, Vec<(f64, f64)>)> = f
         .runs
         .iter()
@@ -637,7 +638,7 @@ struct ForceProfile {
 }
 
 impl Chart for ForceProfile {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), ChartError> {
         let mut entries = super::line_entries(self.series.iter().map(|s| &s.0));
         entries.push((
             format!("dashed: {} × median force", fmt_num(self.threshold)),
@@ -695,7 +696,7 @@ fn force_profile(
     u: i64,
     w: &mut Writer,
     notes: &mut Notes,
-) -> Result<Option<Figure>, String> {
+) -> Result<Option<Figure>, ChartError> {
     let t0 = f.opts.thresholds[0];
     let mut series = Vec::new();
     for r in at_velocity(grid, p, u) {
@@ -761,7 +762,7 @@ impl Chart for Profiles {
         (1300, 660)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), ChartError> {
         let entries: Vec<(String, Mark)> = self
             .series
             .iter()
@@ -818,7 +819,7 @@ fn height_panel<'a, DB: DrawingBackend>(
     x: impl IntoIterator<Item = f64>,
     heights: impl IntoIterator<Item = f64>,
     x_desc: &str,
-) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, String> {
+) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, ChartError> {
     let mut chart = builder(area)
         .caption(caption, super::label_font())
         .build_cartesian_2d(linear_range(x, true), linear_range(heights, true))
@@ -837,7 +838,7 @@ fn pressure_profiles(
     p: Profile,
     u: i64,
     w: &mut Writer,
-) -> Result<Option<Figure>, String> {
+) -> Result<Option<Figure>, ChartError> {
     let series: Vec<(String, Vec<HeightRow>)> = at_velocity(grid, p, u)
         .iter()
         .map(|r| {

@@ -5,6 +5,7 @@
 //! to flow surface) in grey. x is measured from the leading edge when the case's scene
 //! gives it, else it is the scene's own x.
 
+use super::ChartError;
 use super::{axes, builder, err, frame, linear_range, Chart, Figure, Mark, Writer};
 use crate::study::analysis::{fmt_num, GridKey, Run};
 use crate::study::facts::{Outline, Profile};
@@ -49,7 +50,7 @@ impl Chart for Section {
         )
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), ChartError> {
         let (weak, _) = self.shade(0.1 * self.max_force);
         let (strong, _) = self.shade(self.max_force);
         let mut entries = vec![
@@ -102,7 +103,7 @@ pub fn chains_figure(
     u: i64,
     w: &mut Writer,
     notes: &mut Notes,
-) -> Result<Option<Figure>, String> {
+) -> Result<Option<Figure>, ChartError> {
     let mut candidates = super::reference::at_velocity(grid, p, u);
     candidates.reverse();
     candidates.extend(f.runs.iter().filter(|r| r.usable()));
@@ -114,7 +115,7 @@ pub fn chains_figure(
             Ok(_) => {}
             Err(e) => notes.push(format!(
                 "{}: the force-chain section of case {} is not drawn",
-                crate::study::report::strip_dirs(&e),
+                crate::study::report::strip_dirs(&e.to_string()),
                 r.id
             )),
         }
@@ -128,7 +129,7 @@ fn draw_case(
     chains: &[Chain],
     w: &mut Writer,
     notes: &mut Notes,
-) -> Result<Figure, String> {
+) -> Result<Figure, ChartError> {
     let shift = r.facts.outline.map_or(0.0, |o| o.leading_edge_m);
     let h = r.facts.flow_height_m;
     let mut segments: Vec<(f64, f64, f64, f64, f64)> = chains

@@ -1,6 +1,7 @@
 //! The stability chart: dt/dt_crit against the imposed velocity, one panel per cohesion,
 //! one marker per class.
 
+use super::ChartError;
 use super::{axes, builder, colour, err, frame, linear_range, Chart, Figure, Mark, Writer};
 use crate::study::analysis::fmt_num;
 use crate::study::stability::{Class, Point};
@@ -40,7 +41,7 @@ impl Chart for Stability {
         (300 + 420 * cols, 80 + 480 * rows)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), ChartError> {
         let entries: Vec<(String, Mark)> = CLASSES
             .iter()
             .map(|c| (c.name().to_owned(), mark(*c)))
@@ -103,7 +104,7 @@ impl Chart for Stability {
 }
 
 /// The stability chart of the classified points that have a velocity, cohesion and dt ratio.
-pub fn all(f: &Findings, w: &mut Writer, notes: &mut Notes) -> Result<Vec<Figure>, String> {
+pub fn all(f: &Findings, w: &mut Writer, notes: &mut Notes) -> Result<Vec<Figure>, ChartError> {
     let Some(points) = f.stability.as_ref() else {
         return Ok(Vec::new());
     };
