@@ -244,7 +244,9 @@ fn replay_of_a_cut_file_streams_up_to_the_cut_then_fails() {
             linger: Duration::ZERO,
             wait_for_subscriber: false,
         };
-        let e = replay(&cut, &opts).expect_err("a cut file is reported");
+        let e = replay(&cut, &opts)
+            .expect_err("a cut file is reported")
+            .to_string();
         assert!(e.contains("up to where reading stopped"), "{e}");
         assert!(!e.contains('\n'));
         // Every readable message but the skipped ones (none here) was published.
@@ -293,7 +295,9 @@ fn a_changed_digit_is_reported_as_damage() {
         linger: Duration::ZERO,
         wait_for_subscriber: false,
     };
-    let e = replay(&damaged, &opts).expect_err("a damaged file is reported");
+    let e = replay(&damaged, &opts)
+        .expect_err("a damaged file is reported")
+        .to_string();
     assert!(e.contains("damaged") && !e.contains('\n'), "{e}");
 }
 

@@ -64,7 +64,7 @@ fn run_plain(
     opts: &RunOptions,
     telemetry: Option<&ProbeOptions>,
 ) -> Result<Summary, Error> {
-    let particles = crate::packing::load_particles(scene).map_err(|e| e.to_string())?;
+    let particles = crate::packing::load_particles(scene)?;
     let Built {
         params,
         spheres,

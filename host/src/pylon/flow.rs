@@ -120,7 +120,7 @@ pub fn run(
         limits::check_window(scene, ps, t, None)?;
     }
     // Settling: cohesionless, walls at rest.
-    let generated = crate::packing::load_particles(scene).map_err(|e| e.to_string())?;
+    let generated = crate::packing::load_particles(scene)?;
     let mut settle_params = flow_params(scene, ps, &generated, false)?;
     settle_params.walls.clear();
     settle_params

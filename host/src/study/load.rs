@@ -398,16 +398,16 @@ mod tests {
     #[test]
     fn bad_input_is_one_line_naming_the_file() {
         let d = scratch("bad");
-        let e = study(&d).unwrap_err();
+        let e = study(&d).unwrap_err().to_string();
         assert!(e.contains("sweep.toml: not found"), "{e}");
         std::fs::write(d.join("sweep.toml"), "kind = \"fast\"\n").unwrap();
-        let e = study(&d).unwrap_err();
+        let e = study(&d).unwrap_err().to_string();
         assert!(e.contains("unknown kind \"fast\""), "{e}");
         std::fs::write(d.join("sweep.toml"), "kind = \"stability\"\n").unwrap();
-        let e = study(&d).unwrap_err();
+        let e = study(&d).unwrap_err().to_string();
         assert!(e.contains("results.jsonl: not found"), "{e}");
         std::fs::write(d.join("results.jsonl"), "{\"case\": 1}\n").unwrap();
-        let e = study(&d).unwrap_err();
+        let e = study(&d).unwrap_err().to_string();
         assert!(e.contains("results.jsonl:1:") && !e.contains('\n'), "{e}");
         let _ = std::fs::remove_dir_all(&d);
     }
@@ -426,7 +426,10 @@ mod tests {
         assert_eq!(c[0].to, [4.0, 5.0, 6.0]);
         assert_eq!(c[0].force_n, 7.5);
         std::fs::write(d.join("cases/a/force_chains.csv"), "x0_m\n1\n").unwrap();
-        assert!(chains(&d, "a").unwrap_err().contains("no column `y0_m`"));
+        assert!(chains(&d, "a")
+            .unwrap_err()
+            .to_string()
+            .contains("no column `y0_m`"));
         let _ = std::fs::remove_dir_all(&d);
     }
 }
