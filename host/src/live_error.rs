@@ -100,3 +100,28 @@ impl From<LiveError> for crate::error::Error {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::LiveError;
+    use std::io::{Error as IoError, ErrorKind};
+
+    #[test]
+    fn a_closed_stdout_ends_quietly_and_a_full_one_says_so() {
+        let closed: crate::error::Error =
+            LiveError::Stdout(IoError::from(ErrorKind::BrokenPipe)).into();
+        assert!(closed.is_quiet());
+        let full: crate::error::Error = LiveError::Stdout(IoError::from_raw_os_error(28)).into();
+        assert!(!full.is_quiet());
+        assert_eq!(
+            full.to_string(),
+            "stdout: no space left on device: free some space or write elsewhere"
+        );
+    }
+
+    #[test]
+    fn a_telemetry_message_is_shown_as_it_is() {
+        let e = LiveError::telemetry("services: no such prefix".to_owned());
+        assert_eq!(e.to_string(), "services: no such prefix");
+    }
+}

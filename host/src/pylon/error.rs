@@ -105,3 +105,33 @@ impl From<sionne_kernel::Error> for FlowError {
         FlowError::Kernel(e)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::FlowError;
+
+    #[test]
+    fn the_wall_travel_line_names_the_keys_and_the_longest_run() {
+        let e = FlowError::WallTravel {
+            origin: "s.toml".into(),
+            duration: 2.0,
+            travel: 12.0,
+            speed: 6.0,
+            clearance: 1.0,
+            pylon_x: 10.0,
+        };
+        assert_eq!(
+            e.to_string(),
+            "s.toml: walls mode: in 2.000 s the upstream wall travels 12.00 m at 6 m/s and \
+             would come within 1 m ([flow] wall_clearance) of the pylon at x = 10 m: run at \
+             most 1.500 s, lengthen the flow ([flow] length, [pylon] x) or use mode = \
+             \"recirculating\""
+        );
+    }
+
+    #[test]
+    fn a_flow_error_stays_small() {
+        // The host's `Error` carries it boxed; clippy's large-error bound is 128 bytes.
+        assert!(std::mem::size_of::<FlowError>() <= 96);
+    }
+}

@@ -166,3 +166,19 @@ impl From<StudyError> for crate::error::Error {
         crate::error::Error::Layer(Box::new(e))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{TableFault, TableProblem};
+
+    #[test]
+    fn a_fault_names_the_file_and_its_line() {
+        let e = TableFault::line(3, TableProblem::ExpectedNumbers(7)).of("d/force_chains.csv");
+        assert_eq!(e.to_string(), "d/force_chains.csv:3: expected 7 numbers");
+        let e = TableFault::file(TableProblem::NoColumn("x_m")).of("d/plan_view.csv");
+        assert_eq!(
+            e.to_string(),
+            "d/plan_view.csv: no column `x_m` in the header"
+        );
+    }
+}
