@@ -1,7 +1,8 @@
 //! Live streams: a subscriber receives a run's samples in order and identical to the
 //! recording of the same run; a subscriber killed mid-run does not stop the run; a replay
 //! gives a subscriber the same samples as the live run; `listen` shows a run and exits
-//! cleanly on Ctrl-C. Every test uses its own service prefix.
+//! cleanly on Ctrl-C; a pylon run's face load is live as it is recorded and `listen --once`
+//! shows it. Every test uses its own service prefix.
 
 use crate::telemetry_common;
 
@@ -57,7 +58,7 @@ fn split(r: &[Received]) -> (Vec<Event>, Vec<Event>, Vec<Event>) {
             Received::Pressure(a) => p.push(Event::Pressure(*a)),
             Received::Velocity(a) => u.push(Event::Velocity(*a)),
             Received::Status(a) => s.push(Event::Status(*a)),
-            Received::Particles(..) => {}
+            Received::Particles(..) | Received::FaceLoad(_) => {}
         }
     }
     (p, u, s)
@@ -334,6 +335,75 @@ fn listen_shows_a_run_and_exits_on_ctrl_c() {
         .filter(|l| l.starts_with("status step="))
         .count();
     assert_eq!(statuses, 5 + 3, "both runs seen: {text}");
+}
+
+/// The pylon's face load is a live stream: one sample per pressure sample (step 0
+/// included), bit for bit the recorded ones, and `listen --once` prints one line of it.
+#[test]
+fn a_pylon_runs_face_load_is_live_as_recorded() {
+    let p = prefix("face-load");
+    let dir = Scratch::new("face-load");
+    let file = dir.path("pylon.mcap");
+    // 60 steps are 0.01 s of flow: the window opens at the flow's start so that it holds
+    // samples (the preset's opens at 0.1 s, and an empty window is refused).
+    let scene = dir.path("mini-plug.toml");
+    std::fs::write(&scene, "base = \"mini-plug\"\n[sensors]\nstart = 0.0\n").expect("scene");
+    let subs = Subscribers::open(&p, false).expect("subscribe");
+    let mut once = sionne(&["listen", "--service-prefix", &p, "--once"])
+        .spawn()
+        .expect("spawn listen --once");
+    subscribed(&mut once);
+    let mut run = sionne(&[
+        "run",
+        arg(&scene),
+        "--steps",
+        "60",
+        "--sample-every",
+        "20",
+        "--quiet",
+        "--publish",
+        "--service-prefix",
+        &p,
+        "--record",
+        arg(&file),
+    ])
+    .spawn()
+    .expect("spawn run");
+    let got = collect_until(&subs, 60);
+    assert!(wait_guarded(&mut run, GUARD).success());
+    let live: Vec<Event> = got
+        .iter()
+        .filter_map(|r| match r {
+            Received::FaceLoad(s) => Some(Event::FaceLoad(*s)),
+            _ => None,
+        })
+        .collect();
+    let (pressure, _, _) = split(&got);
+    let face_steps: Vec<u64> = live
+        .iter()
+        .map(|e| match e {
+            Event::FaceLoad(s) => s.step,
+            _ => u64::MAX,
+        })
+        .collect();
+    let pressure_steps: Vec<u64> = pressure.iter().map(step_of).collect();
+    assert!(pressure_steps.len() > 2, "{pressure_steps:?}");
+    assert_eq!(face_steps, pressure_steps);
+    let rec = read::read_file(&file).expect("recording");
+    let recorded: Vec<Event> = rec
+        .messages
+        .iter()
+        .filter(|m| matches!(m.event, Event::FaceLoad(_)))
+        .map(|m| m.event.clone())
+        .collect();
+    assert_eq!(live, recorded);
+    let text = once_output(&mut once);
+    let lines = text
+        .lines()
+        .filter(|l| l.contains("face_load step=0 "))
+        .count();
+    assert_eq!(lines, 1, "{text}");
+    assert!(text.contains("upstream face:"), "the view: {text}");
 }
 
 /// Issue 21, defect 6: a replay started before its listener used to be over (0.1 s at the

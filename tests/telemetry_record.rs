@@ -9,7 +9,10 @@ use sionne_host::probe::ProbeOptions;
 use sionne_host::run::{run_with, Length, RunOptions};
 use sionne_host::telemetry::read::{self, Event, Recording};
 use sionne_host::telemetry::schema;
-use sionne_host::telemetry::{CellGeometry, PylonGeometry, RunInfo, Telemetry, TelemetryOptions};
+use sionne_host::telemetry::{
+    CellGeometry, FaceLoadSample, PylonGeometry, RunInfo, Telemetry, TelemetryOptions,
+    MAX_FACE_BANDS,
+};
 use sionne_kernel::{ParticleRecord, PressureSample, RunStatus, VelocitySample, MAX_CELLS};
 use std::path::Path;
 use std::time::Duration;
@@ -54,6 +57,22 @@ fn velocity(k: usize) -> VelocitySample {
     for i in 0..MAX_CELLS {
         s.velocity_mps[i] = -value(k, i + 1);
         s.height_m[i] = 0.25 * i as f64;
+    }
+    s
+}
+
+fn face_load(k: usize) -> FaceLoadSample {
+    let mut s = FaceLoadSample {
+        time_s: k as f64 * 1.0e-3 + 1.0 / 7.0,
+        step: 10 * k as u64,
+        count: (k % (MAX_FACE_BANDS + 1)) as u32,
+        pressure_pa: value(k, 5),
+        ..FaceLoadSample::ZERO
+    };
+    for i in 0..s.count as usize {
+        s.z_lo_m[i] = i as f64 + value(k, i) * 1e-310;
+        s.z_hi_m[i] = (i + 1) as f64 / 3.0;
+        s.band_pa[i] = -value(k, i + 3);
     }
     s
 }
@@ -117,6 +136,7 @@ fn expected_events(n: usize) -> Vec<Event> {
         let s = pressure(k);
         out.push(Event::Pressure(s));
         out.push(Event::Velocity(velocity(k)));
+        out.push(Event::FaceLoad(face_load(k)));
         if k % 3 == 0 {
             out.push(Event::Particles(s.time_s, s.step, particles(k)));
         }
@@ -139,6 +159,7 @@ fn record_direct(path: &Path, n: usize) {
         match e {
             Event::Pressure(s) => t.pressure(&s),
             Event::Velocity(s) => t.velocity(&s),
+            Event::FaceLoad(s) => t.face_load(&s),
             Event::Status(s) => t.status(&s),
             Event::Particles(time, step, p) => t.particles(time, step, &p),
             Event::BondBreaks(time, step, c) => t.bond_breaks(time, step, c),
@@ -181,6 +202,7 @@ fn recorded_samples_read_back_exactly() {
         let t = match &m.event {
             Event::Pressure(s) => s.time_s,
             Event::Velocity(s) => s.time_s,
+            Event::FaceLoad(s) => s.time_s,
             Event::Status(s) => s.time_s,
             Event::Particles(t, ..) | Event::BondBreaks(t, ..) => *t,
             Event::Other(_) => 0.0,
@@ -199,6 +221,7 @@ fn recorded_samples_read_back_exactly() {
     for (topic, name) in [
         (schema::PRESSURE_TOPIC, schema::PRESSURE_SCHEMA),
         (schema::VELOCITY_TOPIC, schema::VELOCITY_SCHEMA),
+        (schema::FACE_LOAD_TOPIC, schema::FACE_LOAD_SCHEMA),
         (schema::STATUS_TOPIC, schema::STATUS_SCHEMA),
         (schema::PARTICLES_TOPIC, "foxglove.PointCloud"),
         (schema::BONDS_TOPIC, schema::BONDS_SCHEMA),
@@ -600,19 +623,16 @@ fn inspect_by_window_adds_up_to_the_whole_recording() {
 /// The shipped sample recording (`recordings/mini-plug.mcap`) is what its documented
 /// command produces: the same messages, in order, with the same timestamps (the
 /// wall-clock `steps_per_s` masked; NaN readings of an empty probe compare as NaN).
-/// The recording was made by the default (f32) build; an f64 build computes other bits.
+/// The recording was made by the default (f32) build; an f64 build computes other bits
+/// (it checks the new recording's face load against its summary only).
 #[test]
 fn the_shipped_recording_regenerates() {
-    if sionne_host::run::precision() != "f32" {
-        eprintln!("skipped: the shipped recording is of the f32 build");
-        return;
-    }
     let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../recordings/mini-plug.mcap");
     let dir = Scratch::new("regenerate");
     let path = dir.path("mini-plug.mcap");
     let scene = sionne_host::scene_file::load("mini-plug").expect("preset");
     let opts = RunOptions {
-        length: Some(Length::Duration(0.1)),
+        length: Some(Length::Duration(0.2)),
         threads: 2,
         trace: None,
         trace_every: 100,
@@ -624,15 +644,20 @@ fn the_shipped_recording_regenerates() {
     let probe = ProbeOptions {
         telemetry: TelemetryOptions {
             record: Some(path.clone()),
-            particles_every: Some(1800),
+            particles_every: Some(1138),
             ..TelemetryOptions::default()
         },
         sample_every: 100,
     };
     let summary = run_with(&scene, &opts, Some(&probe)).expect("run");
     assert_eq!(summary.error, None);
-    let old = read::read_file(&shipped).expect("the shipped recording reads");
     let new = read::read_file(&path).expect("the new recording reads");
+    assert_face_load_is_the_summarys(&new, &summary);
+    if sionne_host::run::precision() != "f32" {
+        eprintln!("skipped: the shipped recording is of the f32 build");
+        return;
+    }
+    let old = read::read_file(&shipped).expect("the shipped recording reads");
     assert!(old.finished && new.finished);
     let (a, b) = (reproducible(&old), reproducible(&new));
     assert_eq!(a.len(), b.len(), "message counts differ");
@@ -640,4 +665,70 @@ fn the_shipped_recording_regenerates() {
         assert_eq!(format!("{x:?}"), format!("{y:?}"), "message {k} differs");
     }
     assert!(a.iter().any(|m| m.1 == schema::PRESSURE_TOPIC));
+}
+
+/// The recording's face-load channel: one sample per pressure sample, at the same steps,
+/// and the samples in the summary's window (its last `samples` ones) average to the
+/// summary's face load, whole and per band, within float rounding.
+fn assert_face_load_is_the_summarys(
+    rec: &Recording,
+    summary: &sionne_host::output::summary::Summary,
+) {
+    let steps = |topic: &str| -> Vec<u64> {
+        rec.messages
+            .iter()
+            .filter(|m| m.topic == topic)
+            .map(|m| match &m.event {
+                Event::Pressure(s) => s.step,
+                Event::FaceLoad(s) => s.step,
+                _ => u64::MAX,
+            })
+            .collect()
+    };
+    let pressure_steps = steps(schema::PRESSURE_TOPIC);
+    assert!(pressure_steps.len() > 2, "{pressure_steps:?}");
+    assert_eq!(steps(schema::FACE_LOAD_TOPIC), pressure_steps);
+    let face: Vec<FaceLoadSample> = rec
+        .messages
+        .iter()
+        .filter_map(|m| match &m.event {
+            Event::FaceLoad(s) => Some(*s),
+            _ => None,
+        })
+        .collect();
+    let want = summary
+        .pylon
+        .as_ref()
+        .and_then(|p| p.face_load.as_ref())
+        .expect("a face load in the summary");
+    let n = usize::try_from(want.samples).expect("samples");
+    assert!(
+        n >= 2 && n < face.len(),
+        "{n} window samples of {}",
+        face.len()
+    );
+    let window = &face[face.len() - n..];
+    let close = |got: f64, want: f64, what: &str| {
+        assert!(
+            (got - want).abs() <= 1e-9 * want.abs().max(1.0),
+            "{what}: recorded mean {got} against the summary's {want}"
+        );
+    };
+    let mean = window.iter().map(|s| s.pressure_pa).sum::<f64>() / n as f64;
+    let whole = want.pressure_mean_pa.expect("a measured mean");
+    assert!(whole > 0.0, "the flow loads the face: {whole}");
+    close(mean, whole, "whole face");
+    assert_eq!(want.bands.len(), window[0].count as usize);
+    for (k, band) in want.bands.iter().enumerate() {
+        let mean = window.iter().map(|s| s.band_pa[k]).sum::<f64>() / n as f64;
+        close(
+            mean,
+            band.pressure_mean_pa.expect("band mean"),
+            &format!("band {k}"),
+        );
+        assert_eq!(
+            [window[0].z_lo_m[k], window[0].z_hi_m[k]],
+            [band.z_lo_m, band.z_hi_m]
+        );
+    }
 }

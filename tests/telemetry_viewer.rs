@@ -9,7 +9,9 @@ use crate::telemetry_common::Scratch;
 use serde_json::Value;
 use sionne_host::telemetry::read;
 use sionne_host::telemetry::schema;
-use sionne_host::telemetry::{CellGeometry, PylonGeometry, RunInfo, Telemetry, TelemetryOptions};
+use sionne_host::telemetry::{
+    CellGeometry, FaceLoadSample, PylonGeometry, RunInfo, Telemetry, TelemetryOptions,
+};
 use sionne_kernel::{ParticleRecord, PressureSample, RunStatus, VelocitySample};
 use std::path::Path;
 
@@ -55,6 +57,17 @@ fn record(path: &Path, geometry: bool) {
         u.velocity_mps[..3].copy_from_slice(&[f64::NAN, 4.0, -0.0]);
         u.height_m[..3].copy_from_slice(&[0.5, 1.5, 2.5]);
         t.velocity(&u).expect("velocity");
+        let mut f = FaceLoadSample {
+            time_s,
+            step: 10 * k,
+            count: 2,
+            pressure_pa: if k == 7 { f64::NAN } else { 3.0e4 },
+            ..FaceLoadSample::ZERO
+        };
+        f.z_lo_m[..2].copy_from_slice(&[0.0, 1.0]);
+        f.z_hi_m[..2].copy_from_slice(&[1.0, 2.0]);
+        f.band_pa[..2].copy_from_slice(&[4.0e4, f64::INFINITY]);
+        t.face_load(&f).expect("face load");
         if k % 50 == 0 {
             let frame: Vec<ParticleRecord> = (0..300)
                 .map(|i| ParticleRecord {
@@ -284,12 +297,18 @@ fn every_schema_walks_and_every_message_fits_its_schema() {
             assert!(v["cells"][1]["velocity_mps"].is_number());
             nan_seen += 1;
         }
+        if m.channel.topic == schema::FACE_LOAD_TOPIC {
+            // Not finite: left out, as the cells' readings are.
+            assert!(v["bands"][1].get("pressure_pa").is_none(), "{v}");
+            assert!(v["bands"][0]["pressure_pa"].is_number(), "{v}");
+            assert_eq!(v.get("pressure_pa").is_none(), v["step"] == 70, "{v}");
+        }
         *checked.entry(s.name.clone()).or_default() = fields;
     }
     assert_eq!(nan_seen, 200);
     // The official schemas, complete: the SceneUpdate walks hundreds of fields.
     assert!(checked["foxglove.SceneUpdate"] >= 200, "{checked:?}");
-    assert_eq!(checked.len(), 6, "{checked:?}");
+    assert_eq!(checked.len(), 7, "{checked:?}");
     let scene = schema::scene_update_schema();
     let entity = &scene["properties"]["entities"]["items"];
     assert!(entity["required"].as_array().is_some_and(|r| r.len() == 14));

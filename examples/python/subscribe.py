@@ -10,7 +10,8 @@ other settings, or a payload mirrored with another type name or size, fails with
 
 Prints one line per sample received (or, with --json, one JSON object per line) until N samples
 of each of the pressure, velocity and status streams have arrived (and one particle frame, if
---frames), or S seconds have passed; exits 1 if a stream received nothing.
+--frames), or S seconds have passed; exits 1 if a stream received nothing. The face-load
+stream (pylon scenes only) is printed when it has samples and not waited for.
 """
 
 import argparse
@@ -25,6 +26,7 @@ from importlib.metadata import version
 BINDING_VERSION = version("iceoryx2")
 
 MAX_CELLS = 16
+MAX_FACE_BANDS = 32
 
 
 class PressureSample(ctypes.Structure):
@@ -59,6 +61,25 @@ class VelocitySample(ctypes.Structure):
     @staticmethod
     def type_name() -> str:
         return "sionne::VelocitySample"
+
+
+class FaceLoadSample(ctypes.Structure):
+    """`sionne::FaceLoadSample`, 800 bytes: the pylon's upstream face, whole and per band."""
+
+    _fields_ = [
+        ("time_s", ctypes.c_double),
+        ("step", ctypes.c_uint64),
+        ("count", ctypes.c_uint32),
+        ("pad", ctypes.c_uint32),
+        ("pressure_pa", ctypes.c_double),
+        ("z_lo_m", ctypes.c_double * MAX_FACE_BANDS),
+        ("z_hi_m", ctypes.c_double * MAX_FACE_BANDS),
+        ("band_pa", ctypes.c_double * MAX_FACE_BANDS),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "sionne::FaceLoadSample"
 
 
 class RunStatus(ctypes.Structure):
@@ -108,6 +129,7 @@ class ParticleHeader(ctypes.Structure):
 
 assert ctypes.sizeof(PressureSample) == 280
 assert ctypes.sizeof(VelocitySample) == 280
+assert ctypes.sizeof(FaceLoadSample) == 800
 assert ctypes.sizeof(RunStatus) == 56
 assert ctypes.sizeof(ParticleRecord) == 32
 assert ctypes.sizeof(ParticleHeader) == 16
@@ -116,7 +138,7 @@ assert ctypes.sizeof(ParticleHeader) == 16
 MAX_SUBSCRIBERS = 8
 MAX_PUBLISHERS = 2
 MAX_NODES = 16
-SAMPLE_BUFFER = 1024  # pressure, velocity, status
+SAMPLE_BUFFER = 1024  # pressure, velocity, face load, status
 FRAME_BUFFER = 2  # particles
 HISTORY = 1
 
@@ -171,6 +193,10 @@ def main() -> int:
         .buffer_size(SAMPLE_BUFFER)
         .create(),
         "velocity": open_service(node, f"{p}/pylon/velocity", VelocitySample, SAMPLE_BUFFER)
+        .subscriber_builder()
+        .buffer_size(SAMPLE_BUFFER)
+        .create(),
+        "face_load": open_service(node, f"{p}/pylon/face_load", FaceLoadSample, SAMPLE_BUFFER)
         .subscriber_builder()
         .buffer_size(SAMPLE_BUFFER)
         .create(),
@@ -237,6 +263,17 @@ def main() -> int:
                             "contacts": s.contacts,
                             "bonds": s.bonds,
                             "particles": s.particles,
+                        },
+                    )
+                elif kind == "face_load":
+                    n = min(s.count, MAX_FACE_BANDS)
+                    out(
+                        kind,
+                        {
+                            "step": s.step,
+                            "time_s": s.time_s,
+                            "pressure_pa": s.pressure_pa,
+                            "bands": [(s.z_lo_m[i], s.z_hi_m[i], s.band_pa[i]) for i in range(n)],
                         },
                     )
                 else:

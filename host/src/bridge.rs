@@ -4,8 +4,9 @@
 //!
 //! The bridge is one more iceoryx2 subscriber ([`Subscribers`]), in its own process: the
 //! run's hot path is untouched, and a slow viewer slows only the bridge (a client whose
-//! socket does not take a message within [`WRITE_TIMEOUT`] is dropped). It advertises four
-//! channels — `/pylon/pressure`, `/pylon/velocity`, `/run/status`, `/particles` — with the
+//! socket does not take a message within [`WRITE_TIMEOUT`] is dropped). It advertises five
+//! channels — `/pylon/pressure`, `/pylon/velocity`, `/pylon/face_load`, `/run/status`,
+//! `/particles` — with the
 //! recording's JSON Schemas and sends each sample as the recording's JSON message
 //! ([`crate::telemetry::schema`]), stamped with its simulated time on the recording's epoch,
 //! so a live view and an opened recording look the same.
@@ -41,7 +42,7 @@ pub const WRITE_TIMEOUT: Duration = Duration::from_secs(2);
 pub const SUBPROTOCOL: &str = "foxglove.websocket.v1";
 
 /// The channels served: id, topic, schema name, schema.
-fn channels() -> [(u32, &'static str, &'static str, Value); 4] {
+fn channels() -> [(u32, &'static str, &'static str, Value); 5] {
     [
         (
             1,
@@ -66,6 +67,12 @@ fn channels() -> [(u32, &'static str, &'static str, Value); 4] {
             schema::PARTICLES_TOPIC,
             schema::POINT_CLOUD_SCHEMA,
             schema::point_cloud_schema(),
+        ),
+        (
+            5,
+            schema::FACE_LOAD_TOPIC,
+            schema::FACE_LOAD_SCHEMA,
+            schema::face_load_schema(),
         ),
     ]
 }
@@ -154,6 +161,10 @@ fn encode(r: &Received, buf: &mut Vec<u8>, scratch: &mut Vec<u8>) -> (u32, f64) 
         Received::Particles(t, step, p) => {
             schema::write_point_cloud(buf, scratch, *t, *step, p);
             (4, *t)
+        }
+        Received::FaceLoad(s) => {
+            schema::write_face_load(buf, s);
+            (5, s.time_s)
         }
     }
 }

@@ -13,6 +13,7 @@
 //! ```
 
 use crate::error::Error;
+use crate::telemetry::FaceLoadSample;
 use crate::threads::Threads;
 use serde::{Deserialize, Serialize};
 use sionne_kernel::{Params, PressureSample, StepStats, VelocitySample, World};
@@ -62,6 +63,17 @@ pub struct RunOptions {
     pub plan_chains: Option<std::path::PathBuf>,
 }
 
+/// One sampling instant's instrument readings, as the telemetry takes them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Samples {
+    /// The pressure cells.
+    pub pressure: PressureSample,
+    /// The velocity probes.
+    pub velocity: VelocitySample,
+    /// The load on the pylon's upstream face, whole and per height band.
+    pub face_load: FaceLoadSample,
+}
+
 /// What the outputs see after the priming and after each step.
 pub struct Frame<'a, 'w> {
     /// The world after the step.
@@ -73,7 +85,7 @@ pub struct Frame<'a, 'w> {
     /// The time step, s (times are `step · dt` in double precision).
     pub dt: f64,
     /// The scenario's instrument readings, when it sampled them at this step.
-    pub samples: Option<&'a (PressureSample, VelocitySample)>,
+    pub samples: Option<&'a Samples>,
 }
 
 /// Something written as the run goes: the trace, telemetry, progress, force chains.
@@ -117,7 +129,7 @@ pub trait Scenario {
         _world: &World<'_>,
         _params: &Params,
         _step: u64,
-    ) -> Result<Option<(PressureSample, VelocitySample)>, Error> {
+    ) -> Result<Option<Samples>, Error> {
         Ok(None)
     }
 

@@ -1,5 +1,6 @@
 //! `sionne inspect`: what a recording holds — channels and schemas, message counts, the
-//! time span, attachments, metadata, and per-cell statistics of pressure and velocity;
+//! time span, attachments, metadata, per-cell statistics of pressure and velocity and
+//! those of the load on the pylon's upstream face, whole and per height band;
 //! with a window, the cell pressures' means over consecutive windows of simulated time
 //! (whether a run's load is steady, or how it drifts).
 
@@ -80,6 +81,30 @@ fn add_sample(
         cell.0 = heights[i];
         cell.1.add(values[i]);
     }
+}
+
+/// The upstream face's load over every `/pylon/face_load` sample: the whole face's
+/// statistics, and per band (bottom and top of the band in the last sample, m;
+/// statistics), from the floor up (`None` without face-load samples).
+#[must_use]
+pub fn face_load_stats(rec: &Recording) -> Option<(Stats, Vec<([f64; 2], Stats)>)> {
+    let mut out: Option<(Stats, Vec<([f64; 2], Stats)>)> = None;
+    for m in &rec.messages {
+        let Event::FaceLoad(s) = &m.event else {
+            continue;
+        };
+        let (whole, bands) = out.get_or_insert_with(Default::default);
+        whole.add(s.pressure_pa);
+        let n = (s.count as usize).min(s.band_pa.len());
+        if bands.len() < n {
+            bands.resize(n, ([0.0; 2], Stats::default()));
+        }
+        for (i, band) in bands.iter_mut().enumerate().take(n) {
+            band.0 = [s.z_lo_m[i], s.z_hi_m[i]];
+            band.1.add(s.band_pa[i]);
+        }
+    }
+    out
 }
 
 /// Whether `window` is a usable window length: a positive number of seconds.
@@ -246,6 +271,27 @@ pub fn report(name: &str, rec: &Recording) -> String {
                 st.max,
                 st.n
             );
+        }
+    }
+    if let Some((whole, bands)) = face_load_stats(rec) {
+        let row = |s: &mut String, label: String, st: &Stats| {
+            let _ = writeln!(
+                s,
+                "  {label:>14} {:>11.4e} {:>11.4e} {:>11.4e} {:>11.4e} {:>8}",
+                st.mean,
+                st.std(),
+                st.min,
+                st.max,
+                st.n
+            );
+        };
+        let _ = writeln!(
+            s,
+            "upstream face load (Pa):       z_m        mean         std         min         max  samples"
+        );
+        row(&mut s, "whole".to_owned(), &whole);
+        for ([lo, hi], st) in &bands {
+            row(&mut s, format!("{lo:.2}-{hi:.2}"), st);
         }
     }
     s

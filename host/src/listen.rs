@@ -1,11 +1,12 @@
 //! `sionne listen`: a live terminal view of the streams — the pressure and velocity profile
-//! by height and the run status — redrawn in place ten times a second on a terminal. When
+//! by height, the load on the pylon's upstream face and the run status — redrawn in place ten times a second on a terminal. When
 //! stdout is not a terminal, every received sample is printed as one line instead (for
 //! scripts and tests); with `--once`, the first sample of each stream only, then the
 //! profile view. It waits for a publisher that is not there yet and keeps listening
 //! when one goes away (a new run or replay is picked up); Ctrl-C exits cleanly.
 
 use crate::telemetry::publish::{Received, Subscribers};
+use crate::telemetry::FaceLoadSample;
 use sionne_kernel::{PressureSample, RunStatus, VelocitySample};
 use std::fmt::Write as _;
 use std::io::{IsTerminal, Write};
@@ -16,7 +17,7 @@ use std::time::{Duration, Instant};
 pub struct ListenOptions {
     /// Service prefix.
     pub service_prefix: String,
-    /// Exit after this many samples (pressure, velocity and status together).
+    /// Exit after this many samples (pressure, velocity, face load and status together).
     pub count: Option<u64>,
     /// Exit once a pressure, a velocity and a status sample have been shown.
     pub once: bool,
@@ -29,6 +30,8 @@ pub struct View {
     pub pressure: Option<PressureSample>,
     /// Latest velocity sample.
     pub velocity: Option<VelocitySample>,
+    /// Latest face-load sample.
+    pub face_load: Option<FaceLoadSample>,
     /// Latest status.
     pub status: Option<RunStatus>,
     /// Samples received.
@@ -50,6 +53,13 @@ pub fn line(r: &Received) -> String {
             s.time_s,
             cells(s.count, &s.height_m, &s.velocity_mps)
         ),
+        Received::FaceLoad(s) => format!(
+            "face_load step={} time_s={} pressure_pa={} bands={}",
+            s.step,
+            s.time_s,
+            s.pressure_pa,
+            bands(s)
+        ),
         Received::Status(s) => format!(
             "status step={} time_s={} steps_per_s={:.1} kinetic_energy_j={} contacts={} bonds={} bonds_broken={} particles={}",
             s.step, s.time_s, s.steps_per_s, s.kinetic_energy_j, s.contacts, s.bonds, s.bonds_broken, s.particles
@@ -58,6 +68,15 @@ pub fn line(r: &Received) -> String {
             format!("particles step={step} time_s={t} count={}", p.len())
         }
     }
+}
+
+/// `z_lo-z_hi:pressure` per band.
+fn bands(s: &FaceLoadSample) -> String {
+    let n = (s.count as usize).min(s.band_pa.len());
+    let parts: Vec<String> = (0..n)
+        .map(|i| format!("{}-{}:{}", s.z_lo_m[i], s.z_hi_m[i], s.band_pa[i]))
+        .collect();
+    parts.join(",")
 }
 
 fn cells(count: u32, h: &[f64], v: &[f64]) -> String {
@@ -97,6 +116,17 @@ pub fn render(view: &View, prefix: &str, idle: Option<Duration>) -> String {
         None => {
             let _ = writeln!(s);
         }
+    }
+    if let Some(f) = &view.face_load {
+        let _ = writeln!(
+            s,
+            "upstream face: {:.4e} Pa (bands bottom up: {})",
+            f.pressure_pa,
+            (0..(f.count as usize).min(f.band_pa.len()))
+                .map(|i| format!("{:.3e}", f.band_pa[i]))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
     }
     let p = view.pressure.as_ref();
     let u = view.velocity.as_ref();
@@ -163,8 +193,9 @@ pub fn listen(opts: &ListenOptions) -> Result<(), String> {
     }
     let mut out = std::io::stdout().lock();
     let mut view = View::default();
-    // Whether a line was printed for the pressure, velocity and status stream.
-    let mut shown = [false; 3];
+    // Whether a line was printed for the pressure, velocity, status and face-load stream
+    // (`--once` waits for the first three: a scene without a pylon has no face load).
+    let mut shown = [false; 4];
     let mut last_sample = Instant::now();
     let mut last_draw: Option<Instant> = None;
     let io = |e: std::io::Error| format!("stdout: {e}");
@@ -185,6 +216,10 @@ pub fn listen(opts: &ListenOptions) -> Result<(), String> {
                     view.status = Some(*s);
                     2
                 }
+                Received::FaceLoad(s) => {
+                    view.face_load = Some(*s);
+                    3
+                }
                 Received::Particles(..) => continue,
             };
             let repeat = opts.once && shown[stream];
@@ -193,7 +228,9 @@ pub fn listen(opts: &ListenOptions) -> Result<(), String> {
             }
             shown[stream] = true;
             view.received += 1;
-            if opts.count.is_some_and(|n| view.received >= n) || (opts.once && shown == [true; 3]) {
+            if opts.count.is_some_and(|n| view.received >= n)
+                || (opts.once && shown[..3] == [true; 3])
+            {
                 done = true;
                 break;
             }

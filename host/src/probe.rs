@@ -1,14 +1,13 @@
 //! What the run loop hands to telemetry: every `sample_every` steps (and at step 0) a run
 //! status and, for a scene without instruments, the stand-in pressure and velocity samples
-//! ([`crate::stand_in`]); a pylon scene hands its cells' and probes' readings at the
-//! instruments' rate instead ([`Probe::observe_readings`]); every `particles_every` steps
+//! ([`crate::stand_in`]); a pylon scene hands its cells', probes' and upstream face's
+//! readings at the instruments' rate instead ([`Probe::observe_readings`]); every `particles_every` steps
 //! a particle frame; every step that broke bonds, a bond event.
 
+use crate::driver::Samples;
 use crate::scene::Scene;
 use crate::telemetry::{RunInfo, Telemetry, TelemetryOptions};
-use sionne_kernel::{
-    Domain, ParticleRecord, PressureSample, RunStatus, StepStats, VelocitySample, World,
-};
+use sionne_kernel::{Domain, ParticleRecord, RunStatus, StepStats, World};
 use std::time::Instant;
 
 /// Default steps between samples (`--sample-every`).
@@ -100,11 +99,13 @@ impl Probe {
         &mut self,
         world: &World<'_>,
         stats: &StepStats,
-        readings: Option<(&PressureSample, &VelocitySample)>,
+        readings: Option<&Samples>,
     ) -> Result<(), String> {
-        if let Some((p, u)) = readings {
-            sink(&mut self.telemetry)?.pressure(p)?;
-            sink(&mut self.telemetry)?.velocity(u)?;
+        if let Some(s) = readings {
+            let t = sink(&mut self.telemetry)?;
+            t.pressure(&s.pressure)?;
+            t.velocity(&s.velocity)?;
+            t.face_load(&s.face_load)?;
         }
         self.observe_run(world, stats)
     }
@@ -173,7 +174,7 @@ fn sink(t: &mut Option<Telemetry>) -> Result<&mut Telemetry, String> {
 impl crate::driver::Output for Probe {
     fn write(&mut self, f: &crate::driver::Frame<'_, '_>) -> Result<(), crate::error::Error> {
         if self.instruments {
-            self.observe_readings(f.world, f.stats, f.samples.map(|(p, u)| (p, u)))?;
+            self.observe_readings(f.world, f.stats, f.samples)?;
         } else {
             self.observe(f.world, f.stats)?;
         }

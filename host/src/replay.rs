@@ -117,6 +117,7 @@ fn play(
         match &m.event {
             Event::Pressure(s) => live.pressure(s)?,
             Event::Velocity(s) => live.velocity(s)?,
+            Event::FaceLoad(s) => live.face_load(s)?,
             Event::Status(s) => live.status(s)?,
             Event::Particles(t, step, p) => live.particles(*t, *step, p)?,
             Event::BondBreaks(..) | Event::Other(_) => {

@@ -20,7 +20,7 @@ use super::plan_view::PlanView;
 use super::{geometry, settle, Mode, ProfileKind, PylonScene};
 use crate::arena::Arena;
 use crate::build::{self, Built};
-use crate::driver::{self, Length, Output, RunOptions, Scenario};
+use crate::driver::{self, Length, Output, RunOptions, Samples, Scenario};
 use crate::error::Error;
 use crate::output::set::{Outputs, TelemetrySetup};
 use crate::output::summary::{
@@ -28,7 +28,7 @@ use crate::output::summary::{
 };
 use crate::probe::ProbeOptions;
 use crate::scene::{ParticleInit, Scene};
-use crate::telemetry::{CellGeometry, PylonGeometry, RunInfo};
+use crate::telemetry::{CellGeometry, FaceLoadSample, PylonGeometry, RunInfo, MAX_FACE_BANDS};
 use crate::threads::Threads;
 use sionne_kernel::{
     Domain, Params, PressureSample, Real, Sphere, VelocitySample, World, MAX_CELLS,
@@ -62,7 +62,7 @@ impl Scenario for Flow<'_> {
         world: &World<'_>,
         params: &Params,
         step: u64,
-    ) -> Result<Option<(PressureSample, VelocitySample)>, Error> {
+    ) -> Result<Option<Samples>, Error> {
         let time = step as f64 * self.dt;
         self.overlap.after_step(world, params, step, time);
         let reading = if step == 0 {
@@ -250,8 +250,9 @@ pub fn run(
     })
 }
 
-/// The kernel's sample types for one instrument reading (at most [`MAX_CELLS`] heights).
-fn samples(r: &Reading, heights: &[f64]) -> (PressureSample, VelocitySample) {
+/// The telemetry's sample types for one instrument reading (at most [`MAX_CELLS`] heights
+/// and [`MAX_FACE_BANDS`] face bands).
+fn samples(r: &Reading, heights: &[f64]) -> Samples {
     let n = heights.len().min(MAX_CELLS);
     let mut p = PressureSample {
         time_s: r.time_s,
@@ -280,7 +281,23 @@ fn samples(r: &Reading, heights: &[f64]) -> (PressureSample, VelocitySample) {
         };
         u.height_m[k] = heights[k];
     }
-    (p, u)
+    let mut face_load = FaceLoadSample {
+        time_s: r.time_s,
+        step: r.step,
+        pressure_pa: r.face_pa,
+        ..FaceLoadSample::ZERO
+    };
+    let bands = r.face_bands_pa.len().min(MAX_FACE_BANDS);
+    face_load.count = bands as u32;
+    for (k, &band_pa) in r.face_bands_pa[..bands].iter().enumerate() {
+        [face_load.z_lo_m[k], face_load.z_hi_m[k]] = band_z(k);
+        face_load.band_pa[k] = band_pa;
+    }
+    Samples {
+        pressure: p,
+        velocity: u,
+        face_load,
+    }
 }
 
 /// The recording's description of the run: the scene's and the pylon's settings, and
@@ -404,6 +421,11 @@ fn check_wall_travel(scene: &Scene, ps: &PylonScene, duration: f64) -> Result<()
     Ok(())
 }
 
+/// Bottom and top of the face's band `k` (from the floor up), m.
+fn band_z(k: usize) -> [f64; 2] {
+    [k as f64 * FACE_BAND_M, (k + 1) as f64 * FACE_BAND_M]
+}
+
 /// The upstream face's load over the window, whole and in bands.
 fn face_load(inst: &Instruments) -> FaceLoad {
     let f = &inst.face;
@@ -420,8 +442,8 @@ fn face_load(inst: &Instruments) -> FaceLoad {
             .iter()
             .enumerate()
             .map(|(k, b)| FaceBand {
-                z_lo_m: k as f64 * FACE_BAND_M,
-                z_hi_m: (k + 1) as f64 * FACE_BAND_M,
+                z_lo_m: band_z(k)[0],
+                z_hi_m: band_z(k)[1],
                 pressure_mean_pa: b.all.mean(),
                 pressure_se_pa: b.se(),
                 samples: b.all.n,

@@ -183,8 +183,8 @@ impl PlanView {
 
 impl Output for PlanView {
     fn write(&mut self, f: &Frame<'_, '_>) -> Result<(), Error> {
-        if let (Some((_, field)), Some((p, _))) = (self.velocity.as_mut(), f.samples) {
-            if p.time_s >= self.start_s - 1e-12 {
+        if let (Some((_, field)), Some(s)) = (self.velocity.as_mut(), f.samples) {
+            if s.pressure.time_s >= self.start_s - 1e-12 {
                 field.sample(f.world);
             }
         }

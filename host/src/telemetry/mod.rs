@@ -14,6 +14,8 @@ pub mod read;
 pub mod record;
 pub mod schema;
 
+pub use payload::{FaceLoadSample, MAX_FACE_BANDS};
+
 use sionne_kernel::{ParticleRecord, PressureSample, RunStatus, VelocitySample};
 use std::path::PathBuf;
 
@@ -129,6 +131,17 @@ impl Telemetry {
         }
         if let Some(r) = self.recorder.as_mut() {
             r.velocity(s)?;
+        }
+        Ok(())
+    }
+
+    /// A face-load sample.
+    pub fn face_load(&mut self, s: &FaceLoadSample) -> Result<(), String> {
+        if let Some(p) = self.live.as_mut() {
+            p.face_load(s)?;
+        }
+        if let Some(r) = self.recorder.as_mut() {
+            r.face_load(s)?;
         }
         Ok(())
     }

@@ -88,6 +88,49 @@ pub struct ParticleMsg {
     pub id: u32,
 }
 
+/// Height bands a face-load sample holds (1 m bands: flows up to 31 m deep).
+pub const MAX_FACE_BANDS: usize = 32;
+
+/// The streamwise load on the pylon's whole upstream face, whole and per height band,
+/// at one sampling instant (type name `sionne::FaceLoadSample`, 800 bytes). A host type
+/// (the kernel has no notion of the face's bands), so it is its own wire form. Entries at
+/// and beyond `count` are zero.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[type_name("sionne::FaceLoadSample")]
+pub struct FaceLoadSample {
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// Step number.
+    pub step: u64,
+    /// Bands in use.
+    pub count: u32,
+    /// Padding, 0.
+    pub pad: u32,
+    /// The whole face's streamwise load over its projected area, Pa.
+    pub pressure_pa: f64,
+    /// Bottom of each band, m.
+    pub z_lo_m: [f64; MAX_FACE_BANDS],
+    /// Top of each band, m.
+    pub z_hi_m: [f64; MAX_FACE_BANDS],
+    /// Each band's streamwise load over its projected area, Pa.
+    pub band_pa: [f64; MAX_FACE_BANDS],
+}
+
+impl FaceLoadSample {
+    /// No bands, every field zero.
+    pub const ZERO: FaceLoadSample = FaceLoadSample {
+        time_s: 0.0,
+        step: 0,
+        count: 0,
+        pad: 0,
+        pressure_pa: 0.0,
+        z_lo_m: [0.0; MAX_FACE_BANDS],
+        z_hi_m: [0.0; MAX_FACE_BANDS],
+        band_pa: [0.0; MAX_FACE_BANDS],
+    };
+}
+
 /// User header of a particle frame (type name `sionne::ParticleHeader`, 16 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
@@ -104,6 +147,7 @@ const _: () = assert!(size_of::<VelocityMsg>() == size_of::<VelocitySample>());
 const _: () = assert!(size_of::<StatusMsg>() == size_of::<RunStatus>());
 const _: () = assert!(size_of::<ParticleMsg>() == size_of::<ParticleRecord>());
 const _: () = assert!(size_of::<ParticleHeader>() == 16);
+const _: () = assert!(size_of::<FaceLoadSample>() == 32 + 24 * MAX_FACE_BANDS);
 
 impl From<&PressureSample> for PressureMsg {
     fn from(s: &PressureSample) -> Self {

@@ -7,6 +7,7 @@
 //! |---|---|---|
 //! | `P/pylon/pressure` | [`PressureMsg`] | `sionne::PressureSample` |
 //! | `P/pylon/velocity` | [`VelocityMsg`] | `sionne::VelocitySample` |
+//! | `P/pylon/face_load` | [`FaceLoadSample`] | `sionne::FaceLoadSample` |
 //! | `P/run/status` | [`StatusMsg`] | `sionne::RunStatus` |
 //! | `P/particles` | `[ParticleMsg]` + [`ParticleHeader`] | `sionne::ParticleRecord` |
 //!
@@ -19,6 +20,7 @@
 //! `IOX2_LOG_LEVEL` to override), so that no process warns about a missing config file.
 
 use super::payload::{ParticleHeader, ParticleMsg, PressureMsg, StatusMsg, VelocityMsg};
+use super::FaceLoadSample;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
@@ -54,13 +56,15 @@ const MAX_SUBSCRIBERS: usize = 8;
 const MAX_PUBLISHERS: usize = 2;
 const MAX_NODES: usize = 16;
 
-/// The four service names for a prefix.
+/// The five service names for a prefix.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ServiceNames {
     /// `P/pylon/pressure`.
     pub pressure: String,
     /// `P/pylon/velocity`.
     pub velocity: String,
+    /// `P/pylon/face_load`.
+    pub face_load: String,
     /// `P/run/status`.
     pub status: String,
     /// `P/particles`.
@@ -73,6 +77,7 @@ impl ServiceNames {
         ServiceNames {
             pressure: format!("{prefix}/pylon/pressure"),
             velocity: format!("{prefix}/pylon/velocity"),
+            face_load: format!("{prefix}/pylon/face_load"),
             status: format!("{prefix}/run/status"),
             particles: format!("{prefix}/particles"),
         }
@@ -143,9 +148,11 @@ pub struct Publishers {
     // The services, for their subscriber counts.
     pressure_service: PortFactory<Ipc, PressureMsg, ()>,
     velocity_service: PortFactory<Ipc, VelocityMsg, ()>,
+    face_load_service: PortFactory<Ipc, FaceLoadSample, ()>,
     status_service: PortFactory<Ipc, StatusMsg, ()>,
     pressure: Publisher<Ipc, PressureMsg, ()>,
     velocity: Publisher<Ipc, VelocityMsg, ()>,
+    face_load: Publisher<Ipc, FaceLoadSample, ()>,
     status: Publisher<Ipc, StatusMsg, ()>,
     frames: PortFactory<Ipc, [ParticleMsg], ParticleHeader>,
     /// Created at the first frame, sized for it (frames can grow: power-of-two reallocation).
@@ -175,18 +182,22 @@ impl Publishers {
         let node = node()?;
         let pressure_service = open(&node, &names.pressure, SMALL)?;
         let velocity_service = open(&node, &names.velocity, SMALL)?;
+        let face_load_service = open(&node, &names.face_load, SMALL)?;
         let status_service = open(&node, &names.status, SMALL)?;
         let pressure = publisher(&pressure_service, &names.pressure)?;
         let velocity = publisher(&velocity_service, &names.velocity)?;
+        let face_load = publisher(&face_load_service, &names.face_load)?;
         let status = publisher(&status_service, &names.status)?;
         let frames = open_frames(&node, &names.particles)?;
         Ok(Publishers {
             names,
             pressure_service,
             velocity_service,
+            face_load_service,
             status_service,
             pressure,
             velocity,
+            face_load,
             status,
             frames,
             particles: None,
@@ -202,6 +213,9 @@ impl Publishers {
                 .dynamic_config()
                 .number_of_subscribers(),
             self.velocity_service
+                .dynamic_config()
+                .number_of_subscribers(),
+            self.face_load_service
                 .dynamic_config()
                 .number_of_subscribers(),
             self.status_service.dynamic_config().number_of_subscribers(),
@@ -226,6 +240,11 @@ impl Publishers {
             &self.names.velocity,
             self.velocity.send_copy(VelocityMsg::from(s)),
         )
+    }
+
+    /// Publish a face-load sample.
+    pub fn face_load(&mut self, s: &FaceLoadSample) -> Result<(), String> {
+        sent(&self.names.face_load, self.face_load.send_copy(*s))
     }
 
     /// Publish a run status.
@@ -275,6 +294,8 @@ pub enum Received {
     Pressure(PressureSample),
     /// From `P/pylon/velocity`.
     Velocity(VelocitySample),
+    /// From `P/pylon/face_load`.
+    FaceLoad(FaceLoadSample),
     /// From `P/run/status`.
     Status(RunStatus),
     /// From `P/particles`: time (s), step and the particles.
@@ -285,6 +306,7 @@ pub enum Received {
 pub struct Subscribers {
     pressure: Subscriber<Ipc, PressureMsg, ()>,
     velocity: Subscriber<Ipc, VelocityMsg, ()>,
+    face_load: Subscriber<Ipc, FaceLoadSample, ()>,
     status: Subscriber<Ipc, StatusMsg, ()>,
     particles: Option<Subscriber<Ipc, [ParticleMsg], ParticleHeader>>,
     node: Node<Ipc>,
@@ -312,6 +334,7 @@ impl Subscribers {
         let node = node()?;
         let pressure = subscriber(&open(&node, &names.pressure, SMALL)?, &names.pressure)?;
         let velocity = subscriber(&open(&node, &names.velocity, SMALL)?, &names.velocity)?;
+        let face_load = subscriber(&open(&node, &names.face_load, SMALL)?, &names.face_load)?;
         let status = subscriber(&open(&node, &names.status, SMALL)?, &names.status)?;
         let particles = if particles {
             let f = open_frames(&node, &names.particles)?;
@@ -332,14 +355,15 @@ impl Subscribers {
         Ok(Subscribers {
             pressure,
             velocity,
+            face_load,
             status,
             particles,
             node,
         })
     }
 
-    /// Everything queued now, stream by stream (pressure, velocity, status, particles; each
-    /// stream in publishing order).
+    /// Everything queued now, stream by stream (pressure, velocity, face load, status,
+    /// particles; each stream in publishing order).
     pub fn drain(&self) -> Result<Vec<Received>, String> {
         let mut out = Vec::new();
         while let Some(s) = self
@@ -355,6 +379,13 @@ impl Subscribers {
             .map_err(|e| received("velocity", e))?
         {
             out.push(Received::Velocity(VelocitySample::from(s.payload())));
+        }
+        while let Some(s) = self
+            .face_load
+            .receive()
+            .map_err(|e| received("face load", e))?
+        {
+            out.push(Received::FaceLoad(*s.payload()));
         }
         while let Some(s) = self.status.receive().map_err(|e| received("status", e))? {
             out.push(Received::Status(RunStatus::from(s.payload())));
@@ -393,6 +424,7 @@ mod tests {
         let n = ServiceNames::new("x/y");
         assert_eq!(n.pressure, "x/y/pylon/pressure");
         assert_eq!(n.velocity, "x/y/pylon/velocity");
+        assert_eq!(n.face_load, "x/y/pylon/face_load");
         assert_eq!(n.status, "x/y/run/status");
         assert_eq!(n.particles, "x/y/particles");
     }

@@ -6,7 +6,7 @@
 //! a folder), is an error, refused before anything is read. Nothing here panics on any
 //! input.
 
-use super::schema;
+use super::{schema, FaceLoadSample, MAX_FACE_BANDS};
 use mcap::read::Options;
 use mcap::records::Record;
 use serde_json::Value;
@@ -21,6 +21,8 @@ pub enum Event {
     Pressure(PressureSample),
     /// `/pylon/velocity`.
     Velocity(VelocitySample),
+    /// `/pylon/face_load`.
+    FaceLoad(FaceLoadSample),
     /// `/run/status`.
     Status(RunStatus),
     /// `/particles`: time (s), step and the particles.
@@ -355,14 +357,21 @@ pub enum DecodeError {
     NoUnsigned(String),
     /// An integer field beyond the u32 range.
     AboveU32(String),
-    /// More cells than the sample type holds.
-    CountAbove(u32),
-    /// `cells` is not an array.
-    NoCells,
-    /// `cells` holds another number of entries than `count`.
-    CellsForCount {
-        /// Entries in `cells`.
-        cells: usize,
+    /// More entries (cells, bands) than the sample type holds.
+    CountAbove {
+        /// `count`.
+        count: u32,
+        /// The most the sample type holds.
+        max: usize,
+    },
+    /// The list of entries (`cells`, `bands`) is not an array.
+    NoList(&'static str),
+    /// The list holds another number of entries than `count`.
+    ListForCount {
+        /// The list (`cells`, `bands`).
+        list: &'static str,
+        /// Entries in the list.
+        entries: usize,
         /// `count`.
         count: u32,
     },
@@ -381,11 +390,13 @@ impl std::fmt::Display for DecodeError {
             DecodeError::NotANumber(key) => write!(f, "{key}: not a number"),
             DecodeError::NoUnsigned(key) => write!(f, "no unsigned integer field {key}"),
             DecodeError::AboveU32(key) => write!(f, "{key}: above the u32 range"),
-            DecodeError::CountAbove(count) => write!(f, "count {count} above {MAX_CELLS}"),
-            DecodeError::NoCells => f.write_str("no array field cells"),
-            DecodeError::CellsForCount { cells, count } => {
-                write!(f, "{cells} cells for count {count}")
-            }
+            DecodeError::CountAbove { count, max } => write!(f, "count {count} above {max}"),
+            DecodeError::NoList(list) => write!(f, "no array field {list}"),
+            DecodeError::ListForCount {
+                list,
+                entries,
+                count,
+            } => write!(f, "{entries} {list} for count {count}"),
             DecodeError::NoData => f.write_str("no string field data"),
             DecodeError::Base64(e) => write!(f, "data: bad base64 ({e})"),
             DecodeError::Points => f.write_str("data: not a whole number of 32-byte points"),
@@ -424,6 +435,22 @@ pub fn decode(topic: &str, data: &[u8]) -> Result<Event, DecodeError> {
                 velocity_mps: u,
                 height_m: h,
             })
+        }
+        schema::FACE_LOAD_TOPIC => {
+            let mut s = FaceLoadSample {
+                time_s: float(&v, "time_s")?,
+                step: uint(&v, "step")?,
+                pressure_pa: float(&v, "pressure_pa")?,
+                ..FaceLoadSample::ZERO
+            };
+            let bands = entries(&v, "bands", MAX_FACE_BANDS)?;
+            s.count = bands.len() as u32;
+            for (i, b) in bands.iter().enumerate() {
+                s.z_lo_m[i] = float(b, "z_lo_m")?;
+                s.z_hi_m[i] = float(b, "z_hi_m")?;
+                s.band_pa[i] = float(b, "pressure_pa")?;
+            }
+            Event::FaceLoad(s)
         }
         schema::STATUS_TOPIC => Event::Status(RunStatus {
             step: uint(&v, "step")?,
@@ -477,21 +504,29 @@ fn u32_of(v: &Value, key: &str) -> Result<u32, DecodeError> {
 
 type Cells = (f64, u64, u32, [f64; MAX_CELLS], [f64; MAX_CELLS]);
 
-fn cells(v: &Value, key: &str) -> Result<Cells, DecodeError> {
+/// The entries of the array field `list`, as many as `count` says and at most `max`.
+fn entries<'v>(v: &'v Value, list: &'static str, max: usize) -> Result<&'v [Value], DecodeError> {
     let count = u32_of(v, "count")?;
-    if count as usize > MAX_CELLS {
-        return Err(DecodeError::CountAbove(count));
+    if count as usize > max {
+        return Err(DecodeError::CountAbove { count, max });
     }
-    let list = v
-        .get("cells")
+    let entries = v
+        .get(list)
         .and_then(Value::as_array)
-        .ok_or(DecodeError::NoCells)?;
-    if list.len() != count as usize {
-        return Err(DecodeError::CellsForCount {
-            cells: list.len(),
+        .ok_or(DecodeError::NoList(list))?;
+    if entries.len() != count as usize {
+        return Err(DecodeError::ListForCount {
+            list,
+            entries: entries.len(),
             count,
         });
     }
+    Ok(entries)
+}
+
+fn cells(v: &Value, key: &str) -> Result<Cells, DecodeError> {
+    let list = entries(v, "cells", MAX_CELLS)?;
+    let count = list.len() as u32;
     let (mut values, mut heights) = ([0.0; MAX_CELLS], [0.0; MAX_CELLS]);
     for (i, c) in list.iter().enumerate() {
         values[i] = float(c, key)?;

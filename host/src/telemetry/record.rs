@@ -23,7 +23,7 @@
 
 use super::read::Event;
 use super::schema::{self, EPOCH_NS};
-use super::RunInfo;
+use super::{FaceLoadSample, RunInfo};
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Attachment, WriteOptions, Writer};
 use serde_json::Value;
@@ -150,6 +150,11 @@ impl Recorder {
     /// Record a velocity sample.
     pub fn velocity(&mut self, s: &VelocitySample) -> Result<(), String> {
         self.send(Job::Velocity(*s))
+    }
+
+    /// Record a face-load sample.
+    pub fn face_load(&mut self, s: &FaceLoadSample) -> Result<(), String> {
+        self.send(Job::FaceLoad(*s))
     }
 
     /// Record a run status (the writer then ends the chunk and flushes the file).
@@ -318,6 +323,10 @@ impl Worker {
                 schema::write_velocity(&mut self.buf, &s);
                 self.write(Stream::Velocity, s.time_s)
             }
+            Job::FaceLoad(s) => {
+                schema::write_face_load(&mut self.buf, &s);
+                self.write(Stream::FaceLoad, s.time_s)
+            }
             Job::Status(s) => {
                 schema::write_status(&mut self.buf, &s);
                 self.write(Stream::Status, s.time_s)?;
@@ -373,6 +382,7 @@ impl Worker {
 enum Stream {
     Pressure,
     Velocity,
+    FaceLoad,
     Status,
     Particles,
     Bonds,
@@ -392,6 +402,11 @@ impl Stream {
                 schema::VELOCITY_TOPIC,
                 schema::VELOCITY_SCHEMA,
                 schema::velocity_schema,
+            ),
+            Stream::FaceLoad => (
+                schema::FACE_LOAD_TOPIC,
+                schema::FACE_LOAD_SCHEMA,
+                schema::face_load_schema,
             ),
             Stream::Status => (
                 schema::STATUS_TOPIC,

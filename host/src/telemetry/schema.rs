@@ -16,7 +16,7 @@
 //! Each sample's JSON is written straight into a byte buffer (no `serde_json::Value` on the
 //! way), since the recorder writes thousands of them a second.
 
-use super::{CellGeometry, PylonGeometry};
+use super::{CellGeometry, FaceLoadSample, PylonGeometry};
 use base64::Engine as _;
 use serde_json::{json, Value};
 use sionne_kernel::{ParticleRecord, PressureSample, RunStatus, VelocitySample};
@@ -26,6 +26,8 @@ use std::io::Write as _;
 pub const PRESSURE_TOPIC: &str = "/pylon/pressure";
 /// Topic of velocity samples.
 pub const VELOCITY_TOPIC: &str = "/pylon/velocity";
+/// Topic of the upstream face's load.
+pub const FACE_LOAD_TOPIC: &str = "/pylon/face_load";
 /// Topic of run statuses.
 pub const STATUS_TOPIC: &str = "/run/status";
 /// Topic of particle frames.
@@ -39,6 +41,8 @@ pub const GEOMETRY_TOPIC: &str = "/pylon/geometry";
 pub const PRESSURE_SCHEMA: &str = "sionne.PressureSample";
 /// Schema name of velocity samples.
 pub const VELOCITY_SCHEMA: &str = "sionne.VelocitySample";
+/// Schema name of the upstream face's load.
+pub const FACE_LOAD_SCHEMA: &str = "sionne.FaceLoadSample";
 /// Schema name of run statuses.
 pub const STATUS_SCHEMA: &str = "sionne.RunStatus";
 /// Schema name of bond breakage events.
@@ -117,6 +121,36 @@ pub fn velocity_schema() -> Value {
         "velocity_mps",
         "flow speed at the sensor, m/s",
     )
+}
+
+/// JSON Schema of the upstream face's load.
+pub fn face_load_schema() -> Value {
+    let title = FACE_LOAD_SCHEMA;
+    json!({
+        "title": title,
+        "type": "object",
+        "properties": {
+            "time_s": number("simulated time, s"),
+            "step": integer("step number"),
+            "pressure_pa": number("streamwise load on the whole upstream face over its projected area (width x flow height), Pa"),
+            "count": integer("height bands (the length of bands)"),
+            "bands": {
+                "type": "array",
+                "items": {
+                    "title": format!("{title}.Band"),
+                    "type": "object",
+                    "properties": {
+                        "index": integer("band index, from the floor up"),
+                        "z_lo_m": number("bottom of the band, m"),
+                        "z_hi_m": number("top of the band, m"),
+                        "pressure_pa": number("streamwise load on the band over its projected area (width x band height), Pa"),
+                    },
+                    "required": ["index"]
+                }
+            }
+        },
+        "required": ["step", "count", "bands"]
+    })
 }
 
 /// JSON Schema of run statuses.
@@ -256,6 +290,30 @@ pub fn write_pressure(out: &mut Vec<u8>, s: &PressureSample) {
 pub fn write_velocity(out: &mut Vec<u8>, s: &VelocitySample) {
     let head = (s.time_s, s.step, s.count);
     write_cells(out, head, &s.height_m, &s.velocity_mps, "velocity_mps");
+}
+
+/// The JSON of a face-load sample, appended to `out`.
+pub fn write_face_load(out: &mut Vec<u8>, s: &FaceLoadSample) {
+    let mut o = Obj::open(out);
+    o.float("time_s", s.time_s)
+        .uint("step", s.step)
+        .float("pressure_pa", s.pressure_pa)
+        .uint("count", u64::from(s.count));
+    o.key("bands");
+    o.out.push(b'[');
+    for i in 0..(s.count as usize).min(s.band_pa.len()) {
+        if i > 0 {
+            o.out.push(b',');
+        }
+        Obj::open(o.out)
+            .uint("index", i as u64)
+            .float("z_lo_m", s.z_lo_m[i])
+            .float("z_hi_m", s.z_hi_m[i])
+            .float("pressure_pa", s.band_pa[i])
+            .close();
+    }
+    o.out.push(b']');
+    o.close();
 }
 
 /// The JSON of a run status, appended to `out`.
