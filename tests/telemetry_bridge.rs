@@ -134,6 +134,11 @@ fn a_websocket_client_subscribes_to_pressure_and_receives_a_live_run() {
     assert!(channels
         .iter()
         .any(|c| c["topic"] == "/particles" && c["schemaName"] == "foxglove.PointCloud"));
+    assert!(channels.iter().any(|c| c["topic"] == "/pylon/face_load"
+        && c["schemaName"] == "sionne.FaceLoadSample"
+        && c["schema"]
+            .as_str()
+            .is_some_and(|t| t.contains("\"bands\""))));
     let channel = pressure["id"].as_u64().expect("id");
     viewer.send_text(&format!(
         "{{\"op\":\"subscribe\",\"subscriptions\":[{{\"id\":7,\"channelId\":{channel}}}]}}"

@@ -88,6 +88,33 @@ fn step_of(e: &Event) -> u64 {
     }
 }
 
+/// `sionne run SCENE --steps STEPS --sample-every 20 --quiet`, published under `prefix` and
+/// recorded to `file`, as a child process, started.
+fn published_recorded_run(
+    scene: &str,
+    steps: u64,
+    prefix: &str,
+    file: &std::path::Path,
+) -> std::process::Child {
+    let steps = steps.to_string();
+    sionne(&[
+        "run",
+        scene,
+        "--steps",
+        &steps,
+        "--sample-every",
+        "20",
+        "--quiet",
+        "--publish",
+        "--service-prefix",
+        prefix,
+        "--record",
+        arg(file),
+    ])
+    .spawn()
+    .expect("spawn run")
+}
+
 #[test]
 fn subscriber_receives_the_run_in_order() {
     let p = prefix("in-order");
@@ -95,22 +122,7 @@ fn subscriber_receives_the_run_in_order() {
     let file = dir.path("live.mcap");
     // The subscriber first: the run must find the services (and a late publisher is fine).
     let subs = Subscribers::open(&p, false).expect("subscribe");
-    let mut run = sionne(&[
-        "run",
-        "bed-small",
-        "--steps",
-        "400",
-        "--sample-every",
-        "20",
-        "--quiet",
-        "--publish",
-        "--service-prefix",
-        &p,
-        "--record",
-        arg(&file),
-    ])
-    .spawn()
-    .expect("spawn run");
+    let mut run = published_recorded_run("bed-small", 400, &p, &file);
     let got = collect_until(&subs, 400);
     let status = wait_guarded(&mut run, GUARD);
     assert!(status.success());
@@ -353,22 +365,7 @@ fn a_pylon_runs_face_load_is_live_as_recorded() {
         .spawn()
         .expect("spawn listen --once");
     subscribed(&mut once);
-    let mut run = sionne(&[
-        "run",
-        arg(&scene),
-        "--steps",
-        "60",
-        "--sample-every",
-        "20",
-        "--quiet",
-        "--publish",
-        "--service-prefix",
-        &p,
-        "--record",
-        arg(&file),
-    ])
-    .spawn()
-    .expect("spawn run");
+    let mut run = published_recorded_run(arg(&scene), 60, &p, &file);
     let got = collect_until(&subs, 60);
     assert!(wait_guarded(&mut run, GUARD).success());
     let live: Vec<Event> = got

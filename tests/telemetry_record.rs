@@ -359,6 +359,22 @@ fn reproducible(rec: &Recording) -> Vec<(u64, String, Event)> {
         .collect()
 }
 
+/// The steps of the messages on `topic`, in order (`u64::MAX` for a message without one).
+fn topic_steps(rec: &Recording, topic: &str) -> Vec<u64> {
+    rec.messages
+        .iter()
+        .filter(|m| m.topic == topic)
+        .map(|m| match &m.event {
+            Event::Pressure(s) => s.step,
+            Event::Velocity(s) => s.step,
+            Event::FaceLoad(s) => s.step,
+            Event::Status(s) => s.step,
+            Event::Particles(_, s, _) | Event::BondBreaks(_, s, _) => *s,
+            Event::Other(_) => u64::MAX,
+        })
+        .collect()
+}
+
 /// Record `preset` for `steps` steps in process (the regeneration recipe of `recordings/`).
 pub fn record_in_process(preset: &str, steps: u64, every: u64, frames: u64, path: &Path) {
     let scene = sionne_host::scene_file::load(preset).expect("preset");
@@ -409,19 +425,7 @@ fn command_line_run_records_what_the_run_produced() {
     assert!(rec.finished && rec.problem.is_none());
 
     // The samples of every 50th step, in order, on each stream.
-    let steps = |topic: &str| -> Vec<u64> {
-        rec.messages
-            .iter()
-            .filter(|m| m.topic == topic)
-            .map(|m| match &m.event {
-                Event::Pressure(s) => s.step,
-                Event::Velocity(s) => s.step,
-                Event::Status(s) => s.step,
-                Event::Particles(_, s, _) => *s,
-                _ => u64::MAX,
-            })
-            .collect()
-    };
+    let steps = |topic: &str| topic_steps(&rec, topic);
     let every_50: Vec<u64> = (0..=6).map(|k| 50 * k).collect();
     assert_eq!(steps(schema::PRESSURE_TOPIC), every_50);
     assert_eq!(steps(schema::VELOCITY_TOPIC), every_50);
@@ -674,17 +678,7 @@ fn assert_face_load_is_the_summarys(
     rec: &Recording,
     summary: &sionne_host::output::summary::Summary,
 ) {
-    let steps = |topic: &str| -> Vec<u64> {
-        rec.messages
-            .iter()
-            .filter(|m| m.topic == topic)
-            .map(|m| match &m.event {
-                Event::Pressure(s) => s.step,
-                Event::FaceLoad(s) => s.step,
-                _ => u64::MAX,
-            })
-            .collect()
-    };
+    let steps = |topic: &str| topic_steps(rec, topic);
     let pressure_steps = steps(schema::PRESSURE_TOPIC);
     assert!(pressure_steps.len() > 2, "{pressure_steps:?}");
     assert_eq!(steps(schema::FACE_LOAD_TOPIC), pressure_steps);
