@@ -371,7 +371,7 @@ fn a_pylon_runs_face_load_is_live_as_recorded() {
     let live: Vec<Event> = got
         .iter()
         .filter_map(|r| match r {
-            Received::FaceLoad(s) => Some(Event::FaceLoad(*s)),
+            Received::FaceLoad(s) => Some(Event::FaceLoad(s.clone())),
             _ => None,
         })
         .collect();

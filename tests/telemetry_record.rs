@@ -136,7 +136,7 @@ fn expected_events(n: usize) -> Vec<Event> {
         let s = pressure(k);
         out.push(Event::Pressure(s));
         out.push(Event::Velocity(velocity(k)));
-        out.push(Event::FaceLoad(face_load(k)));
+        out.push(Event::FaceLoad(Box::new(face_load(k))));
         if k % 3 == 0 {
             out.push(Event::Particles(s.time_s, s.step, particles(k)));
         }
@@ -686,7 +686,7 @@ fn assert_face_load_is_the_summarys(
         .messages
         .iter()
         .filter_map(|m| match &m.event {
-            Event::FaceLoad(s) => Some(*s),
+            Event::FaceLoad(s) => Some(**s),
             _ => None,
         })
         .collect();

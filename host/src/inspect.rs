@@ -83,17 +83,25 @@ fn add_sample(
     }
 }
 
-/// The upstream face's load over every `/pylon/face_load` sample: the whole face's
-/// statistics, and per band (bottom and top of the band in the last sample, m;
-/// statistics), from the floor up (`None` without face-load samples).
+/// Statistics of the upstream face's load in a recording, Pa.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FaceLoadStats {
+    /// The whole face.
+    pub whole: Stats,
+    /// Per band from the floor up: its bottom and top in the last sample (m), statistics.
+    pub bands: Vec<([f64; 2], Stats)>,
+}
+
+/// The upstream face's load over every `/pylon/face_load` sample (`None` without
+/// face-load samples).
 #[must_use]
-pub fn face_load_stats(rec: &Recording) -> Option<(Stats, Vec<([f64; 2], Stats)>)> {
-    let mut out: Option<(Stats, Vec<([f64; 2], Stats)>)> = None;
+pub fn face_load_stats(rec: &Recording) -> Option<FaceLoadStats> {
+    let mut out: Option<FaceLoadStats> = None;
     for m in &rec.messages {
         let Event::FaceLoad(s) = &m.event else {
             continue;
         };
-        let (whole, bands) = out.get_or_insert_with(Default::default);
+        let FaceLoadStats { whole, bands } = out.get_or_insert_with(Default::default);
         whole.add(s.pressure_pa);
         let n = (s.count as usize).min(s.band_pa.len());
         if bands.len() < n {
@@ -273,7 +281,7 @@ pub fn report(name: &str, rec: &Recording) -> String {
             );
         }
     }
-    if let Some((whole, bands)) = face_load_stats(rec) {
+    if let Some(FaceLoadStats { whole, bands }) = face_load_stats(rec) {
         let row = |s: &mut String, label: String, st: &Stats| {
             let _ = writeln!(
                 s,

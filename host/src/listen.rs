@@ -217,7 +217,7 @@ pub fn listen(opts: &ListenOptions) -> Result<(), String> {
                     2
                 }
                 Received::FaceLoad(s) => {
-                    view.face_load = Some(*s);
+                    view.face_load = Some(**s);
                     3
                 }
                 Received::Particles(..) => continue,

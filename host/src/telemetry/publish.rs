@@ -294,8 +294,8 @@ pub enum Received {
     Pressure(PressureSample),
     /// From `P/pylon/velocity`.
     Velocity(VelocitySample),
-    /// From `P/pylon/face_load`.
-    FaceLoad(FaceLoadSample),
+    /// From `P/pylon/face_load` (boxed: the sample is 800 bytes, the others at most 280).
+    FaceLoad(Box<FaceLoadSample>),
     /// From `P/run/status`.
     Status(RunStatus),
     /// From `P/particles`: time (s), step and the particles.
@@ -385,7 +385,7 @@ impl Subscribers {
             .receive()
             .map_err(|e| received("face load", e))?
         {
-            out.push(Received::FaceLoad(*s.payload()));
+            out.push(Received::FaceLoad(Box::new(*s.payload())));
         }
         while let Some(s) = self.status.receive().map_err(|e| received("status", e))? {
             out.push(Received::Status(RunStatus::from(s.payload())));

@@ -21,8 +21,8 @@ pub enum Event {
     Pressure(PressureSample),
     /// `/pylon/velocity`.
     Velocity(VelocitySample),
-    /// `/pylon/face_load`.
-    FaceLoad(FaceLoadSample),
+    /// `/pylon/face_load` (boxed: the sample is 800 bytes, the other variants at most 280).
+    FaceLoad(Box<FaceLoadSample>),
     /// `/run/status`.
     Status(RunStatus),
     /// `/particles`: time (s), step and the particles.
@@ -450,7 +450,7 @@ pub fn decode(topic: &str, data: &[u8]) -> Result<Event, DecodeError> {
                 s.z_hi_m[i] = float(b, "z_hi_m")?;
                 s.band_pa[i] = float(b, "pressure_pa")?;
             }
-            Event::FaceLoad(s)
+            Event::FaceLoad(Box::new(s))
         }
         schema::STATUS_TOPIC => Event::Status(RunStatus {
             step: uint(&v, "step")?,

@@ -154,7 +154,7 @@ impl Recorder {
 
     /// Record a face-load sample.
     pub fn face_load(&mut self, s: &FaceLoadSample) -> Result<(), String> {
-        self.send(Job::FaceLoad(*s))
+        self.send(Job::FaceLoad(Box::new(*s)))
     }
 
     /// Record a run status (the writer then ends the chunk and flushes the file).
