@@ -1,5 +1,6 @@
 //! `sionne inspect`: what a recording holds — channels and schemas, message counts, the
-//! time span, attachments, metadata, and per-cell statistics of pressure and velocity;
+//! time span, attachments, metadata, per-cell statistics of pressure and velocity and
+//! those of the load on the pylon's upstream face, whole and per height band;
 //! with a window, the cell pressures' means over consecutive windows of simulated time
 //! (whether a run's load is steady, or how it drifts).
 
@@ -80,6 +81,38 @@ fn add_sample(
         cell.0 = heights[i];
         cell.1.add(values[i]);
     }
+}
+
+/// Statistics of the upstream face's load in a recording, Pa.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FaceLoadStats {
+    /// The whole face.
+    pub whole: Stats,
+    /// Per band from the floor up: its bottom and top in the last sample (m), statistics.
+    pub bands: Vec<([f64; 2], Stats)>,
+}
+
+/// The upstream face's load over every `/pylon/face_load` sample (`None` without
+/// face-load samples).
+#[must_use]
+pub fn face_load_stats(rec: &Recording) -> Option<FaceLoadStats> {
+    let mut out: Option<FaceLoadStats> = None;
+    for m in &rec.messages {
+        let Event::FaceLoad(s) = &m.event else {
+            continue;
+        };
+        let FaceLoadStats { whole, bands } = out.get_or_insert_with(Default::default);
+        whole.add(s.pressure_pa);
+        let n = (s.count as usize).min(s.band_pa.len());
+        if bands.len() < n {
+            bands.resize(n, ([0.0; 2], Stats::default()));
+        }
+        for (i, band) in bands.iter_mut().enumerate().take(n) {
+            band.0 = [s.z_lo_m[i], s.z_hi_m[i]];
+            band.1.add(s.band_pa[i]);
+        }
+    }
+    out
 }
 
 /// Whether `window` is a usable window length: a positive number of seconds.
@@ -246,6 +279,27 @@ pub fn report(name: &str, rec: &Recording) -> String {
                 st.max,
                 st.n
             );
+        }
+    }
+    if let Some(FaceLoadStats { whole, bands }) = face_load_stats(rec) {
+        let row = |s: &mut String, label: String, st: &Stats| {
+            let _ = writeln!(
+                s,
+                "  {label:>14} {:>11.4e} {:>11.4e} {:>11.4e} {:>11.4e} {:>8}",
+                st.mean,
+                st.std(),
+                st.min,
+                st.max,
+                st.n
+            );
+        };
+        let _ = writeln!(
+            s,
+            "upstream face load (Pa):       z_m        mean         std         min         max  samples"
+        );
+        row(&mut s, "whole".to_owned(), &whole);
+        for ([lo, hi], st) in &bands {
+            row(&mut s, format!("{lo:.2}-{hi:.2}"), st);
         }
     }
     s

@@ -361,7 +361,7 @@ mod tests {
         // A summary of schema version 1 (no `schema_version`, `stop`, halves), with a field
         // this build does not know, a null Bo and a null approach velocity.
         let mut summary: Value = serde_json::from_str(include_str!(
-            "../../../recordings/study/mini-plug/cases/000-velocity=2-sigma_coh=0/summary.json"
+            "../../../recordings/study/accuracy-plug/cases/001-preset-dt_ratio=0.1/summary.json"
         ))
         .unwrap();
         summary["unknown"] = Value::from(3);
