@@ -44,6 +44,20 @@ pub(crate) struct Tables<'w> {
 }
 
 /// The 27 periodic image shifts, indexed `(sx+1) + 3(sy+1) + 9(sz+1)`; 13 is no shift.
+/// The two bodies of a listed pair and their branch vector x_i − (x_j + image shift), m;
+/// `None` when the slot names a body or an image that is not there.
+#[inline]
+pub(crate) fn pair_branch<'b>(
+    bodies: &'b [Body],
+    images: &[Vec3; 27],
+    slot: &PairSlot,
+) -> Option<(&'b Body, &'b Body, Vec3)> {
+    let a = bodies.get(slot.i as usize)?;
+    let b = bodies.get(slot.j as usize)?;
+    let shift = images.get(slot.image as usize)?;
+    Some((a, b, a.x - (b.x + *shift)))
+}
+
 pub(crate) fn image_shifts(domain: &Domain) -> [Vec3; 27] {
     let mut out = [Vec3::ZERO; 27];
     let len = [

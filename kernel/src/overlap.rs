@@ -35,14 +35,9 @@ impl World<'_> {
         let images = neighbor::image_shifts(&params.domain);
         let bodies = self.live_bodies();
         for slot in self.active_pairs() {
-            let (Some(a), Some(b), Some(&shift)) = (
-                bodies.get(slot.i as usize),
-                bodies.get(slot.j as usize),
-                images.get(slot.image as usize),
-            ) else {
+            let Some((a, b, del)) = neighbor::pair_branch(bodies, &images, slot) else {
                 continue;
             };
-            let del = a.x - (b.x + shift);
             let rsq = del.length_squared();
             let radsum = a.radius + b.radius;
             if rsq >= radsum * radsum || rsq.is_nan() {

@@ -572,14 +572,9 @@ impl World<'_> {
         };
         for (k, slot) in self.active_pairs().iter().enumerate() {
             let bonded = bonds.get(k).filter(|b| b.state == bond::BONDED);
-            let (Some(a), Some(b), Some(&shift)) = (
-                bodies.get(slot.i as usize),
-                bodies.get(slot.j as usize),
-                images.get(slot.image as usize),
-            ) else {
+            let Some((a, b, del)) = neighbor::pair_branch(bodies, &images, slot) else {
                 continue;
             };
-            let del = a.x - (b.x + shift);
             let rsq = del.length_squared();
             let radsum = a.radius + b.radius;
             let touching = rsq < radsum * radsum;

@@ -30,6 +30,16 @@ pub fn impact_overlap_ratio(scene: &Scene, ps: &PylonScene) -> f64 {
     geometry::surface_velocity(ps) * (m / kn).sqrt() / r
 }
 
+/// "the impact overlap at U_s m/s is about δ/R R for these particles", U_s the surface
+/// velocity ([`impact_overlap_ratio`]).
+fn impact(scene: &Scene, ps: &PylonScene) -> String {
+    format!(
+        "the impact overlap at {} m/s is about {:.2} R for these particles",
+        geometry::surface_velocity(ps),
+        impact_overlap_ratio(scene, ps)
+    )
+}
+
 /// A one-line explanation of a kernel stop during the flow phase.
 #[must_use]
 pub fn explain(
@@ -72,13 +82,12 @@ pub fn explain(
             let close = if through { ")" } else { "" };
             format!(
                 "{o}: limit crossed: {what} = {} of the radius{close}, {when} (step {step}), particle id {particle}{}; \
-                 the impact overlap at {} m/s is about {:.2} R for these particles: \
+                 {}: \
                  fix with a stiffer contact (contact.modulus), a slower flow ([flow] velocity), \
                  a higher run.max_overlap_ratio, or measure instead of stopping ([run] overlap = \"measure\")",
                 params.max_overlap_ratio,
                 at(particle),
-                ps.flow.velocity,
-                impact_overlap_ratio(scene, ps)
+                impact(scene, ps)
             )
         }
         Error::Unstable {
@@ -110,12 +119,10 @@ pub fn explain(
         } => format!(
             "{o}: limit crossed: a grain went through another: two centres came within {:.0} % of \
              their radius sum (the contact normal is undefined), {when} (step {step}), particle id {particle}{}; \
-             the impact overlap at {} m/s is about {:.2} R for these particles: fix with a stiffer \
-             contact (contact.modulus) or a slower flow ([flow] velocity)",
+             {}: fix with a stiffer contact (contact.modulus) or a slower flow ([flow] velocity)",
             100.0 * f64::from(sionne_kernel::COINCIDENT_FRACTION),
             at(particle),
-            ps.flow.velocity,
-            impact_overlap_ratio(scene, ps)
+            impact(scene, ps)
         ),
         Error::Unstable {
             step,
