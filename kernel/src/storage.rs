@@ -161,7 +161,7 @@ impl PairOut {
 /// Parallel-bond state of one listed pair (kept beside its [`PairSlot`], same index).
 ///
 /// Stored packed (plain arrays, 44 bytes in `f32` instead of the 64 of three aligned
-/// vectors: a bonded run holds two of these per pair slot); [`crate::bond`] unpacks it into
+/// vectors: a bonded run holds two of these per pair slot); the kernel's bond module unpacks it into
 /// vectors for the step and packs it back, which changes no bit.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BondSlot {

@@ -57,7 +57,7 @@ pub enum GenerateError {
         /// The lattice pitch, m.
         pitch: f64,
     },
-    /// More than [`MAX_GENERATED`] particles.
+    /// More particles than a generated packing may hold (20 million).
     TooMany {
         /// The particles the region would hold.
         total: usize,
