@@ -8,8 +8,8 @@
 
 use crate::math::{self, Real};
 use crate::neighbor;
-use crate::params::{Params, MAX_WALLS};
-use crate::wall::WallNow;
+use crate::params::Params;
+use crate::wall;
 use crate::world::World;
 
 /// One contact's overlap.
@@ -65,11 +65,7 @@ impl World<'_> {
                 inside: false,
             });
         }
-        let walls_now: heapless::Vec<WallNow, MAX_WALLS> = params
-            .walls
-            .iter()
-            .map(|w| WallNow::at(w, self.time(), params.ramp_time))
-            .collect();
+        let walls_now = wall::walls_at(params, self.time());
         for slot in self.active_walls() {
             let (Some(b), Some(now)) = (
                 bodies.get(slot.particle as usize),

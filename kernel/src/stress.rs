@@ -40,9 +40,9 @@ use crate::contact::{self, Law};
 use crate::error::Error;
 use crate::math::{self, Real, Vec3};
 use crate::neighbor;
-use crate::params::{Domain, Params, MAX_WALLS};
+use crate::params::{Domain, Params};
 use crate::storage::{Body, PairSlot};
-use crate::wall::{self, WallNow};
+use crate::wall;
 use crate::world::World;
 
 /// A region of space to average over.
@@ -536,11 +536,7 @@ impl World<'_> {
     ) {
         let law = Law::new(params.contact);
         let bodies = self.live_bodies();
-        let walls_now: heapless::Vec<WallNow, MAX_WALLS> = params
-            .walls
-            .iter()
-            .map(|w| WallNow::at(w, self.time(), params.ramp_time))
-            .collect();
+        let walls_now = wall::walls_at(params, self.time());
         for slot in self.active_walls() {
             if !wanted(slot.wall) {
                 continue;

@@ -10,7 +10,7 @@
 
 use crate::contact::{self, Coefficients, Law, Touch};
 use crate::math::{self, Real, Vec3};
-use crate::params::{OverlapPolicy, Shape, Wall, MAX_PRISM_VERTICES};
+use crate::params::{OverlapPolicy, Params, Shape, Wall, MAX_PRISM_VERTICES, MAX_WALLS};
 use crate::storage::Body;
 
 /// A wall's geometry resolved for the current step.
@@ -233,6 +233,16 @@ pub(crate) mod side {
     pub const INSIDE: u8 = 2;
     /// Crossed (the step stops under [`crate::OverlapPolicy::Measure`]).
     pub const CROSSED: u8 = u8::MAX;
+}
+
+/// Every wall of `params` where it stands at time `t`, s (in wall-table order; f64 time,
+/// as the world keeps it).
+pub(crate) fn walls_at(params: &Params, t: f64) -> heapless::Vec<WallNow, MAX_WALLS> {
+    params
+        .walls
+        .iter()
+        .map(|w| WallNow::at(w, t, params.ramp_time))
+        .collect()
 }
 
 /// Closest point of a vertical convex prism to `x`: outside, the nearest point of the

@@ -12,7 +12,7 @@ use crate::neighbor::{self, Lists, Tables};
 use crate::params::{ContactLaw, Domain, Forcing, OverlapPolicy, Params, MAX_WALLS};
 use crate::stability;
 use crate::storage::{Aux, Body, BondSlot, Capacity, PairOut, PairSlot, Storage, WallSlot};
-use crate::wall::WallNow;
+use crate::wall;
 
 /// A sphere to add to the world.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -616,11 +616,7 @@ impl World<'_> {
                 cause: Cause::TooFast,
             });
         }
-        let walls_now: heapless::Vec<WallNow, MAX_WALLS> = params
-            .walls
-            .iter()
-            .map(|w| WallNow::at(w, self.time, params.ramp_time))
-            .collect();
+        let walls_now = wall::walls_at(params, self.time);
         let bond_reach = self.bond_reach(params);
         self.list_builds += 1;
         neighbor::rebuild(
@@ -688,11 +684,7 @@ impl World<'_> {
     ) -> Result<StepStats, Error> {
         let law = Law::new(params.contact);
         let images = neighbor::image_shifts(&params.domain);
-        let walls_now: heapless::Vec<WallNow, MAX_WALLS> = params
-            .walls
-            .iter()
-            .map(|w| WallNow::at(w, self.time, params.ramp_time))
-            .collect();
+        let walls_now = wall::walls_at(params, self.time);
         let shared = Shared {
             images: &images,
             walls_now: &walls_now,
@@ -1134,11 +1126,7 @@ impl World<'_> {
             }
         }
         let wall_base = self.lists.wall_half * (self.walls.len() / 2);
-        let walls_now: heapless::Vec<WallNow, MAX_WALLS> = params
-            .walls
-            .iter()
-            .map(|w| WallNow::at(w, self.time, params.ramp_time))
-            .collect();
+        let walls_now = wall::walls_at(params, self.time);
         for slot in &mut self.walls[wall_base..wall_base + self.lists.wall_count] {
             if slot.bond.state != crate::bond::JUST_BROKEN {
                 continue;
