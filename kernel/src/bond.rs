@@ -161,31 +161,33 @@ pub(crate) fn update(
     dt: Real,
     events: &mut BondEvents,
 ) -> Option<(Vec3, Vec3, Vec3)> {
+    // Pairs without a live bond change at most their state byte: handled on the packed
+    // record, so that the many listed pairs without a bond are neither unpacked nor
+    // written back.
+    match packed.state {
+        BROKEN | JUST_BROKEN => {
+            if !touching && law.bond.reform == Reform::AfterSeparation {
+                packed.state = NONE;
+            }
+            return None;
+        }
+        NONE => {
+            if touching {
+                *packed = BondSlot {
+                    state: BONDED,
+                    ..BondSlot::ZERO
+                };
+                events.formed += 1;
+                events.bonds += 1;
+            }
+            // A new bond is stress-free: it carries load from the next step on.
+            return None;
+        }
+        _ => {}
+    }
     let mut state = BondState::load(packed);
     let slot = &mut state;
     let mut step = || -> Option<(Vec3, Vec3, Vec3)> {
-        match slot.state {
-            BROKEN | JUST_BROKEN => {
-                if !touching && law.bond.reform == Reform::AfterSeparation {
-                    slot.state = NONE;
-                }
-                return None;
-            }
-            NONE => {
-                if touching {
-                    *slot = BondState {
-                        state: BONDED,
-                        ..BondState::ZERO
-                    };
-                    events.formed += 1;
-                    events.bonds += 1;
-                }
-                // A new bond is stress-free: it carries load from the next step on.
-                return None;
-            }
-            _ => {}
-        }
-
         let g = law.geometry(a.radius, b.radius);
         let r = math::length(del);
         let n = del * (1.0 / r);

@@ -225,7 +225,11 @@ pub(crate) fn pair_contact(
     let rsq = del.length_squared();
     let radsum = a.radius + b.radius;
     if rsq >= radsum * radsum {
-        slot.shear = [0.0; 3];
+        // Most listed pairs are apart with their history already reset: write only when
+        // it is not (+0 in every component), so that they leave their cache line clean.
+        if slot.shear.iter().any(|c| c.to_bits() != 0) {
+            slot.shear = [0.0; 3];
+        }
         return None;
     }
     let r = math::sqrt(rsq);

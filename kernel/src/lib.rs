@@ -6,6 +6,7 @@
 mod assemble;
 mod bond;
 mod contact;
+mod cut;
 mod diagnostics;
 mod error;
 mod exec;

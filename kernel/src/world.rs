@@ -4,6 +4,7 @@
 use crate::assemble::{self, AssembleJob, AssembleStats, CrossJob, PreDrift, Shared, Span};
 use crate::bond::{BondBreak, BondEvents, BondLaw, BreakLog, MAX_BREAKS};
 use crate::contact::{self, Law, PairStats};
+use crate::cut::Cut;
 use crate::error::{Cause, Error};
 use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
 use crate::integrate::{self, DriftJob};
@@ -111,6 +112,8 @@ pub struct World<'a> {
     /// Completed or attempted list builds (a rebuild renumbers the tables).
     list_builds: u64,
     spans: SpanCache,
+    /// The assembly's cut into ranges, kept for a list build.
+    cut: Cut,
     /// The list build and contact law the pairs' dashpots were set for.
     dashpots_for: Option<(u64, ContactLaw)>,
     list_key: Option<ListKey>,
@@ -181,6 +184,7 @@ impl<'a> World<'a> {
             lists: Lists::default(),
             list_builds: 0,
             spans: SpanCache::default(),
+            cut: Cut::default(),
             dashpots_for: None,
             list_key: None,
             built_time: 0.0,
@@ -713,7 +717,9 @@ impl World<'_> {
         // Ranges of particles with about equal numbers of pair rows (the work is in the
         // pairs, and they are denser at the bottom of a bed), and the rows and wall slots
         // they own.
-        let bounds = balanced_bounds(&self.aux[..n], pair_count, exec.chunks());
+        let bounds = self
+            .cut
+            .bounds(&self.aux[..n], pair_count, exec.chunks(), self.list_builds);
         let row_bounds: heapless::Vec<usize, { MAX_CHUNKS + 1 }> = bounds
             .iter()
             .map(|&b| {
@@ -760,6 +766,9 @@ impl World<'_> {
         let mut cross_breaks: heapless::Vec<BreakLog, MAX_CHUNKS> =
             (0..ranges).map(|_| BreakLog::default()).collect();
 
+        // Touching pairs and live bonds of each range's cross pairs (for the next cut).
+        let mut cross_touches = [0u32; MAX_CHUNKS];
+
         // 1. Cross pairs (none with a single range).
         if ranges > 1 {
             let slots = split_at_bounds(
@@ -788,7 +797,12 @@ impl World<'_> {
             exec.run(&mut jobs, &|job| {
                 assemble::cross_pairs(job, bodies, &shared);
             });
-            for (job, log) in jobs.iter().zip(cross_breaks.iter_mut()) {
+            for ((job, log), t) in jobs
+                .iter()
+                .zip(cross_breaks.iter_mut())
+                .zip(cross_touches.iter_mut())
+            {
+                *t = job.stats.contacts + job.events.bonds;
                 pair_stats.merge(&job.stats);
                 bond_events.merge(&job.events);
                 *log = job.breaks.clone();
@@ -838,6 +852,11 @@ impl World<'_> {
         });
 
         let broken_pairs = broken_pairs(&cross_breaks, jobs.iter().map(|j| &j.breaks));
+        self.cut.record(
+            jobs.iter()
+                .zip(cross_touches)
+                .map(|(j, c)| c + j.stats.pairs.contacts + j.stats.bonds.bonds),
+        );
         let mut g = AssembleStats::default();
         for job in &jobs {
             let s = &job.stats;
@@ -967,40 +986,6 @@ impl World<'_> {
         let (gravity, dt) = (shared.gravity, shared.dt);
         exec.run(&mut jobs, &|job| assemble::pre_drift(job, gravity, dt));
     }
-}
-
-/// Particle boundaries cutting `aux` into `k` ranges that own about equal numbers of pair
-/// rows plus particles (each particle also costs its closing work).
-fn balanced_bounds(
-    aux: &[Aux],
-    pairs: usize,
-    k: usize,
-) -> heapless::Vec<usize, { MAX_CHUNKS + 1 }> {
-    let k = k.clamp(1, MAX_CHUNKS);
-    let n = aux.len();
-    let total = pairs + n;
-    let mut out = heapless::Vec::new();
-    for t in 0..=k {
-        let b = if t == k {
-            n
-        } else {
-            let target = total * t / k;
-            // First particle whose (pairs before it + its index) reaches the target; the
-            // row starts are non-decreasing, so the sum is too.
-            let (mut lo, mut hi) = (0usize, n);
-            while lo < hi {
-                let mid = usize::midpoint(lo, hi);
-                if aux[mid].pairs.0 as usize + mid < target {
-                    lo = mid + 1;
-                } else {
-                    hi = mid;
-                }
-            }
-            lo
-        };
-        let _ = out.push(b);
-    }
-    out
 }
 
 /// The pair numbers of every bond broken this step, ascending (the pair-table order), from
