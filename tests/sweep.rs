@@ -482,6 +482,10 @@ fn bad_sweep_files_give_one_line_and_run_nothing() {
         "stability-plug",
         "vdls-plug",
         "vdls-shear",
+        "vdls-shear-e6",
+        "vdls-stiffness",
+        "vdls-compare",
+        "vdls-compare-shear",
     ] {
         assert!(stdout(&o).contains(name), "{}", stdout(&o));
     }

@@ -86,13 +86,43 @@ const SHIPPED: &[(&str, &str, &str)] = &[
     ),
     (
         "vdls-plug",
-        "the study's plug sweep: vdls-plug, 2-8 m/s x 0-20 kPa (16 runs of hours; a cluster)",
+        "the study's plug sweep at full size: 2-8 m/s x 0-20 kPa, E = 1e5 Pa, 3 replicas (75 runs of tens of minutes to hours; a cluster)",
         include_str!("../../sweeps/vdls-plug.toml"),
     ),
     (
         "vdls-shear",
-        "the study's shear sweep: vdls-shear, 15-40 m/s depth-averaged x 0-20 kPa (16 runs of hours; a cluster)",
+        "the study's shear sweep at full size: 15-40 m/s depth-averaged x 0-20 kPa, E = 1e5 Pa, 3 replicas (60 runs; a cluster)",
         include_str!("../../sweeps/vdls-shear.toml"),
+    ),
+    (
+        "vdls-shear-e6",
+        "vdls-shear at E = 1e6 Pa (20 runs; a cluster)",
+        include_str!("../../sweeps/vdls-shear-e6.toml"),
+    ),
+    (
+        "vdls-shear-e7",
+        "vdls-shear at E = 1e7 Pa (20 runs; a cluster)",
+        include_str!("../../sweeps/vdls-shear-e7.toml"),
+    ),
+    (
+        "vdls-stiffness",
+        "full-size plug, 4 m/s, sigma_coh 0 and 20 kPa, at E = 1e5, 1e6, 1e7 Pa (6 runs; a cluster)",
+        include_str!("../../sweeps/vdls-stiffness.toml"),
+    ),
+    (
+        "vdls-stiffness-shear",
+        "full-size shear, 30 m/s depth-averaged, sigma_coh 0 and 20 kPa, at E = 1e5, 1e6, 1e7 Pa (6 runs; a cluster)",
+        include_str!("../../sweeps/vdls-stiffness-shear.toml"),
+    ),
+    (
+        "vdls-compare",
+        "the VdlS comparison case: vdls-plug as it is (10 m/s, 15.6 kPa, E = 1e5 Pa), 3 replicas",
+        include_str!("../../sweeps/vdls-compare.toml"),
+    ),
+    (
+        "vdls-compare-shear",
+        "the VdlS comparison case in shear: vdls-shear as it is (0-20 m/s, 1.25 kPa, E = 1e5 Pa), 3 replicas",
+        include_str!("../../sweeps/vdls-compare-shear.toml"),
     ),
 ];
 
