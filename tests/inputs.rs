@@ -409,6 +409,13 @@ fn segment_and_cache_messages_name_the_scene_file() {
         &[&scene, "[particles] cache", "not a folder"],
         &[],
     );
+    // A fill below 1 would generate fewer particles than fill the flow height.
+    let scene = based_on(&dir, "mini-plug", "[particles]\nfill = 0.9\n");
+    refused(
+        run(&[&scene]),
+        &[&scene, "[particles] fill", "must lie in [1, 2]", "0.9"],
+        &[],
+    );
 }
 
 // ---- the property: any value at any key of any shipped scene --------------------------

@@ -8,8 +8,6 @@ use sionne_kernel::{Forcing, PressureCell, Profile, Real, VelocityProbe, Wall, M
 /// Packing fraction assumed when sizing the generated packing (a random packing of
 /// frictional spheres settles at 0.55–0.64; the excess above the flow height is cut).
 const ASSUMED_FRACTION: f64 = 0.60;
-/// Over-fill factor on top of it, so that the cut surface lies inside the packing.
-const OVERFILL: f64 = 1.15;
 /// The generator's lattice pitch over the largest radius (see `packing`).
 const PITCH_OVER_RMAX: f64 = 2.1;
 
@@ -72,7 +70,7 @@ pub fn fill_region(s: &PylonScene) -> FillRegion {
     let (mu, sd) = (g.radius_mean, g.radius_std);
     let mean_volume = 4.0 / 3.0 * std::f64::consts::PI * (mu * mu * mu + 3.0 * mu * sd * sd);
     let volume = t.size[0] * t.size[1] * s.flow.height;
-    let count = (OVERFILL * ASSUMED_FRACTION * volume / mean_volume).ceil() as usize;
+    let count = (g.fill * ASSUMED_FRACTION * volume / mean_volume).ceil() as usize;
     let pitch = PITCH_OVER_RMAX * g.radius_max;
     let per_layer = (t.size[0] / pitch).floor().max(1.0) * (t.size[1] / pitch).floor().max(1.0);
     let layers = (count as f64 / per_layer).ceil() + 1.0;
@@ -509,6 +507,22 @@ mod tests {
         s.gravity_down_mps2 = 9.81;
         s.flow.velocity = 1.0;
         assert_eq!(headroom(&s), 1.0);
+    }
+
+    #[test]
+    fn the_fill_scales_the_generated_count() {
+        let mut s = mini();
+        assert_eq!(s.grains.fill, 1.15, "the default");
+        let base = fill_region(&s);
+        s.grains.fill = 1.15 * 1.5;
+        let more = fill_region(&s);
+        // ceil() on both: within one particle of 1.5 times.
+        let (b, m) = (base.count as f64, more.count as f64);
+        assert!((m - 1.5 * b).abs() <= 1.5, "{m} against 1.5 × {b}");
+        assert!(
+            more.hi[2] > base.hi[2],
+            "the region it is generated in grows too"
+        );
     }
 
     #[test]

@@ -147,6 +147,9 @@ pub struct GrainSpec {
     pub density: f64,
     /// Folder caching settled packings (absolute), if any.
     pub cache: Option<PathBuf>,
+    /// Particles generated for the settling, as a multiple of those that fill the flow
+    /// height at the assumed packing fraction (the excess above the flow height is cut).
+    pub fill: f64,
 }
 
 /// Everything a pylon scene adds to the generic scene.

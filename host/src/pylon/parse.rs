@@ -86,6 +86,7 @@ pub fn parse(
             "radius_max",
             "density",
             "cache",
+            "fill",
         ],
     )?;
     let grains = parse_grains(&particles_s, base)?;
@@ -365,6 +366,12 @@ fn parse_sensors(
     })
 }
 
+/// The default `[particles] fill`: 15 % more particles than fill the flow height at the
+/// assumed packing fraction, so that the cut surface lies inside the settled packing.
+const DEFAULT_FILL: f64 = 1.15;
+/// The largest `[particles] fill` (twice the particles: the settling costs twice as much).
+const MAX_FILL: f64 = 2.0;
+
 fn parse_grains(s: &Section, base: &Path) -> Result<GrainSpec, SceneError> {
     let positive = |key: &str, default: f64| -> Result<f64, SceneError> {
         s.positive(key, s.f64_opt(key)?.unwrap_or(default))
@@ -402,6 +409,13 @@ fn parse_grains(s: &Section, base: &Path) -> Result<GrainSpec, SceneError> {
             Some(dir)
         }
     };
+    let fill = s.f64_opt("fill")?.unwrap_or(DEFAULT_FILL);
+    if !(fill.is_finite() && (1.0..=MAX_FILL).contains(&fill)) {
+        return Err(s.err(
+            "fill",
+            format!("must lie in [1, {MAX_FILL}] (the packing generated over the settled one), found {fill}"),
+        ));
+    }
     Ok(GrainSpec {
         seed: s.int_opt("seed", 0, u64::MAX)?.unwrap_or(1),
         radius_mean,
@@ -410,6 +424,7 @@ fn parse_grains(s: &Section, base: &Path) -> Result<GrainSpec, SceneError> {
         radius_max,
         density: positive("density", 500.0)?,
         cache,
+        fill,
     })
 }
 

@@ -74,6 +74,8 @@ pub enum SettleError {
         top_m: f64,
         /// The flow height, m.
         height_m: f64,
+        /// The `[particles] fill` it was generated with.
+        fill: f64,
     },
 }
 
@@ -96,10 +98,13 @@ impl std::fmt::Display for SettleError {
                 origin,
                 top_m,
                 height_m,
+                fill,
             } => write!(
                 f,
                 "{origin}: settling: the packing settled to {top_m:.3} m, below the flow height \
-                 {height_m} m: the generator made too few particles"
+                 {height_m} m: the generator made too few particles; raise [particles] fill \
+                 (now {fill}) to {:.2} or more",
+                (fill * height_m / top_m * 1.05 * 100.0).ceil() / 100.0
             ),
         }
     }
@@ -340,6 +345,7 @@ fn settle(
             origin: scene.origin.clone(),
             top_m: top,
             height_m: ps.flow.height,
+            fill: ps.grains.fill,
         });
     }
     Ok(Ok((out, mean_speed)))
@@ -368,7 +374,8 @@ fn cache_key(ps: &PylonScene, params: &Params) -> u64 {
             g.radius_std,
             g.radius_min,
             g.radius_max,
-            g.density
+            g.density,
+            g.fill
         ),
         geometry::tile(ps),
         ps.flow.height,
