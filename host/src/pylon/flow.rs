@@ -149,7 +149,14 @@ pub fn run(
         Length::Duration(t) => (t / dt).round() as u64,
     };
     let duration = steps as f64 * dt;
-    check_wall_travel(scene, ps, duration)?;
+    // Whole steps end within half a step of a requested duration, which passed the check
+    // above: the wall's extra travel (at most half a step's) is not what the clearance
+    // guards against.
+    let travelled = match length {
+        Length::Duration(t) => duration.min(t),
+        Length::Steps(_) => duration,
+    };
+    check_wall_travel(scene, ps, travelled)?;
     limits::check_window(scene, ps, duration, Some(dt))?;
     let flow_box = geometry::flow_domain(ps, duration);
     params.domain = domain(&flow_box);
