@@ -1,15 +1,33 @@
 //! The pylon's instruments during the flow: pressure cells, the load on the whole
 //! upstream face (and in 1 m height bands) and velocity probes read at the sampling rate,
 //! their statistics over the window after the start time (over each half of it too, to
-//! tell a steady load from a drifting one, and the batch-means standard error of each
-//! mean), and the reference diagnostics of the undisturbed flow (σzz at mid-depth, bulk
-//! density).
+//! tell a steady load from a drifting one, and the standard error of each mean), and the
+//! reference diagnostics of the undisturbed flow (σzz at mid-depth, bulk density).
+//!
+//! **Standard error of a window mean** ([`Windowed::se`]): the larger of two estimates,
+//! - the batch-means SE over [`FACE_LOAD_BATCHES`] batches ([`Windowed::batch_se`]), and
+//! - the autocorrelation-time SE, std·√(2τ/n) ([`Windowed::tau_se`]), τ the integrated
+//!   autocorrelation time in samples, τ = 1/2 + Σ_{k=1}^{M} ρ_k, ρ_k the sample
+//!   autocorrelation at lag k and M Sokal's automatic window (the smallest M with
+//!   M ≥ [`SOKAL_WINDOW`]·τ(M), at most n/2 lags).
+//!
+//! Batch means alone are right only when a batch outlasts the correlation: on a mini run
+//! (212 samples at 1 kHz, batches of 13 ms) the cells' τ is 16–31 samples, so a batch is
+//! shorter than 2τ and the batch-means SE came out 1.6–2× too small
+//! (docs/where-the-method-fails.md, "What the within-run SE misses"). Neither estimate
+//! holds a deterministic trend apart from noise: a window whose load drifts has an SE that
+//! includes the drift (the steadiness test of the halves says which).
 
 use super::error::FlowError;
 use super::force_field::ForceField;
 use super::{geometry, PylonScene};
 use crate::output::summary::FACE_LOAD_BATCHES;
 use sionne_kernel::{Params, PressureCell, ProbeReading, Real, Region, VelocityProbe, World};
+
+/// Sokal's window factor c of [`Windowed::integrated_time`]: the autocorrelation is summed
+/// over the smallest window M ≥ c·τ (c = 5 keeps the truncation bias below e⁻⁵ of τ for an
+/// exponential decay, with a noise that grows as √(M/n)).
+pub const SOKAL_WINDOW: f64 = 5.0;
 
 /// Height of a band of the upstream face's load, m.
 pub const FACE_BAND_M: f64 = 1.0;
@@ -88,11 +106,57 @@ impl Windowed {
         Some((var / b).sqrt())
     }
 
-    /// [`Windowed::batch_se`] with the summary's [`FACE_LOAD_BATCHES`].
+    /// The integrated autocorrelation time of the series, samples (module docs): at least
+    /// 1/2 (uncorrelated), `None` with fewer than two samples; 1/2 for a constant series.
+    #[must_use]
+    pub fn integrated_time(&self) -> Option<f64> {
+        integrated_time(&self.series)
+    }
+
+    /// The autocorrelation-time standard error of the mean, std·√(2τ/n) with the effective
+    /// samples n/(2τ) at least 1 (`None` with fewer than two samples).
+    #[must_use]
+    pub fn tau_se(&self) -> Option<f64> {
+        let tau = self.integrated_time()?;
+        let n = self.series.len() as f64;
+        let std = self.all.std()?;
+        Some(std / (n / (2.0 * tau)).max(1.0).sqrt())
+    }
+
+    /// The standard error of the window mean: the larger of [`Windowed::batch_se`] over
+    /// [`FACE_LOAD_BATCHES`] batches and [`Windowed::tau_se`] (module docs); `None` when
+    /// neither is defined.
     #[must_use]
     pub fn se(&self) -> Option<f64> {
-        self.batch_se(FACE_LOAD_BATCHES)
+        match (self.batch_se(FACE_LOAD_BATCHES), self.tau_se()) {
+            (Some(a), Some(b)) => Some(a.max(b)),
+            (a, b) => a.or(b),
+        }
     }
+}
+
+/// The integrated autocorrelation time of `x` in samples, τ = 1/2 + Σ_{k=1}^{M} ρ_k with
+/// Sokal's automatic window M (module docs); `None` with fewer than two samples.
+fn integrated_time(x: &[f64]) -> Option<f64> {
+    let n = x.len();
+    if n < 2 {
+        return None;
+    }
+    let mean = x.iter().sum::<f64>() / n as f64;
+    let d: Vec<f64> = x.iter().map(|v| v - mean).collect();
+    let c0 = d.iter().map(|v| v * v).sum::<f64>();
+    if c0 <= 0.0 {
+        return Some(0.5);
+    }
+    let mut tau = 0.5;
+    for lag in 1..=n / 2 {
+        let c: f64 = d[..n - lag].iter().zip(&d[lag..]).map(|(a, b)| a * b).sum();
+        tau += c / c0;
+        if lag as f64 >= SOKAL_WINDOW * tau {
+            break;
+        }
+    }
+    Some(tau.max(0.5))
 }
 
 /// One sampling instant's readings.
@@ -319,5 +383,75 @@ impl Instruments {
                 self.approach_velocity[k].add(sum / f64::from(count));
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An AR(1) series x_t = φ·x_{t−1} + e_t, e_t standard normal (splitmix64 and
+    /// Box–Muller), started from its stationary distribution.
+    fn ar1(phi: f64, n: usize, seed: u64) -> Windowed {
+        let mut state = seed;
+        let mut uniform = || {
+            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut normal = || {
+            let (u, v) = (uniform().max(1e-300), uniform());
+            (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+        };
+        let mut x = normal() / (1.0 - phi * phi).sqrt();
+        let mut w = Windowed::default();
+        for k in 0..n {
+            x = phi * x + normal();
+            w.add(x, usize::from(2 * k >= n));
+        }
+        w
+    }
+
+    /// The exact variance of the mean of n samples of a stationary AR(1) with unit
+    /// innovations: σ²/n·(1 + 2Σ_{k=1}^{n−1}(1 − k/n)φ^k), σ² = 1/(1 − φ²).
+    fn exact_variance_of_mean(phi: f64, n: usize) -> f64 {
+        let nf = n as f64;
+        let sum: f64 = (1..n).map(|k| (1.0 - k as f64 / nf) * phi.powi(k as i32)).sum();
+        (1.0 + 2.0 * sum) / (1.0 - phi * phi) / nf
+    }
+
+    #[test]
+    fn the_integrated_time_of_an_ar1_series_is_its_known_one() {
+        // τ = (1 + φ)/(2(1 − φ)) = 9.5 samples at φ = 0.9
+        let tau = ar1(0.9, 200_000, 7).integrated_time().unwrap();
+        assert!((tau - 9.5).abs() < 0.1 * 9.5, "τ = {tau}");
+        // uncorrelated samples: τ = 1/2
+        let white = ar1(0.0, 50_000, 8).integrated_time().unwrap();
+        assert!((white - 0.5).abs() < 0.1, "τ = {white}");
+        let mut flat = Windowed::default();
+        flat.add(3.0, 0);
+        flat.add(3.0, 1);
+        assert_eq!(flat.integrated_time(), Some(0.5));
+        assert_eq!(Windowed::default().integrated_time(), None);
+    }
+
+    #[test]
+    fn the_se_of_a_correlated_series_is_right_where_batch_means_fall_short() {
+        // φ = 0.97: τ = 32.8 samples; 2048 samples in 16 batches of 128 = 3.9 τ, too
+        // short for batch means. Over 100 series, the mean of SE² against the exact
+        // variance of the mean: the SE must hold it within 15 %, batch means fall short.
+        let (phi, n, series) = (0.97, 2048, 100);
+        let exact = exact_variance_of_mean(phi, n);
+        let (mut se2, mut batch2) = (0.0, 0.0);
+        for seed in 0..series {
+            let w = ar1(phi, n, 1000 + seed);
+            se2 += w.se().unwrap().powi(2);
+            batch2 += w.batch_se(FACE_LOAD_BATCHES).unwrap().powi(2);
+        }
+        let (se_ratio, batch_ratio) = (se2 / series as f64 / exact, batch2 / series as f64 / exact);
+        assert!((se_ratio - 1.0).abs() < 0.15, "SE²/exact = {se_ratio}");
+        assert!(batch_ratio < 0.9, "batch-means SE²/exact = {batch_ratio}");
     }
 }

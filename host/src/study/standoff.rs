@@ -14,8 +14,23 @@
 //!   bound (`whole_profile`).
 //!
 //! The slab width w is the median spacing of the slab centres (one slab: 2·|x|).
+//!
+//! Over replicas (cases that differ only in their packing seed, [`super::replicas`]) a
+//! group's standoff at a threshold is the mean over its runs with a standoff, with the
+//! run-to-run SE (std over the runs / √N, N − 1 in the std). A standoff is a whole number
+//! of slabs, so the SE a comparison uses adds the slab quantization:
+//! SE = √(SE_run² + w²/12) (w²/12 the variance of a rounding error uniform over one slab;
+//! the replicas of a group round the same profile shape, so it does not shrink with N).
+//! One run has no run-to-run SE, and then no SE at all. The **changes** compared, at the
+//! first threshold: each cohesive group against the cohesionless one at the same profile
+//! and velocity, and each group against the one at the next lower velocity at the same
+//! profile and cohesion; a change is resolved when |Δ| > √(SE₁² + SE₂²).
 
+use super::analysis::GridKey;
+use super::facts::Profile;
 use super::load::Slab;
+use super::replicas::Spread;
+use std::collections::BTreeMap;
 
 /// The standoff at one threshold.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -29,6 +44,8 @@ pub struct Standoff {
     /// Whether every slab of the profile is in the domain: the profile ends before the
     /// domain does, so the true standoff is at least `distance_m`.
     pub whole_profile: bool,
+    /// The slab width w, m: the standoff is a whole number of slabs.
+    pub slab_m: f64,
 }
 
 /// The slabs with a centre, ordered upstream to downstream, as (x_m, force);
@@ -76,6 +93,7 @@ pub fn standoff(profile: &[Slab], median_n: f64, threshold: f64) -> Option<Stand
         distance_m: inside.last().map_or(0.0, |(x, _)| (0.5 * w - x).max(0.0)),
         slabs: inside.len(),
         whole_profile: inside.len() == s.len(),
+        slab_m: w,
     })
 }
 
@@ -86,6 +104,131 @@ pub fn standoffs(profile: &[Slab], median_n: f64, thresholds: &[f64]) -> Vec<Sta
         .iter()
         .filter_map(|&t| standoff(profile, median_n, t))
         .collect()
+}
+
+/// A replica group's standoff at one threshold (module docs).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GroupStandoff {
+    /// Threshold, as a multiple of the median force.
+    pub threshold: f64,
+    /// Mean over the runs, m.
+    pub mean_m: f64,
+    /// Run-to-run SE of the mean, m (None for one run).
+    pub run_to_run_se_m: Option<f64>,
+    /// The slab width, m (the largest of the runs').
+    pub slab_m: f64,
+    /// Runs with a standoff.
+    pub runs: usize,
+    /// Whether a run's whole profile is mobilized: the mean is then a lower bound.
+    pub lower_bound: bool,
+}
+
+impl GroupStandoff {
+    /// The SE a comparison uses, √(SE_run² + w²/12), m (None for one run).
+    #[must_use]
+    pub fn se_m(&self) -> Option<f64> {
+        self.run_to_run_se_m
+            .map(|s| (s * s + self.slab_m * self.slab_m / 12.0).sqrt())
+    }
+}
+
+/// A group's standoff at each threshold from its runs' [`standoffs`] (runs without one
+/// left out by the caller; every run at the same thresholds).
+#[must_use]
+pub fn over_runs(runs: &[&[Standoff]]) -> Vec<GroupStandoff> {
+    let Some(first) = runs.first() else {
+        return Vec::new();
+    };
+    (0..first.len())
+        .filter_map(|k| {
+            let xs: Vec<&Standoff> = runs.iter().filter_map(|r| r.get(k)).collect();
+            let values: Vec<(f64, Option<f64>)> = xs.iter().map(|x| (x.distance_m, None)).collect();
+            let spread = Spread::of(&values)?;
+            Some(GroupStandoff {
+                threshold: first[k].threshold,
+                mean_m: spread.mean,
+                run_to_run_se_m: spread.run_to_run_se,
+                slab_m: xs.iter().map(|x| x.slab_m).fold(0.0, f64::max),
+                runs: xs.len(),
+                lower_bound: xs.iter().any(|x| x.whole_profile),
+            })
+        })
+        .collect()
+}
+
+/// What a standoff change is measured from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum From {
+    /// The cohesionless group at the same profile and velocity.
+    Cohesionless,
+    /// The group at this lower velocity (m/s), the next one down at the same profile and
+    /// cohesion.
+    LowerVelocity(f64),
+}
+
+/// A change of a group's standoff (first threshold) from another group's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Change {
+    /// Profile.
+    pub profile: Profile,
+    /// Depth-averaged imposed velocity, m/s.
+    pub velocity_mps: f64,
+    /// Cohesion, Pa.
+    pub sigma_coh_pa: f64,
+    /// What it is measured from.
+    pub from: From,
+    /// The group's standoff, m.
+    pub standoff_m: f64,
+    /// The other group's, m.
+    pub from_m: f64,
+    /// √(SE₁² + SE₂²), m (None when either group is one run).
+    pub se_m: Option<f64>,
+    /// Whether either standoff is a lower bound.
+    pub lower_bound: bool,
+}
+
+impl Change {
+    /// The change, m.
+    #[must_use]
+    pub fn delta_m(&self) -> f64 {
+        self.standoff_m - self.from_m
+    }
+}
+
+/// The changes of the groups' first-threshold standoffs (module docs), keyed by each
+/// group's grid point, in grid order: for each point, from σ_coh = 0 (cohesive points)
+/// and from the next lower velocity.
+#[must_use]
+pub fn changes(groups: &BTreeMap<GridKey, GroupStandoff>) -> Vec<Change> {
+    let change = |&(profile, uk, sk): &GridKey, a: &GroupStandoff, b: &GroupStandoff, from| {
+        Change {
+            profile,
+            velocity_mps: uk as f64 * 1e-6,
+            sigma_coh_pa: sk as f64 * 1e-3,
+            from,
+            standoff_m: a.mean_m,
+            from_m: b.mean_m,
+            se_m: a.se_m().zip(b.se_m()).map(|(x, y)| x.hypot(y)),
+            lower_bound: a.lower_bound || b.lower_bound,
+        }
+    };
+    let mut out = Vec::new();
+    for (k, a) in groups {
+        let (profile, uk, sk) = *k;
+        if sk != 0 {
+            if let Some(b) = groups.get(&(profile, uk, 0)) {
+                out.push(change(k, a, b, From::Cohesionless));
+            }
+        }
+        let lower = groups
+            .iter()
+            .filter(|((p, u, s), _)| *p == profile && *s == sk && *u < uk)
+            .max_by_key(|((_, u, _), _)| *u);
+        if let Some((&(_, ul, _), b)) = lower {
+            out.push(change(k, a, b, From::LowerVelocity(ul as f64 * 1e-6)));
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -143,5 +286,58 @@ mod tests {
             contacts: 1.0,
         }];
         assert!((standoff(&one, 1.0, 1.0).unwrap().distance_m - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn replicas_give_a_mean_an_se_with_the_slab_and_resolved_changes() {
+        // three packings at t = 1 (median 0.5): no slab, 5 slabs, the whole profile of 6
+        let runs: Vec<Vec<Standoff>> = [
+            [1.0, 1.0, 1.0, 1.0, 1.0, 0.1],
+            [0.1, 1.0, 1.0, 1.0, 1.0, 1.0],
+            [1.0, 1.0, 1.0, 1.0, 1.0, 1.0],
+        ]
+        .iter()
+        .map(|f| standoffs(&profile(f), 0.5, &[1.0]))
+        .collect();
+        let refs: Vec<&[Standoff]> = runs.iter().map(Vec::as_slice).collect();
+        let g = over_runs(&refs)[0];
+        // distances 0.0 (the edge slab 0.1 < 0.5), 0.40 (5 slabs), 0.48 (whole profile)
+        assert_eq!(g.runs, 3);
+        assert!((g.mean_m - (0.0 + 0.40 + 0.48) / 3.0).abs() < 1e-12, "{g:?}");
+        assert!(g.lower_bound);
+        let sd = {
+            let m = g.mean_m;
+            (([0.0f64, 0.40, 0.48].iter().map(|x| (x - m).powi(2)).sum::<f64>()) / 2.0).sqrt()
+        };
+        assert!((g.run_to_run_se_m.unwrap() - sd / 3f64.sqrt()).abs() < 1e-12);
+        let want = (sd * sd / 3.0 + 0.08f64.powi(2) / 12.0).sqrt();
+        assert!((g.se_m().unwrap() - want).abs() < 1e-12);
+        // one run: no SE
+        let one = over_runs(&refs[..1])[0];
+        assert_eq!(one.se_m(), None);
+
+        let at = |mean_m: f64, se: f64| GroupStandoff {
+            threshold: 1.0,
+            mean_m,
+            run_to_run_se_m: Some(se),
+            slab_m: 0.0,
+            runs: 3,
+            lower_bound: false,
+        };
+        let mut groups = BTreeMap::new();
+        groups.insert((Profile::Plug, 2_000_000, 0), at(0.72, 0.03));
+        groups.insert((Profile::Plug, 2_000_000, 5_000_000), at(0.32, 0.04));
+        groups.insert((Profile::Plug, 4_000_000, 0), at(0.70, 0.03));
+        groups.insert((Profile::Plug, 8_000_000, 0), at(0.16, 0.0));
+        let c = changes(&groups);
+        // 2 m/s σ=0: nothing below; 2 m/s 5 kPa: from σ=0; 4 m/s: from 2; 8 m/s: from 4
+        assert_eq!(c.len(), 3, "{c:?}");
+        assert_eq!(c[0].from, From::Cohesionless);
+        assert!((c[0].delta_m() + 0.40).abs() < 1e-12);
+        assert!((c[0].se_m.unwrap() - 0.05).abs() < 1e-12);
+        assert_eq!(c[1].from, From::LowerVelocity(2.0));
+        assert!((c[1].delta_m() + 0.02).abs() < 1e-12);
+        assert_eq!(c[2].from, From::LowerVelocity(4.0));
+        assert!((c[2].velocity_mps - 8.0).abs() < 1e-12);
     }
 }
