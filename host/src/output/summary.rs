@@ -11,7 +11,8 @@
 //! u = v; shear: u(z) = 2v·z/h), and a pylon summary gives the velocity of the profile
 //! (`velocity_mean_mps`, `velocity_surface_mps`), the packing's `seed`, the study's own
 //! definitions (`reference`), the load on the whole upstream face (`face_load`) and the
-//! batch-means standard error of each cell's mean (`sensors[].pressure_se_pa`).
+//! standard error of each cell's mean (`sensors[].pressure_se_pa`; how it was estimated:
+//! `se_rule`, added later with `#[serde(default)]`).
 //!
 //! A plain scene's summary has the fields of [`Summary`]; a pylon scene's adds those of
 //! [`PylonReport`] at the same level (flattened); a run that stopped early has `error`
@@ -167,7 +168,18 @@ pub struct PylonReport {
     /// The streamwise load on the pylon's whole upstream face (`null` before version 3).
     #[serde(default)]
     pub face_load: Option<FaceLoad>,
+    /// How the window means' standard errors (`sensors[].pressure_se_pa`, the face load's
+    /// and its bands') were estimated: [`SE_RULE`]; `null` in summaries written before it
+    /// was added, whose SEs are the batch means over [`FACE_LOAD_BATCHES`] batches alone
+    /// (too small when a batch is shorter than twice the load's correlation time).
+    #[serde(default)]
+    pub se_rule: Option<String>,
 }
+
+/// The standard-error rule of [`PylonReport::se_rule`] (`crate::pylon::instruments`, the
+/// module docs): the larger of the batch-means SE and std·√(2τ/n), τ the integrated
+/// autocorrelation time with Sokal's window.
+pub const SE_RULE: &str = "larger of batch means (16 batches) and std*sqrt(2 tau/n) (tau: integrated autocorrelation time, Sokal window c = 5)";
 
 /// The overlaps of a pylon run over the measurement window, ratios to the smaller radius
 /// (`pylon.overlap`; see `host/src/pylon/overlap.rs`).
@@ -258,10 +270,11 @@ pub struct StudyReference {
 ///
 /// The projected area is the pylon's width × the flow height h (the nominal wetted
 /// height). A sample's pressure is Σ(−F_x)/A over the face's contacts, F the contact
-/// force on the grain. The standard error is that of batch means: the window's samples in
-/// time order in [`FACE_LOAD_BATCHES`] consecutive batches of equal length (the remainder
-/// dropped from the end), SE = std(batch means)/√batches; `null` with fewer than two
-/// samples per batch.
+/// force on the grain. The standard error is the larger of that of batch means (the
+/// window's samples in time order in [`FACE_LOAD_BATCHES`] consecutive batches of equal
+/// length, the remainder dropped from the end, SE = std(batch means)/√batches) and
+/// std·√(2τ/n) ([`SE_RULE`]; batch means alone before [`PylonReport::se_rule`]); `null`
+/// with fewer than two samples.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FaceLoad {
     /// Projected area: pylon width × flow height, m².
@@ -270,7 +283,7 @@ pub struct FaceLoad {
     pub pressure_mean_pa: Option<f64>,
     /// Standard deviation of the face pressure over the samples, Pa.
     pub pressure_std_pa: Option<f64>,
-    /// Batch-means standard error of the mean, Pa.
+    /// Standard error of the mean ([`SE_RULE`]), Pa.
     pub pressure_se_pa: Option<f64>,
     /// Samples in the window.
     pub samples: u64,
@@ -299,7 +312,7 @@ pub struct FaceBand {
     pub z_hi_m: f64,
     /// Mean pressure on the band (its force over pylon width × band height), Pa.
     pub pressure_mean_pa: Option<f64>,
-    /// Batch-means standard error of the mean, Pa.
+    /// Standard error of the mean ([`SE_RULE`]), Pa.
     pub pressure_se_pa: Option<f64>,
     /// Samples in the window.
     pub samples: u64,
@@ -314,8 +327,8 @@ pub struct SensorReport {
     pub pressure_mean_pa: Option<f64>,
     /// Standard deviation of the cell pressure over the samples, Pa.
     pub pressure_std_pa: Option<f64>,
-    /// Batch-means standard error of the mean cell pressure (as for [`FaceLoad`]), Pa
-    /// (`null` before version 3 or with fewer than two samples per batch).
+    /// Standard error of the mean cell pressure (as for [`FaceLoad`]), Pa (`null` before
+    /// version 3 or with fewer than two samples).
     #[serde(default)]
     pub pressure_se_pa: Option<f64>,
     /// Mean streamwise velocity in the probe over the samples that held particles, m/s.

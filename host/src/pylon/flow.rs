@@ -525,6 +525,7 @@ fn report(
         overlap: None,
         reference: None,
         face_load: Some(face_load(inst)),
+        se_rule: Some(crate::output::summary::SE_RULE.to_owned()),
     };
     report.reference = Some(StudyReference::of(&report, g));
     report
@@ -673,6 +674,7 @@ mod tests {
             overlap: None,
             reference: None,
             face_load: None,
+            se_rule: None,
         };
         let table = format_report(&report);
         let row = table.lines().nth(2).unwrap();

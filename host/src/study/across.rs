@@ -15,6 +15,8 @@ use super::charts::{self, loglog, Figure, Writer};
 use super::error::StudyError;
 use super::{analyse, load, Findings, ReportOptions};
 use crate::study::analysis::fmt_num;
+use crate::study::resolution;
+use crate::study::standoff::From;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -167,26 +169,77 @@ fn page(all: &[(String, Findings)], figures: &[Figure]) -> String {
         );
     }
     s.push_str(
-        "| sweep | case | profile | v (m/s, depth-averaged) | Fr (study: v/√(g h/2)) | p at mid-depth (kPa, cells \
-         interpolated) | SE (kPa) | standoff (m, first threshold) |\n|---|---|---|---|---|---|---|---|\n",
+        "Each sweep's replica groups (a case with its replicas; one run a case where a sweep has none): p at \
+         mid-depth against the inertial ρv²/2 of its profile (ρ as on the chart), and the standoff at the first \
+         threshold (mean ± the SE with the slab quantization) against the group at the next lower velocity of the \
+         same sweep and cohesion; verdicts as in the sweeps' reports (*resolved at k SE* when the SE of the compared \
+         difference is below it).\n\n\
+         | sweep | group (first case) | profile | σ_coh (kPa) | v (m/s, depth-averaged) | Fr (study: v/√(g h/2)) | p at \
+         mid-depth (kPa, cells interpolated) | SE (kPa) | against ρv²/2 | standoff (m, first threshold) | against the \
+         lower velocity |\n|---|---|---|---|---|---|---|---|---|---|---|\n",
     );
+    let num = |x: Option<f64>, k: f64| x.map_or_else(|| "–".to_owned(), |x| fmt_num(x * k));
     for (_, f) in all {
-        for (r, st) in f.runs.iter().zip(&f.standoffs) {
+        let inertial = resolution::against_inertial(&f.merged, f.opts.density_kg_m3);
+        for ((g, r), st) in f.groups.iter().zip(&f.merged).zip(&f.group_standoffs) {
             let Some(v) = r.study.filter(|_| r.usable()) else {
                 continue;
             };
-            let num = |x: Option<f64>, k: f64| x.map_or_else(|| "–".to_owned(), |x| fmt_num(x * k));
+            let against = inertial
+                .iter()
+                .find(|a| a.id == r.id)
+                .map_or_else(|| "–".to_owned(), |a| a.verdict().text());
+            let key = crate::study::analysis::grid_key(r);
+            let change = f.standoff_changes.iter().find(|c| {
+                matches!(c.from, From::LowerVelocity(_))
+                    && key.is_some_and(|(p, uk, sk)| {
+                        c.profile == p
+                            && (c.velocity_mps * 1e6).round() as i64 == uk
+                            && (c.sigma_coh_pa * 1e3).round() as i64 == sk
+                    })
+            });
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                 f.study.sweep.name,
-                r.id,
+                g.ids[0],
                 r.facts.profile.map_or("–", |p| p.name()),
+                num(r.facts.sigma_coh_pa, 1e-3),
                 fmt_num(v.velocity_mps),
                 fmt_num(v.froude),
                 num(v.pressure_mid_pa, 1e-3),
                 num(v.pressure_mid_se_pa, 1e-3),
-                num(st.first().map(|x| x.distance_m), 1.0),
+                against,
+                st.first().map_or_else(
+                    || "–".to_owned(),
+                    |x| format!(
+                        "{}{} ± {}",
+                        if x.lower_bound { "≥ " } else { "" },
+                        fmt_num(x.mean_m),
+                        num(x.se_m(), 1.0)
+                    )
+                ),
+                change.map_or_else(
+                    || "–".to_owned(),
+                    |c| crate::study::resolution::verdict(c.delta_m(), c.se_m)
+                ),
+            );
+        }
+    }
+    s.push('\n');
+    s.push_str(
+        "Which effects each sweep resolves (its report's last table): the headline numbers against the effects they \
+         are compared with.\n\n| sweep | number | compared with | resolved | of |\n|---|---|---|---|---|\n",
+    );
+    for (_, f) in all {
+        if f.study.sweep.kind != crate::study::load::Kind::Reference {
+            continue;
+        }
+        for t in resolution::tallies(f) {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} |",
+                f.study.sweep.name, t.number, t.against, t.resolved, t.total
             );
         }
     }

@@ -128,6 +128,9 @@ pub struct Run {
     /// SE(p̄) from the cells' batch-means SE `pressure_se_pa`, √(Σ SE_k²)/K, Pa (None when
     /// a cell has none).
     pub pressure_batch_se_pa: Option<f64>,
+    /// How the summary's SEs were estimated (`se_rule`; None: batch means alone, in
+    /// summaries from before it).
+    pub se_rule: Option<String>,
     /// Whether a summary reported non-finite numbers (written as `null`) for sensor values.
     pub non_finite: bool,
     /// What the case sets: dotted scene keys to values (the sweep's `params`).
@@ -307,6 +310,7 @@ pub fn runs(
                     se.filter(|e| !e.is_empty())
                         .map(|e| e.iter().map(|x| x * x).sum::<f64>().sqrt() / e.len() as f64)
                 },
+                se_rule: p.and_then(|p| p.se_rule.clone()),
                 non_finite,
                 params: c.params.clone(),
             }

@@ -13,6 +13,7 @@
 //! - [`mod@plan`]: the plan view at mid-height (velocity field, plan contacts, the
 //!   mobilized domain in plan);
 //! - [`replicas`]: cases that differ only in their seed, grouped; means and both SEs;
+//! - [`resolution`]: which headline numbers resolve the effect they are compared with;
 //! - [`accuracy`]: speed against accuracy, the Pareto front;
 //! - [`across`]: the study-level page over several sweep folders;
 //! - [`stability`]: the classification of a time-step sweep;
@@ -31,6 +32,7 @@ pub mod facts;
 pub mod load;
 pub mod plan;
 pub mod replicas;
+pub mod resolution;
 pub mod report;
 pub mod stability;
 pub mod standoff;
@@ -114,6 +116,10 @@ pub struct Findings {
     /// Per run (same order as `runs`): the standoff at each threshold (empty without a
     /// force profile or a median force).
     pub standoffs: Vec<Vec<standoff::Standoff>>,
+    /// Per group (same order as `groups`): the standoff over its runs at each threshold.
+    pub group_standoffs: Vec<Vec<standoff::GroupStandoff>>,
+    /// The changes of the groups' first-threshold standoffs across cohesion and velocity.
+    pub standoff_changes: Vec<standoff::Change>,
     /// Per run (same order as `runs`): p̄ over the window's halves (None for runs without
     /// them).
     pub steadiness: Vec<Option<steadiness::Steadiness>>,
@@ -190,7 +196,7 @@ pub fn analyse(study: Study, opts: ReportOptions) -> Findings {
     let facts = facts::facts(&study, &mut notes);
     let labels = labels(&study.cases);
     let runs = analysis::runs(&study.cases, &facts, &labels, &mut notes);
-    let standoffs = runs
+    let standoffs: Vec<Vec<standoff::Standoff>> = runs
         .iter()
         .zip(&study.cases)
         .map(|(r, c)| {
@@ -203,6 +209,26 @@ pub fn analyse(study: Study, opts: ReportOptions) -> Findings {
         .collect();
     let groups = replicas::groups(&runs);
     let merged = replicas::runs(&groups);
+    let group_standoffs: Vec<Vec<standoff::GroupStandoff>> = groups
+        .iter()
+        .map(|g| {
+            let members: Vec<&[standoff::Standoff]> = g
+                .ids
+                .iter()
+                .filter_map(|id| runs.iter().position(|r| &r.id == id))
+                .map(|k| standoffs[k].as_slice())
+                .filter(|s: &&[standoff::Standoff]| !s.is_empty())
+                .collect();
+            standoff::over_runs(&members)
+        })
+        .collect();
+    let mut by_point = std::collections::BTreeMap::new();
+    for (r, g) in merged.iter().zip(&group_standoffs) {
+        if let (Some(k), Some(first)) = (analysis::grid_key(r), g.first()) {
+            by_point.entry(k).or_insert(*first);
+        }
+    }
+    let standoff_changes = standoff::changes(&by_point);
     let (decomposition, slopes) = if study.sweep.kind == Kind::Reference {
         let grid = analysis::grid(&merged, &mut notes);
         (
@@ -231,6 +257,8 @@ pub fn analyse(study: Study, opts: ReportOptions) -> Findings {
         slopes,
         densities,
         standoffs,
+        group_standoffs,
+        standoff_changes,
         steadiness,
         accuracy,
         stability,
@@ -343,6 +371,7 @@ pub(crate) mod fixture {
             study: None,
             face: None,
             pressure_batch_se_pa: None,
+            se_rule: None,
             non_finite: false,
             params: [
                 ("contact.sigma_coh".to_owned(), sigma.into()),

@@ -6,6 +6,7 @@ use super::analysis::{fmt_num, fmt_sig, lowest_velocity_amplification, Run, SLOP
 use super::charts::Figure;
 use super::load::{Kind, Status};
 use super::stability::Class;
+use super::resolution::{self, verdict};
 use super::steadiness::DRIFT_Z;
 use super::{Findings, Notes};
 use std::fmt::Write as _;
@@ -363,13 +364,13 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
          height (n/a when not measured): the drive does not deliver all of u(z) to the pylon, so this is the \
          inertial part the flow actually brings.\n\n\
          | profile | v (m/s) | σ_coh (kPa) | case | p̄ | p̄(σ=0) | inertial | inertial (approach) | frictional | cohesive \
-         | p̄/p̄(σ=0) | SE | Bo | Fr (project) | Bo/Fr (project) | Bo/Fr (study: Fr = v/√(g h/2)) | ρ (kg/m³) |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
+         | p̄/p̄(σ=0) | SE | against 1 | Bo | Fr (project) | Bo/Fr (project) | Bo/Fr (study: Fr = v/√(g h/2)) | ρ (kg/m³) |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"
     );
     for d in &f.decomposition {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             d.profile.name(),
             fmt_num(d.velocity_mps),
             fmt_num(d.sigma_coh_pa * 1e-3),
@@ -382,6 +383,11 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
             fmt_num(d.cohesive_pa * 1e-3),
             fmt_num(d.amplification),
             opt(d.amplification_se, 1.0),
+            if d.id == d.cohesionless_id {
+                "–".to_owned()
+            } else {
+                verdict(d.amplification - 1.0, d.amplification_se)
+            },
             opt(d.bond_number, 1.0),
             opt(d.froude, 1.0),
             opt(d.bo_over_fr(), 1.0),
@@ -440,7 +446,7 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
                 fmt_num(d.velocity_mps),
                 fmt_num(d.amplification),
                 opt(d.amplification_se, 1.0),
-                resolved(d.amplification - 1.0, d.amplification_se),
+                verdict(d.amplification - 1.0, d.amplification_se),
                 opt(d.study_bo_over_fr(), 1.0)
             );
         }
@@ -450,6 +456,7 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
 
     slopes(s, f);
     face_load(s, f);
+    mid_depth(s, f);
 
     place.place(s, "loglog_pressure_velocity");
     standoff(s, f, place);
@@ -485,6 +492,7 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
         s.push_str(".\n\n");
     }
     place.place(s, "pressure_profiles");
+    resolution_tally(s, f);
 }
 
 fn slopes(s: &mut String, f: &Findings) {
@@ -521,7 +529,7 @@ fn slopes(s: &mut String, f: &Findings) {
             sl.velocities_mps.len(),
             fmt_num(sl.slope),
             opt(sl.standard_error, 1.0),
-            resolved(sl.slope - 2.0, sl.standard_error)
+            verdict(sl.slope - 2.0, sl.standard_error)
         );
     }
     s.push('\n');
@@ -544,7 +552,7 @@ fn face_load(s: &mut String, f: &Findings) {
     }
     s.push_str(
         "## Face load (the low-noise load)\n\nThe streamwise force on the pylon's whole upstream face per unit \
-         projected area, window mean with its batch-means SE, beside the cells' p̄ and p at mid-depth (replicas: \
+         projected area, window mean with its within-run SE (Definitions, *Standard error*), beside the cells' p̄ and p at mid-depth (replicas: \
          their mean, SE as in Replicas).\n\n\
          | case | varied | face load (kPa) | SE (kPa) | p̄ over cells (kPa) | SE (kPa) | p at mid-depth (kPa, cells \
          interpolated) | SE (kPa) |\n|---|---|---|---|---|---|---|---|\n",
@@ -565,88 +573,209 @@ fn face_load(s: &mut String, f: &Findings) {
         );
     }
     s.push('\n');
-    // the same numbers with the face load standing for the pressure
-    let on_face: Vec<Run> = with
-        .iter()
-        .map(|r| {
-            let face = r.face.expect("filtered");
-            let mut r = (*r).clone();
-            r.pressure_pa = Some(face.pressure_mean_pa);
-            r.pressure_se_pa = face.pressure_se_pa;
-            r
-        })
-        .collect();
-    let grid = super::analysis::grid(&on_face, &mut Notes::default());
-    let mut rows = Vec::new();
-    for (&(profile, uk, sk), r) in &grid {
-        let Some(zero) = grid.get(&(profile, uk, 0)).filter(|_| sk != 0) else {
-            continue;
-        };
-        let (Some(p), Some(p0)) = (r.pressure_pa, zero.pressure_pa) else {
-            continue;
-        };
-        let a = p / p0;
-        let se = super::analysis::ratio_standard_error(
-            p,
-            r.pressure_se_pa.unwrap_or(f64::NAN),
-            p0,
-            zero.pressure_se_pa.unwrap_or(f64::NAN),
-        );
-        rows.push(format!(
-            "| {} | {} | {} | {} | {} | {} |",
-            profile.name(),
-            fmt_num(uk as f64 * 1e-6),
-            fmt_num(sk as f64 * 1e-6),
-            fmt_num(a),
-            opt(se, 1.0),
-            resolved(a - 1.0, se)
-        ));
-    }
-    if !rows.is_empty() {
-        s.push_str(
-            "Cohesive amplification on the face load, p_face(σ_coh)/p_face(0), at every velocity:\n\n\
-             | profile | v (m/s) | σ_coh (kPa) | ratio | SE | against 1 |\n|---|---|---|---|---|---|\n",
-        );
-        s.push_str(&rows.join("\n"));
-        s.push_str("\n\n");
-    }
+    let faces = resolution::on_face(&f.merged);
+    let grid = super::analysis::grid(&faces, &mut Notes::default());
+    ratio_table(
+        s,
+        "Cohesive amplification on the face load, p_face(σ_coh)/p_face(0), at every velocity",
+        &resolution::cohesive_ratios(&grid, resolution::face),
+    );
     let slopes = super::analysis::slopes(&grid);
     if !slopes.is_empty() {
         s.push_str(
             "Slope of log p_face against log v (the same fit as above, on the face load):\n\n\
-             | profile | σ_coh (kPa) | velocities (m/s) | slope | SE | against 2 (inertial) |\n|---|---|---|---|---|---|\n",
+             | profile | σ_coh (kPa) | velocities (m/s) | points | slope | SE | against 2 (inertial) |\n\
+             |---|---|---|---|---|---|---|\n",
         );
         for sl in &slopes {
             let us: Vec<String> = sl.velocities_mps.iter().map(|u| fmt_num(*u)).collect();
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} |",
                 sl.profile.name(),
                 fmt_num(sl.sigma_coh_pa * 1e-3),
                 us.join(", "),
+                sl.velocities_mps.len(),
                 fmt_num(sl.slope),
                 opt(sl.standard_error, 1.0),
-                resolved(sl.slope - 2.0, sl.standard_error)
+                verdict(sl.slope - 2.0, sl.standard_error)
             );
         }
         s.push('\n');
     }
 }
 
-/// Whether an effect of size `effect` is resolved by a number whose standard error is
-/// `se`: "resolved (k SE)" when SE < |effect|, else "not resolved (SE ≥ |effect|)".
-#[must_use]
-pub fn resolved(effect: f64, se: Option<f64>) -> String {
-    match se {
-        Some(se) if se.is_finite() && effect.is_finite() => {
-            if se < effect.abs() {
-                format!("resolved ({} SE)", fmt_sig(effect.abs() / se, 2))
-            } else {
-                "not resolved (SE ≥ effect)".to_owned()
-            }
-        }
-        _ => "no SE".to_owned(),
+/// A table of cohesive ratios with their verdicts against 1, under `title` (nothing
+/// without ratios).
+fn ratio_table(s: &mut String, title: &str, ratios: &[resolution::Ratio]) {
+    if ratios.is_empty() {
+        return;
     }
+    let _ = write!(
+        s,
+        "{title}:\n\n| profile | v (m/s) | σ_coh (kPa) | ratio | SE | against 1 |\n|---|---|---|---|---|---|\n"
+    );
+    for r in ratios {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} |",
+            r.profile.name(),
+            fmt_num(r.velocity_mps),
+            fmt_num(r.sigma_coh_pa * 1e-3),
+            fmt_num(r.ratio),
+            opt(r.se, 1.0),
+            r.verdict().text()
+        );
+    }
+    s.push('\n');
+}
+
+/// p at mid-depth (the study's headline pressure): against the inertial line and its
+/// cohesive ratio, each with its verdict.
+fn mid_depth(s: &mut String, f: &Findings) {
+    let inertial = resolution::against_inertial(&f.merged, f.opts.density_kg_m3);
+    if inertial.is_empty() {
+        return;
+    }
+    s.push_str(
+        "## Pressure at mid-depth (the study's)\n\np at mid-depth (the cells interpolated at h/2; replicas: the \
+         group mean with the run-to-run SE from 3 runs on) against the inertial pressure ρv²/2 of its profile \
+         (ρ as on the log–log chart; taken as exact), and its cohesive ratio p_mid(σ_coh)/p_mid(0). It rests \
+         on two cells, so its SE is the cells' (Replicas).\n\n\
+         | case | profile | v (m/s) | σ_coh (kPa) | p at mid-depth (kPa) | SE (kPa) | ρv²/2 (kPa) | against ρv²/2 |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    for a in &inertial {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            cell(&a.id),
+            a.profile.name(),
+            fmt_num(a.velocity_mps),
+            fmt_num(a.sigma_coh_pa * 1e-3),
+            fmt_num(a.pressure_pa * 1e-3),
+            opt(a.se_pa, 1e-3),
+            fmt_num(a.inertial_pa * 1e-3),
+            a.verdict().text()
+        );
+    }
+    s.push('\n');
+    let grid = super::analysis::grid(&f.merged, &mut Notes::default());
+    ratio_table(
+        s,
+        "Cohesive ratio at mid-depth, p_mid(σ_coh)/p_mid(0), at every velocity",
+        &resolution::cohesive_ratios(&grid, resolution::mid_depth),
+    );
+}
+
+/// The standoff of each replica group: the mean over its runs at each threshold with the
+/// run-to-run SE and the SE with the slab quantization.
+fn standoff_groups(s: &mut String, f: &Findings) {
+    if !super::replicas::any(&f.groups) {
+        return;
+    }
+    let t = &f.opts.thresholds;
+    let heads: Vec<String> = t
+        .iter()
+        .map(|x| format!("at {} × median: mean (m) ± SE", fmt_num(*x)))
+        .collect();
+    let _ = writeln!(
+        s,
+        "Over the replicas (Definitions, *Standoff over replicas*): the mean over each group's runs, ± the SE a \
+         comparison uses, √(SE_run² + w²/12) (the run-to-run SE and the slab width w's quantization); the \
+         run-to-run SE alone in brackets.\n\n| group (first case) | varied | runs | {} |\n|---|---|---|{}",
+        heads.join(" | "),
+        "---|".repeat(t.len())
+    );
+    for (g, st) in f.groups.iter().zip(&f.group_standoffs) {
+        if g.ids.len() < 2 || st.is_empty() {
+            continue;
+        }
+        let v: Vec<String> = st
+            .iter()
+            .map(|x| {
+                format!(
+                    "{}{} ± {} ({})",
+                    if x.lower_bound { "≥ " } else { "" },
+                    fmt_num(x.mean_m),
+                    opt(x.se_m(), 1.0),
+                    opt(x.run_to_run_se_m, 1.0)
+                )
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} |",
+            cell(&g.ids[0]),
+            cell(&g.run.label),
+            st[0].runs,
+            v.join(" | ")
+        );
+    }
+    s.push('\n');
+}
+
+/// The standoff's changes across cohesion and velocity, each with its verdict.
+fn standoff_changes(s: &mut String, f: &Findings) {
+    if f.standoff_changes.is_empty() {
+        return;
+    }
+    let _ = write!(
+        s,
+        "What the standoff at {} × median resolves: each group's change from the cohesionless group at its \
+         velocity and from the group at the next lower velocity at its cohesion, against √(SE₁² + SE₂²) (one run \
+         a case has no run-to-run SE, and then no SE).\n\n\
+         | profile | v (m/s) | σ_coh (kPa) | from | standoff (m) | from (m) | change (m) | SE (m) | verdict |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
+        fmt_num(f.opts.thresholds[0])
+    );
+    for c in &f.standoff_changes {
+        let from = match c.from {
+            super::standoff::From::Cohesionless => "σ_coh = 0".to_owned(),
+            super::standoff::From::LowerVelocity(v) => format!("v = {} m/s", fmt_num(v)),
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {}{} |",
+            c.profile.name(),
+            fmt_num(c.velocity_mps),
+            fmt_num(c.sigma_coh_pa * 1e-3),
+            from,
+            fmt_num(c.standoff_m),
+            fmt_num(c.from_m),
+            fmt_num(c.delta_m()),
+            opt(c.se_m, 1.0),
+            verdict(c.delta_m(), c.se_m),
+            if c.lower_bound { " (a lower bound in it)" } else { "" }
+        );
+    }
+    s.push('\n');
+}
+
+/// The tally of every headline comparison: how many are resolved.
+fn resolution_tally(s: &mut String, f: &Findings) {
+    s.push_str(
+        "## Which effects are resolved\n\nEvery headline number of this report against the effect it is compared \
+         with (the tables above; Definitions, *Resolved*): *resolved at k SE* when the SE of the compared difference \
+         is below the effect, k = |effect|/SE. With 3 replicas a run-to-run SE has 2 degrees of freedom (a 95 % \
+         interval is ±4.3 SE), so a verdict below about 4 SE is a weak one.\n\n\
+         | number | compared with | resolved | of | k (resolved ones) |\n|---|---|---|---|---|\n",
+    );
+    for t in resolution::tallies(f) {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} |",
+            t.number,
+            t.against,
+            t.resolved,
+            t.total,
+            t.range.map_or_else(
+                || "–".to_owned(),
+                |(lo, hi)| format!("{}–{}", fmt_sig(lo, 2), fmt_sig(hi, 2))
+            )
+        );
+    }
+    s.push('\n');
 }
 
 /// What the negative parts of the decomposition mean, counted and checked against their
@@ -743,6 +872,8 @@ fn standoff(s: &mut String, f: &Findings, place: &mut Placer) {
         }
         s.push('\n');
     }
+    standoff_groups(s, f);
+    standoff_changes(s, f);
     place.place(s, "standoff_froude");
     place.place(s, "standoff_threshold");
     place.place(s, "force_profile");
@@ -810,7 +941,7 @@ fn accuracy(s: &mut String, f: &Findings, place: &mut Placer) {
             pct(p.face_error),
             pct(p.face_error_se),
             p.face_error
-                .map_or_else(|| "–".to_owned(), |e| resolved(e, p.face_error_se)),
+                .map_or_else(|| "–".to_owned(), |e| verdict(e, p.face_error_se)),
             pct(p.velocity_diff),
             pct(p.density_diff),
             p.heights,
@@ -1019,6 +1150,14 @@ fn definitions(s: &mut String, f: &Findings) {
          slab (w/2 − x, x the slab centre, w the slab width = the median spacing of the slab centres); 0 when \
          empty; when every slab of the profile is in it, the profile ends first and the standoff is a lower \
          bound (written ≥). The first threshold is the one charted against Fr.",
+        "**Standoff over replicas**: a group's standoff at a threshold is the mean over its runs with the \
+         run-to-run SE (std/√N); a standoff is a whole number of slabs w, so a comparison uses \
+         √(SE_run² + w²/12), w²/12 the variance of a rounding error uniform over one slab (shared by the \
+         replicas, which round the same profile shape). A change is resolved when |Δ| > √(SE₁² + SE₂²).",
+        "**Resolved**: a headline number is compared with an effect (a cohesive ratio with 1, a slope with 2, p at \
+         mid-depth with ρv²/2, a standoff with another group's); *resolved at k SE* when the SE of the compared \
+         difference is below |effect|, k = |effect|/SE; *not resolved (SE ≥ |effect|)* otherwise; *not resolved (no \
+         SE)* when it has none.",
         "**Accuracy**: reference = the usable case labelled \"reference\", else the one with the smallest \
          dt/dt_crit, then the most precise build (f64, f32, f32-approx), the most particles, the first listed. \
          Error = √(Σ_k (p_k − p_ref,k)² / Σ_k p_ref,k²) over the heights both have; Δ velocity and Δ bulk density \
@@ -1040,6 +1179,24 @@ fn definitions(s: &mut String, f: &Findings) {
     for i in items {
         let _ = writeln!(s, "- {i}");
     }
+    let with_se: Vec<&Run> = f
+        .runs
+        .iter()
+        .filter(|r| r.usable() && r.pressure_batch_se_pa.is_some())
+        .collect();
+    let batch_only = with_se.iter().filter(|r| r.se_rule.is_none()).count();
+    let _ = writeln!(
+        s,
+        "- **Within-run SE** (the summary's `pressure_se_pa` of each cell and of the face load; the Replicas' \
+         within-run SE, the face load's SE): in summaries that give `se_rule`, the larger of the batch-means SE over \
+         16 batches and std·√(2τ/n), τ the integrated autocorrelation time (Sokal's window); before it, the \
+         batch-means SE alone. Here {batch_only} of {} runs with one have the batch-means SE alone: on the mini \
+         runs (212 samples, batches of 13 ms) a cell's correlation time is 16–31 ms, so that SE is 1.6–2× too \
+         small for the cells, and it takes a drift over the window for noise, which makes it too large for a \
+         walls-mode face load that falls or rises the same way in every packing \
+         (docs/where-the-method-fails.md, \"What the within-run SE misses\").",
+        with_se.len()
+    );
     let _ = writeln!(
         s,
         "- **Steadiness**: the window split midway in time from `sensors.start` to the end of the flow; p̄ and \

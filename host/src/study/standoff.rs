@@ -142,7 +142,12 @@ pub fn over_runs(runs: &[&[Standoff]]) -> Vec<GroupStandoff> {
     (0..first.len())
         .filter_map(|k| {
             let xs: Vec<&Standoff> = runs.iter().filter_map(|r| r.get(k)).collect();
-            let values: Vec<(f64, Option<f64>)> = xs.iter().map(|x| (x.distance_m, None)).collect();
+            // to the micrometre: the slab centres are f32 positions, and their last bits are
+            // not a run-to-run spread
+            let values: Vec<(f64, Option<f64>)> = xs
+                .iter()
+                .map(|x| ((x.distance_m * 1e6).round() * 1e-6, None))
+                .collect();
             let spread = Spread::of(&values)?;
             Some(GroupStandoff {
                 threshold: first[k].threshold,

@@ -7,7 +7,7 @@
 
 use super::ChartError;
 use super::{axes, builder, colour, err, frame, log_range, Chart, Figure, Mark, Writer};
-use crate::study::analysis::{fmt_num, fmt_sig, grid, Run};
+use crate::study::analysis::{fmt_num, fmt_sig, grid, GridKey, Run};
 use crate::study::facts::Profile;
 use crate::study::{Findings, Notes};
 use plotters::coord::Shift;
@@ -114,7 +114,6 @@ pub fn series_of(
 ) -> (Vec<Series>, Vec<(String, f64)>) {
     let g = grid(runs, &mut Notes::default());
     let mut by: BTreeMap<(Profile, i64), Vec<Point>> = BTreeMap::new();
-    let mut rho: BTreeMap<Profile, Vec<f64>> = BTreeMap::new();
     for (&(profile, _, sk), r) in &g {
         let Some(st) = r.study else { continue };
         if let Some(p) = st.pressure_mid_pa.filter(|p| *p > 0.0) {
@@ -123,11 +122,6 @@ pub fn series_of(
                 p * 1e-3,
                 st.pressure_mid_se_pa.map_or(f64::NAN, |e| e * 1e-3),
             ));
-        }
-        if sk == 0 {
-            if let Some(d) = r.bulk_density_kg_m3 {
-                rho.entry(profile).or_default().push(d);
-            }
         }
     }
     let series = by
@@ -143,21 +137,38 @@ pub fn series_of(
             )
         })
         .collect();
-    let lines = rho
+    let lines = inertial_density(&g, density)
         .into_iter()
-        .filter_map(|(p, ds)| {
-            let r = match density {
-                Some(d) => d,
-                None if ds.is_empty() => return None,
-                None => ds.iter().sum::<f64>() / ds.len() as f64,
-            };
-            Some((
+        .map(|(p, r)| {
+            (
                 format!("{tag}{} ρv²/2, ρ = {} kg/m³", p.name(), fmt_sig(r, 3)),
                 r,
-            ))
+            )
         })
         .collect();
     (series, lines)
+}
+
+/// The density of each profile's inertial line, kg/m³: `density` when given, else the
+/// mean measured bulk density of the cohesionless runs of `grid` of that profile
+/// (profiles without one are left out).
+#[must_use]
+pub fn inertial_density(
+    grid: &BTreeMap<GridKey, &Run>,
+    density: Option<f64>,
+) -> BTreeMap<Profile, f64> {
+    let mut rho: BTreeMap<Profile, Vec<f64>> = BTreeMap::new();
+    for (&(profile, _, sk), r) in grid {
+        if sk == 0 {
+            if let Some(d) = r.bulk_density_kg_m3 {
+                rho.entry(profile).or_default().push(d);
+            }
+        }
+    }
+    rho.into_iter()
+        .filter(|(_, ds)| !ds.is_empty())
+        .map(|(p, ds)| (p, density.unwrap_or(ds.iter().sum::<f64>() / ds.len() as f64)))
+        .collect()
 }
 
 /// The log–log chart of a sweep (`loglog_pressure_velocity`), when it has points.
