@@ -10,8 +10,11 @@
 //! (`contact_force_median_n`, the control volume's, averaged over the window) and that are
 //! connected (edge to edge) to a cell touching the pylon's upstream face (the wedge, from
 //! one cell upstream of the tip to the end of the wedge, across the pylon's width). Its
-//! outline is the cell edges between the domain and the rest; its standoff in plan is the
-//! furthest upstream extent from the leading edge. It is one snapshot (the end of the
+//! outline is that of the flow's domain, not of the pylon: the cells enclosed by the domain
+//! (weaker ones inside it) are filled, and the outline is the cell edges between the filled
+//! domain and the flow outside it — edges against a cell whose centre lies inside the
+//! pylon's plan are left out, since there the domain ends at the pylon (drawn in grey).
+//! Its standoff in plan is the furthest upstream extent from the leading edge. It is one snapshot (the end of the
 //! run), where the standoff of the report's table is from the time-averaged streamwise
 //! profile: the shape is what the plan adds (circular upstream, or pushed downstream as
 //! a bow wave), not a second measurement of the distance.
@@ -121,18 +124,71 @@ pub struct PlanDomain {
     pub origin: [f64; 2],
     /// Furthest upstream extent from the leading edge, m (0 when empty).
     pub standoff_m: f64,
+    /// The grid cells whose centre lies inside the pylon's plan, over the domain's extent.
+    pub solid: BTreeSet<(i64, i64)>,
+    /// Whether the domain reaches the most upstream cell that has contacts: it is cut by
+    /// the end of the data (the drive wall in walls mode, or the plan's upstream end), and
+    /// its standoff in plan is a lower bound.
+    pub cut_upstream: bool,
 }
 
 impl PlanDomain {
-    /// The outline: every cell edge between a domain cell and a cell outside, as
-    /// ((x0, y0), (x1, y1)) in scene coordinates, m.
+    /// The domain with the cells it encloses (module docs): every cell that is neither in
+    /// the domain nor inside the pylon and that cannot reach the edge of the domain's
+    /// bounding box (one cell beyond it) through such cells is added.
+    #[must_use]
+    pub fn filled(&self) -> BTreeSet<(i64, i64)> {
+        let mut out = self.cells.clone();
+        let (Some(i0), Some(i1), Some(j0), Some(j1)) = (
+            self.cells.iter().map(|c| c.0).min(),
+            self.cells.iter().map(|c| c.0).max(),
+            self.cells.iter().map(|c| c.1).min(),
+            self.cells.iter().map(|c| c.1).max(),
+        ) else {
+            return out;
+        };
+        let (i0, i1, j0, j1) = (i0 - 1, i1 + 1, j0 - 1, j1 + 1);
+        let open = |c: &(i64, i64)| !self.cells.contains(c) && !self.solid.contains(c);
+        let mut outside = BTreeSet::new();
+        let mut queue: VecDeque<(i64, i64)> = (i0..=i1)
+            .flat_map(|i| [(i, j0), (i, j1)])
+            .chain((j0..=j1).flat_map(|j| [(i0, j), (i1, j)]))
+            .filter(|c| open(c))
+            .collect();
+        while let Some(c) = queue.pop_front() {
+            if !outside.insert(c) {
+                continue;
+            }
+            for d in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
+                let n = (c.0 + d.0, c.1 + d.1);
+                if (i0..=i1).contains(&n.0) && (j0..=j1).contains(&n.1) && open(&n) && !outside.contains(&n) {
+                    queue.push_back(n);
+                }
+            }
+        }
+        for i in i0..=i1 {
+            for j in j0..=j1 {
+                if open(&(i, j)) && !outside.contains(&(i, j)) {
+                    out.insert((i, j));
+                }
+            }
+        }
+        out
+    }
+
+    /// The outline (module docs): every cell edge between the filled domain and a cell of
+    /// the flow outside it, as ((x0, y0), (x1, y1)) in scene coordinates, m.
     #[must_use]
     pub fn outline(&self) -> Vec<((f64, f64), (f64, f64))> {
         let c = self.cell_m;
         let at = |i: i64, j: i64| (self.origin[0] + i as f64 * c, self.origin[1] + j as f64 * c);
+        let filled = self.filled();
         let mut edges = Vec::new();
-        for &(i, j) in &self.cells {
-            let out = |di: i64, dj: i64| !self.cells.contains(&(i + di, j + dj));
+        for &(i, j) in &filled {
+            let out = |di: i64, dj: i64| {
+                let n = (i + di, j + dj);
+                !filled.contains(&n) && !self.solid.contains(&n)
+            };
             if out(-1, 0) {
                 edges.push((at(i, j), at(i, j + 1)));
             }
@@ -148,6 +204,14 @@ impl PlanDomain {
         }
         edges
     }
+}
+
+/// Whether the plan point (x, y) (scene coordinates, m) lies inside the pylon's plan.
+fn inside_pylon(o: &Outline, x: f64, y: f64) -> bool {
+    let (dx, dy, half) = (x - o.leading_edge_m, (y - o.centre_y_m).abs(), 0.5 * o.width_m);
+    (0.0..=o.length_m).contains(&dx)
+        && dy <= half
+        && (dx >= o.wedge_depth_m || dy <= half * dx / o.wedge_depth_m)
 }
 
 /// The mobilized domain in plan of the contacts `chains` of a run whose median contact
@@ -184,6 +248,7 @@ pub fn mobilized(
             forces.entry(index(x, y)).or_default().push(c.force_n.abs());
         }
     }
+    let first_column = forces.keys().map(|k| k.0).min();
     let level = threshold * median_n;
     let strong: BTreeSet<(i64, i64)> = forces
         .into_iter()
@@ -221,12 +286,33 @@ pub fn mobilized(
         .iter()
         .map(|&(i, _)| -(i as f64) * cell_m)
         .fold(0.0, f64::max);
+    let centre = |i: i64, j: i64| {
+        (
+            origin[0] + (i as f64 + 0.5) * cell_m,
+            origin[1] + (j as f64 + 0.5) * cell_m,
+        )
+    };
+    let span = |f: fn(&(i64, i64)) -> i64| {
+        let v = cells.iter().map(f);
+        (v.clone().min().unwrap_or(0) - 1, v.max().unwrap_or(0) + 1)
+    };
+    let ((a0, a1), (b0, b1)) = (span(|c| c.0), span(|c| c.1));
+    let solid = (a0..=a1)
+        .flat_map(|i| (b0..=b1).map(move |j| (i, j)))
+        .filter(|&(i, j)| {
+            let (x, y) = centre(i, j);
+            inside_pylon(outline, x, y)
+        })
+        .collect();
+    let cut_upstream = cells.iter().map(|c| c.0).min().is_some_and(|i| Some(i) == first_column);
     Some(PlanDomain {
         threshold,
         cell_m,
         cells,
         origin,
         standoff_m,
+        solid,
+        cut_upstream,
     })
 }
 
@@ -263,6 +349,7 @@ mod tests {
         let d = mobilized(&chains, 1.0, 2.0, &outline, 0.1).unwrap();
         assert_eq!(d.cells.len(), 2, "{:?}", d.cells);
         assert!((d.standoff_m - 0.2).abs() < 1e-9, "{}", d.standoff_m);
+        assert!(!d.cut_upstream, "contacts reach further upstream");
         // a 2-cell row has 6 outline edges
         assert_eq!(d.outline().len(), 6);
         assert!(mobilized(&chains, 0.0, 2.0, &outline, 0.1).is_none());
@@ -272,6 +359,47 @@ mod tests {
                 .standoff_m,
             0.0
         );
+    }
+
+    #[test]
+    fn the_outline_is_the_flow_domain_s_with_its_holes_filled_and_not_the_pylon_s() {
+        let outline = Outline {
+            leading_edge_m: 5.0,
+            length_m: 1.0,
+            wedge_depth_m: 0.3,
+            width_m: 0.6,
+            centre_y_m: 1.0,
+        };
+        // a strong ring of cells 0.1 m upstream of the tip to 0.4 m, across ±0.4 m, and
+        // strong cells beside the wedge down to its end; one weak cell inside the ring
+        let mut chains = Vec::new();
+        for i in -4..3 {
+            for j in -4..4 {
+                let (x, y) = (5.0 + (f64::from(i) + 0.5) * 0.1, 1.0 + (f64::from(j) + 0.5) * 0.1);
+                if inside_pylon(&outline, x, y) {
+                    continue;
+                }
+                let weak = i == -2 && j == 0;
+                chains.push(contact(x, y, if weak { 1.0 } else { 10.0 }));
+            }
+        }
+        let d = mobilized(&chains, 1.0, 2.0, &outline, 0.1).unwrap();
+        assert!(!d.cells.contains(&(-2, 0)), "the weak cell is not in the domain");
+        assert!(d.filled().contains(&(-2, 0)), "but the outline fills it");
+        assert!((d.standoff_m - 0.4).abs() < 1e-9, "{}", d.standoff_m);
+        assert!(d.cut_upstream, "the domain reaches the first column of contacts");
+        let edges = d.outline();
+        // no edge runs inside the pylon or along its wedge faces
+        for &((x0, y0), (x1, y1)) in &edges {
+            let (mx, my) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+            let probe = |dx: f64, dy: f64| inside_pylon(&outline, mx + dx, my + dy);
+            let against_pylon = probe(0.05, 0.0) || probe(-0.05, 0.0) || probe(0.0, 0.05) || probe(0.0, -0.05);
+            assert!(!against_pylon, "an edge along the pylon: {:?}", ((x0, y0), (x1, y1)));
+        }
+        // the domain's outer boundary: upstream (8 cells across), the two sides (4 cells
+        // upstream of the tip and 3 beside the wedge), and the downstream ends beside it
+        let upstream = edges.iter().filter(|e| (e.0 .0 - 4.6).abs() < 1e-9 && (e.1 .0 - 4.6).abs() < 1e-9).count();
+        assert_eq!(upstream, 8, "{edges:?}");
     }
 
     #[test]

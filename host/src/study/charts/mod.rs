@@ -153,6 +153,22 @@ pub fn title_font() -> TextStyle<'static> {
     ("sans-serif", 24).into_font().color(&BLACK)
 }
 
+/// The title font at the largest size from 24 px down to 12 px at which `title` fits
+/// the width of `root` with 12 px to spare at each end (a long title is not cut).
+pub fn fitted_title_font<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+) -> TextStyle<'static> {
+    let (w, _) = root.dim_in_pixel();
+    let fits = |size: u32| {
+        let style: TextStyle = ("sans-serif", size).into_font().into();
+        root.estimate_text_size(title, &style)
+            .is_ok_and(|(tw, _)| tw + 24 <= w)
+    };
+    let size = (12..=24).rev().find(|&s| fits(s)).unwrap_or(12);
+    ("sans-serif", size).into_font().color(&BLACK)
+}
+
 /// Axis description font.
 pub fn label_font() -> TextStyle<'static> {
     ("sans-serif", 18).into_font().color(&BLACK)
@@ -256,7 +272,9 @@ pub fn frame<DB: DrawingBackend>(
     legend_px: u32,
     entries: &[(String, Mark)],
 ) -> Result<DrawingArea<DB, Shift>, ChartError> {
-    let area = root.titled(title, title_font()).map_err(err)?;
+    let area = root
+        .titled(title, fitted_title_font(root, title))
+        .map_err(err)?;
     let (w, _) = area.dim_in_pixel();
     let (plot, side) = area.split_horizontally(w.saturating_sub(legend_px));
     legend(&side, entries)?;

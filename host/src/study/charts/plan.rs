@@ -259,7 +259,7 @@ pub fn chart(
         .max(1e-30);
     let pylon = r.facts.outline.map_or_else(Vec::new, |o| pylon_plan(&o));
     Some(PlanChart {
-        title: format!("Plan view at mid-height, case {} ({})", r.id, r.label),
+        title: format!("Plan view at mid-height, case {} (one packing)", r.id),
         segments,
         max_force,
         arrows,
@@ -360,20 +360,29 @@ pub fn figures(
         w.write(&stem, &c)?;
         out.push(Figure {
             stem,
-            title: format!("Plan view at mid-height, case {} ({})", r.id, r.label),
+            title: format!("Plan view at mid-height, case {} (one packing)", r.id),
             caption: format!(
                 "A slab of ± r̄ about h/2, x from the leading edge, y from the centre line. Top: the slab's \
                  contacts at the end of the run, line width ∝ normal force, yellow to dark red by √force \
                  (strongest {} N). Bottom: the velocity (u, v) averaged over the window per plan cell of 2 r̄ \
                  (every {} cell(s) drawn). Black: the mobilized domain in plan at {} × the median contact force \
-                 ({}), cells of {} r̄ whose median contact force exceeds it, connected to the wedge (one \
-                 snapshot: its shape, not a second standoff measurement).",
+                 ({}), cells of {} r̄ whose median contact force exceeds it, connected to the wedge, the weaker \
+                 cells it encloses filled; it ends at the pylon (one snapshot: its shape, not a second standoff \
+                 measurement).",
                 fmt_num(c.max_force),
                 c.every,
                 fmt_num(t0),
                 domain.as_ref().map_or_else(
                     || "not drawn: no median force or no contacts".to_owned(),
-                    |d| format!("reaching {} m upstream", fmt_num(d.standoff_m))
+                    |d| if d.cut_upstream {
+                        format!(
+                            "reaching ≥ {} m upstream: to where the slab's contacts end (the drive wall in walls \
+                             mode, or the plan's end), so the shape upstream is the box's, a lower bound",
+                            fmt_num(d.standoff_m)
+                        )
+                    } else {
+                        format!("reaching {} m upstream", fmt_num(d.standoff_m))
+                    }
                 ),
                 fmt_num(plan::OUTLINE_CELL_RADII),
             ),
