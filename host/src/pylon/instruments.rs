@@ -12,8 +12,8 @@
 //!   M ≥ [`SOKAL_WINDOW`]·τ(M), at most n/2 lags).
 //!
 //! Batch means alone are right only when a batch outlasts the correlation: on a mini run
-//! (212 samples at 1 kHz, batches of 13 ms) the cells' τ is 16–31 samples, so a batch is
-//! shorter than 2τ and the batch-means SE came out 1.6–2× too small
+//! (212 samples at 1 kHz, batches of 13 ms) the cells' τ is 5–28 samples, so a batch is
+//! mostly shorter than 2τ and the batch-means SE came out 1.1–2.3× too small
 //! (docs/where-the-method-fails.md, "What the within-run SE misses"). Neither estimate
 //! holds a deterministic trend apart from noise: a window whose load drifts has an SE that
 //! includes the drift (the steadiness test of the halves says which).

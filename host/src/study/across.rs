@@ -80,7 +80,7 @@ pub fn across(
             caption: loglog::caption(),
         });
     }
-    let standoff: Vec<(String, Vec<(f64, f64)>)> = all
+    let standoff: Vec<_> = all
         .iter()
         .flat_map(|(_, f)| {
             charts::reference::standoff_series(f, &format!("{}: ", f.study.sweep.name))
@@ -97,7 +97,8 @@ pub fn across(
             caption: format!(
                 "The furthest upstream extent of the mobilized domain at {} × the median contact force (the \
                  time-averaged streamwise profile, see each sweep's report) against Fr = v/√(g·h/2), v the \
-                 depth-averaged imposed velocity; one series per sweep and cohesion.",
+                 depth-averaged imposed velocity; one series per sweep and cohesion; replicas: their mean, bars \
+                 ± the SE with the slab quantization (none for one run).",
                 fmt_num(opts.thresholds[0])
             ),
         });

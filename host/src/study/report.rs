@@ -506,8 +506,8 @@ fn slopes(s: &mut String, f: &Findings) {
         "## Slope of log p̄ against log v\n\nLeast-squares slope over the {SLOPE_POINTS} highest velocities of each \
          profile and cohesion that have a usable run with a positive p̄ — over fewer where fewer velocities ran \
          (the column *points* says how many; {fewer} of {} slope(s) here rest on fewer than {SLOPE_POINTS}). 2 \
-         would be purely inertial, ρu²/2: the last column says whether the slope is resolved from 2, i.e. \
-         whether its SE is below |slope − 2|.\n\n",
+         would be purely inertial, ρu²/2: the last column is the verdict against 2 (*resolved at k SE* when \
+         the SE is below |slope − 2|, k = |slope − 2|/SE).\n\n",
         f.slopes.len()
     );
     if f.slopes.is_empty() {

@@ -524,27 +524,33 @@ fn amplification(
 }
 
 /// The standoff at the first threshold against the study's Fr = v/√(g·h/2), one series
-/// per profile and cohesion, each legend after `tag`.
-pub(crate) fn standoff_series(f: &Findings, tag: &str) -> Vec<(String, Points)> {
-    let mut by: BTreeMap<(Option<Profile>, i64), Points> = BTreeMap::new();
-    for (r, s) in f.runs.iter().zip(&f.standoffs) {
+/// per profile and cohesion, each legend after `tag`: per replica group its mean over the
+/// runs, with the bars ± the SE a comparison uses (run-to-run with the slab quantization;
+/// none for one run).
+pub(crate) fn standoff_series(f: &Findings, tag: &str) -> Vec<(String, Points, ErrorPoints)> {
+    let mut by: BTreeMap<(Option<Profile>, i64), (Points, ErrorPoints)> = BTreeMap::new();
+    for (r, s) in f.merged.iter().zip(&f.group_standoffs) {
         let (Some(st), Some(first), Some(sig)) = (r.study, s.first(), r.facts.sigma_coh_pa) else {
             continue;
         };
-        by.entry((r.facts.profile, (sig * 1e3).round() as i64))
-            .or_default()
-            .push((st.froude, first.distance_m));
+        let e = by.entry((r.facts.profile, (sig * 1e3).round() as i64)).or_default();
+        e.0.push((st.froude, first.mean_m));
+        e.1.push((st.froude, first.mean_m, first.se_m().unwrap_or(f64::NAN)));
     }
     by.into_iter()
-        .map(|((p, s), v)| {
+        .map(|((p, s), (v, bars))| {
             let p = p.map_or("", Profile::name);
-            (format!("{tag}{p} {}", sigma_label(s as f64 * 1e-3)), v)
+            (format!("{tag}{p} {}", sigma_label(s as f64 * 1e-3)), v, bars)
         })
         .collect()
 }
 
 /// The chart of [`standoff_series`] at `thresholds[0]`.
-pub(crate) fn standoff_chart(thresholds: &[f64], series: Vec<(String, Points)>) -> impl Chart {
+pub(crate) fn standoff_chart(
+    thresholds: &[f64],
+    series: Vec<(String, Points, ErrorPoints)>,
+) -> impl Chart {
+    let (series, error_bars) = series.into_iter().map(|(l, p, b)| ((l, p), b)).unzip();
     Scatter {
         title: format!(
             "Standoff distance against Froude number (threshold {} × median)",
@@ -556,7 +562,7 @@ pub(crate) fn standoff_chart(thresholds: &[f64], series: Vec<(String, Points)>) 
         log_y: false,
         series,
         reference: None,
-        error_bars: Vec::new(),
+        error_bars,
     }
 }
 
@@ -584,7 +590,8 @@ fn standoff_froude(
         caption: format!(
             "The furthest upstream extent of the mobilized domain at {} × the median contact force, per cohesion \
              (a run whose whole force profile is mobilized is drawn at the profile's length: a lower bound), \
-             against the study's Fr = v/√(g·h/2) with v the depth-averaged imposed velocity.",
+             against the study's Fr = v/√(g·h/2) with v the depth-averaged imposed velocity; replicas: their \
+             mean, bars ± √(SE_run² + w²/12) (the run-to-run SE and the slab quantization; no bar for one run).",
             fmt_num(t0)
         ),
     }))
