@@ -1185,17 +1185,23 @@ fn definitions(s: &mut String, f: &Findings) {
         .filter(|r| r.usable() && r.pressure_batch_se_pa.is_some())
         .collect();
     let batch_only = with_se.iter().filter(|r| r.se_rule.is_none()).count();
+    let here = if with_se.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " Here {batch_only} of {} runs with one have the batch-means SE alone.",
+            with_se.len()
+        )
+    };
     let _ = writeln!(
         s,
         "- **Within-run SE** (the summary's `pressure_se_pa` of each cell and of the face load; the Replicas' \
          within-run SE, the face load's SE): in summaries that give `se_rule`, the larger of the batch-means SE over \
          16 batches and std·√(2τ/n), τ the integrated autocorrelation time (Sokal's window); before it, the \
-         batch-means SE alone. Here {batch_only} of {} runs with one have the batch-means SE alone: on the mini \
-         runs (212 samples, batches of 13 ms) a cell's correlation time is 16–31 ms, so that SE is 1.6–2× too \
-         small for the cells, and it takes a drift over the window for noise, which makes it too large for a \
-         walls-mode face load that falls or rises the same way in every packing \
-         (docs/where-the-method-fails.md, \"What the within-run SE misses\").",
-        with_se.len()
+         batch-means SE alone, which on the mini runs (212 samples, batches of 13 ms, a cell's τ 5–28 ms) is \
+         1.1–2.3× too small for the cells and takes a drift over the window for noise (too large, then, for a \
+         walls-mode face load that falls or rises the same way in every packing; \
+         docs/where-the-method-fails.md, \"What the within-run SE misses\").{here}"
     );
     let _ = writeln!(
         s,
