@@ -418,7 +418,9 @@ mod tests {
     /// innovations: σ²/n·(1 + 2Σ_{k=1}^{n−1}(1 − k/n)φ^k), σ² = 1/(1 − φ²).
     fn exact_variance_of_mean(phi: f64, n: usize) -> f64 {
         let nf = n as f64;
-        let sum: f64 = (1..n).map(|k| (1.0 - k as f64 / nf) * phi.powi(k as i32)).sum();
+        let sum: f64 = (1..n)
+            .map(|k| (1.0 - k as f64 / nf) * phi.powi(k as i32))
+            .sum();
         (1.0 + 2.0 * sum) / (1.0 - phi * phi) / nf
     }
 

@@ -161,7 +161,11 @@ impl PlanDomain {
             }
             for d in [(-1, 0), (1, 0), (0, -1), (0, 1)] {
                 let n = (c.0 + d.0, c.1 + d.1);
-                if (i0..=i1).contains(&n.0) && (j0..=j1).contains(&n.1) && open(&n) && !outside.contains(&n) {
+                if (i0..=i1).contains(&n.0)
+                    && (j0..=j1).contains(&n.1)
+                    && open(&n)
+                    && !outside.contains(&n)
+                {
                     queue.push_back(n);
                 }
             }
@@ -208,7 +212,11 @@ impl PlanDomain {
 
 /// Whether the plan point (x, y) (scene coordinates, m) lies inside the pylon's plan.
 fn inside_pylon(o: &Outline, x: f64, y: f64) -> bool {
-    let (dx, dy, half) = (x - o.leading_edge_m, (y - o.centre_y_m).abs(), 0.5 * o.width_m);
+    let (dx, dy, half) = (
+        x - o.leading_edge_m,
+        (y - o.centre_y_m).abs(),
+        0.5 * o.width_m,
+    );
     (0.0..=o.length_m).contains(&dx)
         && dy <= half
         && (dx >= o.wedge_depth_m || dy <= half * dx / o.wedge_depth_m)
@@ -304,7 +312,11 @@ pub fn mobilized(
             inside_pylon(outline, x, y)
         })
         .collect();
-    let cut_upstream = cells.iter().map(|c| c.0).min().is_some_and(|i| Some(i) == first_column);
+    let cut_upstream = cells
+        .iter()
+        .map(|c| c.0)
+        .min()
+        .is_some_and(|i| Some(i) == first_column);
     Some(PlanDomain {
         threshold,
         cell_m,
@@ -320,6 +332,18 @@ pub fn mobilized(
 mod tests {
     use super::*;
 
+    /// A pylon with its tip at x = 5 m on the centre line y = 1 m: a 0.3 m deep wedge,
+    /// 0.6 m wide, 1 m long.
+    fn pylon() -> Outline {
+        Outline {
+            leading_edge_m: 5.0,
+            length_m: 1.0,
+            wedge_depth_m: 0.3,
+            width_m: 0.6,
+            centre_y_m: 1.0,
+        }
+    }
+
     fn contact(x: f64, y: f64, f: f64) -> Chain {
         Chain {
             from: [x - 0.01, y, 1.0],
@@ -330,21 +354,16 @@ mod tests {
 
     #[test]
     fn the_domain_grows_from_the_wedge_and_stops_at_weak_cells() {
-        let outline = Outline {
-            leading_edge_m: 5.0,
-            length_m: 1.0,
-            wedge_depth_m: 0.3,
-            width_m: 0.6,
-            centre_y_m: 1.0,
-        };
-        // strong contacts in the two cells upstream of the tip on the centre line, a weak
-        // one further up, and a strong isolated one far upstream
+        let outline = pylon();
+        // strong contacts in the two cells upstream of the tip just beside the centre line
+        // (clear of the wedge's faces), a weak one further up, and a strong isolated one far
+        // upstream
         let chains = [
-            contact(4.95, 1.05, 10.0),
-            contact(4.85, 1.05, 10.0),
-            contact(4.75, 1.05, 1.0),
-            contact(4.65, 1.05, 10.0),
-            contact(4.0, 1.05, 10.0),
+            contact(4.95, 1.15, 10.0),
+            contact(4.85, 1.15, 10.0),
+            contact(4.75, 1.15, 1.0),
+            contact(4.65, 1.15, 10.0),
+            contact(4.0, 1.15, 10.0),
         ];
         let d = mobilized(&chains, 1.0, 2.0, &outline, 0.1).unwrap();
         assert_eq!(d.cells.len(), 2, "{:?}", d.cells);
@@ -363,19 +382,16 @@ mod tests {
 
     #[test]
     fn the_outline_is_the_flow_domain_s_with_its_holes_filled_and_not_the_pylon_s() {
-        let outline = Outline {
-            leading_edge_m: 5.0,
-            length_m: 1.0,
-            wedge_depth_m: 0.3,
-            width_m: 0.6,
-            centre_y_m: 1.0,
-        };
+        let outline = pylon();
         // a strong ring of cells 0.1 m upstream of the tip to 0.4 m, across ±0.4 m, and
         // strong cells beside the wedge down to its end; one weak cell inside the ring
         let mut chains = Vec::new();
         for i in -4..3 {
             for j in -4..4 {
-                let (x, y) = (5.0 + (f64::from(i) + 0.5) * 0.1, 1.0 + (f64::from(j) + 0.5) * 0.1);
+                let (x, y) = (
+                    5.0 + (f64::from(i) + 0.5) * 0.1,
+                    1.0 + (f64::from(j) + 0.5) * 0.1,
+                );
                 if inside_pylon(&outline, x, y) {
                     continue;
                 }
@@ -384,21 +400,35 @@ mod tests {
             }
         }
         let d = mobilized(&chains, 1.0, 2.0, &outline, 0.1).unwrap();
-        assert!(!d.cells.contains(&(-2, 0)), "the weak cell is not in the domain");
+        assert!(
+            !d.cells.contains(&(-2, 0)),
+            "the weak cell is not in the domain"
+        );
         assert!(d.filled().contains(&(-2, 0)), "but the outline fills it");
         assert!((d.standoff_m - 0.4).abs() < 1e-9, "{}", d.standoff_m);
-        assert!(d.cut_upstream, "the domain reaches the first column of contacts");
+        assert!(
+            d.cut_upstream,
+            "the domain reaches the first column of contacts"
+        );
         let edges = d.outline();
         // no edge runs inside the pylon or along its wedge faces
         for &((x0, y0), (x1, y1)) in &edges {
             let (mx, my) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
             let probe = |dx: f64, dy: f64| inside_pylon(&outline, mx + dx, my + dy);
-            let against_pylon = probe(0.05, 0.0) || probe(-0.05, 0.0) || probe(0.0, 0.05) || probe(0.0, -0.05);
-            assert!(!against_pylon, "an edge along the pylon: {:?}", ((x0, y0), (x1, y1)));
+            let against_pylon =
+                probe(0.05, 0.0) || probe(-0.05, 0.0) || probe(0.0, 0.05) || probe(0.0, -0.05);
+            assert!(
+                !against_pylon,
+                "an edge along the pylon: {:?}",
+                ((x0, y0), (x1, y1))
+            );
         }
         // the domain's outer boundary: upstream (8 cells across), the two sides (4 cells
         // upstream of the tip and 3 beside the wedge), and the downstream ends beside it
-        let upstream = edges.iter().filter(|e| (e.0 .0 - 4.6).abs() < 1e-9 && (e.1 .0 - 4.6).abs() < 1e-9).count();
+        let upstream = edges
+            .iter()
+            .filter(|e| (e.0 .0 - 4.6).abs() < 1e-9 && (e.1 .0 - 4.6).abs() < 1e-9)
+            .count();
         assert_eq!(upstream, 8, "{edges:?}");
     }
 

@@ -5,8 +5,8 @@
 use super::analysis::{fmt_num, fmt_sig, lowest_velocity_amplification, Run, SLOPE_POINTS};
 use super::charts::Figure;
 use super::load::{Kind, Status};
-use super::stability::Class;
 use super::resolution::{self, verdict};
+use super::stability::Class;
 use super::steadiness::DRIFT_Z;
 use super::{Findings, Notes};
 use std::fmt::Write as _;
@@ -214,7 +214,8 @@ fn replicas(s: &mut String, f: &Findings) {
         "## Replicas\n\nCases that differ only in their packing seed, grouped (Definitions): the mean over a group's \
          usable runs, the run-to-run SE (std over the runs / √N) next to the within-run SE of that mean \
          (√(Σ SE_i²)/N, each run's own SE), and their ratio — near 1 when a run's own SE holds the run-to-run noise, \
-         above 1 when another packing is another load. The decomposition, the slopes and the charts over velocity \
+         above 1 when another packing is another load, or when the within-run SE is too small (Definitions, \
+         *Within-run SE*: batch means alone, in summaries without `se_rule`, are). The decomposition, the slopes and the charts over velocity \
          use the group means, each with the run-to-run SE from 3 runs on (else the within-run SE).\n\n\
          | group (first case) | varied | runs (usable) | quantity | mean (kPa) | run-to-run SE (kPa) | within-run SE \
          (kPa) | ratio |\n|---|---|---|---|---|---|---|---|\n",
@@ -746,7 +747,11 @@ fn standoff_changes(s: &mut String, f: &Findings) {
             fmt_num(c.delta_m()),
             opt(c.se_m, 1.0),
             verdict(c.delta_m(), c.se_m),
-            if c.lower_bound { " (a lower bound in it)" } else { "" }
+            if c.lower_bound {
+                " (a lower bound in it)"
+            } else {
+                ""
+            }
         );
     }
     s.push('\n');
@@ -771,7 +776,14 @@ fn resolution_tally(s: &mut String, f: &Findings) {
             t.total,
             t.range.map_or_else(
                 || "–".to_owned(),
-                |(lo, hi)| format!("{}–{}", fmt_sig(lo, 2), fmt_sig(hi, 2))
+                |(lo, hi)| {
+                    let (lo, hi) = (fmt_sig(lo, 2), fmt_sig(hi, 2));
+                    if lo == hi {
+                        lo
+                    } else {
+                        format!("{lo}–{hi}")
+                    }
+                }
             )
         );
     }

@@ -40,7 +40,10 @@ impl Verdict {
     /// The verdict's words (module docs).
     #[must_use]
     pub fn text(&self) -> String {
-        match self.se.filter(|se| se.is_finite() && self.effect.is_finite()) {
+        match self
+            .se
+            .filter(|se| se.is_finite() && self.effect.is_finite())
+        {
             None => "not resolved (no SE)".to_owned(),
             Some(se) if se < self.effect.abs() => {
                 format!("resolved at {} SE", fmt_sig(self.effect.abs() / se, 2))
@@ -275,8 +278,16 @@ pub fn tallies(f: &Findings) -> Vec<Tally> {
     };
     vec![
         tally("p̄ over cells", "its cohesive ratio against 1", &cells),
-        tally("p at mid-depth (study)", "its cohesive ratio against 1", &mid),
-        tally("p at mid-depth (study)", "ρv²/2 (the inertial line)", &inertial),
+        tally(
+            "p at mid-depth (study)",
+            "its cohesive ratio against 1",
+            &mid,
+        ),
+        tally(
+            "p at mid-depth (study)",
+            "ρv²/2 (the inertial line)",
+            &inertial,
+        ),
         tally("face load", "its cohesive ratio against 1", &face_ratios),
         tally("slope of ln p̄ (cells)", "2 (inertial)", &slope(&f.slopes)),
         tally("slope of ln p_face", "2 (inertial)", &slope(&face_slopes)),
@@ -308,9 +319,18 @@ mod tests {
             "x",
             "y",
             &[
-                Verdict { effect: 1.0, se: Some(0.5) },
-                Verdict { effect: 1.0, se: Some(0.1) },
-                Verdict { effect: 1.0, se: None },
+                Verdict {
+                    effect: 1.0,
+                    se: Some(0.5),
+                },
+                Verdict {
+                    effect: 1.0,
+                    se: Some(0.1),
+                },
+                Verdict {
+                    effect: 1.0,
+                    se: None,
+                },
             ],
         );
         assert_eq!((t.resolved, t.total), (2, 3));

@@ -193,10 +193,11 @@ pub struct Change {
 }
 
 impl Change {
-    /// The change, m.
+    /// The change, m, to the micrometre (the means are of whole slabs; what is below is
+    /// rounding).
     #[must_use]
     pub fn delta_m(&self) -> f64 {
-        self.standoff_m - self.from_m
+        ((self.standoff_m - self.from_m) * 1e6).round() * 1e-6
     }
 }
 
@@ -205,8 +206,8 @@ impl Change {
 /// and from the next lower velocity.
 #[must_use]
 pub fn changes(groups: &BTreeMap<GridKey, GroupStandoff>) -> Vec<Change> {
-    let change = |&(profile, uk, sk): &GridKey, a: &GroupStandoff, b: &GroupStandoff, from| {
-        Change {
+    let change =
+        |&(profile, uk, sk): &GridKey, a: &GroupStandoff, b: &GroupStandoff, from| Change {
             profile,
             velocity_mps: uk as f64 * 1e-6,
             sigma_coh_pa: sk as f64 * 1e-3,
@@ -215,8 +216,7 @@ pub fn changes(groups: &BTreeMap<GridKey, GroupStandoff>) -> Vec<Change> {
             from_m: b.mean_m,
             se_m: a.se_m().zip(b.se_m()).map(|(x, y)| x.hypot(y)),
             lower_bound: a.lower_bound || b.lower_bound,
-        }
-    };
+        };
     let mut out = Vec::new();
     for (k, a) in groups {
         let (profile, uk, sk) = *k;
@@ -308,11 +308,19 @@ mod tests {
         let g = over_runs(&refs)[0];
         // distances 0.0 (the edge slab 0.1 < 0.5), 0.40 (5 slabs), 0.48 (whole profile)
         assert_eq!(g.runs, 3);
-        assert!((g.mean_m - (0.0 + 0.40 + 0.48) / 3.0).abs() < 1e-12, "{g:?}");
+        assert!(
+            (g.mean_m - (0.0 + 0.40 + 0.48) / 3.0).abs() < 1e-12,
+            "{g:?}"
+        );
         assert!(g.lower_bound);
         let sd = {
             let m = g.mean_m;
-            (([0.0f64, 0.40, 0.48].iter().map(|x| (x - m).powi(2)).sum::<f64>()) / 2.0).sqrt()
+            (([0.0f64, 0.40, 0.48]
+                .iter()
+                .map(|x| (x - m).powi(2))
+                .sum::<f64>())
+                / 2.0)
+                .sqrt()
         };
         assert!((g.run_to_run_se_m.unwrap() - sd / 3f64.sqrt()).abs() < 1e-12);
         let want = (sd * sd / 3.0 + 0.08f64.powi(2) / 12.0).sqrt();

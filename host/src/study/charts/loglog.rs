@@ -167,7 +167,12 @@ pub fn inertial_density(
     }
     rho.into_iter()
         .filter(|(_, ds)| !ds.is_empty())
-        .map(|(p, ds)| (p, density.unwrap_or(ds.iter().sum::<f64>() / ds.len() as f64)))
+        .map(|(p, ds)| {
+            (
+                p,
+                density.unwrap_or(ds.iter().sum::<f64>() / ds.len() as f64),
+            )
+        })
         .collect()
 }
 

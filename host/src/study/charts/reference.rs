@@ -533,14 +533,20 @@ pub(crate) fn standoff_series(f: &Findings, tag: &str) -> Vec<(String, Points, E
         let (Some(st), Some(first), Some(sig)) = (r.study, s.first(), r.facts.sigma_coh_pa) else {
             continue;
         };
-        let e = by.entry((r.facts.profile, (sig * 1e3).round() as i64)).or_default();
+        let e = by
+            .entry((r.facts.profile, (sig * 1e3).round() as i64))
+            .or_default();
         e.0.push((st.froude, first.mean_m));
         e.1.push((st.froude, first.mean_m, first.se_m().unwrap_or(f64::NAN)));
     }
     by.into_iter()
         .map(|((p, s), (v, bars))| {
             let p = p.map_or("", Profile::name);
-            (format!("{tag}{p} {}", sigma_label(s as f64 * 1e-3)), v, bars)
+            (
+                format!("{tag}{p} {}", sigma_label(s as f64 * 1e-3)),
+                v,
+                bars,
+            )
         })
         .collect()
 }
