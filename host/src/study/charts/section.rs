@@ -186,9 +186,10 @@ fn draw_case(
     w.write(
         &stem,
         &Section {
+            // the case's own section: one packing, even where r stands for its replicas
             title: format!(
-                "Force chains in front of the pylon, case {} ({})",
-                r.id, r.label
+                "Force chains in front of the pylon, case {} (one packing)",
+                r.id
             ),
             segments,
             max_force,
