@@ -174,6 +174,12 @@ pub struct PylonReport {
     /// (too small when a batch is shorter than twice the load's correlation time).
     #[serde(default)]
     pub se_rule: Option<String>,
+    /// Standard error of the depth-averaged cell pressure p̄ ([`SE_RULE`]), from the series
+    /// of the cells' mean at each sample, Pa: it holds the cells' covariance, which
+    /// √(Σ SE_k²)/K from the cells' own SEs leaves out (neighbouring cells load together).
+    /// `null` without cells and in summaries written before it was added.
+    #[serde(default)]
+    pub pressure_depth_average_se_pa: Option<f64>,
 }
 
 /// The standard-error rule of [`PylonReport::se_rule`] (`crate::pylon::instruments`, the

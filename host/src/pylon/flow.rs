@@ -526,6 +526,7 @@ fn report(
         reference: None,
         face_load: Some(face_load(inst)),
         se_rule: Some(crate::output::summary::SE_RULE.to_owned()),
+        pressure_depth_average_se_pa: inst.depth_average.se(),
     };
     report.reference = Some(StudyReference::of(&report, g));
     report
@@ -675,6 +676,7 @@ mod tests {
             reference: None,
             face_load: None,
             se_rule: None,
+            pressure_depth_average_se_pa: None,
         };
         let table = format_report(&report);
         let row = table.lines().nth(2).unwrap();

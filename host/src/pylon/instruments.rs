@@ -197,6 +197,9 @@ pub struct Instruments {
     mid_s: f64,
     /// Pressure statistics per cell, Pa.
     pub pressure: Vec<Windowed>,
+    /// The cells' depth average at each sample (the mean over the cells), Pa: its window
+    /// mean is p̄, and its SE holds the cells' covariance.
+    pub depth_average: Windowed,
     /// The upstream face's pressure, Pa.
     pub face: Windowed,
     /// The face's pressure per height band, bottom up, Pa.
@@ -241,6 +244,7 @@ impl Instruments {
             start_s: ps.sensors.start,
             mid_s: ps.sensors.start + 0.5 * (duration - ps.sensors.start).max(0.0),
             pressure: vec![Windowed::default(); n],
+            depth_average: Windowed::default(),
             face: Windowed::default(),
             face_bands: vec![Windowed::default(); bands],
             velocity: vec![Stats::default(); n],
@@ -286,6 +290,10 @@ impl Instruments {
             let half = usize::from(time_s >= self.mid_s);
             for (s, &p) in self.pressure.iter_mut().zip(&self.pressure_now) {
                 s.add(p, half);
+            }
+            if !self.pressure_now.is_empty() {
+                let mean = self.pressure_now.iter().sum::<f64>() / self.pressure_now.len() as f64;
+                self.depth_average.add(mean, half);
             }
             self.face.add(reading.face_pa, half);
             for (s, &p) in self.face_bands.iter_mut().zip(&reading.face_bands_pa) {

@@ -125,8 +125,9 @@ pub struct Run {
     pub study: Option<StudyValues>,
     /// The load on the pylon's whole upstream face (None in summaries without it).
     pub face: Option<Face>,
-    /// SE(p̄) from the cells' batch-means SE `pressure_se_pa`, √(Σ SE_k²)/K, Pa (None when
-    /// a cell has none).
+    /// The summary's within-run SE(p̄), Pa: `pressure_depth_average_se_pa` where the
+    /// summary has it, else from the cells' own SEs `pressure_se_pa`, √(Σ SE_k²)/K (None
+    /// when a cell has none).
     pub pressure_batch_se_pa: Option<f64>,
     /// How the summary's SEs were estimated (`se_rule`; None: batch means alone, in
     /// summaries from before it).
@@ -300,16 +301,18 @@ pub fn runs(
                         pressure_se_pa: l.pressure_se_pa,
                     })
                 }),
-                pressure_batch_se_pa: {
-                    let se: Option<Vec<f64>> = p
-                        .map_or(&[][..], |p| p.sensors.as_slice())
-                        .iter()
-                        .filter(|s| s.pressure_mean_pa.is_some())
-                        .map(|s| s.pressure_se_pa)
-                        .collect();
-                    se.filter(|e| !e.is_empty())
-                        .map(|e| e.iter().map(|x| x * x).sum::<f64>().sqrt() / e.len() as f64)
-                },
+                pressure_batch_se_pa: p.and_then(|p| p.pressure_depth_average_se_pa).or_else(
+                    || {
+                        let se: Option<Vec<f64>> = p
+                            .map_or(&[][..], |p| p.sensors.as_slice())
+                            .iter()
+                            .filter(|s| s.pressure_mean_pa.is_some())
+                            .map(|s| s.pressure_se_pa)
+                            .collect();
+                        se.filter(|e| !e.is_empty())
+                            .map(|e| e.iter().map(|x| x * x).sum::<f64>().sqrt() / e.len() as f64)
+                    },
+                ),
                 se_rule: p.and_then(|p| p.se_rule.clone()),
                 non_finite,
                 params: c.params.clone(),

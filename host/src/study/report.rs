@@ -1213,7 +1213,10 @@ fn definitions(s: &mut String, f: &Findings) {
          batch-means SE alone, which on the mini runs (212 samples, batches of 13 ms, a cell's τ 5–28 ms) is \
          1.1–2.3× too small for the cells and takes a drift over the window for noise (too large, then, for a \
          walls-mode face load that falls or rises the same way in every packing; \
-         docs/where-the-method-fails.md, \"What the within-run SE misses\").{here}"
+         docs/where-the-method-fails.md, \"What the within-run SE misses\"). SE(p̄) is that of the series of \
+         the cells' mean at each sample (`pressure_depth_average_se_pa`) where the summary has it, else \
+         √(Σ SE_k²)/K from the cells' SEs, which leaves out that neighbouring cells load together (1.2–1.3× too \
+         small on the mini runs).{here}"
     );
     let _ = writeln!(
         s,
