@@ -7,9 +7,10 @@
 //! - **mean** X̄ = (1/N)·Σ X_i;
 //! - **run-to-run SE** = s/√N, s the standard deviation over the runs (N − 1 in the
 //!   denominator; None for N < 2);
-//! - **within-run SE** of the mean = √(Σ SE_i²)/N from each run's own SE (the cells'
-//!   batch-means SE `pressure_se_pa` where the summary has it, else the report's
-//!   n_eff rule; the face load's batch-means SE);
+//! - **within-run SE** of the mean = √(Σ SE_i²)/N from each run's own SE (the summary's
+//!   SE of p̄, [`super::analysis::Run::pressure_batch_se_pa`], where it has one, else the
+//!   report's n_eff rule; the face load's SE — batch means alone in summaries without
+//!   `se_rule`);
 //! - **ratio** run-to-run / within-run: near 1 when each run's SE holds the run-to-run
 //!   noise; well above 1 when the runs differ by more than their own noise (another packing
 //!   is another flow), below 1 when the within-run SE is conservative. With N runs the
