@@ -153,6 +153,21 @@ pub fn explain(
                 at(particle)
             )
         }
+        Error::LeftDomain { step, particle }
+            if world
+                .position(particle as usize)
+                .is_some_and(|x| f64::from(x[2]) <= f64::from(params.domain.lo[2])) =>
+        {
+            // Out through the bottom: the floor is at the domain's bottom, so a centre
+            // pushed down onto the floor leaves the domain before it is a radius below it.
+            format!(
+                "{o}: limit crossed: a particle went through the floor: its centre was pushed down \
+                 to the floor, {when} (step {step}), particle id {particle}{}: the load above it \
+                 drove it through its contact with the floor: fix with a stiffer contact \
+                 (contact.modulus) or a slower flow ([flow] velocity)",
+                at(particle)
+            )
+        }
         Error::LeftDomain { step, particle } => {
             let start = match ps.flow.mode {
                 Mode::Recirculating if ps.flow.ramp_time <= 0.0 => {
