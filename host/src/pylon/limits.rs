@@ -64,6 +64,14 @@ pub fn explain(
     };
     let when = format!("t = {flow_time:.4} s after the flow start");
     let o = &scene.origin;
+    let through = |what: &str, step: u64, particle: u32| {
+        format!(
+            "{o}: limit crossed: a particle went through {what}, {when} (step {step}), \
+             particle id {particle}{}: fix with a stiffer contact (contact.modulus) or a slower \
+             flow ([flow] velocity)",
+            at(particle)
+        )
+    };
     match *err {
         Error::Unstable {
             step,
@@ -146,26 +154,19 @@ pub fn explain(
                 _ if usize::from(wall) + 1 == params.walls.len() => "the pylon",
                 _ => "an end wall (behind the wall it touched)",
             };
-            format!(
-                "{o}: limit crossed: a particle went through {what}, {when} (step {step}), \
-                 particle id {particle}{}: fix with a stiffer contact (contact.modulus) or a slower \
-                 flow ([flow] velocity)",
-                at(particle)
-            )
+            through(what, step, particle)
         }
+        // Out through the bottom: the floor is the domain's bottom, so a centre pushed down
+        // onto the floor leaves the domain before it is a radius below the floor.
         Error::LeftDomain { step, particle }
             if world
                 .position(particle as usize)
                 .is_some_and(|x| f64::from(x[2]) <= f64::from(params.domain.lo[2])) =>
         {
-            // Out through the bottom: the floor is at the domain's bottom, so a centre
-            // pushed down onto the floor leaves the domain before it is a radius below it.
-            format!(
-                "{o}: limit crossed: a particle went through the floor: its centre was pushed down \
-                 to the floor, {when} (step {step}), particle id {particle}{}: the load above it \
-                 drove it through its contact with the floor: fix with a stiffer contact \
-                 (contact.modulus) or a slower flow ([flow] velocity)",
-                at(particle)
+            through(
+                "the floor (its centre pushed down onto it, out of the domain's bottom)",
+                step,
+                particle,
             )
         }
         Error::LeftDomain { step, particle } => {
