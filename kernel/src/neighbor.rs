@@ -1,6 +1,7 @@
-//! The neighbour phase: a Verlet list with a skin. Every pair closer than R₁+R₂+skin, and
-//! every particle–wall pair closer than R+skin, is listed; the lists are rebuilt only when
-//! some particle (or wall) may have moved more than the skin allows.
+//! The neighbour phase: a Verlet list with a skin. Every pair closer than R₁+R₂+skin (and,
+//! with cohesion, every pair with a bond state up to the bond's breaking stretch beyond
+//! that), and every particle–wall pair closer than R+skin, is listed; the lists are rebuilt
+//! only when some particle (or wall) may have moved more than the skin allows.
 //!
 //! A rebuild first plans into the inactive halves of the double-buffered tables, touching
 //! nothing the step depends on, so a full table or a particle out of the domain is
@@ -9,6 +10,7 @@
 //! (both sorted by `(i, j)`, resp. `(particle, wall)`), and the transpose index the gather
 //! reads is rebuilt — all in fixed orders.
 
+use crate::bond::NONE as NO_BOND;
 use crate::error::Error;
 use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
 use crate::grid::Grid;
@@ -315,6 +317,7 @@ pub(crate) fn rebuild<E: Executor>(
     }
 
     // Commit: histories carried over, indices rebuilt, new tables active.
+    let mut new_pair_count = new_pair_count;
     if bonded {
         // Bonds of pairs found again carry over; new pairs start unbonded.
         new_bonds[..new_pair_count].fill(BondSlot::ZERO);
@@ -325,6 +328,15 @@ pub(crate) fn rebuild<E: Executor>(
                 new_bonds[d] = spare_bonds[k];
             },
         );
+        if bond_reach > 0.0 {
+            new_pair_count = drop_unbonded_beyond_contact(
+                &mut new_pairs[..new_pair_count],
+                &mut new_bonds[..new_pair_count],
+                bodies,
+                &images,
+                skin,
+            );
+        }
     } else {
         carry_history(
             &spare_pairs[..old_pair_count],
@@ -347,6 +359,38 @@ pub(crate) fn rebuild<E: Executor>(
     lists.wall_half ^= 1;
     lists.wall_count = new_wall_count;
     Ok(())
+}
+
+/// Close up the pair table and its bonds (both `count` long, in pair order) over the pairs
+/// that only the bond reach listed: apart by Rᵢ+Rⱼ+skin or more and without a bond state
+/// (never bonded, or separated after a break). Such a pair can neither touch nor bond
+/// before the next list build, which comes before any pair closes the skin, so it would
+/// add no force and change no state: leaving it out only spares the pair loop its
+/// distance test (the bond reach lists about twice the pairs of the contact reach).
+/// Returns the pairs kept.
+fn drop_unbonded_beyond_contact(
+    pairs: &mut [PairSlot],
+    bonds: &mut [BondSlot],
+    bodies: &[Body],
+    images: &[Vec3; 27],
+    skin: Real,
+) -> usize {
+    let mut kept = 0;
+    for k in 0..pairs.len() {
+        let slot = pairs[k];
+        let keep = bonds[k].state != NO_BOND || {
+            let (a, b) = (&bodies[slot.i as usize], &bodies[slot.j as usize]);
+            // The search's own test, at the contact reach.
+            let cut = a.radius + b.radius + skin;
+            (a.x - (b.x + images[slot.image as usize])).length_squared() < cut * cut
+        };
+        if keep {
+            pairs[kept] = slot;
+            bonds[kept] = bonds[k];
+            kept += 1;
+        }
+    }
+    kept
 }
 
 /// Apply the permutation `new[k] = old[perm[k]]` to both particle arrays in place,
@@ -845,6 +889,53 @@ mod tests {
                 work(c);
             }
         }
+    }
+
+    #[test]
+    fn only_unbonded_pairs_beyond_the_contact_reach_are_dropped() {
+        // Spheres of radius 1 on the x axis, skin 0.5: the contact reach is 2.5 between
+        // centres. Particle 0 pairs with each of the others.
+        let at = |x: Real| Body {
+            x: Vec3::new(x, 0.0, 0.0),
+            radius: 1.0,
+            mass: 1.0,
+            inv_mass: 1.0,
+            ..Body::ZERO
+        };
+        let bodies = [at(0.0), at(2.4), at(2.6), at(2.6), at(2.6), at(-2.45)];
+        let images = [Vec3::ZERO; 27];
+        let state = |s: u8| BondSlot {
+            state: s,
+            normal: Real::from(s),
+            ..BondSlot::ZERO
+        };
+        let mut pairs = [PairSlot::ZERO; 5];
+        let mut bonds = [
+            state(NO_BOND),             // 0–1: within reach
+            state(NO_BOND),             // 0–2: beyond, unbonded: dropped
+            state(crate::bond::BONDED), // 0–3: beyond, bonded: kept
+            state(crate::bond::BROKEN), // 0–4: beyond, waiting to separate: kept
+            state(NO_BOND),             // 0–5: within reach on the other side
+        ];
+        for (k, slot) in pairs.iter_mut().enumerate() {
+            *slot = PairSlot {
+                i: 0,
+                j: k as u32 + 1,
+                image: 13,
+                ..PairSlot::ZERO
+            };
+        }
+        let kept = drop_unbonded_beyond_contact(&mut pairs, &mut bonds, &bodies, &images, 0.5);
+        assert_eq!(kept, 4);
+        let partners: [u32; 4] = core::array::from_fn(|k| pairs[k].j);
+        assert_eq!(partners, [1, 3, 4, 5]);
+        // Each pair kept its own bond record.
+        let states: [u8; 4] = core::array::from_fn(|k| bonds[k].state);
+        assert_eq!(
+            states,
+            [NO_BOND, crate::bond::BONDED, crate::bond::BROKEN, NO_BOND]
+        );
+        assert_eq!(bonds[1].normal, Real::from(crate::bond::BONDED));
     }
 
     #[test]
