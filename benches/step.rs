@@ -4,7 +4,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use sionne_benches::dense_bed;
 use sionne_host::arena::Arena;
 use sionne_host::threads::Threads;
-use sionne_kernel::{Params, Sphere, World};
+use sionne_kernel::{Executor, Params, Sphere, World};
 
 const SIZES: [usize; 3] = [4_000, 22_000, 100_000];
 
@@ -83,5 +83,28 @@ fn phases(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, step, phases);
+/// What the executor adds to every parallel phase: a step has three (the cross pairs' drift,
+/// the cross pairs, the assembly), each cut into one chunk per thread. The chunks here do
+/// about a microsecond of work each, so the time is the fork and the join.
+fn fork_join(c: &mut Criterion) {
+    let mut group = c.benchmark_group("fork_join");
+    for threads in [1, 2] {
+        let exec = Threads::new(threads).unwrap();
+        let mut chunks = vec![0u64; threads];
+        group.bench_with_input(BenchmarkId::new("three_phases", threads), &(), |b, ()| {
+            b.iter(|| {
+                for _ in 0..3 {
+                    exec.run(&mut chunks, &|acc: &mut u64| {
+                        for k in 0..1000u64 {
+                            *acc = std::hint::black_box(acc.wrapping_add(k));
+                        }
+                    });
+                }
+            });
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, step, phases, fork_join);
 criterion_main!(benches);
