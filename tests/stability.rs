@@ -1,9 +1,9 @@
 //! Where the scheme fails: a dt above the safety bound is refused with both numbers; with
 //! the bound lifted, runs at growing dt either stay finite or stop with a named cause —
-//! never NaN after an `Ok` step.
+//! never NaN after an `Ok` step; a centre out of the domain behind the floor went through it.
 
 use sionne_host::arena::Arena;
-use sionne_kernel::{Capacity, Cause, Error, Real, Serial, Wall};
+use sionne_kernel::{Capacity, Cause, Error, Real, Serial, Sphere, Wall};
 use sionne_tests::{hooke, params, with_wall};
 
 /// Three layers of spheres (r 35–40 mm) just above the floor of a periodic 0.6 m box.
@@ -93,4 +93,28 @@ fn growing_dt_stays_finite_or_stops_cleanly() {
     );
     assert!(outcomes.last().unwrap().1 != "ran", "{outcomes:?}");
     println!("{outcomes:?}");
+}
+
+#[test]
+fn a_centre_below_the_floor_on_the_domains_bottom_went_through_the_floor() {
+    // The floor is the domain's bottom (z = 0): a centre pushed below it leaves the domain
+    // before it is a radius behind the floor, where the wall contact would see it cross.
+    let below = Sphere::at_rest([0.3, 0.3, -0.01], 0.04, 500.0);
+    let above = Sphere::at_rest([0.3, 0.3, 1.02], 0.04, 500.0);
+    for (sphere, floor) in [(below, true), (above, false)] {
+        let mut arena = Arena::new(Capacity::for_particles(4, 1));
+        let mut world = arena.world().unwrap();
+        world.spawn(sphere).unwrap();
+        let p = drop_params(1e-4);
+        match world.step(&p, &Serial) {
+            Err(Error::Unstable {
+                cause: Cause::ThroughWall { wall: 0 },
+                particle: 0,
+                ..
+            }) if floor => {}
+            // The top of the domain has no wall: that is leaving the domain.
+            Err(Error::LeftDomain { particle: 0, .. }) if !floor => {}
+            other => panic!("floor {floor}: {other:?}"),
+        }
+    }
 }

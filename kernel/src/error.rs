@@ -18,7 +18,8 @@ pub enum Cause {
     Coincident,
     /// A particle crossed a plane wall so that its contact normal flipped: its centre more
     /// than one radius behind a full plane, or behind a segment it touched from the front
-    /// at the step before ([`crate::OverlapPolicy::Measure`]).
+    /// at the step before ([`crate::OverlapPolicy::Measure`]); or, found at a list build,
+    /// its centre left the domain behind a full plane (a floor on the domain's bottom).
     ThroughWall {
         /// Index of the wall in [`crate::Params::walls`].
         wall: u8,
@@ -134,7 +135,7 @@ impl fmt::Display for Cause {
                 "two particle centres within 1 % of their radius sum (the contact normal is undefined)"
             }
             Cause::ThroughWall { .. } => {
-                "a particle crossed a wall (its contact normal flipped)"
+                "a particle crossed a wall (its contact normal flipped, or its centre left the domain behind it)"
             }
             Cause::ThroughPrism { .. } => {
                 "a particle more than a radius inside a prism crossed its medial axis (the face pushing it out changed)"

@@ -11,7 +11,7 @@
 //! reads is rebuilt — all in fixed orders.
 
 use crate::bond::NONE as NO_BOND;
-use crate::error::Error;
+use crate::error::{Cause, Error};
 use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
 use crate::grid::Grid;
 use crate::math::{Real, Vec3};
@@ -124,10 +124,7 @@ pub(crate) fn rebuild<E: Executor>(
         for a in 0..3 {
             let inside = p[a] >= domain.lo[a] && p[a] <= domain.hi[a];
             if !(domain.periodic[a] || inside) {
-                return Err(Error::LeftDomain {
-                    step,
-                    particle: t.aux[i].id,
-                });
+                return Err(out_of_domain(walls_now, x, step, t.aux[i].id));
             }
             min[a] = if p[a] < min[a] { p[a] } else { min[a] };
             max[a] = if p[a] > max[a] { p[a] } else { max[a] };
@@ -359,6 +356,24 @@ pub(crate) fn rebuild<E: Executor>(
     lists.wall_half ^= 1;
     lists.wall_count = new_wall_count;
     Ok(())
+}
+
+/// Why the centre `x` of particle `id` is out of the domain: through a full plane wall when
+/// it lies behind one (a floor on the domain's bottom is crossed before its centre is a
+/// radius below it, so the wall contact has not seen the crossing yet), else out of the
+/// domain.
+fn out_of_domain(walls_now: &[WallNow], x: Vec3, step: u64, id: u32) -> Error {
+    let behind = walls_now
+        .iter()
+        .position(|w| w.is_full_plane() && w.closest(x).is_some_and(|c| c.distance < 0.0));
+    match behind {
+        Some(wall) => Error::Unstable {
+            step,
+            particle: id,
+            cause: Cause::ThroughWall { wall: wall as u8 },
+        },
+        None => Error::LeftDomain { step, particle: id },
+    }
 }
 
 /// Close up the pair table and its bonds (both `count` long, in pair order) over the pairs

@@ -214,7 +214,7 @@ impl WallNow {
     }
 
     /// Whether the wall is a full (unbounded) plane.
-    fn is_full_plane(&self) -> bool {
+    pub(crate) fn is_full_plane(&self) -> bool {
         matches!(self.shape, ShapeNow::Plane { z_lo, z_hi, .. }
             if z_lo == Real::NEG_INFINITY && z_hi == Real::INFINITY)
     }

@@ -150,24 +150,11 @@ pub fn explain(
             cause: Cause::ThroughWall { wall },
         } => {
             let what = match wall {
-                0 => "the floor (its centre more than a radius below it)",
+                0 => "the floor (its centre pushed below it)",
                 _ if usize::from(wall) + 1 == params.walls.len() => "the pylon",
                 _ => "an end wall (behind the wall it touched)",
             };
             through(what, step, particle)
-        }
-        // Out through the bottom: the floor is the domain's bottom, so a centre pushed down
-        // onto the floor leaves the domain before it is a radius below the floor.
-        Error::LeftDomain { step, particle }
-            if world
-                .position(particle as usize)
-                .is_some_and(|x| f64::from(x[2]) <= f64::from(params.domain.lo[2])) =>
-        {
-            through(
-                "the floor (its centre pushed down onto it, out of the domain's bottom)",
-                step,
-                particle,
-            )
         }
         Error::LeftDomain { step, particle } => {
             let start = match ps.flow.mode {
