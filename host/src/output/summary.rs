@@ -86,6 +86,12 @@ pub struct Summary {
     /// over the particles stepped, B (absent before version 3; `null` without particles).
     #[serde(default)]
     pub storage_bytes_per_particle: Option<f64>,
+    /// Particle pairs in the neighbour list at the end, touching or not (with cohesion also
+    /// the pairs holding a bond state up to the bond's breaking stretch): beside
+    /// `contacts`, how much of the pair loop is only a distance test (added later with
+    /// `#[serde(default)]`).
+    #[serde(default)]
+    pub listed_pairs: Option<u64>,
     /// The pylon scene's results, for a pylon scene (flattened into the same object).
     #[serde(flatten)]
     pub pylon: Option<PylonReport>,
@@ -562,6 +568,7 @@ impl Summary {
             stop: outcome.stopped.as_ref().map(|(s, _)| *s),
             storage_bytes_per_particle: (!world.is_empty())
                 .then(|| world.capacity().storage_bytes() as f64 / world.len() as f64),
+            listed_pairs: Some(world.listed().0 as u64),
             pylon: None,
         }
     }
