@@ -1,6 +1,7 @@
 //! The parallel bond against closed forms: failure in tension at F = σc·A, in bending at
 //! M = σc·I/(β̄·R̄), in twisting at M = c·J/(β̄·R̄); the axial vibration frequency
-//! √(k̄ₙA/m_c); sintering (bond on touch, break, re-bond after separation).
+//! √(k̄ₙA/m_c); sintering (bond on touch, break, re-bond after separation); the bond reach
+//! lists the bonded pairs only.
 
 use sionne_host::arena::Arena;
 use sionne_kernel::{Bond, Capacity, Params, Real, Serial, Sphere, World};
@@ -523,4 +524,52 @@ fn a_wall_bond_breaks_at_sigma_c_times_area_and_only_when_asked_for() {
             "broke at {f_max} N, σc·A = {expected} N"
         );
     }
+}
+
+#[test]
+fn the_bond_reach_lists_bonded_pairs_only() {
+    // With the default bond modulus of this contact (E = 10⁵ Pa, k̄ₙ = E/2R) a bond of
+    // σc = 100 kPa holds up to a stretch of σc·2R/E = 2R, far beyond the skin (0.01 m).
+    let p = bond_params(Bond::from_cohesion(1e5), 1e-5);
+    let reach = 2.0 * R;
+    let mut arena = Arena::new(Capacity {
+        bonds: true,
+        ..Capacity::for_particles(3, 0)
+    });
+    let mut world = arena.world().unwrap();
+    // 0 fixed; 1 touching it (it bonds at the start); 2 on the other side, beyond the
+    // contact reach 2R + skin but within the bond reach: never touching, never bonded.
+    world
+        .spawn(Sphere {
+            fixed: true,
+            ..Sphere::at_rest([0.5, 0.5, 0.5], R, RHO)
+        })
+        .unwrap();
+    world
+        .spawn(Sphere::at_rest([0.5 + 2.0 * R - 1e-7, 0.5, 0.5], R, RHO))
+        .unwrap();
+    let apart = 2.0 * R + p.skin + 0.25 * reach;
+    world
+        .spawn(Sphere::at_rest([0.5 - apart, 0.5, 0.5], R, RHO))
+        .unwrap();
+    world.step(&p, &Serial).unwrap();
+    assert_eq!(world.last_stats().bonds, 1);
+    assert_eq!(world.listed().0, 1, "only the bonded pair is listed");
+
+    // Throw 1 away from 0: the bond (k̄ₙA = kₙ) stops it after a quarter period at a
+    // stretch of v/ω ≈ 1.5R, past the contact reach; the lists are rebuilt on the way,
+    // and the bond stays listed and live.
+    let omega = (KN / mass()).sqrt();
+    world.set_velocity(1, [(1.5 * f64::from(R) * omega) as Real, 0.0, 0.0]);
+    let (mut rebuilds, mut widest) = (0, 0.0f64);
+    for _ in 0..(0.5 * PI / omega / 1e-5) as usize {
+        let stats = world.step(&p, &Serial).unwrap();
+        rebuilds += u32::from(stats.rebuilt);
+        assert_eq!(stats.bonds, 1, "the bond holds");
+        assert_eq!(world.listed().0, 1, "the bonded pair alone is listed");
+        widest = widest.max(f64::from(world.position(1).unwrap()[0]) - 0.5);
+    }
+    let contact_reach = f64::from(2.0 * R + p.skin);
+    assert!(widest > contact_reach + f64::from(R), "{widest} m apart");
+    assert!(rebuilds >= 4, "{rebuilds} list builds");
 }

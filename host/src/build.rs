@@ -438,18 +438,24 @@ fn gigabytes(bytes: u64) -> String {
     format!("{:.2} GB", bytes as f64 / 1e9)
 }
 
+/// Pair slots a cohesive run adds per particle for bonds stretched beyond the contact
+/// reach (a particle's bonds are its few contacts; those stretched past the skin, fewer
+/// still).
+pub const STRETCHED_BONDS_PER_PARTICLE: usize = 2;
+
 /// Pair-table capacity for `particles` with a neighbour skin of `skin_ratio` mean radii,
 /// at least `floor`. The pairs in reach grow with the cube of the reach 2r̄ + skin: a
 /// packing near random close packing (φ ≈ 0.64) has φ·((2r̄ + skin)/r̄)³ neighbour
-/// centres within it, half as many pairs per particle; bonded pairs stay listed up to the
-/// bond's breaking stretch, so a cohesive run keeps at least 16 per particle.
+/// centres within it, half as many pairs per particle. A bond stays listed beyond that
+/// reach until it breaks (the list build keeps no other pair there), so a cohesive run
+/// gets [`STRETCHED_BONDS_PER_PARTICLE`] more.
 #[must_use]
 pub fn pair_capacity(particles: usize, skin_ratio: f64, bonds: bool, floor: usize) -> usize {
     let reach = 2.0 + skin_ratio.max(0.0);
     // `as` saturates: a skin beyond any limit gives usize::MAX, not a wrapped count.
     let per_particle = (0.5 * 0.64 * reach * reach * reach).ceil() as usize;
     let per_particle = if bonds {
-        per_particle.max(16)
+        per_particle.saturating_add(STRETCHED_BONDS_PER_PARTICLE)
     } else {
         per_particle
     };
@@ -466,11 +472,12 @@ mod tests {
         // pairs in reach (16.0 per particle), over the 8 per particle of the default.
         assert!(pair_capacity(5061, 2.0, false, 0) >= 81_046);
         // The defaults are kept where they were enough: 8 (+64) per particle at the bed's
-        // skin 0.4, 16 with bonds.
+        // skin 0.4; with bonds, the estimate (9 at skin 1) and 2 more.
         assert_eq!(
             pair_capacity(1000, 0.4, false, 8 * 1000 + 64),
             8 * 1000 + 64
         );
-        assert_eq!(pair_capacity(1000, 1.0, true, 0), 16 * 1000 + 64);
+        assert_eq!(pair_capacity(1000, 1.0, false, 0), 9 * 1000 + 64);
+        assert_eq!(pair_capacity(1000, 1.0, true, 0), 11 * 1000 + 64);
     }
 }

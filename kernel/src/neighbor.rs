@@ -243,12 +243,21 @@ pub(crate) fn rebuild<E: Executor>(
             count: 0,
         })
         .collect();
+    // Beyond the contact reach, within the bond reach: only the pairs the old table holds
+    // with a bond state (`aux[..].pairs` are the sorted old table's rows now).
+    let bond_states = (bonded && bond_reach > 0.0).then(|| BondStates {
+        pairs: &spare_pairs[..old_pair_count],
+        bonds: &spare_bonds[..old_pair_count],
+        aux: &t.aux[..n],
+        contact_skin: skin,
+    });
     let search = Search {
         grid: &grid,
         cells,
         bodies,
         images: &images,
         skin: pair_skin,
+        bond_states,
     };
     exec.run(&mut jobs, &|job| {
         job.count = search.run(job.cells.clone(), job.out);
@@ -314,7 +323,6 @@ pub(crate) fn rebuild<E: Executor>(
     }
 
     // Commit: histories carried over, indices rebuilt, new tables active.
-    let mut new_pair_count = new_pair_count;
     if bonded {
         // Bonds of pairs found again carry over; new pairs start unbonded.
         new_bonds[..new_pair_count].fill(BondSlot::ZERO);
@@ -325,15 +333,6 @@ pub(crate) fn rebuild<E: Executor>(
                 new_bonds[d] = spare_bonds[k];
             },
         );
-        if bond_reach > 0.0 {
-            new_pair_count = drop_unbonded_beyond_contact(
-                &mut new_pairs[..new_pair_count],
-                &mut new_bonds[..new_pair_count],
-                bodies,
-                &images,
-                skin,
-            );
-        }
     } else {
         carry_history(
             &spare_pairs[..old_pair_count],
@@ -374,38 +373,6 @@ fn out_of_domain(walls_now: &[WallNow], x: Vec3, step: u64, id: u32) -> Error {
         },
         None => Error::LeftDomain { step, particle: id },
     }
-}
-
-/// Close up the pair table and its bonds (both `count` long, in pair order) over the pairs
-/// that only the bond reach listed: apart by Rᵢ+Rⱼ+skin or more and without a bond state
-/// (never bonded, or separated after a break). Such a pair can neither touch nor bond
-/// before the next list build, which comes before any pair closes the skin, so it would
-/// add no force and change no state: leaving it out only spares the pair loop its
-/// distance test (the bond reach lists about twice the pairs of the contact reach).
-/// Returns the pairs kept.
-fn drop_unbonded_beyond_contact(
-    pairs: &mut [PairSlot],
-    bonds: &mut [BondSlot],
-    bodies: &[Body],
-    images: &[Vec3; 27],
-    skin: Real,
-) -> usize {
-    let mut kept = 0;
-    for k in 0..pairs.len() {
-        let slot = pairs[k];
-        let keep = bonds[k].state != NO_BOND || {
-            let (a, b) = (&bodies[slot.i as usize], &bodies[slot.j as usize]);
-            // The search's own test, at the contact reach.
-            let cut = a.radius + b.radius + skin;
-            (a.x - (b.x + images[slot.image as usize])).length_squared() < cut * cut
-        };
-        if keep {
-            pairs[kept] = slot;
-            bonds[kept] = bonds[k];
-            kept += 1;
-        }
-    }
-    kept
 }
 
 /// Apply the permutation `new[k] = old[perm[k]]` to both particle arrays in place,
@@ -574,7 +541,43 @@ struct Search<'a> {
     cells: &'a [u32],
     bodies: &'a [Body],
     images: &'a [Vec3; 27],
+    /// The listing skin, m: the contact skin plus, with cohesion, the bond reach.
     skin: Real,
+    /// With cohesion: which pairs beyond the contact reach to list.
+    bond_states: Option<BondStates<'a>>,
+}
+
+/// The pairs a list build keeps beyond the contact reach Rᵢ+Rⱼ+`contact_skin`: those the
+/// old table holds with a bond state (bonded, or broken and waiting to separate). Any
+/// other pair that far can neither touch nor bond before the next build, so listing it
+/// would add no force; leaving it out keeps a cohesive run's list as short as a
+/// cohesionless one's (the bond reach alone lists about twice the pairs).
+struct BondStates<'a> {
+    /// The old pair table, renumbered and sorted by `(i, j)`.
+    pairs: &'a [PairSlot],
+    /// Its bonds.
+    bonds: &'a [BondSlot],
+    /// Each particle's row of `pairs` (`aux[i].pairs`).
+    aux: &'a [Aux],
+    /// The contact skin, m.
+    contact_skin: Real,
+}
+
+impl BondStates<'_> {
+    /// Whether to list the pair `(i, j)` at squared distance `d2` (m²) of radii `ri`, `rj`.
+    #[inline]
+    fn lists(&self, i: usize, j: u32, d2: Real, ri: Real, rj: Real) -> bool {
+        let reach = ri + rj + self.contact_skin;
+        if d2 < reach * reach {
+            return true;
+        }
+        let (lo, hi) = self.aux[i].pairs;
+        let (lo, hi) = (lo as usize, hi as usize);
+        // Rows are sorted by `j`.
+        self.pairs[lo..hi]
+            .binary_search_by(|s| s.j.cmp(&j))
+            .is_ok_and(|k| self.bonds[lo + k].state != NO_BOND)
+    }
 }
 
 impl Search<'_> {
@@ -620,8 +623,12 @@ impl Search<'_> {
                     let shift = images[image as usize];
                     for (j, bj) in bodies[lo..hi].iter().enumerate() {
                         let cut = bi.radius + bj.radius + skin;
-                        if (xi - (bj.x + shift)).length_squared() < cut * cut
+                        let d2 = (xi - (bj.x + shift)).length_squared();
+                        if d2 < cut * cut
                             && (bi.inv_mass != 0.0 || bj.inv_mass != 0.0)
+                            && self.bond_states.as_ref().is_none_or(|b| {
+                                b.lists(i, (lo + j) as u32, d2, bi.radius, bj.radius)
+                            })
                         {
                             if count < cap {
                                 out[count] = PairSlot {
@@ -904,53 +911,6 @@ mod tests {
                 work(c);
             }
         }
-    }
-
-    #[test]
-    fn only_unbonded_pairs_beyond_the_contact_reach_are_dropped() {
-        // Spheres of radius 1 on the x axis, skin 0.5: the contact reach is 2.5 between
-        // centres. Particle 0 pairs with each of the others.
-        let at = |x: Real| Body {
-            x: Vec3::new(x, 0.0, 0.0),
-            radius: 1.0,
-            mass: 1.0,
-            inv_mass: 1.0,
-            ..Body::ZERO
-        };
-        let bodies = [at(0.0), at(2.4), at(2.6), at(2.6), at(2.6), at(-2.45)];
-        let images = [Vec3::ZERO; 27];
-        let state = |s: u8| BondSlot {
-            state: s,
-            normal: Real::from(s),
-            ..BondSlot::ZERO
-        };
-        let mut pairs = [PairSlot::ZERO; 5];
-        let mut bonds = [
-            state(NO_BOND),             // 0–1: within reach
-            state(NO_BOND),             // 0–2: beyond, unbonded: dropped
-            state(crate::bond::BONDED), // 0–3: beyond, bonded: kept
-            state(crate::bond::BROKEN), // 0–4: beyond, waiting to separate: kept
-            state(NO_BOND),             // 0–5: within reach on the other side
-        ];
-        for (k, slot) in pairs.iter_mut().enumerate() {
-            *slot = PairSlot {
-                i: 0,
-                j: k as u32 + 1,
-                image: 13,
-                ..PairSlot::ZERO
-            };
-        }
-        let kept = drop_unbonded_beyond_contact(&mut pairs, &mut bonds, &bodies, &images, 0.5);
-        assert_eq!(kept, 4);
-        let partners: [u32; 4] = core::array::from_fn(|k| pairs[k].j);
-        assert_eq!(partners, [1, 3, 4, 5]);
-        // Each pair kept its own bond record.
-        let states: [u8; 4] = core::array::from_fn(|k| bonds[k].state);
-        assert_eq!(
-            states,
-            [NO_BOND, crate::bond::BONDED, crate::bond::BROKEN, NO_BOND]
-        );
-        assert_eq!(bonds[1].normal, Real::from(crate::bond::BONDED));
     }
 
     #[test]
