@@ -15,10 +15,10 @@ fn mass() -> f64 {
     f64::from(RHO) * 4.0 / 3.0 * PI * f64::from(R).powi(3)
 }
 
-fn bonded_arena() -> Arena {
+fn bonded_arena(particles: usize) -> Arena {
     Arena::new(Capacity {
         bonds: true,
-        ..Capacity::for_particles(2, 0)
+        ..Capacity::for_particles(particles, 0)
     })
 }
 
@@ -55,7 +55,7 @@ const KN: f64 = 6283.0;
 fn tension_breaks_at_sigma_c_times_area() {
     let sigma_c: Real = 1e3;
     let p = bond_params(Bond::from_cohesion(sigma_c), 2e-6);
-    let mut arena = bonded_arena();
+    let mut arena = bonded_arena(2);
     let mut world = pair(&mut arena, false, [0.5, 0.0, 0.0], [0.0; 3]);
     let s = world.prime(&p, &Serial).unwrap();
     assert_eq!(s.bonds_formed, 1, "the touching pair bonds at the start");
@@ -98,7 +98,7 @@ fn rotation_to_failure(bond: Bond, axis: usize) -> f64 {
     w[axis] = 20.0;
     let dt = 2e-6;
     let p = bond_params(bond, dt);
-    let mut arena = bonded_arena();
+    let mut arena = bonded_arena(2);
     let mut world = pair(&mut arena, false, [0.0; 3], w);
     world.prime(&p, &Serial).unwrap();
     let mut theta = 0.0;
@@ -162,7 +162,7 @@ fn axial_vibration_frequency_is_sqrt_kbar_a_over_mc() {
     };
     let mut p = params(hooke(1e-3, 0.0, 0.0, 0.0, 0.5), 1e-5, 1.0);
     p.bond = Some(bond);
-    let mut arena = bonded_arena();
+    let mut arena = bonded_arena(2);
     let mut world = pair(&mut arena, true, [0.01, 0.0, 0.0], [0.0; 3]);
     world.prime(&p, &Serial).unwrap();
     // Track the stretch velocity's sign changes over a few cycles (tension half-cycles
@@ -195,7 +195,7 @@ fn axial_vibration_frequency_is_sqrt_kbar_a_over_mc() {
 #[test]
 fn sintering_bonds_on_touch_breaks_and_rebonds_after_separation() {
     let p = bond_params(Bond::from_cohesion(1e3), 1e-5);
-    let mut arena = bonded_arena();
+    let mut arena = bonded_arena(2);
     let mut world = arena.world().unwrap();
     world
         .spawn(Sphere {
@@ -453,7 +453,7 @@ fn a_cohesive_column_stands_steeper_than_a_cohesionless_one() {
 
 #[test]
 fn the_critical_step_accounts_for_the_bond_stiffness() {
-    let mut arena = bonded_arena();
+    let mut arena = bonded_arena(2);
     let world = pair(&mut arena, true, [0.0; 3], [0.0; 3]);
     let plain = bond_params(Bond::from_cohesion(1e3), 1e-5);
     let mut cohesionless = plain.clone();
@@ -532,22 +532,10 @@ fn the_bond_reach_lists_bonded_pairs_only() {
     // σc = 100 kPa holds up to a stretch of σc·2R/E = 2R, far beyond the skin (0.01 m).
     let p = bond_params(Bond::from_cohesion(1e5), 1e-5);
     let reach = 2.0 * R;
-    let mut arena = Arena::new(Capacity {
-        bonds: true,
-        ..Capacity::for_particles(3, 0)
-    });
-    let mut world = arena.world().unwrap();
     // 0 fixed; 1 touching it (it bonds at the start); 2 on the other side, beyond the
     // contact reach 2R + skin but within the bond reach: never touching, never bonded.
-    world
-        .spawn(Sphere {
-            fixed: true,
-            ..Sphere::at_rest([0.5, 0.5, 0.5], R, RHO)
-        })
-        .unwrap();
-    world
-        .spawn(Sphere::at_rest([0.5 + 2.0 * R - 1e-7, 0.5, 0.5], R, RHO))
-        .unwrap();
+    let mut arena = bonded_arena(3);
+    let mut world = pair(&mut arena, false, [0.0; 3], [0.0; 3]);
     let apart = 2.0 * R + p.skin + 0.25 * reach;
     world
         .spawn(Sphere::at_rest([0.5 - apart, 0.5, 0.5], R, RHO))
