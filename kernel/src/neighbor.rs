@@ -176,10 +176,13 @@ pub(crate) fn rebuild<E: Executor>(
         (bonds_b, bonds_a)
     };
     let old_pairs = &mut active_pairs[..lists.pair_count];
-    for slot in old_pairs.iter_mut() {
-        slot.i = t.index[t.aux[slot.i as usize].id as usize];
-        slot.j = t.index[t.aux[slot.j as usize].id as usize];
-    }
+    let (index, aux) = (&*t.index, &*t.aux);
+    in_chunks(exec, old_pairs, &mut [], &|pairs, _| {
+        for slot in pairs {
+            slot.i = index[aux[slot.i as usize].id as usize];
+            slot.j = index[aux[slot.j as usize].id as usize];
+        }
+    });
     let old_walls = &mut active_walls[..lists.wall_count];
     for slot in old_walls.iter_mut() {
         slot.particle = t.index[t.aux[slot.particle as usize].id as usize];
@@ -189,23 +192,28 @@ pub(crate) fn rebuild<E: Executor>(
         b.x = wrap(domain, b.x);
         a.x_ref = b.x;
     }
-    for (k, slot) in old_pairs.iter_mut().enumerate() {
-        if slot.i > slot.j {
-            core::mem::swap(&mut slot.i, &mut slot.j);
-            slot.shear = slot.shear.map(|c| -c);
-            if bonded {
-                active_bonds[k] = active_bonds[k].flipped();
-            }
-        }
-        slot.image = nearest_image(
-            &t.bodies[slot.i as usize],
-            &t.bodies[slot.j as usize],
-            domain,
-        );
-    }
     let old_pair_count = lists.pair_count;
-    let old_wall_count = lists.wall_count;
     let bond_count = if bonded { old_pair_count } else { 0 };
+    let bodies = &*t.bodies;
+    in_chunks(
+        exec,
+        old_pairs,
+        &mut active_bonds[..bond_count],
+        &|pairs, bonds| {
+            for (k, slot) in pairs.iter_mut().enumerate() {
+                if slot.i > slot.j {
+                    core::mem::swap(&mut slot.i, &mut slot.j);
+                    slot.shear = slot.shear.map(|c| -c);
+                    if let Some(bond) = bonds.get_mut(k) {
+                        *bond = bond.flipped();
+                    }
+                }
+                slot.image =
+                    nearest_image(&bodies[slot.i as usize], &bodies[slot.j as usize], domain);
+            }
+        },
+    );
+    let old_wall_count = lists.wall_count;
     sort_pairs(
         old_pairs,
         &mut spare_pairs[..old_pair_count],
@@ -323,25 +331,19 @@ pub(crate) fn rebuild<E: Executor>(
     }
 
     // Commit: histories carried over, indices rebuilt, new tables active.
-    if bonded {
-        // Bonds of pairs found again carry over; new pairs start unbonded.
-        new_bonds[..new_pair_count].fill(BondSlot::ZERO);
-        carry_history_with(
-            &spare_pairs[..old_pair_count],
-            &mut new_pairs[..new_pair_count],
-            |k, d| {
-                new_bonds[d] = spare_bonds[k];
-            },
-        );
-    } else {
-        carry_history(
-            &spare_pairs[..old_pair_count],
-            &mut new_pairs[..new_pair_count],
-        );
-    }
-    carry_history(
-        &spare_walls[..old_wall_count],
+    // Bonds of pairs found again carry over; new pairs start unbonded.
+    let new_bond_count = if bonded { new_pair_count } else { 0 };
+    carry_histories(
+        exec,
+        (&spare_pairs[..old_pair_count], &spare_bonds[..bond_count]),
+        &mut new_pairs[..new_pair_count],
+        &mut new_bonds[..new_bond_count],
+    );
+    carry_histories(
+        exec,
+        (&spare_walls[..old_wall_count], &[]),
         &mut new_walls[..new_wall_count],
+        &mut [],
     );
     index_pairs(
         exec,
@@ -721,28 +723,58 @@ impl History for WallSlot {
     }
 }
 
-/// Merge two tables sorted by key: entries of `new` whose key is in `old` take its shear.
-fn carry_history<T: History + Copy>(old: &[T], new: &mut [T]) {
-    carry_history_with(old, new, |_, _| {});
+/// `work` on the executor's chunks of `items` and of `bonds` cut alike (`bonds` is empty,
+/// or as long as `items`: entry k belongs to item k).
+fn in_chunks<E: Executor, T: Send>(
+    exec: &E,
+    items: &mut [T],
+    bonds: &mut [BondSlot],
+    work: &(dyn Fn(&mut [T], &mut [BondSlot]) + Sync),
+) {
+    let bounds = even_bounds(items.len(), exec.chunks());
+    let item_chunks = split_at_bounds(items, &bounds);
+    let bond_bounds = if bonds.is_empty() {
+        even_bounds(0, exec.chunks())
+    } else {
+        bounds.clone()
+    };
+    let bond_chunks = split_at_bounds(bonds, &bond_bounds);
+    let mut jobs: heapless::Vec<(&mut [T], &mut [BondSlot]), MAX_CHUNKS> =
+        item_chunks.into_iter().zip(bond_chunks).collect();
+    exec.run(&mut jobs, &|(items, bonds)| work(items, bonds));
 }
 
-/// [`carry_history`], calling `matched(old_k, new_k)` for every entry found in both.
-fn carry_history_with<T: History + Copy>(
-    old: &[T],
+/// Merge two tables sorted by key, in parallel over ranges of `new`: entries of `new`
+/// whose key is in `old` take its history, and their bond (`new_bonds[d]` from
+/// `old_bonds[k]`, both empty without bonds) is carried, the others start unbonded. Each
+/// range starts its merge at the first old entry not below its first key, where the serial
+/// merge would be, so the result is the serial merge's.
+fn carry_histories<E: Executor, T: History + Copy + Send + Sync>(
+    exec: &E,
+    (old, old_bonds): (&[T], &[BondSlot]),
     new: &mut [T],
-    mut matched: impl FnMut(usize, usize),
+    new_bonds: &mut [BondSlot],
 ) {
-    let mut k = 0;
-    for (d, slot) in new.iter_mut().enumerate() {
-        let want = slot.key();
-        while k < old.len() && old[k].key() < want {
-            k += 1;
+    in_chunks(exec, new, new_bonds, &|new, bonds| {
+        bonds.fill(BondSlot::ZERO);
+        let Some(first) = new.first() else {
+            return;
+        };
+        let start = old.partition_point(|o| o.key() < first.key());
+        let mut k = start;
+        for (d, slot) in new.iter_mut().enumerate() {
+            let want = slot.key();
+            while k < old.len() && old[k].key() < want {
+                k += 1;
+            }
+            if k < old.len() && old[k].key() == want {
+                slot.carry_from(&old[k]);
+                if let Some(bond) = bonds.get_mut(d) {
+                    *bond = old_bonds[k];
+                }
+            }
         }
-        if k < old.len() && old[k].key() == want {
-            slot.carry_from(&old[k]);
-            matched(k, d);
-        }
-    }
+    });
 }
 
 /// Per-particle ranges of the pair table, and the transpose index grouped by `j`
@@ -909,6 +941,53 @@ mod tests {
         fn run<C: Send>(&self, chunks: &mut [C], work: &(dyn Fn(&mut C) + Sync)) {
             for c in chunks.iter_mut().rev() {
                 work(c);
+            }
+        }
+    }
+
+    #[test]
+    fn histories_carry_alike_for_one_to_five_ranges() {
+        // Old pairs (i, i+1) and (i, i+3) for even i; new pairs (i, i+1) and (i, i+2) for
+        // every i: a new pair takes the history and bond of the old pair with its key.
+        let slot = |i: u32, j: u32, tag: Real| PairSlot {
+            i,
+            j,
+            shear: [tag, 0.0, 0.0],
+            ..PairSlot::ZERO
+        };
+        let mut old = heapless::Vec::<PairSlot, 64>::new();
+        let mut old_bonds = heapless::Vec::<BondSlot, 64>::new();
+        for i in (0..30).step_by(2) {
+            for d in [1, 3] {
+                let tag = Real::from(u8::try_from(i * 4 + d).unwrap());
+                old.push(slot(i, i + d, tag)).unwrap();
+                let bond = BondSlot {
+                    state: crate::bond::BONDED,
+                    normal: tag,
+                    ..BondSlot::ZERO
+                };
+                old_bonds.push(bond).unwrap();
+            }
+        }
+        let fresh: heapless::Vec<PairSlot, 64> = (0..30)
+            .flat_map(|i| [slot(i, i + 1, 0.0), slot(i, i + 2, 0.0)])
+            .collect();
+        for ranges in 1..=5 {
+            let mut new = fresh.clone();
+            let mut bonds = [BondSlot {
+                state: crate::bond::BROKEN,
+                ..BondSlot::ZERO
+            }; 60];
+            carry_histories(&Reversed(ranges), (&old, &old_bonds), &mut new, &mut bonds);
+            for (d, s) in new.iter().enumerate() {
+                let found = old.iter().position(|o| (o.i, o.j) == (s.i, s.j));
+                let (shear, bond) = match found {
+                    Some(k) => (old[k].shear, old_bonds[k]),
+                    None => ([0.0; 3], BondSlot::ZERO),
+                };
+                assert_eq!(s.shear, shear, "{ranges} ranges, pair {d}");
+                assert_eq!(bonds[d].state, bond.state, "{ranges} ranges, pair {d}");
+                assert_eq!(bonds[d].normal, bond.normal, "{ranges} ranges, pair {d}");
             }
         }
     }
