@@ -236,7 +236,6 @@ pub(crate) fn rebuild<E: Executor>(
     // Search, in parallel over ranges of cells, each into its own slab of the new table;
     // then the slabs are closed up. The result does not depend on the ranges.
     let images = image_shifts(domain);
-    let bodies = &*t.bodies;
     let cells = &*t.cells;
     let ranges = exec.chunks().clamp(1, MAX_CHUNKS);
     let cell_bounds = balanced_cell_bounds(&cells[..=grid.len()], n, ranges);

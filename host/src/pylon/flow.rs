@@ -149,14 +149,12 @@ pub fn run(
         Length::Duration(t) => (t / dt).round() as u64,
     };
     let duration = steps as f64 * dt;
-    // Whole steps end within half a step of a requested duration, which passed the check
-    // above: the wall's extra travel (at most half a step's) is not what the clearance
-    // guards against.
-    let travelled = match length {
-        Length::Duration(t) => duration.min(t),
-        Length::Steps(_) => duration,
-    };
-    check_wall_travel(scene, ps, travelled)?;
+    // A requested duration was checked above (whole steps end within half a step of it,
+    // and that extra travel is not what the clearance guards against); a step count only
+    // has a duration now.
+    if let Length::Steps(_) = length {
+        check_wall_travel(scene, ps, duration)?;
+    }
     limits::check_window(scene, ps, duration, Some(dt))?;
     let flow_box = geometry::flow_domain(ps, duration);
     params.domain = domain(&flow_box);

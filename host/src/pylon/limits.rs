@@ -64,14 +64,6 @@ pub fn explain(
     };
     let when = format!("t = {flow_time:.4} s after the flow start");
     let o = &scene.origin;
-    let through = |what: &str, step: u64, particle: u32| {
-        format!(
-            "{o}: limit crossed: a particle went through {what}, {when} (step {step}), \
-             particle id {particle}{}: fix with a stiffer contact (contact.modulus) or a slower \
-             flow ([flow] velocity)",
-            at(particle)
-        )
-    };
     match *err {
         Error::Unstable {
             step,
@@ -154,7 +146,12 @@ pub fn explain(
                 _ if usize::from(wall) + 1 == params.walls.len() => "the pylon",
                 _ => "an end wall (behind the wall it touched)",
             };
-            through(what, step, particle)
+            format!(
+                "{o}: limit crossed: a particle went through {what}, {when} (step {step}), \
+                 particle id {particle}{}: fix with a stiffer contact (contact.modulus) or a slower \
+                 flow ([flow] velocity)",
+                at(particle)
+            )
         }
         Error::LeftDomain { step, particle } => {
             let start = match ps.flow.mode {

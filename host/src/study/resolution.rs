@@ -45,7 +45,7 @@ impl Verdict {
             .filter(|se| se.is_finite() && self.effect.is_finite())
         {
             None => "not resolved (no SE)".to_owned(),
-            Some(se) if se < self.effect.abs() => {
+            Some(se) if self.resolved() => {
                 format!("resolved at {} SE", fmt_sig(self.effect.abs() / se, 2))
             }
             Some(_) => "not resolved (SE ≥ |effect|)".to_owned(),
@@ -204,8 +204,8 @@ pub struct Tally {
     pub resolved: usize,
     /// Comparisons.
     pub total: usize,
-    /// The largest multiple of the SE among the resolved, and the smallest (None when
-    /// none is resolved).
+    /// The smallest and the largest multiple of the SE among the resolved (None when none
+    /// is resolved).
     pub range: Option<(f64, f64)>,
 }
 
