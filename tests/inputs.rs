@@ -334,9 +334,9 @@ fn coincident_particles_say_they_coincide_and_which() {
 }
 
 #[test]
-fn a_full_contact_table_names_the_key_and_following_it_gets_past() {
-    // 60 spheres packed within a few millimetres: 1 770 pairs in reach, over the
-    // estimate's 8 a particle.
+fn a_contact_table_too_small_for_the_packing_grows_and_the_run_goes_on() {
+    // 60 spheres packed within a few millimetres: 1 770 pairs in reach, 30 a particle,
+    // over the first guess's 4 a particle at the skin of 0.4 radius.
     let dir = Scratch::new("pairs");
     let mut csv = String::from("x,y,z,r\n");
     for k in 0..60 {
@@ -346,33 +346,25 @@ fn a_full_contact_table_names_the_key_and_following_it_gets_past() {
     dir.write("p.csv", &csv);
     let scene = text(&dir.write(
         "s.toml",
-        &PLAIN.replace("dt = 1e-4", "dt = 1e-4\nmax_overlap_ratio = 1.0"),
-    ));
-    let msg = refused(
-        run(&[&scene, "--steps", "1"]),
-        &[
-            &scene,
-            "contact table is full",
-            "set [run] pairs_per_particle = ",
-        ],
-        &["raise the pair capacity"],
-    );
-    let k: u64 = msg
-        .split("pairs_per_particle = ")
-        .nth(1)
-        .and_then(|r| r.split_whitespace().next())
-        .and_then(|n| n.parse().ok())
-        .unwrap_or_else(|| panic!("no number in {msg}"));
-    let followed = dir.write(
-        "s.toml",
         &PLAIN.replace(
             "dt = 1e-4",
-            &format!("dt = 1e-4\nmax_overlap_ratio = 1.0\npairs_per_particle = {k}"),
+            "dt = 1e-4\nmax_overlap_ratio = 1.0\noverlap = 'measure'",
         ),
-    );
-    if let Err(e) = run(&[&text(&followed), "--steps", "1"]) {
-        assert!(!e.contains("contact table"), "the advice did not help: {e}");
+    ));
+    let summary = dir.path("summary.json");
+    let outcome = run(&[&scene, "--steps", "3", "--summary", &text(&summary)]);
+    if let Err(e) = &outcome {
+        assert!(!e.contains("contact table"), "the table did not grow: {e}");
     }
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).expect("summary")).expect("json");
+    assert_eq!(written["listed_pairs"], 1770, "{written}");
+    assert!(written["storage_growths"].as_u64() >= Some(1), "{written}");
+    let per = written["storage_bytes_per_particle"]
+        .as_f64()
+        .expect("bytes");
+    // The grown table: 1 770 pairs, an eighth and 64 to spare, 104 B a pair slot.
+    assert!(per > (1770.0 * 104.0) / 60.0, "{per} B a particle");
 }
 
 #[test]

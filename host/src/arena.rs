@@ -1,7 +1,11 @@
-//! Heap storage for a kernel world, sized at run time from the scene.
+//! Heap storage for a kernel world, sized at run time from the scene, and grown when a
+//! list build finds a table too small.
+
+use crate::build::{self, MAX_PAIRS_PER_PARTICLE};
+use crate::scene::Scene;
 
 use sionne_kernel::{
-    Aux, Body, BondSlot, Capacity, Error, PairOut, PairSlot, Storage, WallSlot, World,
+    Aux, Body, BondSlot, Capacity, Error, PairOut, PairSlot, Parked, Storage, WallSlot, World,
 };
 
 /// Owns every array a [`World`] works in (allocated once, zeroed).
@@ -52,9 +56,50 @@ impl Arena {
             + of(&self.index)
     }
 
-    /// A world borrowing this storage.
+    /// A new, empty world in this storage.
     pub fn world(&mut self) -> Result<World<'_>, Error> {
-        World::new(Storage {
+        World::new(self.storage())
+    }
+
+    /// Continue a world parked from this storage.
+    pub fn resume(&mut self, parked: &Parked) -> Result<World<'_>, Error> {
+        World::resume(self.storage(), parked)
+    }
+
+    /// Grow (or shrink) this storage to `capacity` for the world `parked` from it by
+    /// [`World::park_to_grow`], keeping the front of every array (where that put the live
+    /// tables). Each array is reallocated to its exact new length; nothing changes when
+    /// `capacity` cannot hold the world.
+    ///
+    /// # Errors
+    ///
+    /// [`Parked::grow`]'s refusal.
+    pub fn grow(&mut self, parked: &mut Parked, capacity: Capacity) -> Result<(), Error> {
+        fn exact<T: Clone>(v: &mut Vec<T>, len: usize, zero: T) {
+            if len > v.len() {
+                v.reserve_exact(len - v.len());
+            }
+            v.resize(len, zero);
+            v.shrink_to_fit();
+        }
+        parked.grow(capacity)?;
+        let c = capacity;
+        exact(&mut self.bodies, c.particles, Body::ZERO);
+        exact(&mut self.aux, c.particles, Aux::ZERO);
+        exact(&mut self.pairs, 2 * c.pairs, PairSlot::ZERO);
+        let bonds = if c.bonds { 2 * c.pairs } else { 0 };
+        exact(&mut self.bonds, bonds, BondSlot::ZERO);
+        exact(&mut self.pair_out, c.pairs, PairOut::ZERO);
+        exact(&mut self.pairs_by_j, c.pairs, 0);
+        exact(&mut self.walls, 2 * c.wall_contacts, WallSlot::ZERO);
+        exact(&mut self.cells, c.cells + 1, 0);
+        exact(&mut self.sorted, c.particles, 0);
+        exact(&mut self.index, c.particles, 0);
+        Ok(())
+    }
+
+    fn storage(&mut self) -> Storage<'_> {
+        Storage {
             bodies: &mut self.bodies,
             aux: &mut self.aux,
             pairs: &mut self.pairs,
@@ -65,7 +110,121 @@ impl Arena {
             cells: &mut self.cells,
             sorted: &mut self.sorted,
             index: &mut self.index,
+        }
+    }
+}
+
+/// How far a run's storage may grow when a list build finds a table too small: up to
+/// [`MAX_PAIRS_PER_PARTICLE`] pair slots a particle and the memory this machine has.
+pub struct Room<'s> {
+    scene: &'s Scene,
+    particles: usize,
+}
+
+impl<'s> Room<'s> {
+    /// Room for `particles` particles of `scene`.
+    #[must_use]
+    pub fn new(scene: &'s Scene, particles: usize) -> Room<'s> {
+        Room { scene, particles }
+    }
+
+    /// The capacities that hold what `error` found did not fit, with an eighth to spare;
+    /// `None` when `error` is not a full table, `Some(Err(line))` when the grown storage
+    /// would pass the limits or not fit in memory.
+    #[must_use]
+    pub fn grown(&self, capacity: Capacity, error: &Error) -> Option<Result<Capacity, String>> {
+        let spare = |needed: usize| needed.saturating_add(needed / 8).saturating_add(64);
+        let mut grown = capacity;
+        match *error {
+            Error::PairTableFull { needed, .. } => grown.pairs = spare(needed),
+            Error::WallTableFull { needed, .. } => grown.wall_contacts = spare(needed),
+            Error::GridFull { needed, .. } => grown.cells = spare(needed),
+            _ => return None,
+        }
+        let most_pairs = (self.particles as u64)
+            .saturating_mul(MAX_PAIRS_PER_PARTICLE)
+            .saturating_add(64);
+        if grown.pairs as u64 > most_pairs.min(u64::from(u32::MAX / 2)) {
+            return Some(Err(build::explain(self.scene, self.particles, error)));
+        }
+        let what = "the kernel's storage, grown";
+        Some(
+            build::check_memory(self.scene, grown, self.particles, 0, what)
+                .map(|()| grown)
+                .map_err(|e| e.to_string()),
+        )
+    }
+}
+
+/// A world parked beside its storage, which [`Stage::grow`] enlarges: what
+/// [`crate::driver::drive`] steps.
+pub struct Stage<'s> {
+    arena: Arena,
+    parked: Parked,
+    room: Room<'s>,
+    growths: u32,
+}
+
+impl<'s> Stage<'s> {
+    /// An empty world in storage of `capacity`, allowed to grow within `room`.
+    ///
+    /// # Errors
+    ///
+    /// The kernel's refusal of the storage.
+    pub fn new(capacity: Capacity, room: Room<'s>) -> Result<Stage<'s>, Error> {
+        let mut arena = Arena::new(capacity);
+        let parked = arena.world()?.park();
+        Ok(Stage {
+            arena,
+            parked,
+            room,
+            growths: 0,
         })
+    }
+
+    /// Run `f` on the world (resumed for it, parked again after).
+    ///
+    /// # Errors
+    ///
+    /// The kernel's refusal to resume it (not expected: the storage is its own).
+    pub fn with_world<R>(&mut self, f: impl FnOnce(&mut World<'_>) -> R) -> Result<R, Error> {
+        let mut world = self.arena.resume(&self.parked)?;
+        let out = f(&mut world);
+        self.parked = world.park();
+        Ok(out)
+    }
+
+    /// The world, resumed; [`Stage::park`] it when done.
+    pub(crate) fn world(&mut self) -> Result<World<'_>, Error> {
+        self.arena.resume(&self.parked)
+    }
+
+    /// Keep the world's state (from [`World::park`]) for the next [`Stage::world`].
+    pub(crate) fn park(&mut self, parked: Parked) {
+        self.parked = parked;
+    }
+
+    /// Grow the storage of the world (parked by [`World::park_to_grow`]) to hold what
+    /// `error` found did not fit: `None` when `error` is not a full table, else the line
+    /// that says why it cannot grow, or `Ok` (resume it with [`Stage::world`]).
+    pub(crate) fn grow(&mut self, error: &Error) -> Option<Result<(), String>> {
+        let grown = match self.room.grown(self.parked.capacity(), error)? {
+            Ok(c) => c,
+            Err(line) => return Some(Err(line)),
+        };
+        Some(match self.arena.grow(&mut self.parked, grown) {
+            Ok(()) => {
+                self.growths += 1;
+                Ok(())
+            }
+            Err(e) => Err(e.to_string()),
+        })
+    }
+
+    /// Times the storage grew.
+    #[must_use]
+    pub fn growths(&self) -> u32 {
+        self.growths
     }
 }
 
@@ -94,5 +253,52 @@ mod tests {
             bonds: true,
         };
         assert_eq!(cap.storage_bytes(), u64::MAX);
+    }
+
+    #[test]
+    fn a_full_table_grows_by_an_eighth_up_to_the_limit() {
+        let crate::scene_file::LoadedScene::Plain(scene) =
+            crate::scene_file::load("bed-small").expect("preset")
+        else {
+            panic!("bed-small is a plain scene")
+        };
+        let room = Room::new(&scene, 100);
+        let cap = Capacity::for_particles(100, 1);
+        let full = |needed| Error::PairTableFull {
+            needed,
+            capacity: cap.pairs,
+        };
+        let grown = room
+            .grown(cap, &full(1600))
+            .expect("a full table")
+            .expect("room");
+        assert_eq!(grown.pairs, 1600 + 200 + 64);
+        assert_eq!(
+            (grown.particles, grown.wall_contacts),
+            (cap.particles, cap.wall_contacts)
+        );
+        let walls = Error::WallTableFull {
+            needed: 80,
+            capacity: cap.wall_contacts,
+        };
+        assert_eq!(
+            room.grown(cap, &walls)
+                .expect("full")
+                .expect("room")
+                .wall_contacts,
+            154
+        );
+        let most = 100 * MAX_PAIRS_PER_PARTICLE as usize;
+        let line = room
+            .grown(cap, &full(most))
+            .expect("a full table")
+            .expect_err("limit");
+        assert!(
+            line.contains("1024 a particle") && line.contains("skin_ratio"),
+            "{line}"
+        );
+        assert!(room
+            .grown(cap, &Error::PoolFull { capacity: 100 })
+            .is_none());
     }
 }

@@ -179,8 +179,8 @@ pub use crate::scene::{MAX_PAIRS_PER_PARTICLE, MAX_SKIN_RATIO};
 
 /// The storage capacities of `scene` for `particles` particles (largest radius `r_max` and
 /// mean radius `mean_radius`, m; `r_max = 0` when not known yet: the grid then gets the
-/// default cells) touching `walls` walls. A tiled scene's flow (a pylon scene) touches the
-/// floor, the end walls and the pylon: [`crate::scene::Tiling::wall_contacts_per_particle`] slots a particle.
+/// default cells) touching `walls` walls. First guesses: a run grows the tables a list
+/// build finds too small ([`crate::arena::Stage`]).
 #[must_use]
 pub fn capacity(
     scene: &Scene,
@@ -193,17 +193,13 @@ pub fn capacity(
     // arithmetic below exact (the estimate is then refused, never wrapped).
     let particles = particles.min(1 << 40);
     let mut capacity = Capacity::for_particles(particles, walls);
-    if let Some(t) = scene.tiling {
-        capacity.wall_contacts = particles
-            .saturating_mul(t.wall_contacts_per_particle)
-            .saturating_add(64);
-    }
+    capacity.wall_contacts = wall_capacity(particles);
     capacity.bonds = scene.bond.is_some();
     let floor = match scene.run.pairs_per_particle {
         Some(k) => particles
             .saturating_mul(usize::try_from(k).unwrap_or(usize::MAX))
             .saturating_add(64),
-        None => capacity.pairs,
+        None => 0,
     };
     capacity.pairs = pair_capacity(particles, scene.run.skin_ratio, capacity.bonds, floor);
     if r_max > 0.0 {
@@ -372,12 +368,12 @@ pub fn explain(scene: &Scene, particles: usize, err: &Error) -> String {
 #[must_use]
 pub fn explain_detail(particles: usize, err: &Error) -> String {
     match *err {
-        Error::PairTableFull { needed, capacity } => {
-            let per = (needed + needed / 4).div_ceil(particles.max(1)) + 1;
+        Error::PairTableFull { needed, .. } => {
+            let per = needed.div_ceil(particles.max(1));
             format!(
-                "the contact table is full: {needed} pairs in reach, room for {capacity}: \
-                 set [run] pairs_per_particle = {per} (the packing is denser than the estimate \
-                 from [run] skin_ratio)"
+                "{needed} pairs in reach ({per} a particle), more than the contact table may \
+                 grow to ({MAX_PAIRS_PER_PARTICLE} a particle): a smaller [run] skin_ratio, \
+                 or fewer particles piled into one place"
             )
         }
         Error::GridFull { needed, capacity } => format!(
@@ -441,19 +437,21 @@ fn gigabytes(bytes: u64) -> String {
 /// Pair slots a cohesive run adds per particle for bonds stretched beyond the contact
 /// reach (a particle's bonds are its few contacts; those stretched past the skin, fewer
 /// still).
-pub const STRETCHED_BONDS_PER_PARTICLE: usize = 2;
+pub const STRETCHED_BONDS_PER_PARTICLE: usize = 1;
 
-/// Pair-table capacity for `particles` with a neighbour skin of `skin_ratio` mean radii,
-/// at least `floor`. The pairs in reach grow with the cube of the reach 2r̄ + skin: a
-/// packing near random close packing (φ ≈ 0.64) has φ·((2r̄ + skin)/r̄)³ neighbour
-/// centres within it, half as many pairs per particle. A bond stays listed beyond that
-/// reach until it breaks (the list build keeps no other pair there), so a cohesive run
-/// gets [`STRETCHED_BONDS_PER_PARTICLE`] more.
+/// First guess of the pair-table capacity for `particles` with a neighbour skin of
+/// `skin_ratio` mean radii, at least `floor`. The pairs in reach grow with the cube of the
+/// reach 2r̄ + skin: a packing of solid fraction φ has φ·((2r̄ + skin)/r̄)³ neighbour
+/// centres within it, half as many pairs per particle. The guess takes φ = 0.45, below
+/// random close packing (0.64) because a settled granular bed lists fewer (measured at a
+/// skin of one radius: 6.15 a particle on `mini-plug`, 0.71 of the φ = 0.64 count); a
+/// bond stays listed beyond that reach until it breaks, so a cohesive run gets
+/// [`STRETCHED_BONDS_PER_PARTICLE`] more.
 #[must_use]
 pub fn pair_capacity(particles: usize, skin_ratio: f64, bonds: bool, floor: usize) -> usize {
     let reach = 2.0 + skin_ratio.max(0.0);
     // `as` saturates: a skin beyond any limit gives usize::MAX, not a wrapped count.
-    let per_particle = (0.5 * 0.64 * reach * reach * reach).ceil() as usize;
+    let per_particle = (0.5 * 0.45 * reach * reach * reach).ceil() as usize;
     let per_particle = if bonds {
         per_particle.saturating_add(STRETCHED_BONDS_PER_PARTICLE)
     } else {
@@ -462,22 +460,30 @@ pub fn pair_capacity(particles: usize, skin_ratio: f64, bonds: bool, floor: usiz
     floor.max(particles.saturating_mul(per_particle).saturating_add(64))
 }
 
+/// First guess of the wall-contact capacity for `particles`: a quarter of them within
+/// reach of a wall (a bed's floor layer and the sides; a pylon scene's floor, end walls
+/// and pylon hold fewer).
+#[must_use]
+pub fn wall_capacity(particles: usize) -> usize {
+    particles / 4 + 64
+}
+
 #[cfg(test)]
 mod tests {
     use super::pair_capacity;
 
     #[test]
     fn pair_capacity_grows_with_the_skin() {
-        // Measured: a pylon tile of 5 061 settling particles with skin_ratio 2 had 81 046
-        // pairs in reach (16.0 per particle), over the 8 per particle of the default.
-        assert!(pair_capacity(5061, 2.0, false, 0) >= 81_046);
-        // The defaults are kept where they were enough: 8 (+64) per particle at the bed's
-        // skin 0.4; with bonds, the estimate (9 at skin 1) and 2 more.
+        // 7 (+64) a particle at a skin of one radius, 8 with bonds; at a skin of two radii
+        // 15, near the 16.0 measured in reach of a settling pylon tile (5 061 particles,
+        // 81 046 pairs): the run grows the table from there.
+        assert_eq!(pair_capacity(1000, 1.0, false, 0), 7 * 1000 + 64);
+        assert_eq!(pair_capacity(1000, 1.0, true, 0), 8 * 1000 + 64);
+        assert_eq!(pair_capacity(5061, 2.0, false, 0), 15 * 5061 + 64);
+        // A scene's `[run] pairs_per_particle` is a floor.
         assert_eq!(
-            pair_capacity(1000, 0.4, false, 8 * 1000 + 64),
-            8 * 1000 + 64
+            pair_capacity(1000, 0.4, false, 20 * 1000 + 64),
+            20 * 1000 + 64
         );
-        assert_eq!(pair_capacity(1000, 1.0, false, 0), 9 * 1000 + 64);
-        assert_eq!(pair_capacity(1000, 1.0, true, 0), 11 * 1000 + 64);
     }
 }

@@ -12,6 +12,7 @@
 //! outputs.finish (all of them) → Outcome
 //! ```
 
+use crate::arena::Stage;
 use crate::error::Error;
 use crate::telemetry::FaceLoadSample;
 use crate::threads::Threads;
@@ -159,6 +160,8 @@ pub struct Outcome {
     pub max_overlap: f64,
     /// Why it stopped early (one line), and what stopped it.
     pub stopped: Option<(Stop, String)>,
+    /// Times the storage grew (a list build found a table too small).
+    pub growths: u32,
 }
 
 impl Outcome {
@@ -169,10 +172,12 @@ impl Outcome {
     }
 }
 
-/// Drive `world` for `steps` steps of `params` on `threads` (see the module doc); `dt` is
-/// the scene's time step in double precision, s; `origin` names the scene in messages.
+/// Drive the world of `stage` for `steps` steps of `params` on `threads` (see the module
+/// doc); `dt` is the scene's time step in double precision, s; `origin` names the scene
+/// in messages. A list build that finds a table too small grows the stage's storage and
+/// takes the step again (same bits as with that storage from the start).
 pub fn drive(
-    world: &mut World<'_>,
+    stage: &mut Stage<'_>,
     params: &Params,
     dt: f64,
     threads: &Threads,
@@ -190,39 +195,82 @@ pub fn drive(
             out.stopped = Some((why, line));
         }
     };
-    match world.prime(params, threads) {
+    let mut world = match stage.world() {
+        Ok(w) => w,
+        Err(e) => {
+            stop(&mut out, Stop::Kernel, format!("{origin}: {e}"));
+            return out;
+        }
+    };
+    let primed = loop {
+        match world.prime(params, threads) {
+            Ok(s) => break Ok(s),
+            Err(e) => {
+                let parked = world.park_to_grow();
+                stage.park(parked);
+                let grown = stage.grow(&e);
+                world = match stage.world() {
+                    Ok(w) => w,
+                    Err(e) => {
+                        stop(&mut out, Stop::Kernel, format!("{origin}: {e}"));
+                        return out;
+                    }
+                };
+                match grown {
+                    Some(Ok(())) => {}
+                    Some(Err(line)) => break Err(line),
+                    None => break Err(scenario.explain(&e, &world, params, 0.0)),
+                }
+            }
+        }
+    };
+    match primed {
         Ok(s) => {
             out.stats = s;
             out.max_overlap = f64::from(s.max_overlap_ratio);
         }
-        Err(e) => {
-            let line = scenario.explain(&e, world, params, 0.0);
-            stop(&mut out, Stop::Kernel, line);
-        }
+        Err(line) => stop(&mut out, Stop::Kernel, line),
     }
     // The outputs start even when the priming failed: the trace keeps its step-0 row.
-    if let Err(e) = after(world, params, dt, &out.stats, scenario, outputs, true) {
+    if let Err(e) = after(&world, params, dt, &out.stats, scenario, outputs, true) {
         stop(&mut out, Stop::Output, e.to_string());
     }
     let mut ok = out.stopped.is_none();
     let start = Instant::now();
     let mut k = 0;
     while ok && k < steps {
-        k += 1;
         match world.step(params, threads) {
             Ok(s) => {
+                k += 1;
                 out.stats = s;
                 out.rebuilds += u64::from(s.rebuilt);
                 out.max_overlap = out.max_overlap.max(f64::from(s.max_overlap_ratio));
             }
             Err(e) => {
-                let t = world.step_count() as f64 * dt;
-                let line = scenario.explain(&e, world, params, t);
-                stop(&mut out, Stop::Kernel, line);
+                // A table too small leaves the world as before the step: grow, step again.
+                let parked = world.park_to_grow();
+                stage.park(parked);
+                let grown = stage.grow(&e);
+                world = match stage.world() {
+                    Ok(w) => w,
+                    Err(e) => {
+                        stop(&mut out, Stop::Kernel, format!("{origin}: {e}"));
+                        return out;
+                    }
+                };
+                match grown {
+                    Some(Ok(())) => continue,
+                    Some(Err(line)) => stop(&mut out, Stop::Kernel, line),
+                    None => {
+                        let t = world.step_count() as f64 * dt;
+                        let line = scenario.explain(&e, &world, params, t);
+                        stop(&mut out, Stop::Kernel, line);
+                    }
+                }
                 break;
             }
         }
-        if let Err(e) = after(world, params, dt, &out.stats, scenario, outputs, false) {
+        if let Err(e) = after(&world, params, dt, &out.stats, scenario, outputs, false) {
             stop(&mut out, Stop::Output, e.to_string());
             break;
         }
@@ -239,7 +287,7 @@ pub fn drive(
     }
     out.wall_s = start.elapsed().as_secs_f64();
     let frame = Frame {
-        world,
+        world: &world,
         params,
         stats: &out.stats,
         dt,
@@ -254,6 +302,9 @@ pub fn drive(
     if let Some(e) = failed {
         stop(&mut out, Stop::Output, e.to_string());
     }
+    let parked = world.park();
+    stage.park(parked);
+    out.growths = stage.growths();
     out
 }
 

@@ -1,7 +1,7 @@
 //! A run: build the world from a scene and drive it ([`crate::driver`]) with its
 //! outputs; a pylon scene is a scenario of its own ([`crate::pylon::flow`]).
 
-use crate::arena::Arena;
+use crate::arena::{Room, Stage};
 use crate::build::{self, Built};
 use crate::driver::{self, Scenario};
 use crate::error::Error;
@@ -71,13 +71,16 @@ fn run_plain(
         capacity,
     } = build::build(scene, &particles)?;
     let threads = Threads::new(opts.threads)?;
-    let mut arena = Arena::new(capacity);
-    let mut world = arena.world().map_err(|e| e.to_string())?;
-    for s in spheres {
-        world
-            .spawn(s)
-            .map_err(|e| format!("{}: {e}", scene.origin))?;
-    }
+    let particles = spheres.len();
+    let mut stage = Stage::new(capacity, Room::new(scene, particles)).map_err(|e| e.to_string())?;
+    stage
+        .with_world(|world| {
+            spheres
+                .into_iter()
+                .try_for_each(|s| world.spawn(s).map(drop))
+        })
+        .and_then(|spawned| spawned)
+        .map_err(|e| format!("{}: {e}", scene.origin))?;
     let dt = scene.run.dt;
     let steps = match opts.length.or(scene_length(scene)) {
         Some(Length::Steps(n)) => n,
@@ -98,7 +101,7 @@ fn run_plain(
     });
     let mut outputs = Outputs::open(opts, steps, dt, setup);
     let outcome = driver::drive(
-        &mut world,
+        &mut stage,
         &params,
         dt,
         &threads,
@@ -107,14 +110,9 @@ fn run_plain(
         &mut outputs.list(None::<&mut dyn driver::Output>),
         &scene.origin,
     );
-    Ok(Summary::of(
-        &scene.origin,
-        &world,
-        &params,
-        dt,
-        &threads,
-        &outcome,
-    ))
+    let summary = stage
+        .with_world(|world| Summary::of(&scene.origin, world, &params, dt, &threads, &outcome));
+    Ok(summary.map_err(|e| format!("{}: {e}", scene.origin))?)
 }
 
 fn scene_length(scene: &Scene) -> Option<Length> {

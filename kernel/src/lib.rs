@@ -42,4 +42,4 @@ pub use storage::{
     Aux, Body, BondSlot, Capacity, InlineStorage, PairOut, PairSlot, Storage, WallSlot,
 };
 pub use stress::{ContactForce, ForceSlab, Region};
-pub use world::{Sphere, StepStats, World};
+pub use world::{Parked, Sphere, StepStats, World};

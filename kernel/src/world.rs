@@ -104,6 +104,13 @@ pub struct World<'a> {
     cells: &'a mut [u32],
     sorted: &'a mut [u32],
     index: &'a mut [u32],
+    s: State,
+}
+
+/// Everything of a world besides its storage's slices: what [`World::park`] keeps while
+/// the storage is handed back to its owner.
+#[derive(Clone, Debug)]
+struct State {
     len: usize,
     step: u64,
     time: f64,
@@ -131,6 +138,60 @@ pub struct World<'a> {
     breaks_dropped: u32,
     bonds_broken: u64,
     bonds_formed: u64,
+}
+
+/// A world without its storage ([`World::park`]): resumed in the same storage, or in that
+/// storage grown ([`World::park_to_grow`]), it steps on with the same bits.
+#[derive(Clone, Debug)]
+pub struct Parked {
+    capacity: Capacity,
+    state: State,
+}
+
+impl Parked {
+    /// The capacities of the storage it must be resumed in.
+    pub fn capacity(&self) -> Capacity {
+        self.capacity
+    }
+
+    /// Resume in storage of `capacity` instead: the storage parked by
+    /// [`World::park_to_grow`], its slices lengthened (or shortened) with their fronts
+    /// kept. Fails with [`Error::StorageMismatch`], changing nothing, when the world was
+    /// not parked to grow or `capacity` cannot hold what it holds.
+    pub fn grow(&mut self, capacity: Capacity) -> Result<(), Error> {
+        let lists = self.state.lists;
+        let short = [
+            (
+                "pairs (parked to grow)",
+                usize::from(lists.pair_half == 0),
+                1,
+            ),
+            (
+                "walls (parked to grow)",
+                usize::from(lists.wall_half == 0),
+                1,
+            ),
+            ("bodies", capacity.particles, self.capacity.particles),
+            ("pair_out", capacity.pairs, lists.pair_count),
+            ("walls", capacity.wall_contacts, lists.wall_count),
+            (
+                "bonds",
+                usize::from(capacity.bonds),
+                usize::from(self.capacity.bonds),
+            ),
+        ]
+        .into_iter()
+        .find(|&(_, len, required)| len < required);
+        if let Some((what, len, required)) = short {
+            return Err(Error::StorageMismatch {
+                what,
+                len,
+                required,
+            });
+        }
+        self.capacity = capacity;
+        Ok(())
+    }
 }
 
 impl<'a> World<'a> {
@@ -177,30 +238,90 @@ impl<'a> World<'a> {
             cells: storage.cells,
             sorted: storage.sorted,
             index: storage.index,
-            len: 0,
-            step: 0,
-            time: 0.0,
-            generation: 0,
-            lists: Lists::default(),
-            list_builds: 0,
-            spans: SpanCache::default(),
-            cut: Cut::default(),
-            dashpots_for: None,
-            list_key: None,
-            built_time: 0.0,
-            primed: false,
-            checked: None,
-            dt_crit: f64::INFINITY,
-            next_displacement: 0.0,
-            next_step: 0.0,
-            worst_overlap: 0,
-            broken: None,
-            last: StepStats::default(),
-            breaks: heapless::Vec::new(),
-            breaks_dropped: 0,
-            bonds_broken: 0,
-            bonds_formed: 0,
+            s: State {
+                len: 0,
+                step: 0,
+                time: 0.0,
+                generation: 0,
+                lists: Lists::default(),
+                list_builds: 0,
+                spans: SpanCache::default(),
+                cut: Cut::default(),
+                dashpots_for: None,
+                list_key: None,
+                built_time: 0.0,
+                primed: false,
+                checked: None,
+                dt_crit: f64::INFINITY,
+                next_displacement: 0.0,
+                next_step: 0.0,
+                worst_overlap: 0,
+                broken: None,
+                last: StepStats::default(),
+                breaks: heapless::Vec::new(),
+                breaks_dropped: 0,
+                bonds_broken: 0,
+                bonds_formed: 0,
+            },
         })
+    }
+
+    /// Set this world aside and hand its storage back: [`World::resume`] in the same
+    /// storage (untouched meanwhile) continues it where it stopped, with the same bits.
+    pub fn park(self) -> Parked {
+        Parked {
+            capacity: self.capacity(),
+            state: self.s,
+        }
+    }
+
+    /// Continue a [`World::park`]ed world in `storage`: its own storage again, grown or
+    /// not (see [`World::park_to_grow`]). The storage's capacities must be the parked
+    /// ones ([`Error::StorageMismatch`] names the first that differs).
+    pub fn resume(storage: Storage<'a>, parked: &Parked) -> Result<World<'a>, Error> {
+        let mut world = World::new(storage)?;
+        let (have, want) = (world.capacity(), parked.capacity);
+        let differs = [
+            ("bodies", have.particles, want.particles),
+            ("pair_out", have.pairs, want.pairs),
+            ("walls", 2 * have.wall_contacts, 2 * want.wall_contacts),
+            ("cells", have.cells + 1, want.cells + 1),
+            ("bonds", usize::from(have.bonds), usize::from(want.bonds)),
+        ]
+        .into_iter()
+        .find(|&(_, len, required)| len != required);
+        if let Some((what, len, required)) = differs {
+            return Err(Error::StorageMismatch {
+                what,
+                len,
+                required,
+            });
+        }
+        world.s = parked.state.clone();
+        Ok(world)
+    }
+
+    /// Set this world aside to grow its storage: like [`World::park`], after moving the
+    /// active pair, bond and wall tables to the front of their slices (each table is two
+    /// halves, the active one and the rebuild's target). The owner may then lengthen the
+    /// slices, keeping what is at their front (`Vec::resize`), and [`Parked::grow`] to
+    /// the new capacities before [`World::resume`]. Used after [`Error::PairTableFull`],
+    /// [`Error::WallTableFull`] or [`Error::GridFull`], which leave the world as it was
+    /// before the list build that found the tables too small; the grown world steps on
+    /// with the bits it would have had with that storage from the start.
+    pub fn park_to_grow(mut self) -> Parked {
+        let lists = &mut self.s.lists;
+        let half = self.pairs.len() / 2;
+        let (at, count) = (lists.pair_half * half, lists.pair_count);
+        self.pairs.copy_within(at..at + count, 0);
+        if !self.bonds.is_empty() {
+            self.bonds.copy_within(at..at + count, 0);
+        }
+        let half = self.walls.len() / 2;
+        let (at, count) = (lists.wall_half * half, lists.wall_count);
+        self.walls.copy_within(at..at + count, 0);
+        (lists.pair_half, lists.wall_half) = (0, 0);
+        self.park()
     }
 
     /// The capacities of this world's storage.
@@ -217,7 +338,7 @@ impl<'a> World<'a> {
     /// Add a sphere; returns its stable id. Fails, changing nothing, when the pool is full or
     /// the sphere is invalid.
     pub fn spawn(&mut self, s: Sphere) -> Result<u32, Error> {
-        let particle = self.len;
+        let particle = self.s.len;
         if particle >= self.bodies.len() {
             return Err(Error::PoolFull {
                 capacity: self.bodies.len(),
@@ -270,57 +391,57 @@ impl<'a> World<'a> {
             ..Aux::ZERO
         };
         self.index[particle] = particle as u32;
-        self.len += 1;
-        self.generation += 1;
-        self.primed = false;
+        self.s.len += 1;
+        self.s.generation += 1;
+        self.s.primed = false;
         Ok(particle as u32)
     }
 
     /// Number of particles.
     pub fn len(&self) -> usize {
-        self.len
+        self.s.len
     }
 
     /// Whether the world has no particles.
     pub fn is_empty(&self) -> bool {
-        self.len == 0
+        self.s.len == 0
     }
 
     /// Steps taken.
     pub fn step_count(&self) -> u64 {
-        self.step
+        self.s.step
     }
 
     /// Simulated time, s.
     pub fn time(&self) -> f64 {
-        self.time
+        self.s.time
     }
 
     /// Bonds broken and formed since the world was created.
     pub fn bond_totals(&self) -> (u64, u64) {
-        (self.bonds_broken, self.bonds_formed)
+        (self.s.bonds_broken, self.s.bonds_formed)
     }
 
     /// Where bonds broke in the last step, in pair-table order — the same for any thread
     /// count (at most [`MAX_BREAKS`]; see [`World::bond_breaks_dropped`]).
     pub fn bond_breaks(&self) -> &[BondBreak] {
-        &self.breaks
+        &self.s.breaks
     }
 
     /// Breakages of the last step beyond those kept by [`World::bond_breaks`].
     pub fn bond_breaks_dropped(&self) -> u32 {
-        self.breaks_dropped
+        self.s.breaks_dropped
     }
 
     /// Entries of the active tables: particle pairs in reach and particle–wall pairs in
     /// reach (what the capacities must hold at this state).
     pub fn listed(&self) -> (usize, usize) {
-        (self.lists.pair_count, self.lists.wall_count)
+        (self.s.lists.pair_count, self.s.lists.wall_count)
     }
 
     /// Statistics of the last step.
     pub fn last_stats(&self) -> StepStats {
-        self.last
+        self.s.last
     }
 
     /// Position of particle `id`, m (`None` past the end).
@@ -363,7 +484,7 @@ impl<'a> World<'a> {
         if let Some(k) = self.slot(id) {
             if self.bodies[k].inv_mass != 0.0 {
                 self.bodies[k].v = math::vec3(v);
-                self.primed = false;
+                self.s.primed = false;
             }
         }
     }
@@ -373,7 +494,7 @@ impl<'a> World<'a> {
         if let Some(k) = self.slot(id) {
             if self.bodies[k].inv_mass != 0.0 {
                 self.bodies[k].w = math::vec3(w);
-                self.primed = false;
+                self.s.primed = false;
             }
         }
     }
@@ -389,7 +510,7 @@ impl<'a> World<'a> {
     /// Storage slot of particle `id`.
     #[inline]
     pub(crate) fn slot(&self, id: usize) -> Option<usize> {
-        (id < self.len).then(|| self.index[id] as usize)
+        (id < self.s.len).then(|| self.index[id] as usize)
     }
 
     fn body(&self, id: usize) -> Option<&Body> {
@@ -398,23 +519,23 @@ impl<'a> World<'a> {
 
     /// Particle records in id order.
     pub(crate) fn bodies_by_id(&self) -> impl Iterator<Item = &Body> + '_ {
-        self.index[..self.len]
+        self.index[..self.s.len]
             .iter()
             .map(|&k| &self.bodies[k as usize])
     }
 
     pub(crate) fn live_bodies(&self) -> &[Body] {
-        &self.bodies[..self.len]
+        &self.bodies[..self.s.len]
     }
 
     pub(crate) fn live_aux(&self) -> &[Aux] {
-        &self.aux[..self.len]
+        &self.aux[..self.s.len]
     }
 
     /// The active pair table.
     pub(crate) fn active_pairs(&self) -> &[PairSlot] {
-        let base = self.lists.pair_half * (self.pairs.len() / 2);
-        &self.pairs[base..base + self.lists.pair_count]
+        let base = self.s.lists.pair_half * (self.pairs.len() / 2);
+        &self.pairs[base..base + self.s.lists.pair_count]
     }
 
     /// The bond states beside the active pair table (empty without bond storage).
@@ -422,19 +543,19 @@ impl<'a> World<'a> {
         if self.bonds.is_empty() {
             return &[];
         }
-        let base = self.lists.pair_half * (self.pairs.len() / 2);
-        &self.bonds[base..base + self.lists.pair_count]
+        let base = self.s.lists.pair_half * (self.pairs.len() / 2);
+        &self.bonds[base..base + self.s.lists.pair_count]
     }
 
     /// The transpose index of the active pair table (pair numbers grouped by `j`).
     pub(crate) fn pairs_by_j(&self) -> &[u32] {
-        &self.pairs_by_j[..self.lists.pair_count]
+        &self.pairs_by_j[..self.s.lists.pair_count]
     }
 
     /// The active wall-contact table.
     pub(crate) fn active_walls(&self) -> &[WallSlot] {
-        let base = self.lists.wall_half * (self.walls.len() / 2);
-        &self.walls[base..base + self.lists.wall_count]
+        let base = self.s.lists.wall_half * (self.walls.len() / 2);
+        &self.walls[base..base + self.s.lists.wall_count]
     }
 
     /// The critical time step for these parameters and the current particles, s.
@@ -457,9 +578,9 @@ impl<'a> World<'a> {
             dt: params.dt,
             dt_safety: params.dt_safety,
             has_walls: !params.walls.is_empty(),
-            generation: self.generation,
+            generation: self.s.generation,
         };
-        if self.checked == Some(key) {
+        if self.s.checked == Some(key) {
             return Ok(());
         }
         params.validate()?;
@@ -470,18 +591,18 @@ impl<'a> World<'a> {
                 required: 2 * self.pair_out.len(),
             });
         }
-        self.dt_crit = self.critical_step(params);
-        let max_dt = f64::from(params.dt_safety) * self.dt_crit;
+        self.s.dt_crit = self.critical_step(params);
+        let max_dt = f64::from(params.dt_safety) * self.s.dt_crit;
         // A step set to the bound itself passes: `dt` and `dt_safety` are stored in `Real`,
         // whose rounding can put their ratio one unit above it.
         if f64::from(params.dt) > max_dt * (1.0 + 2.0 * f64::from(Real::EPSILON)) {
             return Err(Error::TimeStepTooLarge {
                 dt: f64::from(params.dt),
                 max_dt,
-                dt_crit: self.dt_crit,
+                dt_crit: self.s.dt_crit,
             });
         }
-        self.checked = Some(key);
+        self.s.checked = Some(key);
         Ok(())
     }
 
@@ -492,8 +613,8 @@ impl<'a> World<'a> {
         self.refresh_lists(params, exec, true)?;
         let mut stats = self.evaluate(params, exec, false, false)?;
         stats.rebuilt = true;
-        self.primed = true;
-        self.last = stats;
+        self.s.primed = true;
+        self.s.last = stats;
         Ok(stats)
     }
 
@@ -515,7 +636,7 @@ impl<'a> World<'a> {
         exec: &E,
     ) -> Result<StepStats, Error> {
         self.check(params)?;
-        if self.list_key.is_none() {
+        if self.s.list_key.is_none() {
             self.refresh_lists(params, exec, true)?;
         }
         self.evaluate(params, exec, false, false)
@@ -538,17 +659,17 @@ impl<'a> World<'a> {
     ///    ([`OverlapPolicy::Measure`]).
     pub fn step<E: Executor>(&mut self, params: &Params, exec: &E) -> Result<StepStats, Error> {
         self.check(params)?;
-        if !self.primed {
+        if !self.s.primed {
             self.prime(params, exec)?;
         }
         let rebuilt = self.refresh_lists(params, exec, false)?;
 
         // The kick-drift is taken inside the evaluation (see `Shared::fused_drift`).
-        self.time += f64::from(params.dt);
+        self.s.time += f64::from(params.dt);
         let mut stats = self.evaluate(params, exec, true, true)?;
-        self.step += 1;
+        self.s.step += 1;
         stats.rebuilt = rebuilt;
-        self.last = stats;
+        self.s.last = stats;
         self.guard(params, &stats)?;
         Ok(stats)
     }
@@ -561,16 +682,16 @@ impl<'a> World<'a> {
     fn guard(&self, params: &Params, stats: &StepStats) -> Result<(), Error> {
         let (particle, cause) = match params.overlap {
             OverlapPolicy::Stop if stats.max_overlap_ratio > params.max_overlap_ratio => {
-                (self.worst_overlap, Cause::Overlap)
+                (self.s.worst_overlap, Cause::Overlap)
             }
-            OverlapPolicy::Measure => match self.broken {
+            OverlapPolicy::Measure => match self.s.broken {
                 Some(found) => found,
                 None => return Ok(()),
             },
             OverlapPolicy::Stop => return Ok(()),
         };
         Err(Error::Unstable {
-            step: self.step,
+            step: self.s.step,
             particle: self.aux[particle as usize].id,
             cause,
         })
@@ -593,7 +714,7 @@ impl World<'_> {
             skin: params.skin,
             walls: params.walls.clone(),
             dt: params.dt,
-            generation: self.generation,
+            generation: self.s.generation,
         };
         let skin = params.skin;
         let wall_speed = params
@@ -601,28 +722,28 @@ impl World<'_> {
             .iter()
             .map(|w| math::length(math::vec3(w.velocity)))
             .fold(0.0, |a: Real, b| if b > a { b } else { a });
-        let valid = self.list_key.as_ref() == Some(&key);
-        let t_new = self.time + f64::from(params.dt);
-        let wall_travel = wall_speed * (t_new - self.built_time) as Real;
+        let valid = self.s.list_key.as_ref() == Some(&key);
+        let t_new = self.s.time + f64::from(params.dt);
+        let wall_travel = wall_speed * (t_new - self.s.built_time) as Real;
         let needed = force
             || !valid
-            || 2.0 * self.next_displacement >= skin
-            || self.next_displacement + wall_travel >= skin;
+            || 2.0 * self.s.next_displacement >= skin
+            || self.s.next_displacement + wall_travel >= skin;
         if !needed {
             return Ok(false);
         }
         if valid
-            && (2.0 * self.next_step >= skin || self.next_step + wall_speed * params.dt >= skin)
+            && (2.0 * self.s.next_step >= skin || self.s.next_step + wall_speed * params.dt >= skin)
         {
             return Err(Error::Unstable {
-                step: self.step,
+                step: self.s.step,
                 particle: self.fastest_particle(params),
                 cause: Cause::TooFast,
             });
         }
-        let walls_now = wall::walls_at(params, self.time);
+        let walls_now = wall::walls_at(params, self.s.time);
         let bond_reach = self.bond_reach(params);
-        self.list_builds += 1;
+        self.s.list_builds += 1;
         neighbor::rebuild(
             exec,
             Tables {
@@ -636,17 +757,17 @@ impl World<'_> {
                 sorted: self.sorted,
                 index: self.index,
             },
-            &mut self.lists,
-            self.len,
+            &mut self.s.lists,
+            self.s.len,
             &params.domain,
             &walls_now,
             skin,
             bond_reach,
-            self.step,
+            self.s.step,
         )?;
-        self.list_key = Some(key);
-        self.built_time = self.time;
-        self.next_displacement = self.next_step;
+        self.s.list_key = Some(key);
+        self.s.built_time = self.s.time;
+        self.s.next_displacement = self.s.next_step;
         Ok(true)
     }
 
@@ -664,7 +785,7 @@ impl World<'_> {
     }
 
     fn run_drift<E: Executor>(&mut self, exec: &E, gravity: Vec3, dt: Real) {
-        let n = self.len;
+        let n = self.s.len;
         let bounds = even_bounds(n, exec.chunks());
         let bodies = split_at_bounds(&mut self.bodies[..n], &bounds);
         let aux = split_at_bounds(&mut self.aux[..n], &bounds);
@@ -688,7 +809,7 @@ impl World<'_> {
     ) -> Result<StepStats, Error> {
         let law = Law::new(params.contact);
         let images = neighbor::image_shifts(&params.domain);
-        let walls_now = wall::walls_at(params, self.time);
+        let walls_now = wall::walls_at(params, self.s.time);
         let shared = Shared {
             images: &images,
             walls_now: &walls_now,
@@ -702,24 +823,27 @@ impl World<'_> {
             forcing: params.forcing.map(|f| Forcing {
                 profile: f
                     .profile
-                    .scaled(crate::wall::ramp_motion(self.time, params.ramp_time).1),
+                    .scaled(crate::wall::ramp_motion(self.s.time, params.ramp_time).1),
                 ..f
             }),
             overlap: params.overlap,
         };
         let with_bonds = shared.bond.is_some();
-        let n = self.len;
-        let pair_count = self.lists.pair_count;
-        let pair_base = self.lists.pair_half * (self.pairs.len() / 2);
-        let wall_count = self.lists.wall_count;
-        let wall_base = self.lists.wall_half * (self.walls.len() / 2);
+        let n = self.s.len;
+        let pair_count = self.s.lists.pair_count;
+        let pair_base = self.s.lists.pair_half * (self.pairs.len() / 2);
+        let wall_count = self.s.lists.wall_count;
+        let wall_base = self.s.lists.wall_half * (self.walls.len() / 2);
 
         // Ranges of particles with about equal numbers of pair rows (the work is in the
         // pairs, and they are denser at the bottom of a bed), and the rows and wall slots
         // they own.
-        let bounds = self
-            .cut
-            .bounds(&self.aux[..n], pair_count, exec.chunks(), self.list_builds);
+        let bounds = self.s.cut.bounds(
+            &self.aux[..n],
+            pair_count,
+            exec.chunks(),
+            self.s.list_builds,
+        );
         let row_bounds: heapless::Vec<usize, { MAX_CHUNKS + 1 }> = bounds
             .iter()
             .map(|&b| {
@@ -745,7 +869,7 @@ impl World<'_> {
         let mut bond_events = BondEvents::default();
 
         // The pairs' dashpots, once per list build (or change of law).
-        if self.dashpots_for != Some((self.list_builds, params.contact)) {
+        if self.s.dashpots_for != Some((self.s.list_builds, params.contact)) {
             let pair_bounds = even_bounds(pair_count, exec.chunks());
             let mut chunks = split_at_bounds(
                 &mut self.pairs[pair_base..pair_base + pair_count],
@@ -753,7 +877,7 @@ impl World<'_> {
             );
             let bodies: &[Body] = &self.bodies[..n];
             exec.run(&mut chunks, &|c| contact::set_dashpots(c, bodies, &law));
-            self.dashpots_for = Some((self.list_builds, params.contact));
+            self.s.dashpots_for = Some((self.s.list_builds, params.contact));
         }
 
         // The fused drift, part 1: the particles cross pairs read move first.
@@ -810,7 +934,7 @@ impl World<'_> {
         }
 
         // 2. Rows, walls, closing kick (and the rest of the fused drift).
-        let spans = self.spans.spans.clone();
+        let spans = self.s.spans.spans.clone();
         let bodies = split_at_bounds(&mut self.bodies[..n], &bounds);
         let aux = split_at_bounds(&mut self.aux[..n], &bounds);
         let slots = split_at_bounds(
@@ -852,7 +976,7 @@ impl World<'_> {
         });
 
         let broken_pairs = broken_pairs(&cross_breaks, jobs.iter().map(|j| &j.breaks));
-        self.cut.record(
+        self.s.cut.record(
             jobs.iter()
                 .zip(cross_touches)
                 .map(|(j, c)| c + j.stats.pairs.contacts + j.stats.bonds.bonds),
@@ -880,17 +1004,17 @@ impl World<'_> {
         drop(jobs);
 
         // Bounds of the next drift: |x − x_ref| + |Δx| ≤ max|x − x_ref| + max|Δx|.
-        self.next_step = math::sqrt(g.max_step2);
-        self.next_displacement = math::sqrt(g.max_moved2) + self.next_step;
+        self.s.next_step = math::sqrt(g.max_step2);
+        self.s.next_displacement = math::sqrt(g.max_moved2) + self.s.next_step;
         let (max_overlap_ratio, worst) = if g.max_wall_overlap_ratio > pair_stats.max_overlap_ratio
         {
             (g.max_wall_overlap_ratio, g.worst_wall_particle)
         } else {
             (pair_stats.max_overlap_ratio, pair_stats.worst_particle)
         };
-        self.worst_overlap = worst;
+        self.s.worst_overlap = worst;
         // Ranges are in storage order: the first found is the smallest index.
-        self.broken = if pair_stats.coincident != 0 {
+        self.s.broken = if pair_stats.coincident != 0 {
             Some((pair_stats.coincident - 1, Cause::Coincident))
         } else if g.crossed.0 != 0 {
             let (k, wall) = (g.crossed.0 - 1, g.crossed.1);
@@ -909,14 +1033,14 @@ impl World<'_> {
         };
         if g.non_finite != 0 {
             return Err(Error::Unstable {
-                step: self.step + u64::from(kick),
+                step: self.s.step + u64::from(kick),
                 particle: self.aux[g.non_finite as usize - 1].id,
                 cause: Cause::NonFinite,
             });
         }
         self.record_breaks(params, bond_events.broken, kick, broken_pairs.as_deref());
-        self.bonds_broken += u64::from(bond_events.broken);
-        self.bonds_formed += u64::from(bond_events.formed);
+        self.s.bonds_broken += u64::from(bond_events.broken);
+        self.s.bonds_formed += u64::from(bond_events.formed);
         Ok(StepStats {
             bonds: bond_events.bonds,
             bonds_broken: bond_events.broken,
@@ -931,7 +1055,7 @@ impl World<'_> {
 }
 
 /// The [`Span`]s of the last cut, and the cut and list build they were found for.
-#[derive(Default)]
+#[derive(Clone, Debug, Default)]
 struct SpanCache {
     spans: heapless::Vec<Span, MAX_CHUNKS>,
     key: Option<(heapless::Vec<usize, { MAX_CHUNKS + 1 }>, u64)>,
@@ -946,12 +1070,12 @@ impl World<'_> {
                 .iter()
                 .copied()
                 .collect::<heapless::Vec<usize, { MAX_CHUNKS + 1 }>>(),
-            self.list_builds,
+            self.s.list_builds,
         );
-        if self.spans.key.as_ref() != Some(&key) {
-            let pairs = &self.pairs[pair_base..pair_base + self.lists.pair_count];
-            assemble::cross_spans(pairs, bounds, &mut self.spans.spans);
-            self.spans.key = Some(key);
+        if self.s.spans.key.as_ref() != Some(&key) {
+            let pairs = &self.pairs[pair_base..pair_base + self.s.lists.pair_count];
+            assemble::cross_spans(pairs, bounds, &mut self.s.spans.spans);
+            self.s.spans.key = Some(key);
         }
     }
 
@@ -961,12 +1085,12 @@ impl World<'_> {
         if bounds.len() <= 2 {
             return; // a single range: no cross pairs, everything drifts in the assembly
         }
-        let n = self.len;
+        let n = self.s.len;
         let bodies = split_at_bounds(&mut self.bodies[..n], bounds);
         let aux = split_at_bounds(&mut self.aux[..n], bounds);
         let mut jobs: heapless::Vec<PreDrift<'_>, MAX_CHUNKS> = heapless::Vec::new();
         for (t, (b, a)) in bodies.into_iter().zip(aux).enumerate() {
-            let span = self.spans.spans[t];
+            let span = self.s.spans.spans[t];
             let len = b.len();
             let head = (span.head as usize).saturating_sub(bounds[t]).min(len);
             let tail = (span.tail as usize)
@@ -1073,15 +1197,15 @@ impl World<'_> {
     /// `listed`, when given, holds the pair numbers of every bond broken this step in
     /// ascending order, and only those pairs are visited (the same records, fewer reads).
     fn record_breaks(&mut self, params: &Params, broken: u32, kick: bool, listed: Option<&[u32]>) {
-        self.breaks.clear();
-        self.breaks_dropped = 0;
+        self.s.breaks.clear();
+        self.s.breaks_dropped = 0;
         if broken == 0 || self.bonds.is_empty() {
             return;
         }
-        let step = self.step + u64::from(kick);
+        let step = self.s.step + u64::from(kick);
         let images = neighbor::image_shifts(&params.domain);
-        let base = self.lists.pair_half * (self.pairs.len() / 2);
-        let count = self.lists.pair_count;
+        let base = self.s.lists.pair_half * (self.pairs.len() / 2);
+        let count = self.s.lists.pair_count;
         let all = 0..count as u32;
         let visit: &mut dyn Iterator<Item = u32> = match listed {
             Some(pairs) => &mut pairs.iter().copied(),
@@ -1106,13 +1230,13 @@ impl World<'_> {
                 wall: None,
                 position: math::array(at),
             };
-            if self.breaks.push(record).is_err() {
-                self.breaks_dropped += 1;
+            if self.s.breaks.push(record).is_err() {
+                self.s.breaks_dropped += 1;
             }
         }
-        let wall_base = self.lists.wall_half * (self.walls.len() / 2);
-        let walls_now = wall::walls_at(params, self.time);
-        for slot in &mut self.walls[wall_base..wall_base + self.lists.wall_count] {
+        let wall_base = self.s.lists.wall_half * (self.walls.len() / 2);
+        let walls_now = wall::walls_at(params, self.s.time);
+        for slot in &mut self.walls[wall_base..wall_base + self.s.lists.wall_count] {
             if slot.bond.state != crate::bond::JUST_BROKEN {
                 continue;
             }
@@ -1132,8 +1256,8 @@ impl World<'_> {
                 wall: Some(slot.wall),
                 position: math::array(foot),
             };
-            if self.breaks.push(record).is_err() {
-                self.breaks_dropped += 1;
+            if self.s.breaks.push(record).is_err() {
+                self.s.breaks_dropped += 1;
             }
         }
     }

@@ -92,6 +92,10 @@ pub struct Summary {
     /// `#[serde(default)]`).
     #[serde(default)]
     pub listed_pairs: Option<u64>,
+    /// Times the kernel's storage grew during the run because a list build found a table
+    /// too small (added later with `#[serde(default)]`; each growth keeps the bits).
+    #[serde(default)]
+    pub storage_growths: Option<u32>,
     /// The pylon scene's results, for a pylon scene (flattened into the same object).
     #[serde(flatten)]
     pub pylon: Option<PylonReport>,
@@ -569,6 +573,7 @@ impl Summary {
             storage_bytes_per_particle: (!world.is_empty())
                 .then(|| world.capacity().storage_bytes() as f64 / world.len() as f64),
             listed_pairs: Some(world.listed().0 as u64),
+            storage_growths: Some(outcome.growths),
             pylon: None,
         }
     }

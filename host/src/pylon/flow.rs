@@ -19,7 +19,7 @@ use super::limits;
 use super::overlap::{self, OverlapMeter};
 use super::plan_view::PlanView;
 use super::{geometry, settle, Mode, ProfileKind, PylonScene};
-use crate::arena::Arena;
+use crate::arena::{Arena, Room, Stage};
 use crate::build::{self, Built};
 use crate::driver::{self, Length, Output, RunOptions, Samples, Scenario};
 use crate::error::Error;
@@ -159,12 +159,12 @@ pub fn run(
     let flow_box = geometry::flow_domain(ps, duration);
     params.domain = domain(&flow_box);
     let Built { mut capacity, .. } = build::build(scene, &settled.particles)?;
-    capacity.wall_contacts = settled.particles.len() * 3 + 64;
     capacity.cells = capacity
         .cells
         .max(settle::cell_count(&params, ps.grains.radius_max));
-    let mut arena = Arena::new(capacity);
-    let mut world = arena.world().map_err(FlowError::Kernel)?;
+    let room = Room::new(scene, settled.particles.len());
+    let mut stage = Stage::new(capacity, room).map_err(FlowError::Kernel)?;
+    let mut world = stage.world().map_err(FlowError::Kernel)?;
     params.ramp_time = ps.flow.ramp_time as Real;
     let start_fraction = if ps.flow.ramp_time > 0.0 { 0.0 } else { 1.0 };
     for p in &settled.particles {
@@ -180,6 +180,8 @@ pub fn run(
             })
             .map_err(|e| format!("{o}: {e}"))?;
     }
+    let parked = world.park();
+    stage.park(parked);
     let pylon_wall = params.walls.len() - 1;
     let instruments = Instruments::new(ps, pylon_wall, dt, duration);
     let overlap = OverlapMeter::new(ps, scene.run.overlap, pylon_wall, instruments.sample_every);
@@ -225,7 +227,7 @@ pub fn run(
         plan.as_mut().map(|p| p as &mut dyn Output),
     ];
     let outcome = driver::drive(
-        &mut world,
+        &mut stage,
         &params,
         dt,
         &threads,
@@ -234,6 +236,7 @@ pub fn run(
         &mut outputs.list(extra.into_iter().flatten()),
         o,
     );
+    let world = stage.world().map_err(FlowError::Kernel)?;
     let done = world.step_count();
     let flow_time = done as f64 * dt;
     let report = report(

@@ -151,7 +151,6 @@ pub fn parse(
         source_text: text.to_owned(),
         tiling: Some(Tiling {
             copies: tile.n[0].saturating_mul(tile.n[1]),
-            wall_contacts_per_particle: 3,
         }),
     };
     Ok((scene, pylon_scene))

@@ -9,7 +9,7 @@
 //! sweep settles once per packing.
 
 use super::{geometry, PylonScene};
-use crate::arena::Arena;
+use crate::arena::{Room, Stage};
 use crate::driver::{self, Scenario, Stop};
 use crate::output::summary::Summary;
 use crate::packing;
@@ -269,12 +269,14 @@ fn settle(
     progress: bool,
     generated: &[ParticleInit],
 ) -> Result<Settle, SettleError> {
-    let mut capacity = sionne_kernel::Capacity::for_particles(generated.len(), params.walls.len());
-    capacity.pairs =
-        crate::build::pair_capacity(generated.len(), scene.run.skin_ratio, false, capacity.pairs);
+    let n = generated.len();
+    let mut capacity = sionne_kernel::Capacity::for_particles(n, params.walls.len());
+    capacity.wall_contacts = crate::build::wall_capacity(n);
+    capacity.pairs = crate::build::pair_capacity(n, scene.run.skin_ratio, false, 0);
     capacity.cells = capacity.cells.max(cell_count(params, ps.grains.radius_max));
-    let mut arena = Arena::new(capacity);
-    let mut world = arena.world().map_err(SettleError::Storage)?;
+    let mut stage =
+        Stage::new(capacity, Room::new(scene, generated.len())).map_err(SettleError::Storage)?;
+    let mut world = stage.world().map_err(SettleError::Storage)?;
     for p in generated {
         world
             .spawn(Sphere {
@@ -289,11 +291,13 @@ fn settle(
                 SettleError::Kernel(super::limits::explain_setup(&e, scene, ps, params, true))
             })?;
     }
+    let parked = world.park();
+    stage.park(parked);
     let steps = (ps.flow.settle_time / f64::from(params.dt)).ceil() as u64;
     let mut bar = Progress::new(steps, progress);
     let dt = f64::from(params.dt);
     let outcome = driver::drive(
-        &mut world,
+        &mut stage,
         params,
         dt,
         threads,
@@ -302,6 +306,7 @@ fn settle(
         &mut [&mut bar],
         &scene.origin,
     );
+    let world = stage.world().map_err(SettleError::Storage)?;
     match &outcome.stopped {
         None => {}
         Some((Stop::Signal, _)) => {

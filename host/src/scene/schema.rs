@@ -33,8 +33,6 @@ pub struct Scene {
 pub struct Tiling {
     /// Copies of the tile placed across the domain.
     pub copies: usize,
-    /// Wall contacts a particle may have at once (the floor, an end wall and the obstacle).
-    pub wall_contacts_per_particle: usize,
 }
 
 /// Simulation box.
@@ -196,8 +194,8 @@ pub struct RunSpec {
     /// What large overlaps do (`overlap`: "stop", the default of plain scenes, or
     /// "measure", the default of pylon scenes).
     pub overlap: OverlapSpec,
-    /// Pair-table slots per particle (default: estimated from the skin, see
-    /// [`crate::build::pair_capacity`]); raise it when a run says the contact table is full.
+    /// Pair-table slots per particle to start with (default: a first guess from the skin,
+    /// see [`crate::build::pair_capacity`]); a list build that needs more grows the table.
     pub pairs_per_particle: Option<u64>,
 }
 
