@@ -115,11 +115,22 @@ fn reversed_ranges(
     chunks: usize,
     bond: Option<sionne_kernel::Bond>,
 ) -> (Vec<u64>, Vec<sionne_kernel::BondBreak>) {
+    reversed_ranges_with(chunks, bond, 8 * 8 * 8 * 8).0
+}
+
+/// [`reversed_ranges`] with room for `cross_pairs` outputs of the pairs that cross
+/// between ranges; also the outputs a cut into `chunks` ranges wanted at the end.
+fn reversed_ranges_with(
+    chunks: usize,
+    bond: Option<sionne_kernel::Bond>,
+    cross_pairs: usize,
+) -> ((Vec<u64>, Vec<sionne_kernel::BondBreak>), usize) {
     use sionne_kernel::{Capacity, ContactLaw, Domain, Params, Real, Sphere, DEFAULT_DT_SAFETY};
     let n = 8 * 8 * 8;
     let mut arena = sionne_host::arena::Arena::new(Capacity {
         particles: n,
         pairs: 8 * n,
+        cross_pairs,
         wall_contacts: 1,
         cells: 2 * n,
         bonds: true,
@@ -183,7 +194,7 @@ fn reversed_ranges(
             bits.extend(v.unwrap().map(|c| u64::from(c.to_bits())));
         }
     }
-    (bits, breaks)
+    ((bits, breaks), world.cross_pairs_wanted())
 }
 
 /// The fused kick-drift: particles that cross-range pairs read drift in a phase of their
@@ -193,6 +204,24 @@ fn the_fused_drift_gives_the_same_bits_for_one_to_four_ranges() {
     let one = reversed_ranges(1, None);
     for chunks in 2..=4 {
         assert!(reversed_ranges(chunks, None) == one, "{chunks} ranges");
+    }
+}
+
+/// Outputs for the cross pairs of fewer than the cut needs: the world steps on fewer
+/// ranges, with the same bits (and with none, on one range).
+#[test]
+fn too_few_cross_pair_outputs_step_on_fewer_ranges_with_the_same_bits() {
+    let bond = Some(sionne_kernel::Bond::from_cohesion(20.0));
+    let (one, none) = reversed_ranges_with(1, bond, 0);
+    assert_eq!(none, 0, "one range has no cross pairs");
+    let (_, wanted) = reversed_ranges_with(4, bond, 8 * 8 * 8 * 8);
+    assert!(
+        wanted > 0 && wanted < 8 * 8 * 8 * 4,
+        "4 ranges of a 512-sphere box want {wanted} outputs"
+    );
+    for cross in [0, wanted / 3, wanted - 1, wanted] {
+        let (bits, _) = reversed_ranges_with(4, bond, cross);
+        assert!(bits == one, "4 ranges, room for {cross} of {wanted}");
     }
 }
 

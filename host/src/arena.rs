@@ -30,7 +30,7 @@ impl Arena {
             aux: vec![Aux::ZERO; cap.particles],
             pairs: vec![PairSlot::ZERO; 2 * cap.pairs],
             bonds: vec![BondSlot::ZERO; if cap.bonds { 2 * cap.pairs } else { 0 }],
-            pair_out: vec![PairOut::ZERO; cap.pairs],
+            pair_out: vec![PairOut::ZERO; cap.cross_pairs],
             pairs_by_j: vec![0; cap.pairs],
             walls: vec![WallSlot::ZERO; 2 * cap.wall_contacts],
             cells: vec![0; cap.cells + 1],
@@ -89,7 +89,7 @@ impl Arena {
         exact(&mut self.pairs, 2 * c.pairs, PairSlot::ZERO);
         let bonds = if c.bonds { 2 * c.pairs } else { 0 };
         exact(&mut self.bonds, bonds, BondSlot::ZERO);
-        exact(&mut self.pair_out, c.pairs, PairOut::ZERO);
+        exact(&mut self.pair_out, c.cross_pairs, PairOut::ZERO);
         exact(&mut self.pairs_by_j, c.pairs, 0);
         exact(&mut self.walls, 2 * c.wall_contacts, WallSlot::ZERO);
         exact(&mut self.cells, c.cells + 1, 0);
@@ -133,7 +133,6 @@ impl<'s> Room<'s> {
     /// would pass the limits or not fit in memory.
     #[must_use]
     pub fn grown(&self, capacity: Capacity, error: &Error) -> Option<Result<Capacity, String>> {
-        let spare = |needed: usize| needed.saturating_add(needed / 8).saturating_add(64);
         let mut grown = capacity;
         match *error {
             Error::PairTableFull { needed, .. } => grown.pairs = spare(needed),
@@ -147,13 +146,36 @@ impl<'s> Room<'s> {
         if grown.pairs as u64 > most_pairs.min(u64::from(u32::MAX / 2)) {
             return Some(Err(build::explain(self.scene, self.particles, error)));
         }
-        let what = "the kernel's storage, grown";
-        Some(
-            build::check_memory(self.scene, grown, self.particles, 0, what)
-                .map(|()| grown)
-                .map_err(|e| e.to_string()),
-        )
+        Some(self.fits(grown))
     }
+
+    /// The capacities with room for `wanted` cross-pair outputs (an eighth to spare),
+    /// `None` when `capacity` has it; `Some(Err(line))` when that would not fit in memory.
+    #[must_use]
+    pub fn with_cross_pairs(
+        &self,
+        capacity: Capacity,
+        wanted: usize,
+    ) -> Option<Result<Capacity, String>> {
+        (wanted > capacity.cross_pairs).then(|| {
+            self.fits(Capacity {
+                cross_pairs: spare(wanted),
+                ..capacity
+            })
+        })
+    }
+
+    fn fits(&self, grown: Capacity) -> Result<Capacity, String> {
+        let what = "the kernel's storage, grown";
+        build::check_memory(self.scene, grown, self.particles, 0, what)
+            .map(|()| grown)
+            .map_err(|e| e.to_string())
+    }
+}
+
+/// A need and an eighth of it to spare, and 64.
+fn spare(needed: usize) -> usize {
+    needed.saturating_add(needed / 8).saturating_add(64)
 }
 
 /// A world parked beside its storage, which [`Stage::grow`] enlarges: what
@@ -208,17 +230,24 @@ impl<'s> Stage<'s> {
     /// `error` found did not fit: `None` when `error` is not a full table, else the line
     /// that says why it cannot grow, or `Ok` (resume it with [`Stage::world`]).
     pub(crate) fn grow(&mut self, error: &Error) -> Option<Result<(), String>> {
-        let grown = match self.room.grown(self.parked.capacity(), error)? {
-            Ok(c) => c,
-            Err(line) => return Some(Err(line)),
-        };
-        Some(match self.arena.grow(&mut self.parked, grown) {
-            Ok(()) => {
-                self.growths += 1;
-                Ok(())
-            }
-            Err(e) => Err(e.to_string()),
-        })
+        let grown = self.room.grown(self.parked.capacity(), error)?;
+        Some(grown.and_then(|c| self.grow_to(c)))
+    }
+
+    /// Grow the storage of the world (parked by [`World::park_to_grow`]) to hold the
+    /// cross-pair outputs it wanted ([`World::cross_pairs_wanted`]): `None` when it has
+    /// them, else as [`Stage::grow`].
+    pub(crate) fn grow_cross_pairs(&mut self, wanted: usize) -> Option<Result<(), String>> {
+        let grown = self.room.with_cross_pairs(self.parked.capacity(), wanted)?;
+        Some(grown.and_then(|c| self.grow_to(c)))
+    }
+
+    fn grow_to(&mut self, capacity: Capacity) -> Result<(), String> {
+        self.arena
+            .grow(&mut self.parked, capacity)
+            .map_err(|e| e.to_string())?;
+        self.growths += 1;
+        Ok(())
     }
 
     /// Times the storage grew.
@@ -248,6 +277,7 @@ mod tests {
         let cap = Capacity {
             particles: usize::MAX,
             pairs: usize::MAX,
+            cross_pairs: usize::MAX,
             wall_contacts: usize::MAX,
             cells: usize::MAX,
             bonds: true,

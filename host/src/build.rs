@@ -202,6 +202,9 @@ pub fn capacity(
         None => 0,
     };
     capacity.pairs = pair_capacity(particles, scene.run.skin_ratio, capacity.bonds, floor);
+    // The cross pairs' outputs: none on one thread; on more, the first step finds how
+    // many its cut needs and the run grows them ([`crate::driver::drive`]).
+    capacity.cross_pairs = 0;
     if r_max > 0.0 {
         // The grid spans the domain's periodic axes and at most the domain on the others.
         let skin = (scene.run.skin_ratio * mean_radius) as Real;

@@ -238,6 +238,7 @@ pub fn drive(
     let mut ok = out.stopped.is_none();
     let start = Instant::now();
     let mut k = 0;
+    let mut cross_refused = false;
     while ok && k < steps {
         match world.step(params, threads) {
             Ok(s) => {
@@ -245,6 +246,21 @@ pub fn drive(
                 out.stats = s;
                 out.rebuilds += u64::from(s.rebuilt);
                 out.max_overlap = out.max_overlap.max(f64::from(s.max_overlap_ratio));
+                // Room for the outputs of the pairs that cross between the threads' ranges
+                // (without it the next steps run on fewer ranges: the same bits, slower).
+                let wanted = world.cross_pairs_wanted();
+                if wanted > world.capacity().cross_pairs && !cross_refused {
+                    let parked = world.park_to_grow();
+                    stage.park(parked);
+                    cross_refused = matches!(stage.grow_cross_pairs(wanted), Some(Err(_)));
+                    world = match stage.world() {
+                        Ok(w) => w,
+                        Err(e) => {
+                            stop(&mut out, Stop::Kernel, format!("{origin}: {e}"));
+                            return out;
+                        }
+                    };
+                }
             }
             Err(e) => {
                 // A table too small leaves the world as before the step: grow, step again.

@@ -118,6 +118,72 @@ pub(crate) fn cross_spans(
     }
 }
 
+/// Where the outputs of each range's cross pairs go: range `t`'s rows from its span's tail
+/// on (pairs `lo[t]..hi[t]`, the only rows with cross pairs) map to the outputs from
+/// `at[t]`, so the outputs need room for the pairs of those rows only (none with one
+/// range).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct CrossWindows {
+    lo: [u32; MAX_CHUNKS],
+    hi: [u32; MAX_CHUNKS],
+    at: [u32; MAX_CHUNKS],
+    ranges: usize,
+    /// Outputs the windows need, in all.
+    pub total: usize,
+}
+
+impl CrossWindows {
+    /// The windows of the ranges with spans `spans` and first rows `row_bounds` (pair
+    /// numbers; one more than the ranges), the rows of each particle in `aux`.
+    pub(crate) fn new(spans: &[Span], row_bounds: &[usize], aux: &[Aux]) -> CrossWindows {
+        let mut w = CrossWindows {
+            lo: [0; MAX_CHUNKS],
+            hi: [0; MAX_CHUNKS],
+            at: [0; MAX_CHUNKS],
+            ranges: spans.len().min(MAX_CHUNKS),
+            total: 0,
+        };
+        for (t, span) in spans.iter().enumerate().take(w.ranges) {
+            let end = row_bounds[t + 1];
+            let lo = aux
+                .get(span.tail as usize)
+                .map_or(end, |a| (a.pairs.0 as usize).min(end));
+            w.lo[t] = lo as u32;
+            w.hi[t] = end as u32;
+            w.at[t] = w.total as u32;
+            w.total += end - lo;
+        }
+        w
+    }
+
+    /// The output of cross pair `k` (a pair number) of range `t`.
+    #[inline(always)]
+    pub(crate) fn slot(&self, t: usize, k: usize) -> usize {
+        k - self.lo[t] as usize + self.at[t] as usize
+    }
+
+    /// The outputs of range `t`'s window, within the outputs of every window.
+    pub(crate) fn window(&self, t: usize) -> core::ops::Range<usize> {
+        let at = self.at[t] as usize;
+        at..at + (self.hi[t] - self.lo[t]) as usize
+    }
+
+    /// The first pair of range `t`'s window.
+    pub(crate) fn first(&self, t: usize) -> usize {
+        self.lo[t] as usize
+    }
+
+    /// The output of cross pair `q` of whichever range holds it, searching from range
+    /// `*from` on (pairs are looked up in ascending order; `*from` advances).
+    #[inline(always)]
+    fn slot_of(&self, q: usize, from: &mut usize) -> usize {
+        while *from + 1 < self.ranges && q >= self.hi[*from] as usize {
+            *from += 1;
+        }
+        self.slot(*from, q)
+    }
+}
+
 /// The particles of one range that drift before the cross pairs: its head (their sums are
 /// then set from the cross contributions) and its tail (sums zeroed here).
 pub(crate) struct PreDrift<'a> {
@@ -152,11 +218,14 @@ pub(crate) struct CrossJob<'a> {
     pub end: u32,
     /// Pair number of the range's first row.
     pub pair_base: u32,
+    /// The first pair of the rows with cross pairs, counted from the range's first row.
+    pub first: usize,
     /// The bonds this pass broke.
     pub breaks: BreakLog,
     pub slots: &'a mut [PairSlot],
     /// The rows' bonds (empty without cohesion).
     pub bonds: &'a mut [BondSlot],
+    /// The outputs of the pairs from `first` on ([`CrossWindows::window`]).
     pub out: &'a mut [PairOut],
     pub stats: PairStats,
     pub events: BondEvents,
@@ -201,7 +270,13 @@ pub(crate) fn cross_pairs(job: &mut CrossJob<'_>, bodies: &[Body], shared: &Shar
     let mut stats = PairStats::default();
     let mut events = BondEvents::default();
     let with_bonds = !job.bonds.is_empty();
-    for (k, (slot, out)) in job.slots.iter_mut().zip(job.out.iter_mut()).enumerate() {
+    let first = job.first;
+    for (k, (slot, out)) in job.slots[first..]
+        .iter_mut()
+        .zip(job.out.iter_mut())
+        .enumerate()
+        .map(|(k, pair)| (first + k, pair))
+    {
         if slot.j < job.end {
             continue;
         }
@@ -229,6 +304,8 @@ pub(crate) fn cross_pairs(job: &mut CrossJob<'_>, bodies: &[Body], shared: &Shar
 
 /// One range for the assembly: its particles, rows and wall slots.
 pub(crate) struct AssembleJob<'a> {
+    /// The range's number in the cut.
+    pub range: usize,
     /// First particle (storage index).
     pub start: u32,
     /// Where the range meets the cross pairs (used with the fused drift).
@@ -252,6 +329,7 @@ pub(crate) struct AssembleJob<'a> {
 pub(crate) fn assemble(
     job: &mut AssembleJob<'_>,
     cross_out: &[PairOut],
+    windows: &CrossWindows,
     pairs_by_j: &[u32],
     shared: &Shared<'_>,
 ) {
@@ -280,11 +358,12 @@ pub(crate) fn assemble(
         } else {
             &pairs_by_j[a.pairs_as_j.0 as usize..a.pairs_as_j.1 as usize]
         };
+        let mut from = 0;
         for &q in as_j {
             if (q as usize) >= pair_base {
                 break;
             }
-            let out = &cross_out[q as usize];
+            let out = &cross_out[windows.slot_of(q as usize, &mut from)];
             force -= out.force;
             lever += out.lever;
             moment -= out.moment;
@@ -320,7 +399,7 @@ pub(crate) fn assemble(
         for k in lo as usize..hi as usize {
             let slot = &mut job.slots[k - pair_base];
             if slot.j >= end {
-                let out = &cross_out[k];
+                let out = &cross_out[windows.slot(job.range, k)];
                 let ai = &mut job.aux[p];
                 ai.force += out.force;
                 ai.torque += out.lever;

@@ -222,7 +222,10 @@ impl WallSlot {
 /// | `bodies`, `aux`, `sorted`, `index` | particle capacity N |
 /// | `pairs` | 2 × pair capacity P (active table and rebuild target) |
 /// | `bonds` | 2 × P with cohesion (beside `pairs`), or 0 without |
-/// | `pair_out`, `pairs_by_j` | P |
+/// | `pairs_by_j` | P |
+/// | `pair_out` | cross-pair capacity X: the outputs of the pairs that cross from one
+///   range of the parallel assembly to the next; 0 for one thread (see
+///   [`crate::World::cross_pairs_wanted`]) |
 /// | `walls` | 2 × wall-contact capacity W |
 /// | `cells` | cell capacity C + 1 |
 pub struct Storage<'a> {
@@ -234,7 +237,7 @@ pub struct Storage<'a> {
     pub pairs: &'a mut [PairSlot],
     /// Bond states beside the pair tables (two halves), or empty when no run has cohesion.
     pub bonds: &'a mut [BondSlot],
-    /// Per-step pair results.
+    /// Per-step results of the pairs that cross from one range to the next.
     pub pair_out: &'a mut [PairOut],
     /// Transpose index: pair numbers grouped by their `j` particle.
     pub pairs_by_j: &'a mut [u32],
@@ -257,6 +260,10 @@ pub struct Capacity {
     pub particles: usize,
     /// Particle pairs within reach.
     pub pairs: usize,
+    /// Outputs of the pairs that cross from one range of the parallel assembly to the
+    /// next (0 steps on one range; fewer than a cut needs steps on fewer ranges, with the
+    /// same bits).
+    pub cross_pairs: usize,
     /// Particle–wall pairs within reach.
     pub wall_contacts: usize,
     /// Neighbour-grid cells.
@@ -274,6 +281,7 @@ impl Capacity {
         Capacity {
             particles,
             pairs: particles * 8 + 64,
+            cross_pairs: particles * 8 + 64,
             wall_contacts: particles * if walls < 3 { walls } else { 3 } + 64,
             cells: particles * 2 + 1024,
             bonds: false,
@@ -298,7 +306,8 @@ impl Capacity {
                 if self.bonds { pairs } else { 0 },
                 2 * core::mem::size_of::<BondSlot>(),
             ))
-            .saturating_add(times(pairs, core::mem::size_of::<PairOut>() + index));
+            .saturating_add(times(pairs, index))
+            .saturating_add(times(self.cross_pairs, core::mem::size_of::<PairOut>()));
         let walls = times(self.wall_contacts, 2 * core::mem::size_of::<WallSlot>());
         let cells = times(self.cells.saturating_add(1), index);
         per_particle
@@ -314,6 +323,7 @@ pub struct InlineStorage<
     const N: usize,
     const P2: usize,
     const P: usize,
+    const X: usize,
     const W2: usize,
     const C1: usize,
 > {
@@ -321,7 +331,7 @@ pub struct InlineStorage<
     aux: [Aux; N],
     pairs: [PairSlot; P2],
     bonds: [BondSlot; P2],
-    pair_out: [PairOut; P],
+    pair_out: [PairOut; X],
     pairs_by_j: [u32; P],
     walls: [WallSlot; W2],
     cells: [u32; C1],
@@ -329,17 +339,24 @@ pub struct InlineStorage<
     index: [u32; N],
 }
 
-impl<const N: usize, const P2: usize, const P: usize, const W2: usize, const C1: usize>
-    InlineStorage<N, P2, P, W2, C1>
+impl<
+        const N: usize,
+        const P2: usize,
+        const P: usize,
+        const X: usize,
+        const W2: usize,
+        const C1: usize,
+    > InlineStorage<N, P2, P, X, W2, C1>
 {
-    /// All-zero storage. `P2` must be `2·P`, `W2` twice the wall capacity, `C1` cells + 1.
+    /// All-zero storage. `P2` must be `2·P`, `X` the cross-pair capacity (0 for one
+    /// thread), `W2` twice the wall capacity, `C1` cells + 1.
     pub const fn new() -> Self {
         InlineStorage {
             bodies: [Body::ZERO; N],
             aux: [Aux::ZERO; N],
             pairs: [PairSlot::ZERO; P2],
             bonds: [BondSlot::ZERO; P2],
-            pair_out: [PairOut::ZERO; P],
+            pair_out: [PairOut::ZERO; X],
             pairs_by_j: [0; P],
             walls: [WallSlot::ZERO; W2],
             cells: [0; C1],
@@ -365,8 +382,14 @@ impl<const N: usize, const P2: usize, const P: usize, const W2: usize, const C1:
     }
 }
 
-impl<const N: usize, const P2: usize, const P: usize, const W2: usize, const C1: usize> Default
-    for InlineStorage<N, P2, P, W2, C1>
+impl<
+        const N: usize,
+        const P2: usize,
+        const P: usize,
+        const X: usize,
+        const W2: usize,
+        const C1: usize,
+    > Default for InlineStorage<N, P2, P, X, W2, C1>
 {
     fn default() -> Self {
         Self::new()
@@ -380,7 +403,7 @@ mod tests {
 
     #[test]
     fn inline_storage_runs_a_world_without_a_heap() {
-        let mut storage: InlineStorage<8, 64, 32, 32, 513> = InlineStorage::new();
+        let mut storage: InlineStorage<8, 64, 32, 0, 32, 513> = InlineStorage::new();
         let mut world = World::new(storage.view()).unwrap();
         assert_eq!(world.capacity().particles, 8);
         for k in 0..8u8 {

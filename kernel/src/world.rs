@@ -1,10 +1,12 @@
 //! The world: particle state in caller-owned storage, and `step`, which reads as the table
 //! of contents of a time step.
 
-use crate::assemble::{self, AssembleJob, AssembleStats, CrossJob, PreDrift, Shared, Span};
+use crate::assemble::{
+    self, AssembleJob, AssembleStats, CrossJob, CrossWindows, PreDrift, Shared, Span,
+};
 use crate::bond::{BondBreak, BondEvents, BondLaw, BreakLog, MAX_BREAKS};
 use crate::contact::{self, Law, PairStats};
-use crate::cut::Cut;
+use crate::cut::{Bounds, Cut};
 use crate::error::{Cause, Error};
 use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
 use crate::integrate::{self, DriftJob};
@@ -138,6 +140,11 @@ struct State {
     breaks_dropped: u32,
     bonds_broken: u64,
     bonds_formed: u64,
+    /// The list build, thread count and output capacity the number of ranges was found
+    /// for, and that number.
+    fit: Option<((u64, usize, usize), usize)>,
+    /// Outputs the cross pairs of a cut into the executor's ranges need.
+    cross_wanted: usize,
 }
 
 /// A world without its storage ([`World::park`]): resumed in the same storage, or in that
@@ -172,7 +179,7 @@ impl Parked {
                 1,
             ),
             ("bodies", capacity.particles, self.capacity.particles),
-            ("pair_out", capacity.pairs, lists.pair_count),
+            ("pairs", capacity.pairs, lists.pair_count),
             ("walls", capacity.wall_contacts, lists.wall_count),
             (
                 "bonds",
@@ -199,7 +206,7 @@ impl<'a> World<'a> {
     /// [`Storage`]).
     pub fn new(storage: Storage<'a>) -> Result<World<'a>, Error> {
         let n = storage.bodies.len();
-        let p = storage.pair_out.len();
+        let p = storage.pairs.len() / 2;
         let check = |what, len: usize, required: usize| {
             if len < required {
                 Err(Error::StorageMismatch {
@@ -214,7 +221,6 @@ impl<'a> World<'a> {
         check("aux", storage.aux.len(), n)?;
         check("sorted", storage.sorted.len(), n)?;
         check("index", storage.index.len(), n)?;
-        check("pairs", storage.pairs.len(), 2 * p)?;
         check("pairs_by_j", storage.pairs_by_j.len(), p)?;
         if !storage.bonds.is_empty() {
             check("bonds", storage.bonds.len(), 2 * p)?;
@@ -222,7 +228,7 @@ impl<'a> World<'a> {
         check("cells", storage.cells.len(), 2)?;
         if n > u32::MAX as usize / 2 || p > u32::MAX as usize / 2 {
             return Err(Error::StorageMismatch {
-                what: "bodies/pair_out",
+                what: "bodies/pairs",
                 len: n.max(p),
                 required: u32::MAX as usize / 2,
             });
@@ -262,6 +268,8 @@ impl<'a> World<'a> {
                 breaks_dropped: 0,
                 bonds_broken: 0,
                 bonds_formed: 0,
+                fit: None,
+                cross_wanted: 0,
             },
         })
     }
@@ -283,7 +291,8 @@ impl<'a> World<'a> {
         let (have, want) = (world.capacity(), parked.capacity);
         let differs = [
             ("bodies", have.particles, want.particles),
-            ("pair_out", have.pairs, want.pairs),
+            ("pairs", 2 * have.pairs, 2 * want.pairs),
+            ("pair_out", have.cross_pairs, want.cross_pairs),
             ("walls", 2 * have.wall_contacts, 2 * want.wall_contacts),
             ("cells", have.cells + 1, want.cells + 1),
             ("bonds", usize::from(have.bonds), usize::from(want.bonds)),
@@ -324,11 +333,20 @@ impl<'a> World<'a> {
         self.park()
     }
 
+    /// Outputs the pairs that cross from one range of the parallel assembly to the next
+    /// needed at the last list build, for the executor's number of ranges: a
+    /// [`Capacity::cross_pairs`] below it steps on fewer ranges (the same bits, less in
+    /// parallel). 0 on one thread.
+    pub fn cross_pairs_wanted(&self) -> usize {
+        self.s.cross_wanted
+    }
+
     /// The capacities of this world's storage.
     pub fn capacity(&self) -> Capacity {
         Capacity {
             particles: self.bodies.len(),
-            pairs: self.pair_out.len(),
+            pairs: self.pairs.len() / 2,
+            cross_pairs: self.pair_out.len(),
             wall_contacts: self.walls.len() / 2,
             cells: self.cells.len().saturating_sub(1),
             bonds: !self.bonds.is_empty(),
@@ -584,11 +602,11 @@ impl<'a> World<'a> {
             return Ok(());
         }
         params.validate()?;
-        if params.bond.is_some() && self.bonds.len() < 2 * self.pair_out.len() {
+        if params.bond.is_some() && self.bonds.len() < 2 * (self.pairs.len() / 2) {
             return Err(Error::StorageMismatch {
                 what: "bonds (the run has cohesion)",
                 len: self.bonds.len(),
-                required: 2 * self.pair_out.len(),
+                required: 2 * (self.pairs.len() / 2),
             });
         }
         self.s.dt_crit = self.critical_step(params);
@@ -836,24 +854,9 @@ impl World<'_> {
         let wall_base = self.s.lists.wall_half * (self.walls.len() / 2);
 
         // Ranges of particles with about equal numbers of pair rows (the work is in the
-        // pairs, and they are denser at the bottom of a bed), and the rows and wall slots
-        // they own.
-        let bounds = self.s.cut.bounds(
-            &self.aux[..n],
-            pair_count,
-            exec.chunks(),
-            self.s.list_builds,
-        );
-        let row_bounds: heapless::Vec<usize, { MAX_CHUNKS + 1 }> = bounds
-            .iter()
-            .map(|&b| {
-                if b >= n {
-                    pair_count
-                } else {
-                    self.aux[b].pairs.0 as usize
-                }
-            })
-            .collect();
+        // pairs, and they are denser at the bottom of a bed), as many as the cross pairs'
+        // outputs have room for, and the rows and wall slots they own.
+        let (bounds, row_bounds, windows) = self.fitting_cut(exec.chunks(), pair_base);
         let wall_bounds: heapless::Vec<usize, { MAX_CHUNKS + 1 }> = bounds
             .iter()
             .map(|&b| {
@@ -881,7 +884,6 @@ impl World<'_> {
         }
 
         // The fused drift, part 1: the particles cross pairs read move first.
-        self.refresh_spans(&bounds, pair_base);
         if fused_drift {
             self.drift_spans(exec, &bounds, &shared);
         }
@@ -899,7 +901,11 @@ impl World<'_> {
                 &mut self.pairs[pair_base..pair_base + pair_count],
                 &row_bounds,
             );
-            let outs = split_at_bounds(&mut self.pair_out[..pair_count], &row_bounds);
+            let window_bounds: heapless::Vec<usize, { MAX_CHUNKS + 1 }> = (0..ranges)
+                .map(|t| windows.window(t).start)
+                .chain([windows.total])
+                .collect();
+            let outs = split_at_bounds(&mut self.pair_out[..windows.total], &window_bounds);
             let bonds = bond_chunks(self.bonds, with_bonds, pair_base, &row_bounds);
             let mut jobs: heapless::Vec<CrossJob<'_>, MAX_CHUNKS> = slots
                 .into_iter()
@@ -909,6 +915,7 @@ impl World<'_> {
                 .map(|(t, ((slots, out), bonds))| CrossJob {
                     end: bounds[t + 1] as u32,
                     pair_base: row_bounds[t] as u32,
+                    first: windows.first(t) - row_bounds[t],
                     breaks: BreakLog::default(),
                     slots,
                     bonds,
@@ -955,6 +962,7 @@ impl World<'_> {
             .enumerate()
             .map(
                 |(t, ((((bodies, aux), slots), walls), bonds))| AssembleJob {
+                    range: t,
                     start: bounds[t] as u32,
                     span: spans[t],
                     pair_base: row_bounds[t] as u32,
@@ -969,10 +977,10 @@ impl World<'_> {
                 },
             )
             .collect();
-        let cross_out: &[PairOut] = &self.pair_out[..pair_count];
+        let cross_out: &[PairOut] = &self.pair_out[..windows.total];
         let by_j: &[u32] = &self.pairs_by_j[..pair_count];
         exec.run(&mut jobs, &|job| {
-            assemble::assemble(job, cross_out, by_j, &shared);
+            assemble::assemble(job, cross_out, &windows, by_j, &shared);
         });
 
         let broken_pairs = broken_pairs(&cross_breaks, jobs.iter().map(|j| &j.breaks));
@@ -1062,6 +1070,49 @@ struct SpanCache {
 }
 
 impl World<'_> {
+    /// The cut of the particles into at most `chunks` ranges (fewer when the outputs of
+    /// the cross pairs would not fit: the bits are the same for any number), the first
+    /// row of each range and the end of the rows (pair numbers), and where the cross
+    /// pairs' outputs go. The number of ranges is found once per list build, thread count
+    /// and output capacity; with `chunks` ranges the outputs needed are kept
+    /// ([`World::cross_pairs_wanted`]).
+    fn fitting_cut(&mut self, chunks: usize, pair_base: usize) -> (Bounds, Bounds, CrossWindows) {
+        let n = self.s.len;
+        let pair_count = self.s.lists.pair_count;
+        let chunks = chunks.clamp(1, MAX_CHUNKS);
+        let key = (self.s.list_builds, chunks, self.pair_out.len());
+        let mut k = match self.s.fit {
+            Some((fitted, k)) if fitted == key => k,
+            _ => chunks,
+        };
+        loop {
+            let bounds = self
+                .s
+                .cut
+                .bounds(&self.aux[..n], pair_count, k, self.s.list_builds);
+            let rows: Bounds = bounds
+                .iter()
+                .map(|&b| {
+                    if b >= n {
+                        pair_count
+                    } else {
+                        self.aux[b].pairs.0 as usize
+                    }
+                })
+                .collect();
+            self.refresh_spans(&bounds, pair_base);
+            let windows = CrossWindows::new(&self.s.spans.spans, &rows, &self.aux[..n]);
+            if k == chunks {
+                self.s.cross_wanted = windows.total;
+            }
+            if windows.total <= self.pair_out.len() || k == 1 {
+                self.s.fit = Some((key, k));
+                return (bounds, rows, windows);
+            }
+            k -= 1;
+        }
+    }
+
     /// Find the spans of the cut `bounds` if the lists or the cut changed since they were
     /// last found (`pair_base`: the active pair table's first slot).
     fn refresh_spans(&mut self, bounds: &[usize], pair_base: usize) {
