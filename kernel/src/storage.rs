@@ -8,8 +8,8 @@
 //! Layout is chosen for the step's access pattern rather than by kind: the pair kernel
 //! gathers, for each pair, everything it needs of particle `j` in one [`Body`] record (one
 //! 64-byte cache line in `f32`), so the hot per-particle data is array-of-structures;
-//! per-pair state is structure-of-arrays by phase (persistent [`PairSlot`]s, per-step
-//! [`PairOut`]s).
+//! per-pair state is structure-of-arrays by phase (persistent [`PairSlot`]s, and per-step
+//! [`PairOut`]s for the pairs that cross between the parallel assembly's ranges).
 
 use crate::math::{Real, Vec3};
 
@@ -138,7 +138,8 @@ impl PairSlot {
     };
 }
 
-/// What the pair kernel wrote for one pair this step; the gather reads it.
+/// What the pair kernel wrote this step for one pair that crosses from one range of the
+/// parallel assembly to the next; the later range reads it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PairOut {
     /// Force on `i` (on `j` it is the opposite), N.
