@@ -31,6 +31,15 @@ fn a_million_particles_fit_in_heap_storage() {
     assert_eq!(stats.contacts as usize, 3 * side * side * (side - 1));
 }
 
+/// A 3 × 3 × 3 lattice of spheres of radius 40 mm, 79 mm apart: every lattice neighbour
+/// touches (54 pairs).
+fn lattice(world: &mut sionne_kernel::World<'_>) {
+    for k in 0..27usize {
+        let x = [k % 3, (k / 3) % 3, k / 9].map(|c| 0.3 + c as Real * 0.079);
+        world.spawn(Sphere::at_rest(x, 0.04, 500.0)).unwrap();
+    }
+}
+
 #[test]
 fn a_full_pair_table_is_an_error_and_changes_no_particle() {
     let mut arena = Arena::new(Capacity {
@@ -38,10 +47,7 @@ fn a_full_pair_table_is_an_error_and_changes_no_particle() {
         ..Capacity::for_particles(27, 0)
     });
     let mut world = arena.world().unwrap();
-    for k in 0..27usize {
-        let x = [k % 3, (k / 3) % 3, k / 9].map(|c| 0.3 + c as Real * 0.079);
-        world.spawn(Sphere::at_rest(x, 0.04, 500.0)).unwrap();
-    }
+    lattice(&mut world);
     let before: Vec<_> = (0..27).map(|i| world.position(i).unwrap()).collect();
     let p = params(hooke(6283.0, 2513.0, 0.0, 0.0, 0.5), 1e-4, 1.0);
     match world.step(&p, &Serial) {
@@ -181,10 +187,7 @@ fn a_world_resumes_only_in_storage_of_its_capacities() {
         ..Capacity::for_particles(27, 0)
     });
     let mut world = arena.world().unwrap();
-    for k in 0..27usize {
-        let x = [k % 3, (k / 3) % 3, k / 9].map(|c| 0.3 + c as Real * 0.079);
-        world.spawn(Sphere::at_rest(x, 0.04, 500.0)).unwrap();
-    }
+    lattice(&mut world);
     let p = params(hooke(6283.0, 2513.0, 0.0, 0.0, 0.5), 1e-4, 1.0);
     let Err(Error::PairTableFull { needed, .. }) = world.step(&p, &Serial) else {
         panic!("expected a full pair table")

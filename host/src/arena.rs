@@ -178,6 +178,15 @@ fn spare(needed: usize) -> usize {
     needed.saturating_add(needed / 8).saturating_add(64)
 }
 
+/// What a refused step left ([`Stage::after_refusal`]).
+pub(crate) enum Refused<'w> {
+    /// The storage grew: take the step again.
+    Grown(World<'w>),
+    /// The run stops, with the line that says why (`None`: not a full table, the caller
+    /// explains the kernel's error).
+    Stopped(World<'w>, Option<String>),
+}
+
 /// A world parked beside its storage, which [`Stage::grow`] enlarges: what
 /// [`crate::driver::drive`] steps.
 pub struct Stage<'s> {
@@ -216,6 +225,44 @@ impl<'s> Stage<'s> {
         Ok(out)
     }
 
+    /// After the kernel refused a step (or the priming) with `error`, the world parked by
+    /// [`World::park_to_grow`]: grown to hold what did not fit, or stopped with the line
+    /// that says why it cannot grow (`None` when `error` is not a full table).
+    ///
+    /// # Errors
+    ///
+    /// The kernel's refusal to resume it (not expected: the storage is its own).
+    pub(crate) fn after_refusal(
+        &mut self,
+        parked: Parked,
+        error: &Error,
+    ) -> Result<Refused<'_>, Error> {
+        self.parked = parked;
+        let grown = self.grow(error);
+        let world = self.world()?;
+        Ok(match grown {
+            Some(Ok(())) => Refused::Grown(world),
+            Some(Err(line)) => Refused::Stopped(world, Some(line)),
+            None => Refused::Stopped(world, None),
+        })
+    }
+
+    /// Grow the cross-pair outputs of the world parked by [`World::park_to_grow`] to the
+    /// `wanted` ones, and resume it; whether memory refused them.
+    ///
+    /// # Errors
+    ///
+    /// The kernel's refusal to resume it (not expected: the storage is its own).
+    pub(crate) fn with_cross_pairs(
+        &mut self,
+        parked: Parked,
+        wanted: usize,
+    ) -> Result<(World<'_>, bool), Error> {
+        self.parked = parked;
+        let refused = matches!(self.grow_cross_pairs(wanted), Some(Err(_)));
+        Ok((self.world()?, refused))
+    }
+
     /// The world, resumed; [`Stage::park`] it when done.
     pub(crate) fn world(&mut self) -> Result<World<'_>, Error> {
         self.arena.resume(&self.parked)
@@ -229,7 +276,7 @@ impl<'s> Stage<'s> {
     /// Grow the storage of the world (parked by [`World::park_to_grow`]) to hold what
     /// `error` found did not fit: `None` when `error` is not a full table, else the line
     /// that says why it cannot grow, or `Ok` (resume it with [`Stage::world`]).
-    pub(crate) fn grow(&mut self, error: &Error) -> Option<Result<(), String>> {
+    fn grow(&mut self, error: &Error) -> Option<Result<(), String>> {
         let grown = self.room.grown(self.parked.capacity(), error)?;
         Some(grown.and_then(|c| self.grow_to(c)))
     }
@@ -237,7 +284,7 @@ impl<'s> Stage<'s> {
     /// Grow the storage of the world (parked by [`World::park_to_grow`]) to hold the
     /// cross-pair outputs it wanted ([`World::cross_pairs_wanted`]): `None` when it has
     /// them, else as [`Stage::grow`].
-    pub(crate) fn grow_cross_pairs(&mut self, wanted: usize) -> Option<Result<(), String>> {
+    fn grow_cross_pairs(&mut self, wanted: usize) -> Option<Result<(), String>> {
         let grown = self.room.with_cross_pairs(self.parked.capacity(), wanted)?;
         Some(grown.and_then(|c| self.grow_to(c)))
     }

@@ -12,7 +12,7 @@
 //! outputs.finish (all of them) → Outcome
 //! ```
 
-use crate::arena::Stage;
+use crate::arena::{Refused, Stage};
 use crate::error::Error;
 use crate::telemetry::FaceLoadSample;
 use crate::threads::Threads;
@@ -197,29 +197,22 @@ pub fn drive(
     };
     let mut world = match stage.world() {
         Ok(w) => w,
-        Err(e) => {
-            stop(&mut out, Stop::Kernel, format!("{origin}: {e}"));
-            return out;
-        }
+        Err(e) => return stopped(out, format!("{origin}: {e}")),
     };
     let primed = loop {
         match world.prime(params, threads) {
             Ok(s) => break Ok(s),
             Err(e) => {
                 let parked = world.park_to_grow();
-                stage.park(parked);
-                let grown = stage.grow(&e);
-                world = match stage.world() {
-                    Ok(w) => w,
-                    Err(e) => {
-                        stop(&mut out, Stop::Kernel, format!("{origin}: {e}"));
-                        return out;
+                match stage.after_refusal(parked, &e) {
+                    Ok(Refused::Grown(w)) => world = w,
+                    Ok(Refused::Stopped(w, line)) => {
+                        world = w;
+                        break Err(
+                            line.unwrap_or_else(|| scenario.explain(&e, &world, params, 0.0))
+                        );
                     }
-                };
-                match grown {
-                    Some(Ok(())) => {}
-                    Some(Err(line)) => break Err(line),
-                    None => break Err(scenario.explain(&e, &world, params, 0.0)),
+                    Err(e) => return stopped(out, format!("{origin}: {e}")),
                 }
             }
         }
@@ -251,37 +244,27 @@ pub fn drive(
                 let wanted = world.cross_pairs_wanted();
                 if wanted > world.capacity().cross_pairs && !cross_refused {
                     let parked = world.park_to_grow();
-                    stage.park(parked);
-                    cross_refused = matches!(stage.grow_cross_pairs(wanted), Some(Err(_)));
-                    world = match stage.world() {
-                        Ok(w) => w,
-                        Err(e) => {
-                            stop(&mut out, Stop::Kernel, format!("{origin}: {e}"));
-                            return out;
-                        }
+                    (world, cross_refused) = match stage.with_cross_pairs(parked, wanted) {
+                        Ok(resumed) => resumed,
+                        Err(e) => return stopped(out, format!("{origin}: {e}")),
                     };
                 }
             }
             Err(e) => {
                 // A table too small leaves the world as before the step: grow, step again.
                 let parked = world.park_to_grow();
-                stage.park(parked);
-                let grown = stage.grow(&e);
-                world = match stage.world() {
-                    Ok(w) => w,
-                    Err(e) => {
-                        stop(&mut out, Stop::Kernel, format!("{origin}: {e}"));
-                        return out;
+                match stage.after_refusal(parked, &e) {
+                    Ok(Refused::Grown(w)) => {
+                        world = w;
+                        continue;
                     }
-                };
-                match grown {
-                    Some(Ok(())) => continue,
-                    Some(Err(line)) => stop(&mut out, Stop::Kernel, line),
-                    None => {
+                    Ok(Refused::Stopped(w, line)) => {
+                        world = w;
                         let t = world.step_count() as f64 * dt;
-                        let line = scenario.explain(&e, &world, params, t);
+                        let line = line.unwrap_or_else(|| scenario.explain(&e, &world, params, t));
                         stop(&mut out, Stop::Kernel, line);
                     }
+                    Err(e) => return stopped(out, format!("{origin}: {e}")),
                 }
                 break;
             }
@@ -321,6 +304,13 @@ pub fn drive(
     let parked = world.park();
     stage.park(parked);
     out.growths = stage.growths();
+    out
+}
+
+/// `out` stopped by the kernel with `line` (the world could not be resumed: nothing of it
+/// is left to finish the outputs with).
+fn stopped(mut out: Outcome, line: String) -> Outcome {
+    out.stopped.get_or_insert((Stop::Kernel, line));
     out
 }
 
