@@ -128,6 +128,7 @@ fn run_growing(start: Capacity, steps: u64, regrow_every: Option<u64>) -> (u64, 
                 continue;
             }
             Err(Error::PairTableFull { needed, .. }) => capacity.pairs = needed + 10,
+            Err(Error::HistoryFull { needed, .. }) => capacity.histories = needed + 10,
             Err(Error::WallTableFull { needed, .. }) => capacity.wall_contacts = needed + 10,
             Err(Error::GridFull { needed, .. }) => capacity.cells = needed + 10,
             Err(e) => panic!("step {done}: {e}"),
@@ -152,6 +153,7 @@ fn a_world_grown_on_full_tables_steps_on_with_the_same_bits() {
     let roomy = bonded(Capacity::for_particles(400, 1));
     let tight = bonded(Capacity {
         pairs: 16,
+        histories: 8,
         wall_contacts: 4,
         cells: 8,
         ..Capacity::for_particles(400, 1)
@@ -159,7 +161,10 @@ fn a_world_grown_on_full_tables_steps_on_with_the_same_bits() {
     let (reference, none) = run_growing(roomy, 1500, None);
     assert_eq!(none, 0, "the roomy storage never fills");
     let (grown, growths) = run_growing(tight, 1500, None);
-    assert!(growths >= 3, "pairs, walls and cells grew: {growths}");
+    assert!(
+        growths >= 4,
+        "pairs, histories, walls and cells grew: {growths}"
+    );
     assert_eq!(grown, reference, "grown {growths} times");
     let (regrown, _) = run_growing(roomy, 1500, Some(97));
     assert_eq!(
@@ -181,7 +186,7 @@ fn a_world_resumes_only_in_storage_of_its_capacities() {
         Ok(_) => panic!("resumed in storage of another capacity"),
     }
     // A lattice whose pair table is too small: the refused list build leaves the sorted
-    // old table in the second half, which only parking to grow moves to the front.
+    // old wall table in its second half, which only parking to grow moves to the front.
     let mut arena = Arena::new(Capacity {
         pairs: 4,
         ..Capacity::for_particles(27, 0)
@@ -200,7 +205,7 @@ fn a_world_resumes_only_in_storage_of_its_capacities() {
     let mut parked = world.park();
     match arena.grow(&mut parked, grown) {
         Err(Error::StorageMismatch {
-            what: "pairs (parked to grow)",
+            what: "walls (parked to grow)",
             ..
         }) => {}
         other => panic!("grew a world not parked to grow: {other:?}"),

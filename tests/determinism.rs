@@ -130,6 +130,7 @@ fn reversed_ranges_with(
     let mut arena = sionne_host::arena::Arena::new(Capacity {
         particles: n,
         pairs: 8 * n,
+        histories: 8 * n,
         cross_pairs,
         wall_contacts: 1,
         cells: 2 * n,

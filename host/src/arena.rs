@@ -14,6 +14,8 @@ pub struct Arena {
     aux: Vec<Aux>,
     pairs: Vec<PairSlot>,
     bonds: Vec<BondSlot>,
+    history: Vec<PairSlot>,
+    history_bonds: Vec<BondSlot>,
     pair_out: Vec<PairOut>,
     pairs_by_j: Vec<u32>,
     walls: Vec<WallSlot>,
@@ -28,8 +30,10 @@ impl Arena {
         Arena {
             bodies: vec![Body::ZERO; cap.particles],
             aux: vec![Aux::ZERO; cap.particles],
-            pairs: vec![PairSlot::ZERO; 2 * cap.pairs],
-            bonds: vec![BondSlot::ZERO; if cap.bonds { 2 * cap.pairs } else { 0 }],
+            pairs: vec![PairSlot::ZERO; cap.pairs],
+            bonds: vec![BondSlot::ZERO; if cap.bonds { cap.pairs } else { 0 }],
+            history: vec![PairSlot::ZERO; cap.histories],
+            history_bonds: vec![BondSlot::ZERO; if cap.bonds { cap.histories } else { 0 }],
             pair_out: vec![PairOut::ZERO; cap.cross_pairs],
             pairs_by_j: vec![0; cap.pairs],
             walls: vec![WallSlot::ZERO; 2 * cap.wall_contacts],
@@ -48,6 +52,8 @@ impl Arena {
             + of(&self.aux)
             + of(&self.pairs)
             + of(&self.bonds)
+            + of(&self.history)
+            + of(&self.history_bonds)
             + of(&self.pair_out)
             + of(&self.pairs_by_j)
             + of(&self.walls)
@@ -86,9 +92,15 @@ impl Arena {
         let c = capacity;
         exact(&mut self.bodies, c.particles, Body::ZERO);
         exact(&mut self.aux, c.particles, Aux::ZERO);
-        exact(&mut self.pairs, 2 * c.pairs, PairSlot::ZERO);
-        let bonds = if c.bonds { 2 * c.pairs } else { 0 };
-        exact(&mut self.bonds, bonds, BondSlot::ZERO);
+        exact(&mut self.pairs, c.pairs, PairSlot::ZERO);
+        exact(
+            &mut self.bonds,
+            if c.bonds { c.pairs } else { 0 },
+            BondSlot::ZERO,
+        );
+        exact(&mut self.history, c.histories, PairSlot::ZERO);
+        let history_bonds = if c.bonds { c.histories } else { 0 };
+        exact(&mut self.history_bonds, history_bonds, BondSlot::ZERO);
         exact(&mut self.pair_out, c.cross_pairs, PairOut::ZERO);
         exact(&mut self.pairs_by_j, c.pairs, 0);
         exact(&mut self.walls, 2 * c.wall_contacts, WallSlot::ZERO);
@@ -104,6 +116,8 @@ impl Arena {
             aux: &mut self.aux,
             pairs: &mut self.pairs,
             bonds: &mut self.bonds,
+            history: &mut self.history,
+            history_bonds: &mut self.history_bonds,
             pair_out: &mut self.pair_out,
             pairs_by_j: &mut self.pairs_by_j,
             walls: &mut self.walls,
@@ -136,6 +150,7 @@ impl<'s> Room<'s> {
         let mut grown = capacity;
         match *error {
             Error::PairTableFull { needed, .. } => grown.pairs = spare(needed),
+            Error::HistoryFull { needed, .. } => grown.histories = spare(needed),
             Error::WallTableFull { needed, .. } => grown.wall_contacts = spare(needed),
             Error::GridFull { needed, .. } => grown.cells = spare(needed),
             _ => return None,
@@ -324,6 +339,7 @@ mod tests {
         let cap = Capacity {
             particles: usize::MAX,
             pairs: usize::MAX,
+            histories: usize::MAX,
             cross_pairs: usize::MAX,
             wall_contacts: usize::MAX,
             cells: usize::MAX,

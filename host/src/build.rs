@@ -202,6 +202,7 @@ pub fn capacity(
         None => 0,
     };
     capacity.pairs = pair_capacity(particles, scene.run.skin_ratio, capacity.bonds, floor);
+    capacity.histories = history_capacity(capacity.pairs);
     // The cross pairs' outputs: none on one thread; on more, the first step finds how
     // many its cut needs and the run grows them ([`crate::driver::drive`]).
     capacity.cross_pairs = 0;
@@ -463,12 +464,20 @@ pub fn pair_capacity(particles: usize, skin_ratio: f64, bonds: bool, floor: usiz
     floor.max(particles.saturating_mul(per_particle).saturating_add(64))
 }
 
-/// First guess of the wall-contact capacity for `particles`: a quarter of them within
-/// reach of a wall (a bed's floor layer and the sides; a pylon scene's floor, end walls
-/// and pylon hold fewer).
+/// First guess of the history capacity for a pair table of `pairs` slots: the touching
+/// and bonded pairs, a quarter to two fifths of the listed ones (measured at a skin of
+/// one radius: 26 % on `mini-plug`, 40 % on the peer bed); a run that needs more grows it.
+#[must_use]
+pub fn history_capacity(pairs: usize) -> usize {
+    pairs / 10 * 3 + 64
+}
+
+/// First guess of the wall-contact capacity for `particles`: an eighth of them within
+/// reach of a wall (measured: 0.11 a particle at the end of `mini-plug`, its floor, end
+/// walls and pylon); a run that needs more grows it.
 #[must_use]
 pub fn wall_capacity(particles: usize) -> usize {
-    particles / 4 + 64
+    particles / 8 + 64
 }
 
 #[cfg(test)]

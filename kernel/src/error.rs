@@ -84,6 +84,14 @@ pub enum Error {
         /// Capacity of the pair storage.
         capacity: usize,
     },
+    /// The history table cannot hold every listed pair with a contact history or a bond
+    /// state (checked before a list build changes anything).
+    HistoryFull {
+        /// Pairs with a history.
+        needed: usize,
+        /// Capacity of the history storage.
+        capacity: usize,
+    },
     /// The particle–wall contact table cannot hold every particle–wall pair in reach.
     WallTableFull {
         /// Entries that were needed.
@@ -169,6 +177,11 @@ impl fmt::Display for Error {
             Error::PairTableFull { needed, capacity } => write!(
                 f,
                 "contact table full: {needed} pairs in reach, capacity {capacity}: raise the pair capacity"
+            ),
+            Error::HistoryFull { needed, capacity } => write!(
+                f,
+                "history table full: {needed} pairs with a contact history or bond, capacity \
+                 {capacity}: raise the history capacity"
             ),
             Error::WallTableFull { needed, capacity } => write!(
                 f,

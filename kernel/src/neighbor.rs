@@ -19,12 +19,10 @@ use crate::params::Domain;
 use crate::storage::{Aux, Body, BondSlot, PairSlot, WallSlot};
 use crate::wall::WallNow;
 
-/// Which halves of the double-buffered tables are active, and how full they are.
+/// How full the tables are, and which half of the double-buffered wall table is active.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Lists {
-    /// Active half of the pair table (0 or 1).
-    pub pair_half: usize,
-    /// Pairs in the active half.
+    /// Pairs in the pair table.
     pub pair_count: usize,
     /// Active half of the wall table (0 or 1).
     pub wall_half: usize,
@@ -38,6 +36,8 @@ pub(crate) struct Tables<'w> {
     pub aux: &'w mut [Aux],
     pub pairs: &'w mut [PairSlot],
     pub bonds: &'w mut [BondSlot],
+    pub history: &'w mut [PairSlot],
+    pub history_bonds: &'w mut [BondSlot],
     pub pairs_by_j: &'w mut [u32],
     pub walls: &'w mut [WallSlot],
     pub cells: &'w mut [u32],
@@ -98,11 +98,14 @@ pub(crate) fn wrap(domain: &Domain, x: Vec3) -> Vec3 {
 /// Rebuild both lists for the first `n` particles, renumbering them in cell order.
 ///
 /// Steps: plan the grid (read-only; errors leave everything untouched); counting-sort the
-/// particles by cell; carry the old tables over to the new numbering (sorted again by
-/// `(i, j)`, into the inactive halves); permute the particle records into cell order and
-/// wrap them into the periodic box — a renumbering of the same physical state; search the
-/// pairs; merge the histories. If a table overflows, the renumbered old tables become the
-/// active ones again (still describing the state) and the lists are marked stale.
+/// particles by cell; check that the old pairs with a history fit in the history table
+/// (else refuse, untouched); carry the old tables over to the new numbering (the pairs
+/// with a history sorted by `(i, j)` into the history table, the wall table into its
+/// inactive half); permute the particle records into cell order and wrap them into the
+/// periodic box — a renumbering of the same physical state; search the pairs into the
+/// pair table; merge the histories. If a table overflows, the renumbered old tables become
+/// the active ones again (the pair table as its pairs with a history: the others carry
+/// nothing and the next build finds them again) and the lists stay stale.
 pub(crate) fn rebuild<E: Executor>(
     exec: &E,
     t: Tables<'_>,
@@ -150,32 +153,43 @@ pub(crate) fn rebuild<E: Executor>(
     for (k, &old) in sorted.iter().enumerate() {
         t.index[t.aux[old as usize].id as usize] = k as u32;
     }
-    let pair_cap = t.pairs.len() / 2;
+    // The old pairs with a history are set aside while the search fills the pair table:
+    // refuse, with the old numbering back, before anything else changes if they do not
+    // fit. A pair renumbered the other way round has its shear negated (a zero then
+    // becomes a negative zero, which is carried as it is).
+    let bonded = t.bonds.len() >= t.pairs.len() && !t.pairs.is_empty();
+    let old_pair_count = lists.pair_count;
+    let bond_count = if bonded { old_pair_count } else { 0 };
+    let (index, aux) = (&*t.index, &*t.aux);
+    let with_history = t.pairs[..old_pair_count]
+        .iter()
+        .enumerate()
+        .filter(|&(k, slot)| {
+            let new = |p: u32| index[aux[p as usize].id as usize];
+            let flip = new(slot.i) > new(slot.j);
+            let shear = slot.shear.map(|c| if flip { -c } else { c });
+            has_history(&shear, t.bonds.get(k).filter(|_| bonded))
+        })
+        .count();
+    if with_history > t.history.len() || (bonded && t.history_bonds.len() < with_history) {
+        for (p, a) in t.aux[..n].iter().enumerate() {
+            t.index[a.id as usize] = p as u32;
+        }
+        return Err(Error::HistoryFull {
+            needed: with_history,
+            capacity: t.history.len(),
+        });
+    }
+    let pair_cap = t.pairs.len();
     let wall_cap = t.walls.len() / 2;
-    let (pairs_a, pairs_b) = t.pairs.split_at_mut(pair_cap);
     let (walls_a, walls_b) = t.walls.split_at_mut(wall_cap);
-    let (active_pairs, spare_pairs) = if lists.pair_half == 0 {
-        (pairs_a, pairs_b)
-    } else {
-        (pairs_b, pairs_a)
-    };
     let (active_walls, spare_walls) = if lists.wall_half == 0 {
         (walls_a, walls_b)
     } else {
         (walls_b, walls_a)
     };
-    let bonded = t.bonds.len() >= 2 * pair_cap && pair_cap > 0;
-    let (bonds_a, bonds_b) = if bonded {
-        t.bonds.split_at_mut(pair_cap)
-    } else {
-        (&mut [][..], &mut [][..])
-    };
-    let (active_bonds, spare_bonds) = if lists.pair_half == 0 {
-        (bonds_a, bonds_b)
-    } else {
-        (bonds_b, bonds_a)
-    };
-    let old_pairs = &mut active_pairs[..lists.pair_count];
+    let (pairs, bonds) = (&mut *t.pairs, &mut t.bonds[..bond_count]);
+    let old_pairs = &mut pairs[..old_pair_count];
     let (index, aux) = (&*t.index, &*t.aux);
     in_chunks(exec, old_pairs, &mut [], &|pairs, _| {
         for slot in pairs {
@@ -192,46 +206,40 @@ pub(crate) fn rebuild<E: Executor>(
         b.x = wrap(domain, b.x);
         a.x_ref = b.x;
     }
-    let old_pair_count = lists.pair_count;
-    let bond_count = if bonded { old_pair_count } else { 0 };
     let bodies = &*t.bodies;
-    in_chunks(
-        exec,
-        old_pairs,
-        &mut active_bonds[..bond_count],
-        &|pairs, bonds| {
-            for (k, slot) in pairs.iter_mut().enumerate() {
-                if slot.i > slot.j {
-                    core::mem::swap(&mut slot.i, &mut slot.j);
-                    slot.shear = slot.shear.map(|c| -c);
-                    if let Some(bond) = bonds.get_mut(k) {
-                        *bond = bond.flipped();
-                    }
+    in_chunks(exec, old_pairs, &mut *bonds, &|pairs, bonds| {
+        for (k, slot) in pairs.iter_mut().enumerate() {
+            if slot.i > slot.j {
+                core::mem::swap(&mut slot.i, &mut slot.j);
+                slot.shear = slot.shear.map(|c| -c);
+                if let Some(bond) = bonds.get_mut(k) {
+                    *bond = bond.flipped();
                 }
-                slot.image =
-                    nearest_image(&bodies[slot.i as usize], &bodies[slot.j as usize], domain);
             }
-        },
-    );
+            slot.image = nearest_image(&bodies[slot.i as usize], &bodies[slot.j as usize], domain);
+        }
+    });
     let old_wall_count = lists.wall_count;
-    sort_pairs(
-        old_pairs,
-        &mut spare_pairs[..old_pair_count],
-        (&active_bonds[..bond_count], &mut spare_bonds[..bond_count]),
+    // The old pairs with a history, sorted by `(i, j)`, into the history table: all the
+    // new table takes over from the old one.
+    let history_count = sort_histories(
+        (&*old_pairs, &*bonds),
+        (&mut *t.history, &mut *t.history_bonds),
         &mut t.aux[..n],
     );
+    let history = &t.history[..history_count];
+    let history_bonds = &t.history_bonds[..if bonded { history_count } else { 0 }];
     sort_walls(
         old_walls,
         &mut spare_walls[..old_wall_count],
         &mut t.aux[..n],
     );
-    // The sorted old tables now live in the spare halves: make them the active ones until
+    // The sorted old wall table now lives in the spare half: make it the active one until
     // the new tables are complete.
-    lists.pair_half ^= 1;
     lists.wall_half ^= 1;
-    let new_pairs = active_pairs;
+    let new_pairs = pairs;
     let new_walls = active_walls;
-    let new_bonds = active_bonds;
+    let new_bonds = &mut *t.bonds;
 
     // Search, in parallel over ranges of cells, each into its own slab of the new table;
     // then the slabs are closed up. The result does not depend on the ranges.
@@ -251,10 +259,10 @@ pub(crate) fn rebuild<E: Executor>(
         })
         .collect();
     // Beyond the contact reach, within the bond reach: only the pairs the old table holds
-    // with a bond state (`aux[..].pairs` are the sorted old table's rows now).
+    // with a bond state (`aux[..].pairs` are the history table's rows now).
     let bond_states = (bonded && bond_reach > 0.0).then(|| BondStates {
-        pairs: &spare_pairs[..old_pair_count],
-        bonds: &spare_bonds[..old_pair_count],
+        pairs: history,
+        bonds: history_bonds,
         aux: &t.aux[..n],
         contact_skin: skin,
     });
@@ -307,14 +315,16 @@ pub(crate) fn rebuild<E: Executor>(
     }
     let new_wall_count = count;
     if new_pair_count > pair_cap || new_wall_count > wall_cap {
-        // Keep the renumbered old tables active; they still describe the state.
-        lists.pair_count = old_pair_count;
+        // The renumbered old tables become the active ones again: the old wall table as it
+        // was, the pair table as the old pairs with a history (the others carry nothing; a
+        // list build is due, and finds them again).
+        let count = history.len();
+        new_pairs[..count].copy_from_slice(history);
+        new_bonds[..history_bonds.len()].copy_from_slice(history_bonds);
+        lists.pair_count = count;
         lists.wall_count = old_wall_count;
-        let (old_pairs, old_walls) = (
-            &spare_pairs[..old_pair_count],
-            &spare_walls[..old_wall_count],
-        );
-        index_pairs(exec, old_pairs, &mut t.aux[..n], t.pairs_by_j);
+        let old_walls = &spare_walls[..old_wall_count];
+        index_pairs(exec, &new_pairs[..count], &mut t.aux[..n], t.pairs_by_j);
         index_walls(old_walls, &mut t.aux[..n]);
         return Err(if new_pair_count > pair_cap {
             Error::PairTableFull {
@@ -334,7 +344,7 @@ pub(crate) fn rebuild<E: Executor>(
     let new_bond_count = if bonded { new_pair_count } else { 0 };
     carry_histories(
         exec,
-        (&spare_pairs[..old_pair_count], &spare_bonds[..bond_count]),
+        (history, history_bonds),
         &mut new_pairs[..new_pair_count],
         &mut new_bonds[..new_bond_count],
     );
@@ -351,7 +361,6 @@ pub(crate) fn rebuild<E: Executor>(
         t.pairs_by_j,
     );
     index_walls(&new_walls[..new_wall_count], &mut t.aux[..n]);
-    lists.pair_half ^= 1;
     lists.pair_count = new_pair_count;
     lists.wall_half ^= 1;
     lists.wall_count = new_wall_count;
@@ -424,36 +433,45 @@ fn nearest_image(a: &Body, b: &Body, domain: &Domain) -> u8 {
     code
 }
 
-/// Counting sort of pairs (and their bonds, when `bonds` hold any) by `i` (stable), then
-/// by `j` within each `i`, from `src` to `dst`; `aux[..].pairs` is used as scratch.
-fn sort_pairs(
-    src: &[PairSlot],
-    dst: &mut [PairSlot],
-    bonds: (&[BondSlot], &mut [BondSlot]),
+/// Whether a listed pair has a state the next list build must carry: a shear displacement
+/// (any bit set, so that a negated zero is carried as it was) or a bond state.
+fn has_history(shear: &[Real; 3], bond: Option<&BondSlot>) -> bool {
+    shear.iter().any(|c| c.to_bits() != 0) || bond.is_some_and(|b| *b != BondSlot::ZERO)
+}
+
+/// The pairs of `src` with a history ([`has_history`]; their bonds, when `src_bonds`
+/// holds any), sorted by `i` (stable) and then by `j` within each `i`, into `dst`; returns
+/// how many. `aux[..].pairs` is left holding their rows in `dst`.
+fn sort_histories(
+    (src, src_bonds): (&[PairSlot], &[BondSlot]),
+    (dst, dst_bonds): (&mut [PairSlot], &mut [BondSlot]),
     aux: &mut [Aux],
-) {
-    let (bond_src, bond_dst) = bonds;
-    let with_bonds = !bond_src.is_empty();
+) -> usize {
+    let with_bonds = !src_bonds.is_empty();
+    let kept = |k: usize| has_history(&src[k].shear, src_bonds.get(k));
+    let mut count = 0;
     counting_sort(
         src.len(),
         aux,
-        |k| src[k].i as usize,
+        |k| kept(k).then_some(src[k].i as usize),
         |a| &mut a.pairs,
         |k, d| {
             dst[d] = src[k];
             if with_bonds {
-                bond_dst[d] = bond_src[k];
+                dst_bonds[d] = src_bonds[k];
             }
+            count += 1;
         },
     );
     for a in aux.iter() {
         let row = a.pairs.0 as usize..a.pairs.1 as usize;
         if with_bonds {
-            sort_by_j(&mut dst[row.clone()], &mut bond_dst[row]);
+            sort_by_j(&mut dst[row.clone()], &mut dst_bonds[row]);
         } else {
             sort_by_j(&mut dst[row], &mut []);
         }
     }
+    count
 }
 
 /// Counting sort of wall contacts by particle (stable, so walls stay ascending), from `src`
@@ -462,7 +480,7 @@ fn sort_walls(src: &[WallSlot], dst: &mut [WallSlot], aux: &mut [Aux]) {
     counting_sort(
         src.len(),
         aux,
-        |k| src[k].particle as usize,
+        |k| Some(src[k].particle as usize),
         |a| &mut a.walls,
         |k, d| {
             dst[d] = src[k];
@@ -470,20 +488,21 @@ fn sort_walls(src: &[WallSlot], dst: &mut [WallSlot], aux: &mut [Aux]) {
     );
 }
 
-/// Stable counting sort of `len` entries by a particle index: `place(k, d)` moves entry k
-/// to position d; leaves in `range(aux[p])` the range of particle p's entries.
+/// Stable counting sort of `len` entries by a particle index (`None`: left out):
+/// `place(k, d)` moves entry k to position d; leaves in `range(aux[p])` the range of
+/// particle p's entries.
 fn counting_sort(
     len: usize,
     aux: &mut [Aux],
-    particle: impl Fn(usize) -> usize,
+    particle: impl Fn(usize) -> Option<usize>,
     range: impl Fn(&mut Aux) -> &mut (u32, u32),
     mut place: impl FnMut(usize, usize),
 ) {
     for a in aux.iter_mut() {
         *range(a) = (0, 0);
     }
-    for k in 0..len {
-        range(&mut aux[particle(k)]).1 += 1;
+    for p in (0..len).filter_map(&particle) {
+        range(&mut aux[p]).1 += 1;
     }
     let mut start = 0u32;
     for a in aux.iter_mut() {
@@ -493,9 +512,11 @@ fn counting_sort(
         start += count;
     }
     for k in 0..len {
-        let r = range(&mut aux[particle(k)]);
-        place(k, r.1 as usize);
-        r.1 += 1;
+        if let Some(p) = particle(k) {
+            let r = range(&mut aux[p]);
+            place(k, r.1 as usize);
+            r.1 += 1;
+        }
     }
 }
 

@@ -221,8 +221,10 @@ impl WallSlot {
 /// | slice | length |
 /// |---|---|
 /// | `bodies`, `aux`, `sorted`, `index` | particle capacity N |
-/// | `pairs` | 2 × pair capacity P (active table and rebuild target) |
-/// | `bonds` | 2 × P with cohesion (beside `pairs`), or 0 without |
+/// | `pairs` | pair capacity P |
+/// | `bonds` | P with cohesion (beside `pairs`), or 0 without |
+/// | `history`, `history_bonds` | history capacity H (the pairs with a contact history or a
+///   bond state, set aside during a list build); `history_bonds` 0 without cohesion |
 /// | `pairs_by_j` | P |
 /// | `pair_out` | cross-pair capacity X: the outputs of the pairs that cross from one
 ///   range of the parallel assembly to the next; 0 for one thread (see
@@ -234,10 +236,15 @@ pub struct Storage<'a> {
     pub bodies: &'a mut [Body],
     /// Cold particle records.
     pub aux: &'a mut [Aux],
-    /// Pair tables (two halves).
+    /// The pair table.
     pub pairs: &'a mut [PairSlot],
-    /// Bond states beside the pair tables (two halves), or empty when no run has cohesion.
+    /// Bond states beside the pair table, or empty when no run has cohesion.
     pub bonds: &'a mut [BondSlot],
+    /// Where a list build keeps the pairs with a history (a shear displacement or a bond
+    /// state) while it searches the new pairs into the pair table.
+    pub history: &'a mut [PairSlot],
+    /// Their bond states (empty when no run has cohesion).
+    pub history_bonds: &'a mut [BondSlot],
     /// Per-step results of the pairs that cross from one range to the next.
     pub pair_out: &'a mut [PairOut],
     /// Transpose index: pair numbers grouped by their `j` particle.
@@ -261,6 +268,8 @@ pub struct Capacity {
     pub particles: usize,
     /// Particle pairs within reach.
     pub pairs: usize,
+    /// Pairs with a contact history or a bond state, kept aside through a list build.
+    pub histories: usize,
     /// Outputs of the pairs that cross from one range of the parallel assembly to the
     /// next (0 steps on one range; fewer than a cut needs steps on fewer ranges, with the
     /// same bits).
@@ -282,6 +291,7 @@ impl Capacity {
         Capacity {
             particles,
             pairs: particles * 8 + 64,
+            histories: particles * 8 + 64,
             cross_pairs: particles * 8 + 64,
             wall_contacts: particles * if walls < 3 { walls } else { 3 } + 64,
             cells: particles * 2 + 1024,
@@ -302,12 +312,14 @@ impl Capacity {
         let per_particle = times(p, core::mem::size_of::<Body>())
             .saturating_add(times(p, core::mem::size_of::<Aux>()))
             .saturating_add(times(p, 2 * index));
-        let per_pair = times(pairs, 2 * core::mem::size_of::<PairSlot>())
-            .saturating_add(times(
-                if self.bonds { pairs } else { 0 },
-                2 * core::mem::size_of::<BondSlot>(),
-            ))
-            .saturating_add(times(pairs, index))
+        let bond = if self.bonds {
+            core::mem::size_of::<BondSlot>()
+        } else {
+            0
+        };
+        let slot = core::mem::size_of::<PairSlot>();
+        let per_pair = times(pairs, slot + bond + index)
+            .saturating_add(times(self.histories, slot + bond))
             .saturating_add(times(self.cross_pairs, core::mem::size_of::<PairOut>()));
         let walls = times(self.wall_contacts, 2 * core::mem::size_of::<WallSlot>());
         let cells = times(self.cells.saturating_add(1), index);
@@ -322,16 +334,18 @@ impl Capacity {
 /// can live in a `static` (in `.bss`, not a copied image) on a target without a heap.
 pub struct InlineStorage<
     const N: usize,
-    const P2: usize,
     const P: usize,
+    const H: usize,
     const X: usize,
     const W2: usize,
     const C1: usize,
 > {
     bodies: [Body; N],
     aux: [Aux; N],
-    pairs: [PairSlot; P2],
-    bonds: [BondSlot; P2],
+    pairs: [PairSlot; P],
+    bonds: [BondSlot; P],
+    history: [PairSlot; H],
+    history_bonds: [BondSlot; H],
     pair_out: [PairOut; X],
     pairs_by_j: [u32; P],
     walls: [WallSlot; W2],
@@ -342,21 +356,23 @@ pub struct InlineStorage<
 
 impl<
         const N: usize,
-        const P2: usize,
         const P: usize,
+        const H: usize,
         const X: usize,
         const W2: usize,
         const C1: usize,
-    > InlineStorage<N, P2, P, X, W2, C1>
+    > InlineStorage<N, P, H, X, W2, C1>
 {
-    /// All-zero storage. `P2` must be `2·P`, `X` the cross-pair capacity (0 for one
+    /// All-zero storage: `P` pairs, `H` histories, `X` cross-pair outputs (0 for one
     /// thread), `W2` twice the wall capacity, `C1` cells + 1.
     pub const fn new() -> Self {
         InlineStorage {
             bodies: [Body::ZERO; N],
             aux: [Aux::ZERO; N],
-            pairs: [PairSlot::ZERO; P2],
-            bonds: [BondSlot::ZERO; P2],
+            pairs: [PairSlot::ZERO; P],
+            bonds: [BondSlot::ZERO; P],
+            history: [PairSlot::ZERO; H],
+            history_bonds: [BondSlot::ZERO; H],
             pair_out: [PairOut::ZERO; X],
             pairs_by_j: [0; P],
             walls: [WallSlot::ZERO; W2],
@@ -373,6 +389,8 @@ impl<
             aux: &mut self.aux,
             pairs: &mut self.pairs,
             bonds: &mut self.bonds,
+            history: &mut self.history,
+            history_bonds: &mut self.history_bonds,
             pair_out: &mut self.pair_out,
             pairs_by_j: &mut self.pairs_by_j,
             walls: &mut self.walls,
@@ -385,12 +403,12 @@ impl<
 
 impl<
         const N: usize,
-        const P2: usize,
         const P: usize,
+        const H: usize,
         const X: usize,
         const W2: usize,
         const C1: usize,
-    > Default for InlineStorage<N, P2, P, X, W2, C1>
+    > Default for InlineStorage<N, P, H, X, W2, C1>
 {
     fn default() -> Self {
         Self::new()
@@ -404,7 +422,7 @@ mod tests {
 
     #[test]
     fn inline_storage_runs_a_world_without_a_heap() {
-        let mut storage: InlineStorage<8, 64, 32, 0, 32, 513> = InlineStorage::new();
+        let mut storage: InlineStorage<8, 32, 32, 0, 32, 513> = InlineStorage::new();
         let mut world = World::new(storage.view()).unwrap();
         assert_eq!(world.capacity().particles, 8);
         for k in 0..8u8 {

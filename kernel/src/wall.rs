@@ -570,7 +570,7 @@ mod tests {
     /// A sphere driven by a constant load into a square prism 0.2 m wide: the push of the
     /// face it entered by holds it up to the medial axis.
     fn drive_through(policy: OverlapPolicy) -> (Error, Real) {
-        let mut storage: InlineStorage<2, 16, 8, 0, 8, 513> = InlineStorage::new();
+        let mut storage: InlineStorage<2, 8, 8, 0, 8, 513> = InlineStorage::new();
         let mut world = World::new(storage.view()).unwrap();
         let params = world_params(policy);
         world

@@ -100,6 +100,8 @@ pub struct World<'a> {
     aux: &'a mut [Aux],
     pairs: &'a mut [PairSlot],
     bonds: &'a mut [BondSlot],
+    history: &'a mut [PairSlot],
+    history_bonds: &'a mut [BondSlot],
     pair_out: &'a mut [PairOut],
     pairs_by_j: &'a mut [u32],
     walls: &'a mut [WallSlot],
@@ -169,11 +171,6 @@ impl Parked {
         let lists = self.state.lists;
         let short = [
             (
-                "pairs (parked to grow)",
-                usize::from(lists.pair_half == 0),
-                1,
-            ),
-            (
                 "walls (parked to grow)",
                 usize::from(lists.wall_half == 0),
                 1,
@@ -206,7 +203,7 @@ impl<'a> World<'a> {
     /// [`Storage`]).
     pub fn new(storage: Storage<'a>) -> Result<World<'a>, Error> {
         let n = storage.bodies.len();
-        let p = storage.pairs.len() / 2;
+        let p = storage.pairs.len();
         let check = |what, len: usize, required: usize| {
             if len < required {
                 Err(Error::StorageMismatch {
@@ -223,7 +220,12 @@ impl<'a> World<'a> {
         check("index", storage.index.len(), n)?;
         check("pairs_by_j", storage.pairs_by_j.len(), p)?;
         if !storage.bonds.is_empty() {
-            check("bonds", storage.bonds.len(), 2 * p)?;
+            check("bonds", storage.bonds.len(), p)?;
+            check(
+                "history_bonds",
+                storage.history_bonds.len(),
+                storage.history.len(),
+            )?;
         }
         check("cells", storage.cells.len(), 2)?;
         if n > u32::MAX as usize / 2 || p > u32::MAX as usize / 2 {
@@ -238,6 +240,8 @@ impl<'a> World<'a> {
             aux: storage.aux,
             pairs: storage.pairs,
             bonds: storage.bonds,
+            history: storage.history,
+            history_bonds: storage.history_bonds,
             pair_out: storage.pair_out,
             pairs_by_j: storage.pairs_by_j,
             walls: storage.walls,
@@ -291,7 +295,8 @@ impl<'a> World<'a> {
         let (have, want) = (world.capacity(), parked.capacity);
         let differs = [
             ("bodies", have.particles, want.particles),
-            ("pairs", 2 * have.pairs, 2 * want.pairs),
+            ("pairs", have.pairs, want.pairs),
+            ("history", have.histories, want.histories),
             ("pair_out", have.cross_pairs, want.cross_pairs),
             ("walls", 2 * have.wall_contacts, 2 * want.wall_contacts),
             ("cells", have.cells + 1, want.cells + 1),
@@ -320,16 +325,10 @@ impl<'a> World<'a> {
     /// with the bits it would have had with that storage from the start.
     pub fn park_to_grow(mut self) -> Parked {
         let lists = &mut self.s.lists;
-        let half = self.pairs.len() / 2;
-        let (at, count) = (lists.pair_half * half, lists.pair_count);
-        self.pairs.copy_within(at..at + count, 0);
-        if !self.bonds.is_empty() {
-            self.bonds.copy_within(at..at + count, 0);
-        }
         let half = self.walls.len() / 2;
         let (at, count) = (lists.wall_half * half, lists.wall_count);
         self.walls.copy_within(at..at + count, 0);
-        (lists.pair_half, lists.wall_half) = (0, 0);
+        lists.wall_half = 0;
         self.park()
     }
 
@@ -345,7 +344,8 @@ impl<'a> World<'a> {
     pub fn capacity(&self) -> Capacity {
         Capacity {
             particles: self.bodies.len(),
-            pairs: self.pairs.len() / 2,
+            pairs: self.pairs.len(),
+            histories: self.history.len(),
             cross_pairs: self.pair_out.len(),
             wall_contacts: self.walls.len() / 2,
             cells: self.cells.len().saturating_sub(1),
@@ -552,8 +552,7 @@ impl<'a> World<'a> {
 
     /// The active pair table.
     pub(crate) fn active_pairs(&self) -> &[PairSlot] {
-        let base = self.s.lists.pair_half * (self.pairs.len() / 2);
-        &self.pairs[base..base + self.s.lists.pair_count]
+        &self.pairs[..self.s.lists.pair_count]
     }
 
     /// The bond states beside the active pair table (empty without bond storage).
@@ -561,8 +560,7 @@ impl<'a> World<'a> {
         if self.bonds.is_empty() {
             return &[];
         }
-        let base = self.s.lists.pair_half * (self.pairs.len() / 2);
-        &self.bonds[base..base + self.s.lists.pair_count]
+        &self.bonds[..self.s.lists.pair_count]
     }
 
     /// The transpose index of the active pair table (pair numbers grouped by `j`).
@@ -602,11 +600,11 @@ impl<'a> World<'a> {
             return Ok(());
         }
         params.validate()?;
-        if params.bond.is_some() && self.bonds.len() < 2 * (self.pairs.len() / 2) {
+        if params.bond.is_some() && self.bonds.len() < self.pairs.len() {
             return Err(Error::StorageMismatch {
                 what: "bonds (the run has cohesion)",
                 len: self.bonds.len(),
-                required: 2 * (self.pairs.len() / 2),
+                required: self.pairs.len(),
             });
         }
         self.s.dt_crit = self.critical_step(params);
@@ -769,6 +767,8 @@ impl World<'_> {
                 aux: self.aux,
                 pairs: self.pairs,
                 bonds: self.bonds,
+                history: self.history,
+                history_bonds: self.history_bonds,
                 pairs_by_j: self.pairs_by_j,
                 walls: self.walls,
                 cells: self.cells,
@@ -849,7 +849,7 @@ impl World<'_> {
         let with_bonds = shared.bond.is_some();
         let n = self.s.len;
         let pair_count = self.s.lists.pair_count;
-        let pair_base = self.s.lists.pair_half * (self.pairs.len() / 2);
+        let pair_base = 0;
         let wall_count = self.s.lists.wall_count;
         let wall_base = self.s.lists.wall_half * (self.walls.len() / 2);
 
@@ -1255,7 +1255,6 @@ impl World<'_> {
         }
         let step = self.s.step + u64::from(kick);
         let images = neighbor::image_shifts(&params.domain);
-        let base = self.s.lists.pair_half * (self.pairs.len() / 2);
         let count = self.s.lists.pair_count;
         let all = 0..count as u32;
         let visit: &mut dyn Iterator<Item = u32> = match listed {
@@ -1263,10 +1262,7 @@ impl World<'_> {
             None => &mut all.into_iter(),
         };
         for k in visit {
-            let (slot, bond) = (
-                &self.pairs[base + k as usize],
-                &mut self.bonds[base + k as usize],
-            );
+            let (slot, bond) = (&self.pairs[k as usize], &mut self.bonds[k as usize]);
             if bond.state != crate::bond::JUST_BROKEN {
                 continue;
             }
