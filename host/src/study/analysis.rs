@@ -127,8 +127,10 @@ pub struct Run {
     pub face: Option<Face>,
     /// The summary's within-run SE(p̄), Pa: `pressure_depth_average_se_pa` where the
     /// summary has it, else from the cells' own SEs `pressure_se_pa`, √(Σ SE_k²)/K (None
-    /// when a cell has none).
-    pub pressure_batch_se_pa: Option<f64>,
+    /// when a cell has none). Each is the summary's estimate by its `se_rule`: the larger
+    /// of the batch-means SE and the autocorrelation one, or batch means alone in
+    /// summaries without `se_rule`.
+    pub pressure_within_se_pa: Option<f64>,
     /// How the summary's SEs were estimated (`se_rule`; None: batch means alone, in
     /// summaries from before it).
     pub se_rule: Option<String>,
@@ -301,7 +303,7 @@ pub fn runs(
                         pressure_se_pa: l.pressure_se_pa,
                     })
                 }),
-                pressure_batch_se_pa: p.and_then(|p| p.pressure_depth_average_se_pa).or_else(
+                pressure_within_se_pa: p.and_then(|p| p.pressure_depth_average_se_pa).or_else(
                     || {
                         let se: Option<Vec<f64>> = p
                             .map_or(&[][..], |p| p.sensors.as_slice())

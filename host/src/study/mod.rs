@@ -370,7 +370,7 @@ pub(crate) mod fixture {
             max_overlap_ratio: None,
             study: None,
             face: None,
-            pressure_batch_se_pa: None,
+            pressure_within_se_pa: None,
             se_rule: None,
             non_finite: false,
             params: [

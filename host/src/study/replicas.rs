@@ -8,7 +8,7 @@
 //! - **run-to-run SE** = s/√N, s the standard deviation over the runs (N − 1 in the
 //!   denominator; None for N < 2);
 //! - **within-run SE** of the mean = √(Σ SE_i²)/N from each run's own SE (the summary's
-//!   SE of p̄, [`super::analysis::Run::pressure_batch_se_pa`], where it has one, else the
+//!   SE of p̄, [`super::analysis::Run::pressure_within_se_pa`], where it has one, else the
 //!   report's n_eff rule; the face load's SE — batch means alone in summaries without
 //!   `se_rule`);
 //! - **ratio** run-to-run / within-run: near 1 when each run's SE holds the run-to-run
@@ -165,7 +165,7 @@ fn group(runs: &[&Run]) -> Group {
     };
     let pressure = spread(&|r| {
         r.pressure_pa
-            .map(|p| (p, r.pressure_batch_se_pa.or(r.pressure_se_pa)))
+            .map(|p| (p, r.pressure_within_se_pa.or(r.pressure_se_pa)))
     });
     let pressure_mid = spread(&|r| {
         let s = r.study?;

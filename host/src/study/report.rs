@@ -568,7 +568,7 @@ fn face_load(s: &mut String, f: &Findings) {
             fmt_num(face.pressure_mean_pa * 1e-3),
             opt(face.pressure_se_pa, 1e-3),
             opt(r.pressure_pa, 1e-3),
-            opt(r.pressure_batch_se_pa.or(r.pressure_se_pa), 1e-3),
+            opt(r.pressure_within_se_pa.or(r.pressure_se_pa), 1e-3),
             opt(r.study.and_then(|x| x.pressure_mid_pa), 1e-3),
             opt(r.study.and_then(|x| x.pressure_mid_se_pa), 1e-3)
         );
@@ -1194,7 +1194,7 @@ fn definitions(s: &mut String, f: &Findings) {
     let with_se: Vec<&Run> = f
         .runs
         .iter()
-        .filter(|r| r.usable() && r.pressure_batch_se_pa.is_some())
+        .filter(|r| r.usable() && r.pressure_within_se_pa.is_some())
         .collect();
     let batch_only = with_se.iter().filter(|r| r.se_rule.is_none()).count();
     let here = if with_se.is_empty() {
