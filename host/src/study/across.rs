@@ -191,14 +191,10 @@ fn page(all: &[(String, Findings)], figures: &[Figure]) -> String {
                 .find(|a| a.id == r.id)
                 .map_or_else(|| "–".to_owned(), |a| a.verdict().text());
             let key = crate::study::analysis::grid_key(r);
-            let change = f.standoff_changes.iter().find(|c| {
-                matches!(c.from, From::LowerVelocity(_))
-                    && key.is_some_and(|(p, uk, sk)| {
-                        c.profile == p
-                            && (c.velocity_mps * 1e6).round() as i64 == uk
-                            && (c.sigma_coh_pa * 1e3).round() as i64 == sk
-                    })
-            });
+            let change = f
+                .standoff_changes
+                .iter()
+                .find(|c| matches!(c.from, From::LowerVelocity(_)) && Some(c.key) == key);
             let _ = writeln!(
                 s,
                 "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",

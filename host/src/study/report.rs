@@ -738,9 +738,9 @@ fn standoff_changes(s: &mut String, f: &Findings) {
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {}{} |",
-            c.profile.name(),
-            fmt_num(c.velocity_mps),
-            fmt_num(c.sigma_coh_pa * 1e-3),
+            c.profile().name(),
+            fmt_num(c.velocity_mps()),
+            fmt_num(c.sigma_coh_pa() * 1e-3),
             from,
             fmt_num(c.standoff_m),
             fmt_num(c.from_m),

@@ -174,12 +174,8 @@ pub enum From {
 /// A change of a group's standoff (first threshold) from another group's.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Change {
-    /// Profile.
-    pub profile: Profile,
-    /// Depth-averaged imposed velocity, m/s.
-    pub velocity_mps: f64,
-    /// Cohesion, Pa.
-    pub sigma_coh_pa: f64,
+    /// The group's grid point: its profile, velocity and cohesion.
+    pub key: GridKey,
     /// What it is measured from.
     pub from: From,
     /// The group's standoff, m.
@@ -193,6 +189,24 @@ pub struct Change {
 }
 
 impl Change {
+    /// Profile.
+    #[must_use]
+    pub fn profile(&self) -> Profile {
+        self.key.0
+    }
+
+    /// Depth-averaged imposed velocity, m/s.
+    #[must_use]
+    pub fn velocity_mps(&self) -> f64 {
+        self.key.1 as f64 * 1e-6
+    }
+
+    /// Cohesion, Pa.
+    #[must_use]
+    pub fn sigma_coh_pa(&self) -> f64 {
+        self.key.2 as f64 * 1e-3
+    }
+
     /// The change, m, to the micrometre (the means are of whole slabs; what is below is
     /// rounding).
     #[must_use]
@@ -206,17 +220,14 @@ impl Change {
 /// and from the next lower velocity.
 #[must_use]
 pub fn changes(groups: &BTreeMap<GridKey, GroupStandoff>) -> Vec<Change> {
-    let change =
-        |&(profile, uk, sk): &GridKey, a: &GroupStandoff, b: &GroupStandoff, from| Change {
-            profile,
-            velocity_mps: uk as f64 * 1e-6,
-            sigma_coh_pa: sk as f64 * 1e-3,
-            from,
-            standoff_m: a.mean_m,
-            from_m: b.mean_m,
-            se_m: a.se_m().zip(b.se_m()).map(|(x, y)| x.hypot(y)),
-            lower_bound: a.lower_bound || b.lower_bound,
-        };
+    let change = |&key: &GridKey, a: &GroupStandoff, b: &GroupStandoff, from| Change {
+        key,
+        from,
+        standoff_m: a.mean_m,
+        from_m: b.mean_m,
+        se_m: a.se_m().zip(b.se_m()).map(|(x, y)| x.hypot(y)),
+        lower_bound: a.lower_bound || b.lower_bound,
+    };
     let mut out = Vec::new();
     for (k, a) in groups {
         let (profile, uk, sk) = *k;
@@ -351,6 +362,7 @@ mod tests {
         assert_eq!(c[1].from, From::LowerVelocity(2.0));
         assert!((c[1].delta_m() + 0.02).abs() < 1e-12);
         assert_eq!(c[2].from, From::LowerVelocity(4.0));
-        assert!((c[2].velocity_mps - 8.0).abs() < 1e-12);
+        assert!((c[2].velocity_mps() - 8.0).abs() < 1e-12);
+        assert_eq!(c[2].key, (Profile::Plug, 8_000_000, 0));
     }
 }
