@@ -92,6 +92,22 @@ pub struct Outline {
     pub centre_y_m: f64,
 }
 
+impl Outline {
+    /// Whether the plan point (x, y) (scene coordinates, m) lies inside the pylon's plan:
+    /// the wedge from the tip, then the body to the back, across the width.
+    #[must_use]
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        let (dx, dy, half) = (
+            x - self.leading_edge_m,
+            (y - self.centre_y_m).abs(),
+            0.5 * self.width_m,
+        );
+        (0.0..=self.length_m).contains(&dx)
+            && dy <= half
+            && (dx >= self.wedge_depth_m || dy <= half * dx / self.wedge_depth_m)
+    }
+}
+
 /// One case's coordinates and scene facts.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Facts {

@@ -139,15 +139,9 @@ impl PlanDomain {
     #[must_use]
     pub fn filled(&self) -> BTreeSet<(i64, i64)> {
         let mut out = self.cells.clone();
-        let (Some(i0), Some(i1), Some(j0), Some(j1)) = (
-            self.cells.iter().map(|c| c.0).min(),
-            self.cells.iter().map(|c| c.0).max(),
-            self.cells.iter().map(|c| c.1).min(),
-            self.cells.iter().map(|c| c.1).max(),
-        ) else {
+        let Some(((i0, i1), (j0, j1))) = bounds_with_margin(&self.cells) else {
             return out;
         };
-        let (i0, i1, j0, j1) = (i0 - 1, i1 + 1, j0 - 1, j1 + 1);
         let open = |c: &(i64, i64)| !self.cells.contains(c) && !self.solid.contains(c);
         let mut outside = BTreeSet::new();
         let mut queue: VecDeque<(i64, i64)> = (i0..=i1)
@@ -210,16 +204,18 @@ impl PlanDomain {
     }
 }
 
-/// Whether the plan point (x, y) (scene coordinates, m) lies inside the pylon's plan.
-fn inside_pylon(o: &Outline, x: f64, y: f64) -> bool {
-    let (dx, dy, half) = (
-        x - o.leading_edge_m,
-        (y - o.centre_y_m).abs(),
-        0.5 * o.width_m,
+/// The bounding box of `cells` grown by one cell on every side, as ((i0, i1), (j0, j1)),
+/// both ends in it (None without cells).
+fn bounds_with_margin(cells: &BTreeSet<(i64, i64)>) -> Option<((i64, i64), (i64, i64))> {
+    let (i0, i1) = (
+        cells.iter().map(|c| c.0).min()?,
+        cells.iter().map(|c| c.0).max()?,
     );
-    (0.0..=o.length_m).contains(&dx)
-        && dy <= half
-        && (dx >= o.wedge_depth_m || dy <= half * dx / o.wedge_depth_m)
+    let (j0, j1) = (
+        cells.iter().map(|c| c.1).min()?,
+        cells.iter().map(|c| c.1).max()?,
+    );
+    Some(((i0 - 1, i1 + 1), (j0 - 1, j1 + 1)))
 }
 
 /// The mobilized domain in plan of the contacts `chains` of a run whose median contact
@@ -300,16 +296,13 @@ pub fn mobilized(
             origin[1] + (j as f64 + 0.5) * cell_m,
         )
     };
-    let span = |f: fn(&(i64, i64)) -> i64| {
-        let v = cells.iter().map(f);
-        (v.clone().min().unwrap_or(0) - 1, v.max().unwrap_or(0) + 1)
-    };
-    let ((a0, a1), (b0, b1)) = (span(|c| c.0), span(|c| c.1));
+    // without cells, the box of the cell at the origin
+    let ((a0, a1), (b0, b1)) = bounds_with_margin(&cells).unwrap_or(((-1, 1), (-1, 1)));
     let solid = (a0..=a1)
         .flat_map(|i| (b0..=b1).map(move |j| (i, j)))
         .filter(|&(i, j)| {
             let (x, y) = centre(i, j);
-            inside_pylon(outline, x, y)
+            outline.contains(x, y)
         })
         .collect();
     let cut_upstream = cells
@@ -392,7 +385,7 @@ mod tests {
                     5.0 + (f64::from(i) + 0.5) * 0.1,
                     1.0 + (f64::from(j) + 0.5) * 0.1,
                 );
-                if inside_pylon(&outline, x, y) {
+                if outline.contains(x, y) {
                     continue;
                 }
                 let weak = i == -2 && j == 0;
@@ -414,7 +407,7 @@ mod tests {
         // no edge runs inside the pylon or along its wedge faces
         for &((x0, y0), (x1, y1)) in &edges {
             let (mx, my) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-            let probe = |dx: f64, dy: f64| inside_pylon(&outline, mx + dx, my + dy);
+            let probe = |dx: f64, dy: f64| outline.contains(mx + dx, my + dy);
             let against_pylon =
                 probe(0.05, 0.0) || probe(-0.05, 0.0) || probe(0.0, 0.05) || probe(0.0, -0.05);
             assert!(
@@ -430,6 +423,16 @@ mod tests {
             .filter(|e| (e.0 .0 - 4.6).abs() < 1e-9 && (e.1 .0 - 4.6).abs() < 1e-9)
             .count();
         assert_eq!(upstream, 8, "{edges:?}");
+    }
+
+    #[test]
+    fn the_box_of_the_cells_has_one_cell_of_margin_and_none_without_cells() {
+        let cells: BTreeSet<(i64, i64)> = [(-3, 2), (0, -1), (1, 0)].into_iter().collect();
+        assert_eq!(bounds_with_margin(&cells), Some(((-4, 2), (-2, 3))));
+        assert_eq!(bounds_with_margin(&BTreeSet::new()), None);
+        let o = pylon();
+        assert!(o.contains(5.5, 1.0) && o.contains(5.35, 1.29));
+        assert!(!o.contains(4.99, 1.0) && !o.contains(5.1, 1.2) && !o.contains(6.01, 1.0));
     }
 
     #[test]
