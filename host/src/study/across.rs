@@ -181,7 +181,7 @@ fn page(all: &[(String, Findings)], figures: &[Figure]) -> String {
     );
     let num = |x: Option<f64>, k: f64| x.map_or_else(|| "–".to_owned(), |x| fmt_num(x * k));
     for (_, f) in all {
-        let inertial = resolution::against_inertial(&f.merged, f.opts.density_kg_m3);
+        let inertial = &f.comparisons.against_inertial;
         for ((g, r), st) in f.groups.iter().zip(&f.merged).zip(&f.group_standoffs) {
             let Some(v) = r.study.filter(|_| r.usable()) else {
                 continue;
@@ -216,10 +216,7 @@ fn page(all: &[(String, Findings)], figures: &[Figure]) -> String {
                         num(x.se_m(), 1.0)
                     )
                 ),
-                change.map_or_else(
-                    || "–".to_owned(),
-                    |c| crate::study::resolution::verdict(c.delta_m(), c.se_m)
-                ),
+                change.map_or_else(|| "–".to_owned(), |c| c.verdict().text()),
             );
         }
     }

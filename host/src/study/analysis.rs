@@ -27,6 +27,7 @@
 use super::definitions::{self, StudyValues};
 use super::facts::{Facts, Profile};
 use super::load::{CaseRecord, HalfWindow, Status};
+use super::resolution::Verdict;
 use super::Notes;
 use std::collections::BTreeMap;
 
@@ -490,6 +491,16 @@ impl Decomposition {
             _ => None,
         }
     }
+
+    /// The amplification against 1 (no amplification); None for the cohesionless run
+    /// itself, which has nothing to compare.
+    #[must_use]
+    pub fn verdict(&self) -> Option<Verdict> {
+        (self.id != self.cohesionless_id).then_some(Verdict {
+            effect: self.amplification - 1.0,
+            se: self.amplification_se,
+        })
+    }
 }
 
 /// The decomposition of every grid run that has a cohesionless partner (itself included
@@ -627,6 +638,17 @@ pub struct Slope {
     pub slope: f64,
     /// Standard error of the slope from the runs' SE(p̄) (None when a run has none).
     pub standard_error: Option<f64>,
+}
+
+impl Slope {
+    /// The slope against 2 (purely inertial).
+    #[must_use]
+    pub fn verdict(&self) -> Verdict {
+        Verdict {
+            effect: self.slope - 2.0,
+            se: self.standard_error,
+        }
+    }
 }
 
 /// One run in a slope fit: U (m/s), p̄ (Pa), SE(p̄) (Pa).

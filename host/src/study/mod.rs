@@ -120,6 +120,9 @@ pub struct Findings {
     pub group_standoffs: Vec<Vec<standoff::GroupStandoff>>,
     /// The changes of the groups' first-threshold standoffs across cohesion and velocity.
     pub standoff_changes: Vec<standoff::Change>,
+    /// The other headline comparisons of the groups (p at mid-depth, the face load), made
+    /// once for the report's tables and its tally.
+    pub comparisons: resolution::Comparisons,
     /// Per run (same order as `runs`): p̄ over the window's halves (None for runs without
     /// them).
     pub steadiness: Vec<Option<steadiness::Steadiness>>,
@@ -246,6 +249,7 @@ pub fn analyse(study: Study, opts: ReportOptions) -> Findings {
         notes.push("no case ran to the end with pressures: nothing to compare".into());
     }
     let stability = (study.sweep.kind == Kind::Stability).then(|| stability::classify(&runs));
+    let comparisons = resolution::Comparisons::of(&merged, opts.density_kg_m3);
     let steadiness = runs.iter().map(steadiness::of).collect();
     Findings {
         study,
@@ -259,6 +263,7 @@ pub fn analyse(study: Study, opts: ReportOptions) -> Findings {
         standoffs,
         group_standoffs,
         standoff_changes,
+        comparisons,
         steadiness,
         accuracy,
         stability,

@@ -2,7 +2,7 @@
 //! `charts/NAME.png`), the findings and the definitions. No absolute path is written:
 //! paths in case errors and in the scene name are cut to their file name.
 
-use super::analysis::{fmt_num, fmt_sig, lowest_velocity_amplification, Run, SLOPE_POINTS};
+use super::analysis::{fmt_num, fmt_sig, lowest_velocity_amplification, Run, Slope, SLOPE_POINTS};
 use super::charts::Figure;
 use super::load::{Kind, Status};
 use super::resolution::{self, verdict};
@@ -384,11 +384,7 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
             fmt_num(d.cohesive_pa * 1e-3),
             fmt_num(d.amplification),
             opt(d.amplification_se, 1.0),
-            if d.id == d.cohesionless_id {
-                "–".to_owned()
-            } else {
-                verdict(d.amplification - 1.0, d.amplification_se)
-            },
+            d.verdict().map_or_else(|| "–".to_owned(), |v| v.text()),
             opt(d.bond_number, 1.0),
             opt(d.froude, 1.0),
             opt(d.bo_over_fr(), 1.0),
@@ -447,7 +443,7 @@ fn reference(s: &mut String, f: &Findings, place: &mut Placer) {
                 fmt_num(d.velocity_mps),
                 fmt_num(d.amplification),
                 opt(d.amplification_se, 1.0),
-                verdict(d.amplification - 1.0, d.amplification_se),
+                d.verdict().map_or_else(|| "–".to_owned(), |v| v.text()),
                 opt(d.study_bo_over_fr(), 1.0)
             );
         }
@@ -519,7 +515,12 @@ fn slopes(s: &mut String, f: &Findings) {
         "| profile | σ_coh (kPa) | velocities (m/s) | points | slope | SE | against 2 (inertial) |\n\
          |---|---|---|---|---|---|---|\n",
     );
-    for sl in &f.slopes {
+    slope_rows(s, &f.slopes);
+}
+
+/// The rows of a slope table, each with its verdict against 2, and the blank line after.
+fn slope_rows(s: &mut String, slopes: &[Slope]) {
+    for sl in slopes {
         let us: Vec<String> = sl.velocities_mps.iter().map(|u| fmt_num(*u)).collect();
         let _ = writeln!(
             s,
@@ -530,7 +531,7 @@ fn slopes(s: &mut String, f: &Findings) {
             sl.velocities_mps.len(),
             fmt_num(sl.slope),
             opt(sl.standard_error, 1.0),
-            verdict(sl.slope - 2.0, sl.standard_error)
+            sl.verdict().text()
         );
     }
     s.push('\n');
@@ -574,35 +575,18 @@ fn face_load(s: &mut String, f: &Findings) {
         );
     }
     s.push('\n');
-    let faces = resolution::on_face(&f.merged);
-    let grid = super::analysis::grid(&faces, &mut Notes::default());
     ratio_table(
         s,
         "Cohesive amplification on the face load, p_face(σ_coh)/p_face(0), at every velocity",
-        &resolution::cohesive_ratios(&grid, resolution::face),
+        &f.comparisons.face_ratios,
     );
-    let slopes = super::analysis::slopes(&grid);
-    if !slopes.is_empty() {
+    if !f.comparisons.face_slopes.is_empty() {
         s.push_str(
             "Slope of log p_face against log v (the same fit as above, on the face load):\n\n\
              | profile | σ_coh (kPa) | velocities (m/s) | points | slope | SE | against 2 (inertial) |\n\
              |---|---|---|---|---|---|---|\n",
         );
-        for sl in &slopes {
-            let us: Vec<String> = sl.velocities_mps.iter().map(|u| fmt_num(*u)).collect();
-            let _ = writeln!(
-                s,
-                "| {} | {} | {} | {} | {} | {} | {} |",
-                sl.profile.name(),
-                fmt_num(sl.sigma_coh_pa * 1e-3),
-                us.join(", "),
-                sl.velocities_mps.len(),
-                fmt_num(sl.slope),
-                opt(sl.standard_error, 1.0),
-                verdict(sl.slope - 2.0, sl.standard_error)
-            );
-        }
-        s.push('\n');
+        slope_rows(s, &f.comparisons.face_slopes);
     }
 }
 
@@ -634,7 +618,7 @@ fn ratio_table(s: &mut String, title: &str, ratios: &[resolution::Ratio]) {
 /// p at mid-depth (the study's headline pressure): against the inertial line and its
 /// cohesive ratio, each with its verdict.
 fn mid_depth(s: &mut String, f: &Findings) {
-    let inertial = resolution::against_inertial(&f.merged, f.opts.density_kg_m3);
+    let inertial = &f.comparisons.against_inertial;
     if inertial.is_empty() {
         return;
     }
@@ -646,7 +630,7 @@ fn mid_depth(s: &mut String, f: &Findings) {
          | case | profile | v (m/s) | σ_coh (kPa) | p at mid-depth (kPa) | SE (kPa) | ρv²/2 (kPa) | against ρv²/2 |\n\
          |---|---|---|---|---|---|---|---|\n",
     );
-    for a in &inertial {
+    for a in inertial {
         let _ = writeln!(
             s,
             "| {} | {} | {} | {} | {} | {} | {} | {} |",
@@ -661,11 +645,10 @@ fn mid_depth(s: &mut String, f: &Findings) {
         );
     }
     s.push('\n');
-    let grid = super::analysis::grid(&f.merged, &mut Notes::default());
     ratio_table(
         s,
         "Cohesive ratio at mid-depth, p_mid(σ_coh)/p_mid(0), at every velocity",
-        &resolution::cohesive_ratios(&grid, resolution::mid_depth),
+        &f.comparisons.mid_ratios,
     );
 }
 
@@ -746,7 +729,7 @@ fn standoff_changes(s: &mut String, f: &Findings) {
             fmt_num(c.from_m),
             fmt_num(c.delta_m()),
             opt(c.se_m, 1.0),
-            verdict(c.delta_m(), c.se_m),
+            c.verdict().text(),
             if c.lower_bound {
                 " (a lower bound in it)"
             } else {

@@ -15,7 +15,7 @@
 //! - the standoff: its change from σ_coh = 0 and from the next lower velocity
 //!   ([`super::standoff::changes`]).
 
-use super::analysis::{grid, ratio_standard_error, GridKey, Run};
+use super::analysis::{grid, ratio_standard_error, slopes, GridKey, Run, Slope};
 use super::facts::Profile;
 use super::{Findings, Notes};
 use crate::study::analysis::fmt_sig;
@@ -192,6 +192,38 @@ pub fn against_inertial(runs: &[Run], density: Option<f64>) -> Vec<AgainstInerti
         .collect()
 }
 
+/// The headline comparisons made from the replica groups' runs, made once in
+/// [`super::analyse`]: the report's tables and [`tallies`] both read these (the
+/// decomposition, the slopes of p̄ and the standoff's changes are in [`Findings`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Comparisons {
+    /// p at mid-depth against ρv²/2 at every grid point with both.
+    pub against_inertial: Vec<AgainstInertial>,
+    /// The cohesive ratios of p at mid-depth.
+    pub mid_ratios: Vec<Ratio>,
+    /// The cohesive ratios of the face load.
+    pub face_ratios: Vec<Ratio>,
+    /// The slopes of ln p_face on ln v.
+    pub face_slopes: Vec<Slope>,
+}
+
+impl Comparisons {
+    /// The comparisons of the groups' runs `merged`, with ρ from `density` (kg/m³) when
+    /// given (as on the log–log chart otherwise).
+    #[must_use]
+    pub fn of(merged: &[Run], density: Option<f64>) -> Self {
+        let g = grid(merged, &mut Notes::default());
+        let faces = on_face(merged);
+        let fg = grid(&faces, &mut Notes::default());
+        Self {
+            against_inertial: against_inertial(merged, density),
+            mid_ratios: cohesive_ratios(&g, mid_depth),
+            face_ratios: cohesive_ratios(&fg, face),
+            face_slopes: slopes(&fg),
+        }
+    }
+}
+
 /// One line of the tally: a headline number, what it is compared with, and how many of
 /// its comparisons are resolved.
 #[derive(Clone, Debug, PartialEq)]
@@ -233,47 +265,25 @@ fn tally(number: &'static str, against: &'static str, verdicts: &[Verdict]) -> T
 /// order of the report.
 #[must_use]
 pub fn tallies(f: &Findings) -> Vec<Tally> {
+    let made = &f.comparisons;
     let cells: Vec<Verdict> = f
         .decomposition
         .iter()
-        .filter(|d| d.id != d.cohesionless_id)
-        .map(|d| Verdict {
-            effect: d.amplification - 1.0,
-            se: d.amplification_se,
-        })
+        .filter_map(super::analysis::Decomposition::verdict)
         .collect();
-    let g = grid(&f.merged, &mut Notes::default());
-    let mid: Vec<Verdict> = cohesive_ratios(&g, mid_depth)
-        .iter()
-        .map(Ratio::verdict)
-        .collect();
-    let inertial: Vec<Verdict> = against_inertial(&f.merged, f.opts.density_kg_m3)
+    let mid: Vec<Verdict> = made.mid_ratios.iter().map(Ratio::verdict).collect();
+    let inertial: Vec<Verdict> = made
+        .against_inertial
         .iter()
         .map(AgainstInertial::verdict)
         .collect();
-    let faces = on_face(&f.merged);
-    let fg = grid(&faces, &mut Notes::default());
-    let face_ratios: Vec<Verdict> = cohesive_ratios(&fg, face)
-        .iter()
-        .map(Ratio::verdict)
-        .collect();
-    let slope = |s: &[super::analysis::Slope]| -> Vec<Verdict> {
-        s.iter()
-            .map(|s| Verdict {
-                effect: s.slope - 2.0,
-                se: s.standard_error,
-            })
-            .collect()
-    };
-    let face_slopes = super::analysis::slopes(&fg);
+    let face_ratios: Vec<Verdict> = made.face_ratios.iter().map(Ratio::verdict).collect();
+    let slope = |s: &[Slope]| -> Vec<Verdict> { s.iter().map(Slope::verdict).collect() };
     let changes = |cohesion: bool| -> Vec<Verdict> {
         f.standoff_changes
             .iter()
             .filter(|c| (c.from == super::standoff::From::Cohesionless) == cohesion)
-            .map(|c| Verdict {
-                effect: c.delta_m(),
-                se: c.se_m,
-            })
+            .map(super::standoff::Change::verdict)
             .collect()
     };
     vec![
@@ -290,7 +300,11 @@ pub fn tallies(f: &Findings) -> Vec<Tally> {
         ),
         tally("face load", "its cohesive ratio against 1", &face_ratios),
         tally("slope of ln p̄ (cells)", "2 (inertial)", &slope(&f.slopes)),
-        tally("slope of ln p_face", "2 (inertial)", &slope(&face_slopes)),
+        tally(
+            "slope of ln p_face",
+            "2 (inertial)",
+            &slope(&made.face_slopes),
+        ),
         tally(
             "standoff (first threshold)",
             "its change from σ_coh = 0",

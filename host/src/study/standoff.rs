@@ -30,6 +30,7 @@ use super::analysis::GridKey;
 use super::facts::Profile;
 use super::load::Slab;
 use super::replicas::Spread;
+use super::resolution::Verdict;
 use std::collections::BTreeMap;
 
 /// The standoff at one threshold.
@@ -212,6 +213,15 @@ impl Change {
     #[must_use]
     pub fn delta_m(&self) -> f64 {
         ((self.standoff_m - self.from_m) * 1e6).round() * 1e-6
+    }
+
+    /// The change against its SE.
+    #[must_use]
+    pub fn verdict(&self) -> Verdict {
+        Verdict {
+            effect: self.delta_m(),
+            se: self.se_m,
+        }
     }
 }
 
