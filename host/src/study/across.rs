@@ -181,7 +181,7 @@ fn page(all: &[(String, Findings)], figures: &[Figure]) -> String {
     );
     let num = |x: Option<f64>, k: f64| x.map_or_else(|| "–".to_owned(), |x| fmt_num(x * k));
     for (_, f) in all {
-        let inertial = resolution::against_inertial(&f.merged, f.opts.density_kg_m3);
+        let inertial = &f.comparisons.against_inertial;
         for ((g, r), st) in f.groups.iter().zip(&f.merged).zip(&f.group_standoffs) {
             let Some(v) = r.study.filter(|_| r.usable()) else {
                 continue;
@@ -191,14 +191,10 @@ fn page(all: &[(String, Findings)], figures: &[Figure]) -> String {
                 .find(|a| a.id == r.id)
                 .map_or_else(|| "–".to_owned(), |a| a.verdict().text());
             let key = crate::study::analysis::grid_key(r);
-            let change = f.standoff_changes.iter().find(|c| {
-                matches!(c.from, From::LowerVelocity(_))
-                    && key.is_some_and(|(p, uk, sk)| {
-                        c.profile == p
-                            && (c.velocity_mps * 1e6).round() as i64 == uk
-                            && (c.sigma_coh_pa * 1e3).round() as i64 == sk
-                    })
-            });
+            let change = f
+                .standoff_changes
+                .iter()
+                .find(|c| matches!(c.from, From::LowerVelocity(_)) && Some(c.key) == key);
             let _ = writeln!(
                 s,
                 "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
@@ -220,10 +216,7 @@ fn page(all: &[(String, Findings)], figures: &[Figure]) -> String {
                         num(x.se_m(), 1.0)
                     )
                 ),
-                change.map_or_else(
-                    || "–".to_owned(),
-                    |c| crate::study::resolution::verdict(c.delta_m(), c.se_m)
-                ),
+                change.map_or_else(|| "–".to_owned(), |c| c.verdict().text()),
             );
         }
     }

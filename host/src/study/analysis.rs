@@ -27,6 +27,7 @@
 use super::definitions::{self, StudyValues};
 use super::facts::{Facts, Profile};
 use super::load::{CaseRecord, HalfWindow, Status};
+use super::resolution::Verdict;
 use super::Notes;
 use std::collections::BTreeMap;
 
@@ -127,8 +128,10 @@ pub struct Run {
     pub face: Option<Face>,
     /// The summary's within-run SE(p̄), Pa: `pressure_depth_average_se_pa` where the
     /// summary has it, else from the cells' own SEs `pressure_se_pa`, √(Σ SE_k²)/K (None
-    /// when a cell has none).
-    pub pressure_batch_se_pa: Option<f64>,
+    /// when a cell has none). Each is the summary's estimate by its `se_rule`: the larger
+    /// of the batch-means SE and the autocorrelation one, or batch means alone in
+    /// summaries without `se_rule`.
+    pub pressure_within_se_pa: Option<f64>,
     /// How the summary's SEs were estimated (`se_rule`; None: batch means alone, in
     /// summaries from before it).
     pub se_rule: Option<String>,
@@ -301,7 +304,7 @@ pub fn runs(
                         pressure_se_pa: l.pressure_se_pa,
                     })
                 }),
-                pressure_batch_se_pa: p.and_then(|p| p.pressure_depth_average_se_pa).or_else(
+                pressure_within_se_pa: p.and_then(|p| p.pressure_depth_average_se_pa).or_else(
                     || {
                         let se: Option<Vec<f64>> = p
                             .map_or(&[][..], |p| p.sensors.as_slice())
@@ -488,6 +491,16 @@ impl Decomposition {
             _ => None,
         }
     }
+
+    /// The amplification against 1 (no amplification); None for the cohesionless run
+    /// itself, which has nothing to compare.
+    #[must_use]
+    pub fn verdict(&self) -> Option<Verdict> {
+        (self.id != self.cohesionless_id).then_some(Verdict {
+            effect: self.amplification - 1.0,
+            se: self.amplification_se,
+        })
+    }
 }
 
 /// The decomposition of every grid run that has a cohesionless partner (itself included
@@ -625,6 +638,17 @@ pub struct Slope {
     pub slope: f64,
     /// Standard error of the slope from the runs' SE(p̄) (None when a run has none).
     pub standard_error: Option<f64>,
+}
+
+impl Slope {
+    /// The slope against 2 (purely inertial).
+    #[must_use]
+    pub fn verdict(&self) -> Verdict {
+        Verdict {
+            effect: self.slope - 2.0,
+            se: self.standard_error,
+        }
+    }
 }
 
 /// One run in a slope fit: U (m/s), p̄ (Pa), SE(p̄) (Pa).
