@@ -202,8 +202,8 @@ pub(crate) enum Refused<'w> {
     Stopped(World<'w>, Option<String>),
 }
 
-/// A world parked beside its storage, which [`Stage::grow`] enlarges: what
-/// [`crate::driver::drive`] steps.
+/// A world parked beside its storage, which grows when a list build finds a table too
+/// small: what [`crate::driver::drive`] steps.
 pub struct Stage<'s> {
     arena: Arena,
     parked: Parked,
