@@ -857,16 +857,7 @@ impl World<'_> {
         // pairs, and they are denser at the bottom of a bed), as many as the cross pairs'
         // outputs have room for, and the rows and wall slots they own.
         let (bounds, row_bounds, windows) = self.fitting_cut(exec.chunks(), pair_base);
-        let wall_bounds: heapless::Vec<usize, { MAX_CHUNKS + 1 }> = bounds
-            .iter()
-            .map(|&b| {
-                if b >= n {
-                    wall_count
-                } else {
-                    self.aux[b].walls.0 as usize
-                }
-            })
-            .collect();
+        let wall_bounds = first_slots(&bounds, &self.aux[..n], wall_count, |a| a.walls.0);
         let ranges = bounds.len() - 1;
         let mut pair_stats = PairStats::default();
         let mut bond_events = BondEvents::default();
@@ -1090,16 +1081,7 @@ impl World<'_> {
                 .s
                 .cut
                 .bounds(&self.aux[..n], pair_count, k, self.s.list_builds);
-            let rows: Bounds = bounds
-                .iter()
-                .map(|&b| {
-                    if b >= n {
-                        pair_count
-                    } else {
-                        self.aux[b].pairs.0 as usize
-                    }
-                })
-                .collect();
+            let rows = first_slots(&bounds, &self.aux[..n], pair_count, |a| a.pairs.0);
             self.refresh_spans(&bounds, pair_base);
             let windows = CrossWindows::new(&self.s.spans.spans, &rows, &self.aux[..n]);
             if k == chunks {
@@ -1205,6 +1187,15 @@ fn broken_pairs<'l>(
 }
 
 /// The bond slices of the ranges' rows, or empty slices without cohesion.
+/// The first table slot of each range of the cut `bounds` (the first slot of its first
+/// particle, `first(aux)`; `count` for a range starting past the particles).
+fn first_slots(bounds: &[usize], aux: &[Aux], count: usize, first: impl Fn(&Aux) -> u32) -> Bounds {
+    bounds
+        .iter()
+        .map(|&b| aux.get(b).map_or(count, |a| first(a) as usize))
+        .collect()
+}
+
 fn bond_chunks<'b>(
     bonds: &'b mut [BondSlot],
     with_bonds: bool,
