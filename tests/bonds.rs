@@ -277,7 +277,9 @@ fn a_bonded_chain_bends_like_the_discrete_beam_and_like_yade() {
     }
     let s = world.prime(&p, &Serial).unwrap();
     assert_eq!(s.bonds_formed as usize, n_spheres - 1);
-    world.set_load(n_spheres - 1, [0.0, force, 0.0]);
+    world
+        .set_load(n_spheres - 1, [0.0, force, 0.0])
+        .expect("the storage holds loads");
     // Kinetic damping (dynamic relaxation): whenever the kinetic energy passes a peak, all
     // velocities are zeroed; the chain creeps into its static shape.
     let y0 = f64::from(world.position(n_spheres - 1).unwrap()[1]);

@@ -240,3 +240,56 @@ fn a_world_resumes_only_in_storage_of_its_capacities() {
     );
     assert_eq!(world.listed().0, needed);
 }
+
+#[test]
+fn loads_follow_their_particles_through_the_renumbering_and_need_storage() {
+    // Eight free spheres spawned against the cell order (the first list build reverses
+    // them), each pushed along z by its own load: with the loads renumbered with the
+    // records, each gains exactly its own F/m·t.
+    let n = 8usize;
+    let (radius, rho): (Real, Real) = (0.01, 500.0);
+    let load = |k: usize| 0.01 * (k + 1) as Real;
+    let mut p = params(hooke(6283.0, 0.0, 0.0, 0.0, 0.5), 1e-4, 1.0);
+    p.skin = 0.004;
+    let mut arena = Arena::new(Capacity::for_particles(n, 0));
+    let mut world = arena.world().unwrap();
+    for k in 0..n {
+        let x = [0.9 - 0.1 * k as Real, 0.5, 0.3];
+        world.spawn(Sphere::at_rest(x, radius, rho)).unwrap();
+        world.set_load(k, [0.0, 0.0, load(k)]).unwrap();
+    }
+    let steps = 500;
+    world.prime(&p, &Serial).unwrap();
+    let mut rebuilds = 0;
+    for _ in 0..steps {
+        rebuilds += u32::from(world.step(&p, &Serial).unwrap().rebuilt);
+    }
+    assert!(
+        rebuilds >= 3,
+        "the spheres moved past the skin: {rebuilds} list builds"
+    );
+    let mass = rho * 4.0 / 3.0 * core::f64::consts::PI as Real * radius * radius * radius;
+    let t = steps as Real * p.dt;
+    for k in 0..n {
+        let v = world.velocity(k).unwrap()[2];
+        let expected = load(k) / mass * t;
+        assert!(
+            (v - expected).abs() <= 1e-4 * expected,
+            "sphere {k}: v_z {v} m/s, F/m·t {expected} m/s"
+        );
+    }
+
+    // Without load storage the load is refused by name, and the world steps on.
+    let mut arena = Arena::new(Capacity {
+        loads: false,
+        ..Capacity::for_particles(n, 0)
+    });
+    let mut world = arena.world().unwrap();
+    world.spawn(Sphere::at_rest([0.5; 3], radius, rho)).unwrap();
+    match world.set_load(0, [0.0, 0.0, 1.0]) {
+        Err(Error::StorageMismatch { what: "loads", .. }) => {}
+        other => panic!("expected the loads refused, got {other:?}"),
+    }
+    world.step(&p, &Serial).unwrap();
+    assert_eq!(world.velocity(0), Some([0.0; 3]));
+}

@@ -135,6 +135,7 @@ fn reversed_ranges_with(
         wall_contacts: 1,
         cells: 2 * n,
         bonds: true,
+        loads: false,
     });
     let mut world = arena.world().unwrap();
     let mut seed = 12_345u32;

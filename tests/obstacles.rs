@@ -33,7 +33,7 @@ fn rest<'a>(
     let mut world = arena.world().unwrap();
     for (s, load) in spheres {
         let id = world.spawn(*s).unwrap() as usize;
-        world.set_load(id, *load);
+        world.set_load(id, *load).expect("the storage holds loads");
     }
     world.prime(p, &Serial).unwrap();
     for _ in 0..20_000 {

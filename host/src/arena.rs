@@ -5,13 +5,17 @@ use crate::build::{self, MAX_PAIRS_PER_PARTICLE};
 use crate::scene::Scene;
 
 use sionne_kernel::{
-    Aux, Body, BondSlot, Capacity, Error, PairOut, PairSlot, Parked, Storage, WallSlot, World,
+    Aux, Body, BondSlot, Capacity, Error, Listed, Load, Moment, PairOut, PairSlot, Parked, Storage,
+    WallSlot, World,
 };
 
 /// Owns every array a [`World`] works in (allocated once, zeroed).
 pub struct Arena {
     bodies: Vec<Body>,
     aux: Vec<Aux>,
+    listed: Vec<Listed>,
+    moments: Vec<Moment>,
+    loads: Vec<Load>,
     pairs: Vec<PairSlot>,
     bonds: Vec<BondSlot>,
     history: Vec<PairSlot>,
@@ -30,6 +34,9 @@ impl Arena {
         Arena {
             bodies: vec![Body::ZERO; cap.particles],
             aux: vec![Aux::ZERO; cap.particles],
+            listed: vec![Listed::ZERO; cap.particles],
+            moments: vec![Moment::ZERO; if cap.bonds { cap.particles } else { 0 }],
+            loads: vec![Load::ZERO; if cap.loads { cap.particles } else { 0 }],
             pairs: vec![PairSlot::ZERO; cap.pairs],
             bonds: vec![BondSlot::ZERO; if cap.bonds { cap.pairs } else { 0 }],
             history: vec![PairSlot::ZERO; cap.histories],
@@ -50,6 +57,9 @@ impl Arena {
         }
         of(&self.bodies)
             + of(&self.aux)
+            + of(&self.listed)
+            + of(&self.moments)
+            + of(&self.loads)
             + of(&self.pairs)
             + of(&self.bonds)
             + of(&self.history)
@@ -92,6 +102,11 @@ impl Arena {
         let c = capacity;
         exact(&mut self.bodies, c.particles, Body::ZERO);
         exact(&mut self.aux, c.particles, Aux::ZERO);
+        exact(&mut self.listed, c.particles, Listed::ZERO);
+        let moments = if c.bonds { c.particles } else { 0 };
+        exact(&mut self.moments, moments, Moment::ZERO);
+        let loads = if c.loads { c.particles } else { 0 };
+        exact(&mut self.loads, loads, Load::ZERO);
         exact(&mut self.pairs, c.pairs, PairSlot::ZERO);
         exact(
             &mut self.bonds,
@@ -114,6 +129,9 @@ impl Arena {
         Storage {
             bodies: &mut self.bodies,
             aux: &mut self.aux,
+            listed: &mut self.listed,
+            moments: &mut self.moments,
+            loads: &mut self.loads,
             pairs: &mut self.pairs,
             bonds: &mut self.bonds,
             history: &mut self.history,
@@ -325,9 +343,10 @@ mod tests {
 
     #[test]
     fn the_capacity_estimate_is_what_the_arena_allocates() {
-        for bonds in [false, true] {
+        for (bonds, loads) in [(false, false), (true, false), (false, true), (true, true)] {
             let cap = Capacity {
                 bonds,
+                loads,
                 ..Capacity::for_particles(1000, 3)
             };
             assert_eq!(Arena::new(cap).bytes(), cap.storage_bytes());
@@ -344,6 +363,7 @@ mod tests {
             wall_contacts: usize::MAX,
             cells: usize::MAX,
             bonds: true,
+            loads: true,
         };
         assert_eq!(cap.storage_bytes(), u64::MAX);
     }

@@ -195,6 +195,8 @@ pub fn capacity(
     let mut capacity = Capacity::for_particles(particles, walls);
     capacity.wall_contacts = wall_capacity(particles);
     capacity.bonds = scene.bond.is_some();
+    // No scene applies a constant load to a particle.
+    capacity.loads = false;
     let floor = match scene.run.pairs_per_particle {
         Some(k) => particles
             .saturating_mul(usize::try_from(k).unwrap_or(usize::MAX))

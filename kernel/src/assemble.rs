@@ -24,7 +24,7 @@ use crate::exec::MAX_CHUNKS;
 use crate::integrate;
 use crate::math::{self, Real, Vec3};
 use crate::params::{Forcing, OverlapPolicy};
-use crate::storage::{Aux, Body, BondSlot, PairOut, PairSlot, WallSlot};
+use crate::storage::{Aux, Body, BondSlot, Listed, Load, Moment, PairOut, PairSlot, WallSlot};
 use crate::wall::{self, WallNow};
 
 /// What one range found besides the forces.
@@ -191,6 +191,8 @@ pub(crate) struct PreDrift<'a> {
     pub head_aux: &'a mut [Aux],
     pub tail_bodies: &'a mut [Body],
     pub tail_aux: &'a mut [Aux],
+    /// The tail's bond moments (empty without cohesion).
+    pub tail_moments: &'a mut [Moment],
 }
 
 /// Kick-drift the head and tail of a range; zero the tail's sums.
@@ -202,14 +204,14 @@ pub(crate) fn pre_drift(job: &mut PreDrift<'_>, gravity: Vec3, dt: Real) {
         integrate::kick_drift_one(b, a, gravity, dt);
         zero_sums(a);
     }
+    job.tail_moments.fill(Moment::ZERO);
 }
 
-/// Start a particle's sums at zero.
+/// Start a particle's sums at zero (its bond moment is zeroed with it where it is held).
 #[inline(always)]
 fn zero_sums(a: &mut Aux) {
     a.force = Vec3::ZERO;
     a.torque = Vec3::ZERO;
-    a.moment = Vec3::ZERO;
 }
 
 /// One range for the cross-pair pass: its rows, and every particle (read-only).
@@ -302,6 +304,18 @@ pub(crate) fn cross_pairs(job: &mut CrossJob<'_>, bodies: &[Body], shared: &Shar
     job.events = events;
 }
 
+/// The particles of one range: their records, and the per-particle slices only some runs
+/// hold (empty when not held).
+pub(crate) struct Particles<'a> {
+    pub bodies: &'a mut [Body],
+    pub aux: &'a mut [Aux],
+    pub listed: &'a [Listed],
+    /// Bond moment sums (empty without cohesion).
+    pub moments: &'a mut [Moment],
+    /// External loads (empty when no particle has one).
+    pub loads: &'a [Load],
+}
+
 /// One range for the assembly: its particles, rows and wall slots.
 pub(crate) struct AssembleJob<'a> {
     /// The range's number in the cut.
@@ -314,8 +328,7 @@ pub(crate) struct AssembleJob<'a> {
     pub pair_base: u32,
     /// First wall slot of the range.
     pub wall_base: u32,
-    pub bodies: &'a mut [Body],
-    pub aux: &'a mut [Aux],
+    pub p: Particles<'a>,
     pub slots: &'a mut [PairSlot],
     /// The rows' bonds (empty without cohesion).
     pub bonds: &'a mut [BondSlot],
@@ -335,7 +348,7 @@ pub(crate) fn assemble(
 ) {
     let mut stats = AssembleStats::default();
     let start = job.start as usize;
-    let end = (job.start as usize + job.bodies.len()) as u32;
+    let end = (job.start as usize + job.p.bodies.len()) as u32;
     let pair_base = job.pair_base as usize;
 
     // (a) Sums start with the cross contributions as j, in pair order. The first range has
@@ -343,20 +356,21 @@ pub(crate) fn assemble(
     // without reading the transpose index.
     // With the fused drift only the head can have cross contributions: the tail's sums
     // were zeroed by the pre-drift, the rest are zeroed as each particle drifts.
-    let n = job.bodies.len();
+    let n = job.p.bodies.len();
     let head = (job.span.head as usize).saturating_sub(start).min(n);
     let front_end = (job.span.tail as usize)
         .saturating_sub(start)
         .clamp(head, n);
     let summed = if shared.fused_drift { head } else { n };
-    for a in &mut job.aux[..summed] {
+    let with_bonds = !job.bonds.is_empty();
+    for (p, (a, listed)) in job.p.aux[..summed].iter_mut().zip(job.p.listed).enumerate() {
         let mut force = Vec3::ZERO;
         let mut lever = Vec3::ZERO;
         let mut moment = Vec3::ZERO;
         let as_j = if pair_base == 0 {
             &[][..]
         } else {
-            &pairs_by_j[a.pairs_as_j.0 as usize..a.pairs_as_j.1 as usize]
+            &pairs_by_j[listed.pairs_as_j.0 as usize..listed.pairs_as_j.1 as usize]
         };
         let mut from = 0;
         for &q in as_j {
@@ -370,9 +384,10 @@ pub(crate) fn assemble(
         }
         a.force = force;
         a.torque = lever;
-        a.moment = moment;
+        if let Some(m) = job.p.moments.get_mut(p) {
+            m.sum = moment;
+        }
     }
-    let with_bonds = !job.bonds.is_empty();
 
     // With the fused drift: particles `head..drifted` have moved (and their sums are
     // zeroed); the head and `front_end..` moved in the pre-drift.
@@ -380,7 +395,7 @@ pub(crate) fn assemble(
 
     // (b) Rows in order; (c) each particle closed right after its own row.
     for p in 0..n {
-        let (lo, hi) = job.aux[p].pairs;
+        let (lo, hi) = job.p.aux[p].pairs;
         if shared.fused_drift {
             // Row `p` reads particles up to its last partner (rows are sorted by `j`).
             let last = if hi > lo {
@@ -390,9 +405,12 @@ pub(crate) fn assemble(
             };
             let upto = last.max(p + 1).min(front_end);
             while drifted < upto {
-                let (b, a) = (&mut job.bodies[drifted], &mut job.aux[drifted]);
+                let (b, a) = (&mut job.p.bodies[drifted], &mut job.p.aux[drifted]);
                 integrate::kick_drift_one(b, a, shared.gravity, shared.dt);
                 zero_sums(a);
+                if let Some(m) = job.p.moments.get_mut(drifted) {
+                    *m = Moment::ZERO;
+                }
                 drifted += 1;
             }
         }
@@ -400,14 +418,16 @@ pub(crate) fn assemble(
             let slot = &mut job.slots[k - pair_base];
             if slot.j >= end {
                 let out = &cross_out[windows.slot(job.range, k)];
-                let ai = &mut job.aux[p];
+                let ai = &mut job.p.aux[p];
                 ai.force += out.force;
                 ai.torque += out.lever;
-                ai.moment += out.moment;
+                if with_bonds {
+                    job.p.moments[p].sum += out.moment;
+                }
                 continue;
             }
             let j = slot.j as usize - start;
-            let (a, b) = (&job.bodies[p], &job.bodies[j]);
+            let (a, b) = (&job.p.bodies[p], &job.p.bodies[j]);
             let bond = if with_bonds {
                 Some(&mut job.bonds[k - pair_base])
             } else {
@@ -418,17 +438,15 @@ pub(crate) fn assemble(
             job.breaks.note(k, before, &stats.bonds);
             if let Some((force, lever, moment)) = total {
                 // Without cohesion the moment is zero and its sums stay +0: skip them.
-                let ai = &mut job.aux[p];
+                let ai = &mut job.p.aux[p];
                 ai.force += force;
                 ai.torque += lever;
-                if with_bonds {
-                    ai.moment += moment;
-                }
-                let aj = &mut job.aux[j];
+                let aj = &mut job.p.aux[j];
                 aj.force -= force;
                 aj.torque += lever;
                 if with_bonds {
-                    aj.moment -= moment;
+                    job.p.moments[p].sum += moment;
+                    job.p.moments[j].sum -= moment;
                 }
             }
         }
@@ -441,10 +459,14 @@ pub(crate) fn assemble(
 /// kick, guards.
 #[inline(always)]
 fn close(job: &mut AssembleJob<'_>, p: usize, shared: &Shared<'_>, stats: &mut AssembleStats) {
-    let b = &mut job.bodies[p];
-    let a = &mut job.aux[p];
-    let mut force = a.force + a.load;
-    let mut torque = a.torque * -b.radius + a.moment;
+    let b = &mut job.p.bodies[p];
+    let a = &mut job.p.aux[p];
+    // Absent loads and moments add +0, as the zero sums they used to be (a −0 stays
+    // −0 + +0 = +0, the same bits).
+    let load = job.p.loads.get(p).map_or(Vec3::ZERO, |l| l.force);
+    let moment = job.p.moments.get(p).map_or(Vec3::ZERO, |m| m.sum);
+    let mut force = a.force + load;
+    let mut torque = a.torque * -b.radius + moment;
     let lo = (a.walls.0 - job.wall_base) as usize;
     let hi = (a.walls.1 - job.wall_base) as usize;
     let wall_bonds = shared.bond.as_ref().filter(|l| l.bond.walls);
@@ -524,7 +546,7 @@ fn close(job: &mut AssembleJob<'_>, p: usize, shared: &Shared<'_>, stats: &mut A
     if b.inv_mass != 0.0 {
         let next = b.v + (force * b.inv_mass + shared.gravity) * (0.5 * dt);
         let step2 = next.length_squared() * dt * dt;
-        let moved2 = (b.x - a.x_ref).length_squared();
+        let moved2 = (b.x - math::vec3(job.p.listed[p].x_ref)).length_squared();
         if moved2 > stats.max_moved2 {
             stats.max_moved2 = moved2;
         }

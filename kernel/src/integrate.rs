@@ -5,7 +5,7 @@
 //! kick, fused into the gather). The same splitting as LAMMPS `fix nve/sphere`, so runs
 //! port 1:1. Fixed particles have zero inverse mass and inertia and never move.
 
-use crate::math::{Real, Vec3};
+use crate::math::{self, Real, Vec3};
 use crate::storage::{Aux, Body};
 
 /// One chunk of the kick-drift phase.
@@ -34,9 +34,9 @@ pub(crate) fn kick_drift_one(b: &mut Body, a: &mut Aux, gravity: Vec3, dt: Real)
     // position, and plain rounding would bias its path by up to half an ulp per step,
     // always the same way; the carried error keeps the trajectory exact to rounding of the
     // sum instead.
-    let y = b.v * dt - a.x_err;
+    let y = b.v * dt - math::vec3(a.x_err);
     let t = b.x + y;
-    a.x_err = (t - b.x) - y;
+    a.x_err = ((t - b.x) - y).to_array();
     b.x = t;
     b.w += a.torque * (b.inv_inertia * half);
 }

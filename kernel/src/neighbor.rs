@@ -16,7 +16,7 @@ use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
 use crate::grid::Grid;
 use crate::math::{Real, Vec3};
 use crate::params::Domain;
-use crate::storage::{Aux, Body, BondSlot, PairSlot, WallSlot};
+use crate::storage::{Aux, Body, BondSlot, Listed, Load, PairSlot, WallSlot};
 use crate::wall::WallNow;
 
 /// How full the tables are, and which half of the double-buffered wall table is active.
@@ -34,6 +34,9 @@ pub(crate) struct Lists {
 pub(crate) struct Tables<'w> {
     pub bodies: &'w mut [Body],
     pub aux: &'w mut [Aux],
+    pub listed: &'w mut [Listed],
+    /// The external loads (empty when none is held), renumbered with the particles.
+    pub loads: &'w mut [Load],
     pub pairs: &'w mut [PairSlot],
     pub bonds: &'w mut [BondSlot],
     pub history: &'w mut [PairSlot],
@@ -201,10 +204,10 @@ pub(crate) fn rebuild<E: Executor>(
     for slot in old_walls.iter_mut() {
         slot.particle = t.index[t.aux[slot.particle as usize].id as usize];
     }
-    permute(t.bodies, t.aux, sorted);
-    for (b, a) in t.bodies[..n].iter_mut().zip(t.aux[..n].iter_mut()) {
+    permute(t.bodies, t.aux, t.loads, sorted);
+    for (b, l) in t.bodies[..n].iter_mut().zip(t.listed[..n].iter_mut()) {
         b.x = wrap(domain, b.x);
-        a.x_ref = b.x;
+        l.x_ref = b.x.to_array();
     }
     let bodies = &*t.bodies;
     in_chunks(exec, old_pairs, &mut *bonds, &|pairs, bonds| {
@@ -324,7 +327,8 @@ pub(crate) fn rebuild<E: Executor>(
         lists.pair_count = count;
         lists.wall_count = old_wall_count;
         let old_walls = &spare_walls[..old_wall_count];
-        index_pairs(exec, &new_pairs[..count], &mut t.aux[..n], t.pairs_by_j);
+        let particles = (&mut t.aux[..n], &mut t.listed[..n]);
+        index_pairs(exec, &new_pairs[..count], particles, t.pairs_by_j);
         index_walls(old_walls, &mut t.aux[..n]);
         return Err(if new_pair_count > pair_cap {
             Error::PairTableFull {
@@ -357,7 +361,7 @@ pub(crate) fn rebuild<E: Executor>(
     index_pairs(
         exec,
         &new_pairs[..new_pair_count],
-        &mut t.aux[..n],
+        (&mut t.aux[..n], &mut t.listed[..n]),
         t.pairs_by_j,
     );
     index_walls(&new_walls[..new_wall_count], &mut t.aux[..n]);
@@ -385,15 +389,18 @@ fn out_of_domain(walls_now: &[WallNow], x: Vec3, step: u64, id: u32) -> Error {
     }
 }
 
-/// Apply the permutation `new[k] = old[perm[k]]` to both particle arrays in place,
-/// following its cycles (marking visited entries of `perm` with the top bit).
-fn permute(bodies: &mut [Body], aux: &mut [Aux], perm: &mut [u32]) {
+/// Apply the permutation `new[k] = old[perm[k]]` to the particle records and the loads
+/// (when held) in place, following its cycles (marking visited entries of `perm` with the
+/// top bit).
+fn permute(bodies: &mut [Body], aux: &mut [Aux], loads: &mut [Load], perm: &mut [u32]) {
     const DONE: u32 = 1 << 31;
+    let with_loads = !loads.is_empty();
     for start in 0..perm.len() {
         if perm[start] & DONE != 0 {
             continue;
         }
         let (body, extra) = (bodies[start], aux[start]);
+        let load = loads.get(start).copied();
         let mut k = start;
         loop {
             let next = perm[k] as usize;
@@ -401,10 +408,16 @@ fn permute(bodies: &mut [Body], aux: &mut [Aux], perm: &mut [u32]) {
             if next == start {
                 bodies[k] = body;
                 aux[k] = extra;
+                if let Some(load) = load {
+                    loads[k] = load;
+                }
                 break;
             }
             bodies[k] = bodies[next];
             aux[k] = aux[next];
+            if with_loads {
+                loads[k] = loads[next];
+            }
             k = next;
         }
     }
@@ -800,8 +813,14 @@ fn carry_histories<E: Executor, T: History + Copy + Send + Sync>(
 /// Per-particle ranges of the pair table, and the transpose index grouped by `j`
 /// (ascending pair number, hence ascending `i`, within each group), built in parallel over
 /// ranges of `j`: the index is the same for any cut.
-fn index_pairs<E: Executor>(exec: &E, pairs: &[PairSlot], aux: &mut [Aux], by_j: &mut [u32]) {
+fn index_pairs<E: Executor>(
+    exec: &E,
+    pairs: &[PairSlot],
+    (aux, listed): (&mut [Aux], &mut [Listed]),
+    by_j: &mut [u32],
+) {
     rows(pairs, aux, |p| p.i as usize, |a| &mut a.pairs);
+    let aux = &*aux;
     let n = aux.len();
     let bounds = even_bounds(n, exec.chunks());
     let ranges = bounds.len() - 1;
@@ -836,14 +855,14 @@ fn index_pairs<E: Executor>(exec: &E, pairs: &[PairSlot], aux: &mut [Aux], by_j:
         .map(|t| (row_start(first[t]), row_start(bounds[t + 1])))
         .collect();
     // Count each group's pairs, then place them, each range in its own part of the index.
-    let mut jobs: heapless::Vec<IndexJob<'_>, MAX_CHUNKS> = split_at_bounds(aux, &bounds)
+    let mut jobs: heapless::Vec<IndexJob<'_>, MAX_CHUNKS> = split_at_bounds(listed, &bounds)
         .into_iter()
         .enumerate()
-        .map(|(t, aux)| IndexJob {
+        .map(|(t, listed)| IndexJob {
             start: bounds[t],
             pair_base: spans[t].0,
             pairs: &pairs[spans[t].0..spans[t].1],
-            aux,
+            listed,
             count: 0,
             index_base: 0,
             by_j: &mut [],
@@ -876,7 +895,7 @@ struct IndexJob<'a> {
     /// Every row that can hold a pair of the range's groups.
     pairs: &'a [PairSlot],
     /// The range's particles (`pairs_as_j` is set here).
-    aux: &'a mut [Aux],
+    listed: &'a mut [Listed],
     /// Pairs of the range's groups.
     count: usize,
     /// Position of the range's part in the whole index.
@@ -888,15 +907,15 @@ struct IndexJob<'a> {
 impl IndexJob<'_> {
     /// The group sizes, in `pairs_as_j.1`, and their sum.
     fn count_groups(&mut self) {
-        for a in self.aux.iter_mut() {
+        for a in self.listed.iter_mut() {
             a.pairs_as_j = (0, 0);
         }
-        let end = self.start + self.aux.len();
+        let end = self.start + self.listed.len();
         let mut count = 0;
         for p in self.pairs {
             let j = p.j as usize;
             if j >= self.start && j < end {
-                self.aux[j - self.start].pairs_as_j.1 += 1;
+                self.listed[j - self.start].pairs_as_j.1 += 1;
                 count += 1;
             }
         }
@@ -905,9 +924,9 @@ impl IndexJob<'_> {
 
     /// The groups' ranges (offset by the earlier ranges' pairs) and their pair numbers.
     fn place(&mut self) {
-        let end = self.start + self.aux.len();
+        let end = self.start + self.listed.len();
         let mut at = self.index_base as u32;
-        for a in self.aux.iter_mut() {
+        for a in self.listed.iter_mut() {
             let len = a.pairs_as_j.1;
             a.pairs_as_j = (at, at);
             at += len;
@@ -915,7 +934,7 @@ impl IndexJob<'_> {
         for (k, p) in self.pairs.iter().enumerate() {
             let j = p.j as usize;
             if j >= self.start && j < end {
-                let a = &mut self.aux[j - self.start];
+                let a = &mut self.listed[j - self.start];
                 self.by_j[a.pairs_as_j.1 as usize - self.index_base] = (self.pair_base + k) as u32;
                 a.pairs_as_j.1 += 1;
             }
@@ -1047,11 +1066,12 @@ mod tests {
         assert_eq!(at, count);
         for ranges in 1..=5 {
             let mut aux = [Aux::ZERO; N];
+            let mut listed = [Listed::ZERO; N];
             let mut by_j = [u32::MAX; 400];
-            index_pairs(&Reversed(ranges), pairs, &mut aux, &mut by_j);
+            index_pairs(&Reversed(ranges), pairs, (&mut aux, &mut listed), &mut by_j);
             assert_eq!(&by_j[..count], &expected[..count], "{ranges} ranges");
-            for (j, a) in aux.iter().enumerate() {
-                let (lo, hi) = (a.pairs_as_j.0 as usize, a.pairs_as_j.1 as usize);
+            for (j, (a, l)) in aux.iter().zip(&listed).enumerate() {
+                let (lo, hi) = (l.pairs_as_j.0 as usize, l.pairs_as_j.1 as usize);
                 assert!(
                     by_j[lo..hi]
                         .iter()

@@ -39,10 +39,11 @@ pub struct Body {
 #[cfg(not(feature = "f64"))]
 const _: () = assert!(
     core::mem::size_of::<Body>() == 64
-        && core::mem::size_of::<Aux>() == 128
+        && core::mem::size_of::<Aux>() == 64
         && core::mem::size_of::<BondSlot>() == 44
         && core::mem::size_of::<WallSlot>() == 64
         && core::mem::size_of::<PairSlot>() == 32
+        && core::mem::size_of::<Listed>() == 20
 );
 
 impl Body {
@@ -58,13 +59,13 @@ impl Body {
     };
 }
 
-/// Cold per-particle state: loads, neighbour-list bookkeeping and the stable id.
+/// Per-particle sums and table ranges: what the step writes of a particle besides its
+/// [`Body`].
 ///
-/// Grouped by phase in `f32` (two aligned 64-byte cache lines): the first line holds what
-/// the pair sweep accumulates for a partner `j` (force, lever sum, bond moment) and what
-/// the drift reads (force, torque, carried rounding error), so the sweep's scattered
-/// updates and the drift touch one line of it; the second holds what only the particle's
-/// own closing and the rebuild read.
+/// One aligned 64-byte cache line in `f32`: what the pair sweep accumulates for a partner
+/// `j` (force, lever sum), what the drift reads (force, torque, carried rounding error),
+/// and the ranges the particle's own row and closing read. What only some runs or phases
+/// need has slices of its own ([`Listed`], [`Moment`], [`Load`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(not(feature = "f64"), repr(C, align(64)))]
 pub struct Aux {
@@ -72,19 +73,12 @@ pub struct Aux {
     pub(crate) force: Vec3,
     /// Torque of the last step, N·m (during the assembly: the lever sum).
     pub(crate) torque: Vec3,
-    /// Bond moments summed during the assembly, N·m.
-    pub(crate) moment: Vec3,
-    /// Rounding error carried by the compensated drift (position = x − x_err), m.
-    pub(crate) x_err: Vec3,
-    /// Position at the last neighbour-list build, m.
-    pub(crate) x_ref: Vec3,
-    /// External load applied every step (besides gravity and contacts), N.
-    pub(crate) load: Vec3,
+    /// Rounding error carried by the compensated drift (position = x − x_err), m (packed,
+    /// so that the record is one cache line).
+    pub(crate) x_err: [Real; 3],
     /// This particle's pairs (as `i`) in the active pair table: `pairs.0 .. pairs.1`
     /// (during a rebuild: scratch counts).
     pub(crate) pairs: (u32, u32),
-    /// Positions in the transpose index of the pairs where this particle is `j`.
-    pub(crate) pairs_as_j: (u32, u32),
     /// This particle's wall contacts in the active wall table.
     pub(crate) walls: (u32, u32),
     /// Stable id (spawn order), for output.
@@ -96,15 +90,53 @@ impl Aux {
     pub const ZERO: Aux = Aux {
         force: Vec3::ZERO,
         torque: Vec3::ZERO,
-        moment: Vec3::ZERO,
-        x_err: Vec3::ZERO,
-        x_ref: Vec3::ZERO,
-        load: Vec3::ZERO,
+        x_err: [0.0; 3],
         pairs: (0, 0),
-        pairs_as_j: (0, 0),
         walls: (0, 0),
         id: 0,
     };
+}
+
+/// Neighbour-list bookkeeping of one particle, set at each list build: read by the skin
+/// check of every step and by the parallel assembly's cross sums.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Listed {
+    /// Position at the last neighbour-list build, m.
+    pub(crate) x_ref: [Real; 3],
+    /// Positions in the transpose index of the pairs where this particle is `j`.
+    pub(crate) pairs_as_j: (u32, u32),
+}
+
+impl Listed {
+    /// An all-zero record.
+    pub const ZERO: Listed = Listed {
+        x_ref: [0.0; 3],
+        pairs_as_j: (0, 0),
+    };
+}
+
+/// The bond moments on one particle summed during the assembly (only with cohesion).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Moment {
+    /// Sum of the bond moments, N·m.
+    pub(crate) sum: Vec3,
+}
+
+impl Moment {
+    /// No moment.
+    pub const ZERO: Moment = Moment { sum: Vec3::ZERO };
+}
+
+/// A constant external force on one particle ([`crate::World::set_load`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Load {
+    /// Force applied every step besides gravity and the contacts, N.
+    pub(crate) force: Vec3,
+}
+
+impl Load {
+    /// No load.
+    pub const ZERO: Load = Load { force: Vec3::ZERO };
 }
 
 /// Persistent state of one particle pair within reach (cutoff plus skin). 32 bytes in
@@ -220,7 +252,9 @@ impl WallSlot {
 ///
 /// | slice | length |
 /// |---|---|
-/// | `bodies`, `aux`, `sorted`, `index` | particle capacity N |
+/// | `bodies`, `aux`, `listed`, `sorted`, `index` | particle capacity N |
+/// | `moments` | N with cohesion, or 0 without |
+/// | `loads` | N, or 0 when no particle carries an external load |
 /// | `pairs` | pair capacity P |
 /// | `bonds` | P with cohesion (beside `pairs`), or 0 without |
 /// | `history`, `history_bonds` | history capacity H (the pairs with a contact history or a
@@ -234,8 +268,14 @@ impl WallSlot {
 pub struct Storage<'a> {
     /// Hot particle records.
     pub bodies: &'a mut [Body],
-    /// Cold particle records.
+    /// Particle sums and table ranges.
     pub aux: &'a mut [Aux],
+    /// Neighbour-list bookkeeping of each particle.
+    pub listed: &'a mut [Listed],
+    /// Bond moment sums, or empty when no run has cohesion.
+    pub moments: &'a mut [Moment],
+    /// External loads, or empty when no particle carries one.
+    pub loads: &'a mut [Load],
     /// The pair table.
     pub pairs: &'a mut [PairSlot],
     /// Bond states beside the pair table, or empty when no run has cohesion.
@@ -278,8 +318,11 @@ pub struct Capacity {
     pub wall_contacts: usize,
     /// Neighbour-grid cells.
     pub cells: usize,
-    /// Whether to hold parallel-bond state (one per pair slot).
+    /// Whether to hold parallel-bond state (one per pair slot, and a bond moment sum per
+    /// particle).
     pub bonds: bool,
+    /// Whether to hold an external load per particle ([`crate::World::set_load`]).
+    pub loads: bool,
 }
 
 impl Capacity {
@@ -296,6 +339,7 @@ impl Capacity {
             wall_contacts: particles * if walls < 3 { walls } else { 3 } + 64,
             cells: particles * 2 + 1024,
             bonds: false,
+            loads: true,
         }
     }
 
@@ -309,9 +353,23 @@ impl Capacity {
         let p = self.particles;
         let pairs = self.pairs;
         let index = core::mem::size_of::<u32>();
-        let per_particle = times(p, core::mem::size_of::<Body>())
-            .saturating_add(times(p, core::mem::size_of::<Aux>()))
-            .saturating_add(times(p, 2 * index));
+        let moment = if self.bonds {
+            core::mem::size_of::<Moment>()
+        } else {
+            0
+        };
+        let load = if self.loads {
+            core::mem::size_of::<Load>()
+        } else {
+            0
+        };
+        let record = core::mem::size_of::<Body>()
+            + core::mem::size_of::<Aux>()
+            + core::mem::size_of::<Listed>()
+            + moment
+            + load
+            + 2 * index;
+        let per_particle = times(p, record);
         let bond = if self.bonds {
             core::mem::size_of::<BondSlot>()
         } else {
@@ -342,6 +400,9 @@ pub struct InlineStorage<
 > {
     bodies: [Body; N],
     aux: [Aux; N],
+    listed: [Listed; N],
+    moments: [Moment; N],
+    loads: [Load; N],
     pairs: [PairSlot; P],
     bonds: [BondSlot; P],
     history: [PairSlot; H],
@@ -369,6 +430,9 @@ impl<
         InlineStorage {
             bodies: [Body::ZERO; N],
             aux: [Aux::ZERO; N],
+            listed: [Listed::ZERO; N],
+            moments: [Moment::ZERO; N],
+            loads: [Load::ZERO; N],
             pairs: [PairSlot::ZERO; P],
             bonds: [BondSlot::ZERO; P],
             history: [PairSlot::ZERO; H],
@@ -387,6 +451,9 @@ impl<
         Storage {
             bodies: &mut self.bodies,
             aux: &mut self.aux,
+            listed: &mut self.listed,
+            moments: &mut self.moments,
+            loads: &mut self.loads,
             pairs: &mut self.pairs,
             bonds: &mut self.bonds,
             history: &mut self.history,

@@ -351,6 +351,7 @@ impl World<'_> {
         let bodies = self.live_bodies();
         let pairs = self.active_pairs();
         let aux = self.live_aux();
+        let listed = self.live_listed();
         let mut sum = 0u64;
         let mut carriers = 0u64;
         for p in 0..bodies.len() {
@@ -365,7 +366,7 @@ impl World<'_> {
             // As j: the transpose index lists the pairs where p is j.
             let as_j = self
                 .pairs_by_j()
-                .get(aux[p].pairs_as_j.0 as usize..aux[p].pairs_as_j.1 as usize)
+                .get(listed[p].pairs_as_j.0 as usize..listed[p].pairs_as_j.1 as usize)
                 .unwrap_or(&[])
                 .iter()
                 .filter(|&&q| {

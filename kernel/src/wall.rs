@@ -578,7 +578,7 @@ mod tests {
             .unwrap();
         let kn = E * math::PI * R;
         // 1.5 times the entry face's push at the medial axis, kₙ·(R + 0.1 m).
-        world.set_load(0, [1.5 * kn * (R + 0.1), 0.0, 0.0]);
+        world.set_load(0, [1.5 * kn * (R + 0.1), 0.0, 0.0]).unwrap();
         for _ in 0..20_000 {
             if let Err(e) = world.step(&params, &Serial) {
                 return (e, world.position(0).unwrap()[0]);

@@ -2,7 +2,7 @@
 //! of contents of a time step.
 
 use crate::assemble::{
-    self, AssembleJob, AssembleStats, CrossJob, CrossWindows, PreDrift, Shared, Span,
+    self, AssembleJob, AssembleStats, CrossJob, CrossWindows, Particles, PreDrift, Shared, Span,
 };
 use crate::bond::{BondBreak, BondEvents, BondLaw, BreakLog, MAX_BREAKS};
 use crate::contact::{self, Law, PairStats};
@@ -14,7 +14,9 @@ use crate::math::{self, Real, Vec3};
 use crate::neighbor::{self, Lists, Tables};
 use crate::params::{ContactLaw, Domain, Forcing, OverlapPolicy, Params, MAX_WALLS};
 use crate::stability;
-use crate::storage::{Aux, Body, BondSlot, Capacity, PairOut, PairSlot, Storage, WallSlot};
+use crate::storage::{
+    Aux, Body, BondSlot, Capacity, Listed, Load, Moment, PairOut, PairSlot, Storage, WallSlot,
+};
 use crate::wall;
 
 /// A sphere to add to the world.
@@ -98,6 +100,9 @@ struct ListKey {
 pub struct World<'a> {
     bodies: &'a mut [Body],
     aux: &'a mut [Aux],
+    listed: &'a mut [Listed],
+    moments: &'a mut [Moment],
+    loads: &'a mut [Load],
     pairs: &'a mut [PairSlot],
     bonds: &'a mut [BondSlot],
     history: &'a mut [PairSlot],
@@ -183,6 +188,11 @@ impl Parked {
                 usize::from(capacity.bonds),
                 usize::from(self.capacity.bonds),
             ),
+            (
+                "loads",
+                usize::from(capacity.loads),
+                usize::from(self.capacity.loads),
+            ),
         ]
         .into_iter()
         .find(|&(_, len, required)| len < required);
@@ -216,11 +226,16 @@ impl<'a> World<'a> {
             }
         };
         check("aux", storage.aux.len(), n)?;
+        check("listed", storage.listed.len(), n)?;
+        if !storage.loads.is_empty() {
+            check("loads", storage.loads.len(), n)?;
+        }
         check("sorted", storage.sorted.len(), n)?;
         check("index", storage.index.len(), n)?;
         check("pairs_by_j", storage.pairs_by_j.len(), p)?;
         if !storage.bonds.is_empty() {
             check("bonds", storage.bonds.len(), p)?;
+            check("moments", storage.moments.len(), n)?;
             check(
                 "history_bonds",
                 storage.history_bonds.len(),
@@ -238,6 +253,9 @@ impl<'a> World<'a> {
         Ok(World {
             bodies: storage.bodies,
             aux: storage.aux,
+            listed: storage.listed,
+            moments: storage.moments,
+            loads: storage.loads,
             pairs: storage.pairs,
             bonds: storage.bonds,
             history: storage.history,
@@ -301,6 +319,7 @@ impl<'a> World<'a> {
             ("walls", 2 * have.wall_contacts, 2 * want.wall_contacts),
             ("cells", have.cells + 1, want.cells + 1),
             ("bonds", usize::from(have.bonds), usize::from(want.bonds)),
+            ("loads", usize::from(have.loads), usize::from(want.loads)),
         ]
         .into_iter()
         .find(|&(_, len, required)| len != required);
@@ -350,6 +369,7 @@ impl<'a> World<'a> {
             wall_contacts: self.walls.len() / 2,
             cells: self.cells.len().saturating_sub(1),
             bonds: !self.bonds.is_empty(),
+            loads: !self.loads.is_empty(),
         }
     }
 
@@ -408,6 +428,10 @@ impl<'a> World<'a> {
             id: particle as u32,
             ..Aux::ZERO
         };
+        self.listed[particle] = Listed::ZERO;
+        if let Some(load) = self.loads.get_mut(particle) {
+            *load = Load::ZERO;
+        }
         self.index[particle] = particle as u32;
         self.s.len += 1;
         self.s.generation += 1;
@@ -518,11 +542,23 @@ impl<'a> World<'a> {
     }
 
     /// Apply a constant external force to particle `id` from the next step on, N (it is
-    /// part of the force the particle reports).
-    pub fn set_load(&mut self, id: usize, force: [Real; 3]) {
-        if let Some(k) = self.slot(id) {
-            self.aux[k].load = math::vec3(force);
+    /// part of the force the particle reports). An unknown `id` changes nothing.
+    ///
+    /// # Errors
+    ///
+    /// [`Error::StorageMismatch`] when the storage holds no loads ([`Capacity::loads`]).
+    pub fn set_load(&mut self, id: usize, force: [Real; 3]) -> Result<(), Error> {
+        if self.loads.is_empty() {
+            return Err(Error::StorageMismatch {
+                what: "loads",
+                len: 0,
+                required: self.bodies.len(),
+            });
         }
+        if let Some(k) = self.slot(id) {
+            self.loads[k].force = math::vec3(force);
+        }
+        Ok(())
     }
 
     /// Storage slot of particle `id`.
@@ -548,6 +584,10 @@ impl<'a> World<'a> {
 
     pub(crate) fn live_aux(&self) -> &[Aux] {
         &self.aux[..self.s.len]
+    }
+
+    pub(crate) fn live_listed(&self) -> &[Listed] {
+        &self.listed[..self.s.len]
     }
 
     /// The active pair table.
@@ -765,6 +805,8 @@ impl World<'_> {
             Tables {
                 bodies: self.bodies,
                 aux: self.aux,
+                listed: self.listed,
+                loads: self.loads,
                 pairs: self.pairs,
                 bonds: self.bonds,
                 history: self.history,
@@ -849,14 +891,13 @@ impl World<'_> {
         let with_bonds = shared.bond.is_some();
         let n = self.s.len;
         let pair_count = self.s.lists.pair_count;
-        let pair_base = 0;
         let wall_count = self.s.lists.wall_count;
         let wall_base = self.s.lists.wall_half * (self.walls.len() / 2);
 
         // Ranges of particles with about equal numbers of pair rows (the work is in the
         // pairs, and they are denser at the bottom of a bed), as many as the cross pairs'
         // outputs have room for, and the rows and wall slots they own.
-        let (bounds, row_bounds, windows) = self.fitting_cut(exec.chunks(), pair_base);
+        let (bounds, row_bounds, windows) = self.fitting_cut(exec.chunks());
         let wall_bounds = first_slots(&bounds, &self.aux[..n], wall_count, |a| a.walls.0);
         let ranges = bounds.len() - 1;
         let mut pair_stats = PairStats::default();
@@ -865,10 +906,7 @@ impl World<'_> {
         // The pairs' dashpots, once per list build (or change of law).
         if self.s.dashpots_for != Some((self.s.list_builds, params.contact)) {
             let pair_bounds = even_bounds(pair_count, exec.chunks());
-            let mut chunks = split_at_bounds(
-                &mut self.pairs[pair_base..pair_base + pair_count],
-                &pair_bounds,
-            );
+            let mut chunks = split_at_bounds(&mut self.pairs[..pair_count], &pair_bounds);
             let bodies: &[Body] = &self.bodies[..n];
             exec.run(&mut chunks, &|c| contact::set_dashpots(c, bodies, &law));
             self.s.dashpots_for = Some((self.s.list_builds, params.contact));
@@ -888,16 +926,13 @@ impl World<'_> {
 
         // 1. Cross pairs (none with a single range).
         if ranges > 1 {
-            let slots = split_at_bounds(
-                &mut self.pairs[pair_base..pair_base + pair_count],
-                &row_bounds,
-            );
+            let slots = split_at_bounds(&mut self.pairs[..pair_count], &row_bounds);
             let window_bounds: heapless::Vec<usize, { MAX_CHUNKS + 1 }> = (0..ranges)
                 .map(|t| windows.window(t).start)
                 .chain([windows.total])
                 .collect();
             let outs = split_at_bounds(&mut self.pair_out[..windows.total], &window_bounds);
-            let bonds = bond_chunks(self.bonds, with_bonds, pair_base, &row_bounds);
+            let bonds = chunks_if(self.bonds, with_bonds, &row_bounds);
             let mut jobs: heapless::Vec<CrossJob<'_>, MAX_CHUNKS> = slots
                 .into_iter()
                 .zip(outs)
@@ -935,38 +970,46 @@ impl World<'_> {
         let spans = self.s.spans.spans.clone();
         let bodies = split_at_bounds(&mut self.bodies[..n], &bounds);
         let aux = split_at_bounds(&mut self.aux[..n], &bounds);
-        let slots = split_at_bounds(
-            &mut self.pairs[pair_base..pair_base + pair_count],
-            &row_bounds,
-        );
+        let listed = split_at_bounds(&mut self.listed[..n], &bounds);
+        let moments = chunks_if(self.moments, with_bonds, &bounds);
+        let loads = chunks_if(self.loads, !self.loads.is_empty(), &bounds);
+        let slots = split_at_bounds(&mut self.pairs[..pair_count], &row_bounds);
         let walls = split_at_bounds(
             &mut self.walls[wall_base..wall_base + wall_count],
             &wall_bounds,
         );
-        let bonds = bond_chunks(self.bonds, with_bonds, pair_base, &row_bounds);
-        let mut jobs: heapless::Vec<AssembleJob<'_>, MAX_CHUNKS> = bodies
+        let bonds = chunks_if(self.bonds, with_bonds, &row_bounds);
+        let particles = bodies
             .into_iter()
             .zip(aux)
+            .zip(listed)
+            .zip(moments)
+            .zip(loads)
+            .map(|((((bodies, aux), listed), moments), loads)| Particles {
+                bodies,
+                aux,
+                listed: &*listed,
+                moments,
+                loads: &*loads,
+            });
+        let mut jobs: heapless::Vec<AssembleJob<'_>, MAX_CHUNKS> = particles
             .zip(slots)
             .zip(walls)
             .zip(bonds)
             .enumerate()
-            .map(
-                |(t, ((((bodies, aux), slots), walls), bonds))| AssembleJob {
-                    range: t,
-                    start: bounds[t] as u32,
-                    span: spans[t],
-                    pair_base: row_bounds[t] as u32,
-                    wall_base: wall_bounds[t] as u32,
-                    bodies,
-                    aux,
-                    slots,
-                    bonds,
-                    walls,
-                    stats: AssembleStats::default(),
-                    breaks: BreakLog::default(),
-                },
-            )
+            .map(|(t, (((particles, slots), walls), bonds))| AssembleJob {
+                range: t,
+                start: bounds[t] as u32,
+                span: spans[t],
+                pair_base: row_bounds[t] as u32,
+                wall_base: wall_bounds[t] as u32,
+                p: particles,
+                slots,
+                bonds,
+                walls,
+                stats: AssembleStats::default(),
+                breaks: BreakLog::default(),
+            })
             .collect();
         let cross_out: &[PairOut] = &self.pair_out[..windows.total];
         let by_j: &[u32] = &self.pairs_by_j[..pair_count];
@@ -1067,7 +1110,7 @@ impl World<'_> {
     /// pairs' outputs go. The number of ranges is found once per list build, thread count
     /// and output capacity; with `chunks` ranges the outputs needed are kept
     /// ([`World::cross_pairs_wanted`]).
-    fn fitting_cut(&mut self, chunks: usize, pair_base: usize) -> (Bounds, Bounds, CrossWindows) {
+    fn fitting_cut(&mut self, chunks: usize) -> (Bounds, Bounds, CrossWindows) {
         let n = self.s.len;
         let pair_count = self.s.lists.pair_count;
         let chunks = chunks.clamp(1, MAX_CHUNKS);
@@ -1082,7 +1125,7 @@ impl World<'_> {
                 .cut
                 .bounds(&self.aux[..n], pair_count, k, self.s.list_builds);
             let rows = first_slots(&bounds, &self.aux[..n], pair_count, |a| a.pairs.0);
-            self.refresh_spans(&bounds, pair_base);
+            self.refresh_spans(&bounds);
             let windows = CrossWindows::new(&self.s.spans.spans, &rows, &self.aux[..n]);
             if k == chunks {
                 self.s.cross_wanted = windows.total;
@@ -1096,8 +1139,8 @@ impl World<'_> {
     }
 
     /// Find the spans of the cut `bounds` if the lists or the cut changed since they were
-    /// last found (`pair_base`: the active pair table's first slot).
-    fn refresh_spans(&mut self, bounds: &[usize], pair_base: usize) {
+    /// last found.
+    fn refresh_spans(&mut self, bounds: &[usize]) {
         let key = (
             bounds
                 .iter()
@@ -1106,7 +1149,7 @@ impl World<'_> {
             self.s.list_builds,
         );
         if self.s.spans.key.as_ref() != Some(&key) {
-            let pairs = &self.pairs[pair_base..pair_base + self.s.lists.pair_count];
+            let pairs = &self.pairs[..self.s.lists.pair_count];
             assemble::cross_spans(pairs, bounds, &mut self.s.spans.spans);
             self.s.spans.key = Some(key);
         }
@@ -1121,8 +1164,9 @@ impl World<'_> {
         let n = self.s.len;
         let bodies = split_at_bounds(&mut self.bodies[..n], bounds);
         let aux = split_at_bounds(&mut self.aux[..n], bounds);
+        let moments = chunks_if(self.moments, shared.bond.is_some(), bounds);
         let mut jobs: heapless::Vec<PreDrift<'_>, MAX_CHUNKS> = heapless::Vec::new();
-        for (t, (b, a)) in bodies.into_iter().zip(aux).enumerate() {
+        for (t, ((b, a), m)) in bodies.into_iter().zip(aux).zip(moments).enumerate() {
             let span = self.s.spans.spans[t];
             let len = b.len();
             let head = (span.head as usize).saturating_sub(bounds[t]).min(len);
@@ -1133,11 +1177,13 @@ impl World<'_> {
             let tail_bodies = &mut rest[tail - head..];
             let (head_aux, rest) = a.split_at_mut(head);
             let tail_aux = &mut rest[tail - head..];
+            let tail_moments = m.get_mut(tail..).unwrap_or(&mut []);
             let _ = jobs.push(PreDrift {
                 head_bodies,
                 head_aux,
                 tail_bodies,
                 tail_aux,
+                tail_moments,
             });
         }
         let (gravity, dt) = (shared.gravity, shared.dt);
@@ -1186,7 +1232,6 @@ fn broken_pairs<'l>(
     Some(out)
 }
 
-/// The bond slices of the ranges' rows, or empty slices without cohesion.
 /// The first table slot of each range of the cut `bounds` (the first slot of its first
 /// particle, `first(aux)`; `count` for a range starting past the particles).
 fn first_slots(bounds: &[usize], aux: &[Aux], count: usize, first: impl Fn(&Aux) -> u32) -> Bounds {
@@ -1196,18 +1241,20 @@ fn first_slots(bounds: &[usize], aux: &[Aux], count: usize, first: impl Fn(&Aux)
         .collect()
 }
 
-fn bond_chunks<'b>(
-    bonds: &'b mut [BondSlot],
-    with_bonds: bool,
-    pair_base: usize,
-    row_bounds: &[usize],
-) -> heapless::Vec<&'b mut [BondSlot], MAX_CHUNKS> {
-    if with_bonds {
-        let count = row_bounds.last().copied().unwrap_or(0);
-        split_at_bounds(&mut bonds[pair_base..pair_base + count], row_bounds)
+/// The parts of `table` at the ranges `bounds` (which start at 0) when it is `held`, or
+/// one empty slice per range when it is not (the bonds and bond moments without cohesion,
+/// the loads when no particle has one).
+fn chunks_if<'t, T>(
+    table: &'t mut [T],
+    held: bool,
+    bounds: &[usize],
+) -> heapless::Vec<&'t mut [T], MAX_CHUNKS> {
+    if held {
+        let count = bounds.last().copied().unwrap_or(0);
+        split_at_bounds(&mut table[..count], bounds)
     } else {
         let mut out = heapless::Vec::new();
-        for _ in 1..row_bounds.len() {
+        for _ in 1..bounds.len() {
             let _ = out.push(&mut [][..]);
         }
         out
