@@ -94,18 +94,50 @@ fn bonds_keep_the_same_bits_for_one_two_and_three_threads() {
     }
 }
 
-/// `k` chunks run on the calling thread in reverse order (any schedule must do).
-struct Reversed(usize);
+/// `k` chunks run on the calling thread in reverse order (any schedule must do), counting
+/// the parallel phases it runs (a step on one range runs fewer: no cross pairs).
+struct Reversed(usize, std::sync::atomic::AtomicU64);
 
 impl sionne_kernel::Executor for Reversed {
     fn chunks(&self) -> usize {
         self.0
     }
     fn run<C: Send>(&self, chunks: &mut [C], work: &(dyn Fn(&mut C) + Sync)) {
+        self.1.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         for c in chunks.iter_mut().rev() {
             work(c);
         }
     }
+}
+
+/// The storage of [`reversed_ranges_with`] besides its roomy tables.
+#[derive(Clone, Copy)]
+struct Room {
+    /// Outputs of the pairs that cross between ranges.
+    cross_pairs: usize,
+    /// Whether the transpose index is held from the start.
+    transpose_index: bool,
+    /// The step before which the storage grows to hold the transpose index.
+    index_before: Option<u32>,
+}
+
+impl Room {
+    /// Room for every output and the index.
+    const ALL: Room = Room {
+        cross_pairs: 8 * 8 * 8 * 8,
+        transpose_index: true,
+        index_before: None,
+    };
+}
+
+/// What [`reversed_ranges_with`] found.
+struct Ranges {
+    /// The bits of every position, velocity, spin and force, and the listed breakages.
+    state: (Vec<u64>, Vec<sionne_kernel::BondBreak>),
+    /// The outputs a cut into the executor's ranges wanted at the end.
+    wanted: usize,
+    /// The parallel phases run over the last 100 of the 300 steps.
+    late_phases: u64,
 }
 
 /// A periodic box of jittered spheres with pseudo-random velocities (the reference Hooke
@@ -115,27 +147,23 @@ fn reversed_ranges(
     chunks: usize,
     bond: Option<sionne_kernel::Bond>,
 ) -> (Vec<u64>, Vec<sionne_kernel::BondBreak>) {
-    reversed_ranges_with(chunks, bond, 8 * 8 * 8 * 8).0
+    reversed_ranges_with(chunks, bond, Room::ALL).state
 }
 
-/// [`reversed_ranges`] with room for `cross_pairs` outputs of the pairs that cross
-/// between ranges; also the outputs a cut into `chunks` ranges wanted at the end.
-fn reversed_ranges_with(
-    chunks: usize,
-    bond: Option<sionne_kernel::Bond>,
-    cross_pairs: usize,
-) -> ((Vec<u64>, Vec<sionne_kernel::BondBreak>), usize) {
+/// [`reversed_ranges`] in the storage `room`.
+fn reversed_ranges_with(chunks: usize, bond: Option<sionne_kernel::Bond>, room: Room) -> Ranges {
     use sionne_kernel::{Capacity, ContactLaw, Domain, Params, Real, Sphere, DEFAULT_DT_SAFETY};
     let n = 8 * 8 * 8;
     let mut arena = sionne_host::arena::Arena::new(Capacity {
         particles: n,
         pairs: 8 * n,
         histories: 8 * n,
-        cross_pairs,
+        cross_pairs: room.cross_pairs,
         wall_contacts: 1,
         cells: 2 * n,
         bonds: true,
         loads: false,
+        transpose_index: room.transpose_index,
     });
     let mut world = arena.world().unwrap();
     let mut seed = 12_345u32;
@@ -177,13 +205,27 @@ fn reversed_ranges_with(
         forcing: None,
         ramp_time: 0.0,
     };
-    let exec = Reversed(chunks);
+    let exec = Reversed(chunks, Default::default());
     let mut breaks = Vec::new();
     let mut rebuilds = 0;
-    for _ in 0..300 {
+    let mut late_phases = 0;
+    for step in 0..300 {
+        if room.index_before == Some(step) {
+            let mut parked = world.park_to_grow();
+            let indexed = Capacity {
+                transpose_index: true,
+                ..parked.capacity()
+            };
+            arena.grow(&mut parked, indexed).unwrap();
+            world = arena.resume(&parked).unwrap();
+        }
+        if step == 200 {
+            late_phases = exec.1.load(std::sync::atomic::Ordering::Relaxed);
+        }
         rebuilds += u32::from(world.step(&params, &exec).unwrap().rebuilt);
         breaks.extend_from_slice(world.bond_breaks());
     }
+    late_phases = exec.1.load(std::sync::atomic::Ordering::Relaxed) - late_phases;
     assert!(rebuilds > 2, "the lists must be rebuilt ({rebuilds})");
     let mut bits = Vec::new();
     for id in 0..n {
@@ -196,7 +238,11 @@ fn reversed_ranges_with(
             bits.extend(v.unwrap().map(|c| u64::from(c.to_bits())));
         }
     }
-    ((bits, breaks), world.cross_pairs_wanted())
+    Ranges {
+        state: (bits, breaks),
+        wanted: world.cross_pairs_wanted(),
+        late_phases,
+    }
 }
 
 /// The fused kick-drift: particles that cross-range pairs read drift in a phase of their
@@ -214,17 +260,68 @@ fn the_fused_drift_gives_the_same_bits_for_one_to_four_ranges() {
 #[test]
 fn too_few_cross_pair_outputs_step_on_fewer_ranges_with_the_same_bits() {
     let bond = Some(sionne_kernel::Bond::from_cohesion(20.0));
-    let (one, none) = reversed_ranges_with(1, bond, 0);
-    assert_eq!(none, 0, "one range has no cross pairs");
-    let (_, wanted) = reversed_ranges_with(4, bond, 8 * 8 * 8 * 8);
+    let none = Room {
+        cross_pairs: 0,
+        ..Room::ALL
+    };
+    let one = reversed_ranges_with(1, bond, none);
+    assert_eq!(one.wanted, 0, "one range has no cross pairs");
+    let wanted = reversed_ranges_with(4, bond, Room::ALL).wanted;
     assert!(
         wanted > 0 && wanted < 8 * 8 * 8 * 4,
         "4 ranges of a 512-sphere box want {wanted} outputs"
     );
-    for cross in [0, wanted / 3, wanted - 1, wanted] {
-        let (bits, _) = reversed_ranges_with(4, bond, cross);
-        assert!(bits == one, "4 ranges, room for {cross} of {wanted}");
+    for cross_pairs in [0, wanted / 3, wanted - 1, wanted] {
+        let room = Room {
+            cross_pairs,
+            ..Room::ALL
+        };
+        let state = reversed_ranges_with(4, bond, room).state;
+        assert!(
+            state == one.state,
+            "4 ranges, room for {cross_pairs} of {wanted}"
+        );
     }
+}
+
+/// Without the transpose index the world steps on one range, with the bits of one range;
+/// given the index mid-run, it steps on its ranges again from its next list build.
+#[test]
+fn without_the_transpose_index_the_world_steps_on_one_range_with_the_same_bits() {
+    let bond = Some(sionne_kernel::Bond::from_cohesion(20.0));
+    let one = reversed_ranges_with(1, bond, Room::ALL);
+    let four = reversed_ranges_with(4, bond, Room::ALL);
+    let unindexed = Room {
+        transpose_index: false,
+        ..Room::ALL
+    };
+    let without = reversed_ranges_with(4, bond, unindexed);
+    let grown = Room {
+        index_before: Some(100),
+        ..unindexed
+    };
+    let given = reversed_ranges_with(4, bond, grown);
+    for (run, name) in [
+        (&four, "4 ranges"),
+        (&without, "without"),
+        (&given, "given"),
+    ] {
+        assert!(run.state == one.state, "{name}: the bits of one range");
+    }
+    assert!(
+        without.late_phases < four.late_phases,
+        "without the index, the single range's phases: {} against {}",
+        without.late_phases,
+        four.late_phases
+    );
+    assert_eq!(
+        given.late_phases, four.late_phases,
+        "given the index at step 100"
+    );
+    assert!(
+        without.wanted > 0,
+        "the outputs 4 ranges want are still found"
+    );
 }
 
 /// Bond breakages are listed from per-range logs; any number of ranges lists them alike.

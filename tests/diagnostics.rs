@@ -383,7 +383,7 @@ fn lattice_tol() -> f64 {
 #[test]
 fn compressed_simple_cubic_has_coordination_six_and_isotropic_stress() {
     let mut arena = Arena::new(Capacity::for_particles(SC_N.pow(3), 0));
-    let (world, p) = compressed_lattice(&mut arena);
+    let (mut world, p) = compressed_lattice(&mut arena);
     assert_eq!(world.last_stats().contacts as usize, 3 * world.len());
     assert_eq!(world.coordination_number(&p), 6.0);
     assert_eq!(world.mechanical_coordination_number(&p), 6.0);
@@ -443,7 +443,7 @@ fn mechanical_coordination_leaves_out_rattlers_and_dangling_particles() {
         [0.45, 0.3, 0.3],
     ];
     let mut arena = Arena::new(Capacity::for_particles(4, 0));
-    let (world, p) = lattice(&mut arena, &sites, 0.04, 0.6, false);
+    let (mut world, p) = lattice(&mut arena, &sites, 0.04, 0.6, false);
     assert_eq!(world.coordination_number(&p), 1.0);
     assert_eq!(world.mechanical_coordination_number(&p), 2.0);
 }

@@ -5,8 +5,8 @@ use crate::build::{self, MAX_PAIRS_PER_PARTICLE};
 use crate::scene::Scene;
 
 use sionne_kernel::{
-    Aux, Body, BondSlot, Capacity, Error, Listed, Load, Moment, PairOut, PairSlot, Parked, Storage,
-    WallSlot, World,
+    Aux, Body, BondSlot, Capacity, Error, HistorySlot, Listed, Load, Moment, PairOut, PairSlot,
+    Parked, Storage, WallSlot, World,
 };
 
 /// Owns every array a [`World`] works in (allocated once, zeroed).
@@ -18,7 +18,7 @@ pub struct Arena {
     loads: Vec<Load>,
     pairs: Vec<PairSlot>,
     bonds: Vec<BondSlot>,
-    history: Vec<PairSlot>,
+    history: Vec<HistorySlot>,
     history_bonds: Vec<BondSlot>,
     pair_out: Vec<PairOut>,
     pairs_by_j: Vec<u32>,
@@ -39,10 +39,10 @@ impl Arena {
             loads: vec![Load::ZERO; if cap.loads { cap.particles } else { 0 }],
             pairs: vec![PairSlot::ZERO; cap.pairs],
             bonds: vec![BondSlot::ZERO; if cap.bonds { cap.pairs } else { 0 }],
-            history: vec![PairSlot::ZERO; cap.histories],
+            history: vec![HistorySlot::ZERO; cap.histories],
             history_bonds: vec![BondSlot::ZERO; if cap.bonds { cap.histories } else { 0 }],
             pair_out: vec![PairOut::ZERO; cap.cross_pairs],
-            pairs_by_j: vec![0; cap.pairs],
+            pairs_by_j: vec![0; if cap.transpose_index { cap.pairs } else { 0 }],
             walls: vec![WallSlot::ZERO; 2 * cap.wall_contacts],
             cells: vec![0; cap.cells + 1],
             sorted: vec![0; cap.particles],
@@ -113,11 +113,12 @@ impl Arena {
             if c.bonds { c.pairs } else { 0 },
             BondSlot::ZERO,
         );
-        exact(&mut self.history, c.histories, PairSlot::ZERO);
+        exact(&mut self.history, c.histories, HistorySlot::ZERO);
         let history_bonds = if c.bonds { c.histories } else { 0 };
         exact(&mut self.history_bonds, history_bonds, BondSlot::ZERO);
         exact(&mut self.pair_out, c.cross_pairs, PairOut::ZERO);
-        exact(&mut self.pairs_by_j, c.pairs, 0);
+        let by_j = if c.transpose_index { c.pairs } else { 0 };
+        exact(&mut self.pairs_by_j, by_j, 0);
         exact(&mut self.walls, 2 * c.wall_contacts, WallSlot::ZERO);
         exact(&mut self.cells, c.cells + 1, 0);
         exact(&mut self.sorted, c.particles, 0);
@@ -182,8 +183,9 @@ impl<'s> Room<'s> {
         Some(self.fits(grown))
     }
 
-    /// The capacities with room for `wanted` cross-pair outputs (an eighth to spare),
-    /// `None` when `capacity` has it; `Some(Err(line))` when that would not fit in memory.
+    /// The capacities with room for `wanted` cross-pair outputs (an eighth to spare) and
+    /// the transpose index the ranges that want them need, `None` when `capacity` has
+    /// them; `Some(Err(line))` when that would not fit in memory.
     #[must_use]
     pub fn with_cross_pairs(
         &self,
@@ -193,6 +195,7 @@ impl<'s> Room<'s> {
         (wanted > capacity.cross_pairs).then(|| {
             self.fits(Capacity {
                 cross_pairs: spare(wanted),
+                transpose_index: true,
                 ..capacity
             })
         })
@@ -343,10 +346,16 @@ mod tests {
 
     #[test]
     fn the_capacity_estimate_is_what_the_arena_allocates() {
-        for (bonds, loads) in [(false, false), (true, false), (false, true), (true, true)] {
+        for (bonds, loads, transpose_index) in [
+            (false, false, false),
+            (true, false, true),
+            (false, true, false),
+            (true, true, true),
+        ] {
             let cap = Capacity {
                 bonds,
                 loads,
+                transpose_index,
                 ..Capacity::for_particles(1000, 3)
             };
             assert_eq!(Arena::new(cap).bytes(), cap.storage_bytes());
@@ -364,6 +373,7 @@ mod tests {
             cells: usize::MAX,
             bonds: true,
             loads: true,
+            transpose_index: true,
         };
         assert_eq!(cap.storage_bytes(), u64::MAX);
     }

@@ -197,6 +197,10 @@ pub fn capacity(
     capacity.bonds = scene.bond.is_some();
     // No scene applies a constant load to a particle.
     capacity.loads = false;
+    // The cross pairs' outputs: none on one thread; on more, the first step finds how
+    // many its cut needs and the run grows them, with the transpose index their ranges
+    // need ([`crate::driver::drive`]).
+    capacity.transpose_index = false;
     let floor = match scene.run.pairs_per_particle {
         Some(k) => particles
             .saturating_mul(usize::try_from(k).unwrap_or(usize::MAX))
@@ -205,8 +209,6 @@ pub fn capacity(
     };
     capacity.pairs = pair_capacity(particles, scene.run.skin_ratio, capacity.bonds, floor);
     capacity.histories = history_capacity(capacity.pairs);
-    // The cross pairs' outputs: none on one thread; on more, the first step finds how
-    // many its cut needs and the run grows them ([`crate::driver::drive`]).
     capacity.cross_pairs = 0;
     if r_max > 0.0 {
         // The grid spans the domain's periodic axes and at most the domain on the others.

@@ -16,7 +16,7 @@ use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
 use crate::grid::Grid;
 use crate::math::{Real, Vec3};
 use crate::params::Domain;
-use crate::storage::{Aux, Body, BondSlot, Listed, Load, PairSlot, WallSlot};
+use crate::storage::{Aux, Body, BondSlot, HistorySlot, Listed, Load, PairSlot, WallSlot};
 use crate::wall::WallNow;
 
 /// How full the tables are, and which half of the double-buffered wall table is active.
@@ -28,6 +28,8 @@ pub(crate) struct Lists {
     pub wall_half: usize,
     /// Wall contacts in the active half.
     pub wall_count: usize,
+    /// Whether the transpose index is held and matches the pair table.
+    pub indexed: bool,
 }
 
 /// The storage a rebuild works on.
@@ -39,7 +41,7 @@ pub(crate) struct Tables<'w> {
     pub loads: &'w mut [Load],
     pub pairs: &'w mut [PairSlot],
     pub bonds: &'w mut [BondSlot],
-    pub history: &'w mut [PairSlot],
+    pub history: &'w mut [HistorySlot],
     pub history_bonds: &'w mut [BondSlot],
     pub pairs_by_j: &'w mut [u32],
     pub walls: &'w mut [WallSlot],
@@ -322,13 +324,24 @@ pub(crate) fn rebuild<E: Executor>(
         // was, the pair table as the old pairs with a history (the others carry nothing; a
         // list build is due, and finds them again).
         let count = history.len();
-        new_pairs[..count].copy_from_slice(history);
+        for (slot, old) in new_pairs.iter_mut().zip(history) {
+            let image = nearest_image(&bodies[old.i as usize], &bodies[old.j as usize], domain);
+            // The dashpots are set again before the next force evaluation (a list build
+            // was attempted).
+            *slot = PairSlot {
+                i: old.i,
+                j: old.j,
+                shear: old.shear,
+                image,
+                ..PairSlot::ZERO
+            };
+        }
         new_bonds[..history_bonds.len()].copy_from_slice(history_bonds);
         lists.pair_count = count;
         lists.wall_count = old_wall_count;
         let old_walls = &spare_walls[..old_wall_count];
         let particles = (&mut t.aux[..n], &mut t.listed[..n]);
-        index_pairs(exec, &new_pairs[..count], particles, t.pairs_by_j);
+        lists.indexed = index_pairs(exec, &new_pairs[..count], particles, t.pairs_by_j);
         index_walls(old_walls, &mut t.aux[..n]);
         return Err(if new_pair_count > pair_cap {
             Error::PairTableFull {
@@ -358,7 +371,7 @@ pub(crate) fn rebuild<E: Executor>(
         &mut new_walls[..new_wall_count],
         &mut [],
     );
-    index_pairs(
+    lists.indexed = index_pairs(
         exec,
         &new_pairs[..new_pair_count],
         (&mut t.aux[..n], &mut t.listed[..n]),
@@ -457,7 +470,7 @@ fn has_history(shear: &[Real; 3], bond: Option<&BondSlot>) -> bool {
 /// how many. `aux[..].pairs` is left holding their rows in `dst`.
 fn sort_histories(
     (src, src_bonds): (&[PairSlot], &[BondSlot]),
-    (dst, dst_bonds): (&mut [PairSlot], &mut [BondSlot]),
+    (dst, dst_bonds): (&mut [HistorySlot], &mut [BondSlot]),
     aux: &mut [Aux],
 ) -> usize {
     let with_bonds = !src_bonds.is_empty();
@@ -469,7 +482,12 @@ fn sort_histories(
         |k| kept(k).then_some(src[k].i as usize),
         |a| &mut a.pairs,
         |k, d| {
-            dst[d] = src[k];
+            let old = &src[k];
+            dst[d] = HistorySlot {
+                i: old.i,
+                j: old.j,
+                shear: old.shear,
+            };
             if with_bonds {
                 dst_bonds[d] = src_bonds[k];
             }
@@ -588,8 +606,8 @@ struct Search<'a> {
 /// would add no force; leaving it out keeps a cohesive run's list as short as a
 /// cohesionless one's (the bond reach alone lists about twice the pairs).
 struct BondStates<'a> {
-    /// The old pair table, renumbered and sorted by `(i, j)`.
-    pairs: &'a [PairSlot],
+    /// The old pairs with a history, renumbered and sorted by `(i, j)`.
+    pairs: &'a [HistorySlot],
     /// Its bonds.
     bonds: &'a [BondSlot],
     /// Each particle's row of `pairs` (`aux[i].pairs`).
@@ -715,10 +733,10 @@ const STENCIL: [[usize; 3]; 27] = {
 };
 
 /// Insertion sort of one particle's pairs by partner (short runs, already nearly sorted).
-fn sort_by_j(pairs: &mut [PairSlot], bonds: &mut [BondSlot]) {
+fn sort_by_j<T: Keyed>(pairs: &mut [T], bonds: &mut [BondSlot]) {
     for k in 1..pairs.len() {
         let mut m = k;
-        while m > 0 && pairs[m - 1].j > pairs[m].j {
+        while m > 0 && pairs[m - 1].key().1 > pairs[m].key().1 {
             pairs.swap(m - 1, m);
             if !bonds.is_empty() {
                 bonds.swap(m - 1, m);
@@ -728,28 +746,48 @@ fn sort_by_j(pairs: &mut [PairSlot], bonds: &mut [BondSlot]) {
     }
 }
 
-/// A table entry with persistent contact history, keyed for merging.
-trait History {
-    /// Sort key (`(i, j)` or `(particle, wall)`).
+/// A table entry keyed for merging: `(i, j)` or `(particle, wall)`.
+trait Keyed {
     fn key(&self) -> (u32, u32);
-    /// Take over the persistent state of the same entry in the old table.
-    fn carry_from(&mut self, old: &Self);
 }
 
-impl History for PairSlot {
+/// A table entry with persistent contact history, taken over from the old table's entry
+/// of the same key.
+trait History: Keyed {
+    /// What the old table keeps of an entry.
+    type Old: Keyed + Sync;
+    /// Take over the persistent state of the same entry in the old table.
+    fn carry_from(&mut self, old: &Self::Old);
+}
+
+impl Keyed for PairSlot {
     fn key(&self) -> (u32, u32) {
         (self.i, self.j)
     }
-    fn carry_from(&mut self, old: &Self) {
+}
+
+impl Keyed for HistorySlot {
+    fn key(&self) -> (u32, u32) {
+        (self.i, self.j)
+    }
+}
+
+impl History for PairSlot {
+    type Old = HistorySlot;
+    fn carry_from(&mut self, old: &HistorySlot) {
         self.shear = old.shear;
     }
 }
 
-impl History for WallSlot {
+impl Keyed for WallSlot {
     fn key(&self) -> (u32, u32) {
         (self.particle, u32::from(self.wall))
     }
-    fn carry_from(&mut self, old: &Self) {
+}
+
+impl History for WallSlot {
+    type Old = WallSlot;
+    fn carry_from(&mut self, old: &WallSlot) {
         self.shear = old.shear;
         self.side = old.side;
         self.bond = old.bond;
@@ -782,9 +820,9 @@ fn in_chunks<E: Executor, T: Send>(
 /// `old_bonds[k]`, both empty without bonds) is carried, the others start unbonded. Each
 /// range starts its merge at the first old entry not below its first key, where the serial
 /// merge would be, so the result is the serial merge's.
-fn carry_histories<E: Executor, T: History + Copy + Send + Sync>(
+fn carry_histories<E: Executor, T: History + Send>(
     exec: &E,
-    (old, old_bonds): (&[T], &[BondSlot]),
+    (old, old_bonds): (&[T::Old], &[BondSlot]),
     new: &mut [T],
     new_bonds: &mut [BondSlot],
 ) {
@@ -812,14 +850,18 @@ fn carry_histories<E: Executor, T: History + Copy + Send + Sync>(
 
 /// Per-particle ranges of the pair table, and the transpose index grouped by `j`
 /// (ascending pair number, hence ascending `i`, within each group), built in parallel over
-/// ranges of `j`: the index is the same for any cut.
+/// ranges of `j`: the index is the same for any cut. Whether the index was built: not
+/// when `by_j` is empty (the storage holds none).
 fn index_pairs<E: Executor>(
     exec: &E,
     pairs: &[PairSlot],
     (aux, listed): (&mut [Aux], &mut [Listed]),
     by_j: &mut [u32],
-) {
+) -> bool {
     rows(pairs, aux, |p| p.i as usize, |a| &mut a.pairs);
+    if by_j.is_empty() {
+        return false;
+    }
     let aux = &*aux;
     let n = aux.len();
     let bounds = even_bounds(n, exec.chunks());
@@ -884,6 +926,7 @@ fn index_pairs<E: Executor>(
         job.by_j = part;
     }
     exec.run(&mut jobs, &|job| job.place());
+    true
 }
 
 /// The transpose index of one range of `j`.
@@ -994,12 +1037,18 @@ mod tests {
             shear: [tag, 0.0, 0.0],
             ..PairSlot::ZERO
         };
-        let mut old = heapless::Vec::<PairSlot, 64>::new();
+        let mut old = heapless::Vec::<HistorySlot, 64>::new();
         let mut old_bonds = heapless::Vec::<BondSlot, 64>::new();
         for i in (0..30).step_by(2) {
             for d in [1, 3] {
                 let tag = Real::from(u8::try_from(i * 4 + d).unwrap());
-                old.push(slot(i, i + d, tag)).unwrap();
+                let j = i + d;
+                old.push(HistorySlot {
+                    i,
+                    j,
+                    shear: [tag, 0.0, 0.0],
+                })
+                .unwrap();
                 let bond = BondSlot {
                     state: crate::bond::BONDED,
                     normal: tag,
@@ -1068,7 +1117,12 @@ mod tests {
             let mut aux = [Aux::ZERO; N];
             let mut listed = [Listed::ZERO; N];
             let mut by_j = [u32::MAX; 400];
-            index_pairs(&Reversed(ranges), pairs, (&mut aux, &mut listed), &mut by_j);
+            assert!(index_pairs(
+                &Reversed(ranges),
+                pairs,
+                (&mut aux, &mut listed),
+                &mut by_j
+            ));
             assert_eq!(&by_j[..count], &expected[..count], "{ranges} ranges");
             for (j, (a, l)) in aux.iter().zip(&listed).enumerate() {
                 let (lo, hi) = (l.pairs_as_j.0 as usize, l.pairs_as_j.1 as usize);

@@ -44,6 +44,7 @@ const _: () = assert!(
         && core::mem::size_of::<WallSlot>() == 64
         && core::mem::size_of::<PairSlot>() == 32
         && core::mem::size_of::<Listed>() == 20
+        && core::mem::size_of::<HistorySlot>() == 20
 );
 
 impl Body {
@@ -170,6 +171,28 @@ impl PairSlot {
     };
 }
 
+/// What a list build keeps of an old pair with a history while it searches the new pairs:
+/// the pair and its shear displacement (the dashpots and the periodic image are found
+/// again for the new table).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HistorySlot {
+    /// First particle (storage index, after the renumbering), `i < j`.
+    pub(crate) i: u32,
+    /// Second particle.
+    pub(crate) j: u32,
+    /// Tangential spring displacement (shear history), m.
+    pub(crate) shear: [Real; 3],
+}
+
+impl HistorySlot {
+    /// An all-zero record.
+    pub const ZERO: HistorySlot = HistorySlot {
+        i: 0,
+        j: 0,
+        shear: [0.0; 3],
+    };
+}
+
 /// What the pair kernel wrote this step for one pair that crosses from one range of the
 /// parallel assembly to the next; the later range reads it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -259,7 +282,8 @@ impl WallSlot {
 /// | `bonds` | P with cohesion (beside `pairs`), or 0 without |
 /// | `history`, `history_bonds` | history capacity H (the pairs with a contact history or a
 ///   bond state, set aside during a list build); `history_bonds` 0 without cohesion |
-/// | `pairs_by_j` | P |
+/// | `pairs_by_j` | P, or 0: without the transpose index the world steps on one range (the
+///   same bits) |
 /// | `pair_out` | cross-pair capacity X: the outputs of the pairs that cross from one
 ///   range of the parallel assembly to the next; 0 for one thread (see
 ///   [`crate::World::cross_pairs_wanted`]) |
@@ -282,12 +306,12 @@ pub struct Storage<'a> {
     pub bonds: &'a mut [BondSlot],
     /// Where a list build keeps the pairs with a history (a shear displacement or a bond
     /// state) while it searches the new pairs into the pair table.
-    pub history: &'a mut [PairSlot],
+    pub history: &'a mut [HistorySlot],
     /// Their bond states (empty when no run has cohesion).
     pub history_bonds: &'a mut [BondSlot],
     /// Per-step results of the pairs that cross from one range to the next.
     pub pair_out: &'a mut [PairOut],
-    /// Transpose index: pair numbers grouped by their `j` particle.
+    /// Transpose index: pair numbers grouped by their `j` particle (empty on one range).
     pub pairs_by_j: &'a mut [u32],
     /// Wall-contact tables (two halves).
     pub walls: &'a mut [WallSlot],
@@ -323,6 +347,10 @@ pub struct Capacity {
     pub bonds: bool,
     /// Whether to hold an external load per particle ([`crate::World::set_load`]).
     pub loads: bool,
+    /// Whether to hold the transpose index of the pair table (a pair number per pair
+    /// slot): the parallel assembly needs it to step on more than one range. Without it
+    /// the world steps on one range, with the same bits.
+    pub transpose_index: bool,
 }
 
 impl Capacity {
@@ -340,6 +368,7 @@ impl Capacity {
             cells: particles * 2 + 1024,
             bonds: false,
             loads: true,
+            transpose_index: true,
         }
     }
 
@@ -376,8 +405,10 @@ impl Capacity {
             0
         };
         let slot = core::mem::size_of::<PairSlot>();
-        let per_pair = times(pairs, slot + bond + index)
-            .saturating_add(times(self.histories, slot + bond))
+        let transpose = if self.transpose_index { index } else { 0 };
+        let history = core::mem::size_of::<HistorySlot>();
+        let per_pair = times(pairs, slot + bond + transpose)
+            .saturating_add(times(self.histories, history + bond))
             .saturating_add(times(self.cross_pairs, core::mem::size_of::<PairOut>()));
         let walls = times(self.wall_contacts, 2 * core::mem::size_of::<WallSlot>());
         let cells = times(self.cells.saturating_add(1), index);
@@ -405,7 +436,7 @@ pub struct InlineStorage<
     loads: [Load; N],
     pairs: [PairSlot; P],
     bonds: [BondSlot; P],
-    history: [PairSlot; H],
+    history: [HistorySlot; H],
     history_bonds: [BondSlot; H],
     pair_out: [PairOut; X],
     pairs_by_j: [u32; P],
@@ -435,7 +466,7 @@ impl<
             loads: [Load::ZERO; N],
             pairs: [PairSlot::ZERO; P],
             bonds: [BondSlot::ZERO; P],
-            history: [PairSlot::ZERO; H],
+            history: [HistorySlot::ZERO; H],
             history_bonds: [BondSlot::ZERO; H],
             pair_out: [PairOut::ZERO; X],
             pairs_by_j: [0; P],

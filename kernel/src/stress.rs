@@ -346,40 +346,26 @@ impl World<'_> {
     /// bearing network with rattlers and dangling particles left out (the contacts of a
     /// one-contact particle drop out of that particle's count but stay in its partner's).
     /// Walls are not counted as contacts. 0 when no particle has two contacts.
-    pub fn mechanical_coordination_number(&self, params: &Params) -> f64 {
+    ///
+    /// Counts in the list build's per-particle scratch, hence `&mut self`; nothing of the
+    /// world's state changes.
+    pub fn mechanical_coordination_number(&mut self, params: &Params) -> f64 {
         let images = neighbor::image_shifts(&params.domain);
-        let bodies = self.live_bodies();
-        let pairs = self.active_pairs();
-        let aux = self.live_aux();
-        let listed = self.live_listed();
-        let mut sum = 0u64;
-        let mut carriers = 0u64;
-        for p in 0..bodies.len() {
-            // As i: the particle's own row of the pair table.
-            let (lo, hi) = aux[p].pairs;
-            let own = pairs
-                .get(lo as usize..hi as usize)
-                .unwrap_or(&[])
-                .iter()
-                .filter(|s| touching(s, bodies, &images).is_some())
-                .count();
-            // As j: the transpose index lists the pairs where p is j.
-            let as_j = self
-                .pairs_by_j()
-                .get(listed[p].pairs_as_j.0 as usize..listed[p].pairs_as_j.1 as usize)
-                .unwrap_or(&[])
-                .iter()
-                .filter(|&&q| {
-                    pairs
-                        .get(q as usize)
-                        .is_some_and(|s| touching(s, bodies, &images).is_some())
-                })
-                .count();
-            let count = own + as_j;
-            if count >= 2 {
-                sum += count as u64;
-                carriers += 1;
+        let (bodies, pairs, counts) = self.pairs_and_scratch();
+        counts.fill(0);
+        for slot in pairs {
+            if touching(slot, bodies, &images).is_some() {
+                for p in [slot.i, slot.j] {
+                    if let Some(c) = counts.get_mut(p as usize) {
+                        *c += 1;
+                    }
+                }
             }
+        }
+        let (mut sum, mut carriers) = (0u64, 0u64);
+        for &count in counts.iter().filter(|&&c| c >= 2) {
+            sum += u64::from(count);
+            carriers += 1;
         }
         if carriers == 0 {
             0.0

@@ -15,7 +15,8 @@ use crate::neighbor::{self, Lists, Tables};
 use crate::params::{ContactLaw, Domain, Forcing, OverlapPolicy, Params, MAX_WALLS};
 use crate::stability;
 use crate::storage::{
-    Aux, Body, BondSlot, Capacity, Listed, Load, Moment, PairOut, PairSlot, Storage, WallSlot,
+    Aux, Body, BondSlot, Capacity, HistorySlot, Listed, Load, Moment, PairOut, PairSlot, Storage,
+    WallSlot,
 };
 use crate::wall;
 
@@ -105,7 +106,7 @@ pub struct World<'a> {
     loads: &'a mut [Load],
     pairs: &'a mut [PairSlot],
     bonds: &'a mut [BondSlot],
-    history: &'a mut [PairSlot],
+    history: &'a mut [HistorySlot],
     history_bonds: &'a mut [BondSlot],
     pair_out: &'a mut [PairOut],
     pairs_by_j: &'a mut [u32],
@@ -147,9 +148,9 @@ struct State {
     breaks_dropped: u32,
     bonds_broken: u64,
     bonds_formed: u64,
-    /// The list build, thread count and output capacity the number of ranges was found
-    /// for, and that number.
-    fit: Option<((u64, usize, usize), usize)>,
+    /// The list build, thread count, output capacity and whether the transpose index was
+    /// built that the number of ranges was found for, and that number.
+    fit: Option<((u64, usize, usize, bool), usize)>,
     /// Outputs the cross pairs of a cut into the executor's ranges need.
     cross_wanted: usize,
 }
@@ -170,8 +171,10 @@ impl Parked {
 
     /// Resume in storage of `capacity` instead: the storage parked by
     /// [`World::park_to_grow`], its slices lengthened (or shortened) with their fronts
-    /// kept. Fails with [`Error::StorageMismatch`], changing nothing, when the world was
-    /// not parked to grow or `capacity` cannot hold what it holds.
+    /// kept. A transpose index added here ([`Capacity::transpose_index`]) is built at
+    /// the next list build; until then the world steps on one range, with the same bits.
+    /// Fails with [`Error::StorageMismatch`], changing nothing, when the world was not
+    /// parked to grow or `capacity` cannot hold what it holds.
     pub fn grow(&mut self, capacity: Capacity) -> Result<(), Error> {
         let lists = self.state.lists;
         let short = [
@@ -203,6 +206,9 @@ impl Parked {
                 required,
             });
         }
+        if !capacity.transpose_index {
+            self.state.lists.indexed = false;
+        }
         self.capacity = capacity;
         Ok(())
     }
@@ -232,7 +238,9 @@ impl<'a> World<'a> {
         }
         check("sorted", storage.sorted.len(), n)?;
         check("index", storage.index.len(), n)?;
-        check("pairs_by_j", storage.pairs_by_j.len(), p)?;
+        if !storage.pairs_by_j.is_empty() {
+            check("pairs_by_j", storage.pairs_by_j.len(), p)?;
+        }
         if !storage.bonds.is_empty() {
             check("bonds", storage.bonds.len(), p)?;
             check("moments", storage.moments.len(), n)?;
@@ -320,6 +328,11 @@ impl<'a> World<'a> {
             ("cells", have.cells + 1, want.cells + 1),
             ("bonds", usize::from(have.bonds), usize::from(want.bonds)),
             ("loads", usize::from(have.loads), usize::from(want.loads)),
+            (
+                "pairs_by_j",
+                usize::from(have.transpose_index),
+                usize::from(want.transpose_index),
+            ),
         ]
         .into_iter()
         .find(|&(_, len, required)| len != required);
@@ -370,6 +383,7 @@ impl<'a> World<'a> {
             cells: self.cells.len().saturating_sub(1),
             bonds: !self.bonds.is_empty(),
             loads: !self.loads.is_empty(),
+            transpose_index: !self.pairs_by_j.is_empty(),
         }
     }
 
@@ -586,8 +600,12 @@ impl<'a> World<'a> {
         &self.aux[..self.s.len]
     }
 
-    pub(crate) fn live_listed(&self) -> &[Listed] {
-        &self.listed[..self.s.len]
+    /// The live particles, the active pair table, and the list build's per-particle
+    /// scratch (free between list builds) for a diagnostic that counts per particle.
+    pub(crate) fn pairs_and_scratch(&mut self) -> (&[Body], &[PairSlot], &mut [u32]) {
+        let n = self.s.len;
+        let pairs = &self.pairs[..self.s.lists.pair_count];
+        (&self.bodies[..n], pairs, &mut self.sorted[..n])
     }
 
     /// The active pair table.
@@ -601,11 +619,6 @@ impl<'a> World<'a> {
             return &[];
         }
         &self.bonds[..self.s.lists.pair_count]
-    }
-
-    /// The transpose index of the active pair table (pair numbers grouped by `j`).
-    pub(crate) fn pairs_by_j(&self) -> &[u32] {
-        &self.pairs_by_j[..self.s.lists.pair_count]
     }
 
     /// The active wall-contact table.
@@ -1012,7 +1025,7 @@ impl World<'_> {
             })
             .collect();
         let cross_out: &[PairOut] = &self.pair_out[..windows.total];
-        let by_j: &[u32] = &self.pairs_by_j[..pair_count];
+        let by_j: &[u32] = self.pairs_by_j.get(..pair_count).unwrap_or(&[]);
         exec.run(&mut jobs, &|job| {
             assemble::assemble(job, cross_out, &windows, by_j, &shared);
         });
@@ -1114,7 +1127,10 @@ impl World<'_> {
         let n = self.s.len;
         let pair_count = self.s.lists.pair_count;
         let chunks = chunks.clamp(1, MAX_CHUNKS);
-        let key = (self.s.list_builds, chunks, self.pair_out.len());
+        // Without the transpose index (not held, or not built since it was added) the
+        // world steps on one range; the outputs `chunks` ranges want are still found.
+        let indexed = self.s.lists.indexed;
+        let key = (self.s.list_builds, chunks, self.pair_out.len(), indexed);
         let mut k = match self.s.fit {
             Some((fitted, k)) if fitted == key => k,
             _ => chunks,
@@ -1130,11 +1146,11 @@ impl World<'_> {
             if k == chunks {
                 self.s.cross_wanted = windows.total;
             }
-            if windows.total <= self.pair_out.len() || k == 1 {
+            if (indexed && windows.total <= self.pair_out.len()) || k == 1 {
                 self.s.fit = Some((key, k));
                 return (bounds, rows, windows);
             }
-            k -= 1;
+            k = if indexed { k - 1 } else { 1 };
         }
     }
 
