@@ -205,7 +205,7 @@ fn reversed_ranges_with(chunks: usize, bond: Option<sionne_kernel::Bond>, room: 
         forcing: None,
         ramp_time: 0.0,
     };
-    let exec = Reversed(chunks, Default::default());
+    let exec = Reversed(chunks, std::sync::atomic::AtomicU64::default());
     let mut breaks = Vec::new();
     let mut rebuilds = 0;
     let mut late_phases = 0;
