@@ -81,18 +81,6 @@ impl Law {
     }
 }
 
-/// Set the dashpots of every pair of `slots` for `law` (they depend only on the radii and
-/// masses, which never change, so they are set once per list build; same formula and bits
-/// as [`Law::coefficients`]).
-pub(crate) fn set_dashpots(slots: &mut [PairSlot], bodies: &[Body], law: &Law) {
-    for slot in slots {
-        let (a, b) = (&bodies[slot.i as usize], &bodies[slot.j as usize]);
-        let c = law.coefficients(a.radius, b.radius, effective_mass(a, b));
-        slot.cn = c.cn;
-        slot.ct = c.ct;
-    }
-}
-
 /// kₙ = E*·π·min(R₁,R₂)²/(R₁+R₂) for two spheres, E*·π·R²/R = E*·π·R for a wall (`rj = 0`).
 #[inline(always)]
 pub(crate) fn linear_normal_stiffness(modulus: Real, ri: Real, rj: Real) -> Real {
@@ -243,13 +231,7 @@ pub(crate) fn pair_contact(
         vrel: a.v - b.v,
         spin: a.w * a.radius + b.w * b.radius,
     };
-    let (kn, kt) = law.stiffness(a.radius, b.radius);
-    let c = Coefficients {
-        kn,
-        kt,
-        cn: slot.cn,
-        ct: slot.ct,
-    };
+    let c = law.coefficients(a.radius, b.radius, effective_mass(a, b));
     let mut shear = math::vec3(slot.shear);
     let out = force(&touch, &c, law, dt, &mut shear);
     slot.shear = shear.to_array();

@@ -326,14 +326,11 @@ pub(crate) fn rebuild<E: Executor>(
         let count = history.len();
         for (slot, old) in new_pairs.iter_mut().zip(history) {
             let image = nearest_image(&bodies[old.i as usize], &bodies[old.j as usize], domain);
-            // The dashpots are set again before the next force evaluation (a list build
-            // was attempted).
             *slot = PairSlot {
                 i: old.i,
                 j: old.j,
                 shear: old.shear,
                 image,
-                ..PairSlot::ZERO
             };
         }
         new_bonds[..history_bonds.len()].copy_from_slice(history_bonds);

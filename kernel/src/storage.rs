@@ -42,7 +42,7 @@ const _: () = assert!(
         && core::mem::size_of::<Aux>() == 64
         && core::mem::size_of::<BondSlot>() == 44
         && core::mem::size_of::<WallSlot>() == 64
-        && core::mem::size_of::<PairSlot>() == 32
+        && core::mem::size_of::<PairSlot>() == 24
         && core::mem::size_of::<Listed>() == 20
         && core::mem::size_of::<HistorySlot>() == 20
 );
@@ -140,19 +140,15 @@ impl Load {
     pub const ZERO: Load = Load { force: Vec3::ZERO };
 }
 
-/// Persistent state of one particle pair within reach (cutoff plus skin). 32 bytes in
-/// `f32`: the shear history is stored packed, which leaves room for the dashpots.
+/// Persistent state of one particle pair within reach (cutoff plus skin). 24 bytes in
+/// `f32`: the shear history is stored packed, and the dashpots are found from the radii
+/// and masses when the pair touches.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PairSlot {
     /// First particle (storage index), `i < j`.
     pub(crate) i: u32,
     /// Second particle (storage index).
     pub(crate) j: u32,
-    /// Normal dashpot cₙ of the pair, N·s/m (set once per list build from the radii and
-    /// the effective mass, which never change: [`crate::contact::set_dashpots`]).
-    pub(crate) cn: Real,
-    /// Tangential dashpot cₜ of the pair, N·s/m (set with `cn`).
-    pub(crate) ct: Real,
     /// Tangential spring displacement (shear history), m.
     pub(crate) shear: [Real; 3],
     /// Periodic image of `j` seen from `i` (index into the 27 image shifts; 13 = none).
@@ -164,8 +160,6 @@ impl PairSlot {
     pub const ZERO: PairSlot = PairSlot {
         i: 0,
         j: 0,
-        cn: 0.0,
-        ct: 0.0,
         shear: [0.0; 3],
         image: 0,
     };

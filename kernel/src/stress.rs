@@ -567,7 +567,6 @@ impl World<'_> {
             let r = math::sqrt(rsq);
             // The step's own contact law, on a copy of the slot, with no history advance.
             let mut copy = *slot;
-            contact::set_dashpots(core::slice::from_mut(&mut copy), bodies, &law);
             let mut unused = contact::PairStats::default();
             let mut force = contact::pair_contact(&mut copy, a, b, del, &law, 0.0, &mut unused)
                 .map_or(Vec3::ZERO, |(f, _)| f);

@@ -5,14 +5,14 @@ use crate::assemble::{
     self, AssembleJob, AssembleStats, CrossJob, CrossWindows, Particles, PreDrift, Shared, Span,
 };
 use crate::bond::{BondBreak, BondEvents, BondLaw, BreakLog, MAX_BREAKS};
-use crate::contact::{self, Law, PairStats};
+use crate::contact::{Law, PairStats};
 use crate::cut::{Bounds, Cut};
 use crate::error::{Cause, Error};
 use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
 use crate::integrate::{self, DriftJob};
 use crate::math::{self, Real, Vec3};
 use crate::neighbor::{self, Lists, Tables};
-use crate::params::{ContactLaw, Domain, Forcing, OverlapPolicy, Params, MAX_WALLS};
+use crate::params::{Domain, Forcing, OverlapPolicy, Params, MAX_WALLS};
 use crate::stability;
 use crate::storage::{
     Aux, Body, BondSlot, Capacity, HistorySlot, Listed, Load, Moment, PairOut, PairSlot, Storage,
@@ -131,8 +131,6 @@ struct State {
     spans: SpanCache,
     /// The assembly's cut into ranges, kept for a list build.
     cut: Cut,
-    /// The list build and contact law the pairs' dashpots were set for.
-    dashpots_for: Option<(u64, ContactLaw)>,
     list_key: Option<ListKey>,
     built_time: f64,
     primed: bool,
@@ -283,7 +281,6 @@ impl<'a> World<'a> {
                 list_builds: 0,
                 spans: SpanCache::default(),
                 cut: Cut::default(),
-                dashpots_for: None,
                 list_key: None,
                 built_time: 0.0,
                 primed: false,
@@ -915,15 +912,6 @@ impl World<'_> {
         let ranges = bounds.len() - 1;
         let mut pair_stats = PairStats::default();
         let mut bond_events = BondEvents::default();
-
-        // The pairs' dashpots, once per list build (or change of law).
-        if self.s.dashpots_for != Some((self.s.list_builds, params.contact)) {
-            let pair_bounds = even_bounds(pair_count, exec.chunks());
-            let mut chunks = split_at_bounds(&mut self.pairs[..pair_count], &pair_bounds);
-            let bodies: &[Body] = &self.bodies[..n];
-            exec.run(&mut chunks, &|c| contact::set_dashpots(c, bodies, &law));
-            self.s.dashpots_for = Some((self.s.list_builds, params.contact));
-        }
 
         // The fused drift, part 1: the particles cross pairs read move first.
         if fused_drift {
