@@ -5,8 +5,8 @@ use crate::build::{self, MAX_PAIRS_PER_PARTICLE};
 use crate::scene::Scene;
 
 use sionne_kernel::{
-    Aux, Body, BondSlot, Capacity, Error, HistorySlot, Listed, Load, Moment, PairOut, PairSlot,
-    Parked, Storage, WallSlot, World,
+    Aux, Body, BondSlot, Capacity, Column, Error, HistorySlot, Listed, Load, Moment, PairOut,
+    PairSlot, Parked, Storage, WallSlot, World,
 };
 
 /// Owns every array a [`World`] works in (allocated once, zeroed).
@@ -22,6 +22,7 @@ pub struct Arena {
     history_bonds: Vec<BondSlot>,
     pair_out: Vec<PairOut>,
     pairs_by_j: Vec<u32>,
+    columns: Vec<Column>,
     walls: Vec<WallSlot>,
     cells: Vec<u32>,
     sorted: Vec<u32>,
@@ -43,6 +44,14 @@ impl Arena {
             history_bonds: vec![BondSlot::ZERO; if cap.bonds { cap.histories } else { 0 }],
             pair_out: vec![PairOut::ZERO; cap.cross_pairs],
             pairs_by_j: vec![0; if cap.transpose_index { cap.pairs } else { 0 }],
+            columns: vec![
+                Column::ZERO;
+                if cap.transpose_index {
+                    cap.particles
+                } else {
+                    0
+                }
+            ],
             walls: vec![WallSlot::ZERO; 2 * cap.wall_contacts],
             cells: vec![0; cap.cells + 1],
             sorted: vec![0; cap.particles],
@@ -66,6 +75,7 @@ impl Arena {
             + of(&self.history_bonds)
             + of(&self.pair_out)
             + of(&self.pairs_by_j)
+            + of(&self.columns)
             + of(&self.walls)
             + of(&self.cells)
             + of(&self.sorted)
@@ -119,6 +129,8 @@ impl Arena {
         exact(&mut self.pair_out, c.cross_pairs, PairOut::ZERO);
         let by_j = if c.transpose_index { c.pairs } else { 0 };
         exact(&mut self.pairs_by_j, by_j, 0);
+        let columns = if c.transpose_index { c.particles } else { 0 };
+        exact(&mut self.columns, columns, Column::ZERO);
         exact(&mut self.walls, 2 * c.wall_contacts, WallSlot::ZERO);
         exact(&mut self.cells, c.cells + 1, 0);
         exact(&mut self.sorted, c.particles, 0);
@@ -139,6 +151,7 @@ impl Arena {
             history_bonds: &mut self.history_bonds,
             pair_out: &mut self.pair_out,
             pairs_by_j: &mut self.pairs_by_j,
+            columns: &mut self.columns,
             walls: &mut self.walls,
             cells: &mut self.cells,
             sorted: &mut self.sorted,

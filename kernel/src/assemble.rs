@@ -24,7 +24,9 @@ use crate::exec::MAX_CHUNKS;
 use crate::integrate;
 use crate::math::{self, Real, Vec3};
 use crate::params::{Forcing, OverlapPolicy};
-use crate::storage::{Aux, Body, BondSlot, Listed, Load, Moment, PairOut, PairSlot, WallSlot};
+use crate::storage::{
+    Aux, Body, BondSlot, Column, Listed, Load, Moment, PairOut, PairSlot, WallSlot,
+};
 use crate::wall::{self, WallNow};
 
 /// What one range found besides the forces.
@@ -310,6 +312,8 @@ pub(crate) struct Particles<'a> {
     pub bodies: &'a mut [Body],
     pub aux: &'a mut [Aux],
     pub listed: &'a [Listed],
+    /// Their columns of the pair table (empty without the transpose index: one range).
+    pub columns: &'a [Column],
     /// Bond moment sums (empty without cohesion).
     pub moments: &'a mut [Moment],
     /// External loads (empty when no particle has one).
@@ -363,14 +367,13 @@ pub(crate) fn assemble(
         .clamp(head, n);
     let summed = if shared.fused_drift { head } else { n };
     let with_bonds = !job.bonds.is_empty();
-    for (p, (a, listed)) in job.p.aux[..summed].iter_mut().zip(job.p.listed).enumerate() {
+    for (p, a) in job.p.aux[..summed].iter_mut().enumerate() {
         let mut force = Vec3::ZERO;
         let mut lever = Vec3::ZERO;
         let mut moment = Vec3::ZERO;
-        let as_j = if pair_base == 0 {
-            &[][..]
-        } else {
-            &pairs_by_j[listed.pairs_as_j.0 as usize..listed.pairs_as_j.1 as usize]
+        let as_j = match job.p.columns.get(p) {
+            Some(c) if pair_base != 0 => &pairs_by_j[c.range.0 as usize..c.range.1 as usize],
+            _ => &[][..],
         };
         let mut from = 0;
         for &q in as_j {

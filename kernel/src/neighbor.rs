@@ -16,7 +16,7 @@ use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
 use crate::grid::Grid;
 use crate::math::{Real, Vec3};
 use crate::params::Domain;
-use crate::storage::{Aux, Body, BondSlot, HistorySlot, Listed, Load, PairSlot, WallSlot};
+use crate::storage::{Aux, Body, BondSlot, Column, HistorySlot, Listed, Load, PairSlot, WallSlot};
 use crate::wall::WallNow;
 
 /// How full the tables are, and which half of the double-buffered wall table is active.
@@ -44,6 +44,7 @@ pub(crate) struct Tables<'w> {
     pub history: &'w mut [HistorySlot],
     pub history_bonds: &'w mut [BondSlot],
     pub pairs_by_j: &'w mut [u32],
+    pub columns: &'w mut [Column],
     pub walls: &'w mut [WallSlot],
     pub cells: &'w mut [u32],
     pub sorted: &'w mut [u32],
@@ -337,8 +338,8 @@ pub(crate) fn rebuild<E: Executor>(
         lists.pair_count = count;
         lists.wall_count = old_wall_count;
         let old_walls = &spare_walls[..old_wall_count];
-        let particles = (&mut t.aux[..n], &mut t.listed[..n]);
-        lists.indexed = index_pairs(exec, &new_pairs[..count], particles, t.pairs_by_j);
+        let index = (&mut *t.pairs_by_j, &mut *t.columns);
+        lists.indexed = index_pairs(exec, &new_pairs[..count], &mut t.aux[..n], index);
         index_walls(old_walls, &mut t.aux[..n]);
         return Err(if new_pair_count > pair_cap {
             Error::PairTableFull {
@@ -371,8 +372,8 @@ pub(crate) fn rebuild<E: Executor>(
     lists.indexed = index_pairs(
         exec,
         &new_pairs[..new_pair_count],
-        (&mut t.aux[..n], &mut t.listed[..n]),
-        t.pairs_by_j,
+        &mut t.aux[..n],
+        (t.pairs_by_j, t.columns),
     );
     index_walls(&new_walls[..new_wall_count], &mut t.aux[..n]);
     lists.pair_count = new_pair_count;
@@ -852,14 +853,15 @@ fn carry_histories<E: Executor, T: History + Send>(
 fn index_pairs<E: Executor>(
     exec: &E,
     pairs: &[PairSlot],
-    (aux, listed): (&mut [Aux], &mut [Listed]),
-    by_j: &mut [u32],
+    aux: &mut [Aux],
+    (by_j, columns): (&mut [u32], &mut [Column]),
 ) -> bool {
     rows(pairs, aux, |p| p.i as usize, |a| &mut a.pairs);
     if by_j.is_empty() {
         return false;
     }
     let aux = &*aux;
+    let columns = &mut columns[..aux.len()];
     let n = aux.len();
     let bounds = even_bounds(n, exec.chunks());
     let ranges = bounds.len() - 1;
@@ -894,14 +896,14 @@ fn index_pairs<E: Executor>(
         .map(|t| (row_start(first[t]), row_start(bounds[t + 1])))
         .collect();
     // Count each group's pairs, then place them, each range in its own part of the index.
-    let mut jobs: heapless::Vec<IndexJob<'_>, MAX_CHUNKS> = split_at_bounds(listed, &bounds)
+    let mut jobs: heapless::Vec<IndexJob<'_>, MAX_CHUNKS> = split_at_bounds(columns, &bounds)
         .into_iter()
         .enumerate()
-        .map(|(t, listed)| IndexJob {
+        .map(|(t, columns)| IndexJob {
             start: bounds[t],
             pair_base: spans[t].0,
             pairs: &pairs[spans[t].0..spans[t].1],
-            listed,
+            columns,
             count: 0,
             index_base: 0,
             by_j: &mut [],
@@ -934,8 +936,8 @@ struct IndexJob<'a> {
     pair_base: usize,
     /// Every row that can hold a pair of the range's groups.
     pairs: &'a [PairSlot],
-    /// The range's particles (`pairs_as_j` is set here).
-    listed: &'a mut [Listed],
+    /// The range's particles' columns (set here).
+    columns: &'a mut [Column],
     /// Pairs of the range's groups.
     count: usize,
     /// Position of the range's part in the whole index.
@@ -945,17 +947,17 @@ struct IndexJob<'a> {
 }
 
 impl IndexJob<'_> {
-    /// The group sizes, in `pairs_as_j.1`, and their sum.
+    /// The group sizes, in `range.1` of the columns, and their sum.
     fn count_groups(&mut self) {
-        for a in self.listed.iter_mut() {
-            a.pairs_as_j = (0, 0);
+        for a in self.columns.iter_mut() {
+            a.range = (0, 0);
         }
-        let end = self.start + self.listed.len();
+        let end = self.start + self.columns.len();
         let mut count = 0;
         for p in self.pairs {
             let j = p.j as usize;
             if j >= self.start && j < end {
-                self.listed[j - self.start].pairs_as_j.1 += 1;
+                self.columns[j - self.start].range.1 += 1;
                 count += 1;
             }
         }
@@ -964,19 +966,19 @@ impl IndexJob<'_> {
 
     /// The groups' ranges (offset by the earlier ranges' pairs) and their pair numbers.
     fn place(&mut self) {
-        let end = self.start + self.listed.len();
+        let end = self.start + self.columns.len();
         let mut at = self.index_base as u32;
-        for a in self.listed.iter_mut() {
-            let len = a.pairs_as_j.1;
-            a.pairs_as_j = (at, at);
+        for a in self.columns.iter_mut() {
+            let len = a.range.1;
+            a.range = (at, at);
             at += len;
         }
         for (k, p) in self.pairs.iter().enumerate() {
             let j = p.j as usize;
             if j >= self.start && j < end {
-                let a = &mut self.listed[j - self.start];
-                self.by_j[a.pairs_as_j.1 as usize - self.index_base] = (self.pair_base + k) as u32;
-                a.pairs_as_j.1 += 1;
+                let a = &mut self.columns[j - self.start];
+                self.by_j[a.range.1 as usize - self.index_base] = (self.pair_base + k) as u32;
+                a.range.1 += 1;
             }
         }
     }
@@ -1112,17 +1114,13 @@ mod tests {
         assert_eq!(at, count);
         for ranges in 1..=5 {
             let mut aux = [Aux::ZERO; N];
-            let mut listed = [Listed::ZERO; N];
+            let mut columns = [Column::ZERO; N];
             let mut by_j = [u32::MAX; 400];
-            assert!(index_pairs(
-                &Reversed(ranges),
-                pairs,
-                (&mut aux, &mut listed),
-                &mut by_j
-            ));
+            let index = (&mut by_j[..], &mut columns[..]);
+            assert!(index_pairs(&Reversed(ranges), pairs, &mut aux, index));
             assert_eq!(&by_j[..count], &expected[..count], "{ranges} ranges");
-            for (j, (a, l)) in aux.iter().zip(&listed).enumerate() {
-                let (lo, hi) = (l.pairs_as_j.0 as usize, l.pairs_as_j.1 as usize);
+            for (j, (a, c)) in aux.iter().zip(&columns).enumerate() {
+                let (lo, hi) = (c.range.0 as usize, c.range.1 as usize);
                 assert!(
                     by_j[lo..hi]
                         .iter()

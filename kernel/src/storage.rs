@@ -43,7 +43,7 @@ const _: () = assert!(
         && core::mem::size_of::<BondSlot>() == 44
         && core::mem::size_of::<WallSlot>() == 64
         && core::mem::size_of::<PairSlot>() == 24
-        && core::mem::size_of::<Listed>() == 20
+        && core::mem::size_of::<Listed>() == 12
         && core::mem::size_of::<HistorySlot>() == 20
 );
 
@@ -98,22 +98,30 @@ impl Aux {
     };
 }
 
-/// Neighbour-list bookkeeping of one particle, set at each list build: read by the skin
-/// check of every step and by the parallel assembly's cross sums.
+/// Where one particle was at the last list build: the skin check of every step measures
+/// its displacement from there.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Listed {
     /// Position at the last neighbour-list build, m.
     pub(crate) x_ref: [Real; 3],
-    /// Positions in the transpose index of the pairs where this particle is `j`.
-    pub(crate) pairs_as_j: (u32, u32),
 }
 
 impl Listed {
     /// An all-zero record.
-    pub const ZERO: Listed = Listed {
-        x_ref: [0.0; 3],
-        pairs_as_j: (0, 0),
-    };
+    pub const ZERO: Listed = Listed { x_ref: [0.0; 3] };
+}
+
+/// One particle's column of the pair table: where the pairs in which it is `j` are in the
+/// transpose index (held with it, [`Capacity::transpose_index`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Column {
+    /// Positions in the transpose index, `range.0 .. range.1`.
+    pub(crate) range: (u32, u32),
+}
+
+impl Column {
+    /// An all-zero record.
+    pub const ZERO: Column = Column { range: (0, 0) };
 }
 
 /// The bond moments on one particle summed during the assembly (only with cohesion).
@@ -278,6 +286,7 @@ impl WallSlot {
 ///   bond state, set aside during a list build); `history_bonds` 0 without cohesion |
 /// | `pairs_by_j` | P, or 0: without the transpose index the world steps on one range (the
 ///   same bits) |
+/// | `columns` | N with the transpose index, or 0 |
 /// | `pair_out` | cross-pair capacity X: the outputs of the pairs that cross from one
 ///   range of the parallel assembly to the next; 0 for one thread (see
 ///   [`crate::World::cross_pairs_wanted`]) |
@@ -307,6 +316,8 @@ pub struct Storage<'a> {
     pub pair_out: &'a mut [PairOut],
     /// Transpose index: pair numbers grouped by their `j` particle (empty on one range).
     pub pairs_by_j: &'a mut [u32],
+    /// Each particle's group in the transpose index (empty without it).
+    pub columns: &'a mut [Column],
     /// Wall-contact tables (two halves).
     pub walls: &'a mut [WallSlot],
     /// Cell start offsets of the neighbour grid.
@@ -386,9 +397,15 @@ impl Capacity {
         } else {
             0
         };
+        let column = if self.transpose_index {
+            core::mem::size_of::<Column>()
+        } else {
+            0
+        };
         let record = core::mem::size_of::<Body>()
             + core::mem::size_of::<Aux>()
             + core::mem::size_of::<Listed>()
+            + column
             + moment
             + load
             + 2 * index;
@@ -434,6 +451,7 @@ pub struct InlineStorage<
     history_bonds: [BondSlot; H],
     pair_out: [PairOut; X],
     pairs_by_j: [u32; P],
+    columns: [Column; N],
     walls: [WallSlot; W2],
     cells: [u32; C1],
     sorted: [u32; N],
@@ -464,6 +482,7 @@ impl<
             history_bonds: [BondSlot::ZERO; H],
             pair_out: [PairOut::ZERO; X],
             pairs_by_j: [0; P],
+            columns: [Column::ZERO; N],
             walls: [WallSlot::ZERO; W2],
             cells: [0; C1],
             sorted: [0; N],
@@ -485,6 +504,7 @@ impl<
             history_bonds: &mut self.history_bonds,
             pair_out: &mut self.pair_out,
             pairs_by_j: &mut self.pairs_by_j,
+            columns: &mut self.columns,
             walls: &mut self.walls,
             cells: &mut self.cells,
             sorted: &mut self.sorted,

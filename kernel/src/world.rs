@@ -15,8 +15,8 @@ use crate::neighbor::{self, Lists, Tables};
 use crate::params::{Domain, Forcing, OverlapPolicy, Params, MAX_WALLS};
 use crate::stability;
 use crate::storage::{
-    Aux, Body, BondSlot, Capacity, HistorySlot, Listed, Load, Moment, PairOut, PairSlot, Storage,
-    WallSlot,
+    Aux, Body, BondSlot, Capacity, Column, HistorySlot, Listed, Load, Moment, PairOut, PairSlot,
+    Storage, WallSlot,
 };
 use crate::wall;
 
@@ -110,6 +110,7 @@ pub struct World<'a> {
     history_bonds: &'a mut [BondSlot],
     pair_out: &'a mut [PairOut],
     pairs_by_j: &'a mut [u32],
+    columns: &'a mut [Column],
     walls: &'a mut [WallSlot],
     cells: &'a mut [u32],
     sorted: &'a mut [u32],
@@ -238,6 +239,7 @@ impl<'a> World<'a> {
         check("index", storage.index.len(), n)?;
         if !storage.pairs_by_j.is_empty() {
             check("pairs_by_j", storage.pairs_by_j.len(), p)?;
+            check("columns", storage.columns.len(), n)?;
         }
         if !storage.bonds.is_empty() {
             check("bonds", storage.bonds.len(), p)?;
@@ -268,6 +270,7 @@ impl<'a> World<'a> {
             history_bonds: storage.history_bonds,
             pair_out: storage.pair_out,
             pairs_by_j: storage.pairs_by_j,
+            columns: storage.columns,
             walls: storage.walls,
             cells: storage.cells,
             sorted: storage.sorted,
@@ -822,6 +825,7 @@ impl World<'_> {
                 history: self.history,
                 history_bonds: self.history_bonds,
                 pairs_by_j: self.pairs_by_j,
+                columns: self.columns,
                 walls: self.walls,
                 cells: self.cells,
                 sorted: self.sorted,
@@ -972,6 +976,8 @@ impl World<'_> {
         let bodies = split_at_bounds(&mut self.bodies[..n], &bounds);
         let aux = split_at_bounds(&mut self.aux[..n], &bounds);
         let listed = split_at_bounds(&mut self.listed[..n], &bounds);
+        let indexed = self.s.lists.indexed;
+        let columns = chunks_if(self.columns, indexed, &bounds);
         let moments = chunks_if(self.moments, with_bonds, &bounds);
         let loads = chunks_if(self.loads, !self.loads.is_empty(), &bounds);
         let slots = split_at_bounds(&mut self.pairs[..pair_count], &row_bounds);
@@ -984,15 +990,19 @@ impl World<'_> {
             .into_iter()
             .zip(aux)
             .zip(listed)
+            .zip(columns)
             .zip(moments)
             .zip(loads)
-            .map(|((((bodies, aux), listed), moments), loads)| Particles {
-                bodies,
-                aux,
-                listed: &*listed,
-                moments,
-                loads: &*loads,
-            });
+            .map(
+                |(((((bodies, aux), listed), columns), moments), loads)| Particles {
+                    bodies,
+                    aux,
+                    listed: &*listed,
+                    columns: &*columns,
+                    moments,
+                    loads: &*loads,
+                },
+            );
         let mut jobs: heapless::Vec<AssembleJob<'_>, MAX_CHUNKS> = particles
             .zip(slots)
             .zip(walls)
@@ -1247,7 +1257,7 @@ fn first_slots(bounds: &[usize], aux: &[Aux], count: usize, first: impl Fn(&Aux)
 
 /// The parts of `table` at the ranges `bounds` (which start at 0) when it is `held`, or
 /// one empty slice per range when it is not (the bonds and bond moments without cohesion,
-/// the loads when no particle has one).
+/// the loads when no particle has one, the columns without the transpose index).
 fn chunks_if<'t, T>(
     table: &'t mut [T],
     held: bool,
