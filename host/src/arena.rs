@@ -5,11 +5,12 @@ use crate::build::{self, MAX_PAIRS_PER_PARTICLE};
 use crate::scene::Scene;
 
 use sionne_kernel::{
-    Aux, Body, BondSlot, Capacity, Column, Error, HistorySlot, Listed, Load, Moment, PairOut,
-    PairSlot, Parked, Storage, WallSlot, World,
+    Aux, Body, BondSlot, Capacity, Column, Error, HistorySlot, Lengths, Listed, Load, Moment,
+    PairOut, PairSlot, Parked, Storage, WallSlot, World,
 };
 
-/// Owns every array a [`World`] works in (allocated once, zeroed).
+/// Owns every array a [`World`] works in (allocated zeroed, and grown in place).
+#[derive(Default)]
 pub struct Arena {
     bodies: Vec<Body>,
     aux: Vec<Aux>,
@@ -32,31 +33,9 @@ pub struct Arena {
 impl Arena {
     /// Storage for the given capacities.
     pub fn new(cap: Capacity) -> Arena {
-        Arena {
-            bodies: vec![Body::ZERO; cap.particles],
-            aux: vec![Aux::ZERO; cap.particles],
-            listed: vec![Listed::ZERO; cap.particles],
-            moments: vec![Moment::ZERO; if cap.bonds { cap.particles } else { 0 }],
-            loads: vec![Load::ZERO; if cap.loads { cap.particles } else { 0 }],
-            pairs: vec![PairSlot::ZERO; cap.pairs],
-            bonds: vec![BondSlot::ZERO; if cap.bonds { cap.pairs } else { 0 }],
-            history: vec![HistorySlot::ZERO; cap.histories],
-            history_bonds: vec![BondSlot::ZERO; if cap.bonds { cap.histories } else { 0 }],
-            pair_out: vec![PairOut::ZERO; cap.cross_pairs],
-            pairs_by_j: vec![0; if cap.transpose_index { cap.pairs } else { 0 }],
-            columns: vec![
-                Column::ZERO;
-                if cap.transpose_index {
-                    cap.particles
-                } else {
-                    0
-                }
-            ],
-            walls: vec![WallSlot::ZERO; 2 * cap.wall_contacts],
-            cells: vec![0; cap.cells + 1],
-            sorted: vec![0; cap.particles],
-            index: vec![0; cap.particles],
-        }
+        let mut arena = Arena::default();
+        arena.resize(cap.lengths());
+        arena
     }
 
     /// Bytes allocated for the world's arrays.
@@ -101,6 +80,13 @@ impl Arena {
     ///
     /// [`Parked::grow`]'s refusal.
     pub fn grow(&mut self, parked: &mut Parked, capacity: Capacity) -> Result<(), Error> {
+        parked.grow(capacity)?;
+        self.resize(capacity.lengths());
+        Ok(())
+    }
+
+    /// Every array at its exact length `l`, its front kept.
+    fn resize(&mut self, l: Lengths) {
         fn exact<T: Clone>(v: &mut Vec<T>, len: usize, zero: T) {
             if len > v.len() {
                 v.reserve_exact(len - v.len());
@@ -108,34 +94,22 @@ impl Arena {
             v.resize(len, zero);
             v.shrink_to_fit();
         }
-        parked.grow(capacity)?;
-        let c = capacity;
-        exact(&mut self.bodies, c.particles, Body::ZERO);
-        exact(&mut self.aux, c.particles, Aux::ZERO);
-        exact(&mut self.listed, c.particles, Listed::ZERO);
-        let moments = if c.bonds { c.particles } else { 0 };
-        exact(&mut self.moments, moments, Moment::ZERO);
-        let loads = if c.loads { c.particles } else { 0 };
-        exact(&mut self.loads, loads, Load::ZERO);
-        exact(&mut self.pairs, c.pairs, PairSlot::ZERO);
-        exact(
-            &mut self.bonds,
-            if c.bonds { c.pairs } else { 0 },
-            BondSlot::ZERO,
-        );
-        exact(&mut self.history, c.histories, HistorySlot::ZERO);
-        let history_bonds = if c.bonds { c.histories } else { 0 };
-        exact(&mut self.history_bonds, history_bonds, BondSlot::ZERO);
-        exact(&mut self.pair_out, c.cross_pairs, PairOut::ZERO);
-        let by_j = if c.transpose_index { c.pairs } else { 0 };
-        exact(&mut self.pairs_by_j, by_j, 0);
-        let columns = if c.transpose_index { c.particles } else { 0 };
-        exact(&mut self.columns, columns, Column::ZERO);
-        exact(&mut self.walls, 2 * c.wall_contacts, WallSlot::ZERO);
-        exact(&mut self.cells, c.cells + 1, 0);
-        exact(&mut self.sorted, c.particles, 0);
-        exact(&mut self.index, c.particles, 0);
-        Ok(())
+        exact(&mut self.bodies, l.particles, Body::ZERO);
+        exact(&mut self.aux, l.particles, Aux::ZERO);
+        exact(&mut self.listed, l.particles, Listed::ZERO);
+        exact(&mut self.moments, l.moments, Moment::ZERO);
+        exact(&mut self.loads, l.loads, Load::ZERO);
+        exact(&mut self.pairs, l.pairs, PairSlot::ZERO);
+        exact(&mut self.bonds, l.bonds, BondSlot::ZERO);
+        exact(&mut self.history, l.history, HistorySlot::ZERO);
+        exact(&mut self.history_bonds, l.history_bonds, BondSlot::ZERO);
+        exact(&mut self.pair_out, l.pair_out, PairOut::ZERO);
+        exact(&mut self.pairs_by_j, l.pairs_by_j, 0);
+        exact(&mut self.columns, l.columns, Column::ZERO);
+        exact(&mut self.walls, l.walls, WallSlot::ZERO);
+        exact(&mut self.cells, l.cells, 0);
+        exact(&mut self.sorted, l.particles, 0);
+        exact(&mut self.index, l.particles, 0);
     }
 
     fn storage(&mut self) -> Storage<'_> {

@@ -192,24 +192,14 @@ pub fn capacity(
     // A trillion particles is beyond any machine's memory already; the clamp keeps the
     // arithmetic below exact (the estimate is then refused, never wrapped).
     let particles = particles.min(1 << 40);
-    let mut capacity = Capacity::for_particles(particles, walls);
-    capacity.wall_contacts = wall_capacity(particles);
-    capacity.bonds = scene.bond.is_some();
-    // No scene applies a constant load to a particle.
-    capacity.loads = false;
-    // The cross pairs' outputs: none on one thread; on more, the first step finds how
-    // many its cut needs and the run grows them, with the transpose index their ranges
-    // need ([`crate::driver::drive`]).
-    capacity.transpose_index = false;
     let floor = match scene.run.pairs_per_particle {
         Some(k) => particles
             .saturating_mul(usize::try_from(k).unwrap_or(usize::MAX))
             .saturating_add(64),
         None => 0,
     };
-    capacity.pairs = pair_capacity(particles, scene.run.skin_ratio, capacity.bonds, floor);
-    capacity.histories = history_capacity(capacity.pairs);
-    capacity.cross_pairs = 0;
+    let bonds = scene.bond.is_some();
+    let mut capacity = first_guess(particles, walls, scene.run.skin_ratio, bonds, floor);
     if r_max > 0.0 {
         // The grid spans the domain's periodic axes and at most the domain on the others.
         let skin = (scene.run.skin_ratio * mean_radius) as Real;
@@ -220,6 +210,34 @@ pub fn capacity(
         capacity.cells = capacity.cells.max(cells.min(1e9) as usize);
     }
     capacity
+}
+
+/// The first guess of every table for `particles` touching `walls` walls with a neighbour
+/// skin of `skin_ratio` mean radii, with or without `bonds`, at least `floor` pair slots;
+/// the grid's cells are [`Capacity::for_particles`]'s.
+#[must_use]
+pub fn first_guess(
+    particles: usize,
+    walls: usize,
+    skin_ratio: f64,
+    bonds: bool,
+    floor: usize,
+) -> Capacity {
+    let pairs = pair_capacity(particles, skin_ratio, bonds, floor);
+    Capacity {
+        pairs,
+        histories: history_capacity(pairs),
+        wall_contacts: wall_capacity(particles),
+        bonds,
+        // No scene applies a constant load to a particle.
+        loads: false,
+        // The cross pairs' outputs: none on one thread; on more, the first step finds how
+        // many its cut needs and the run grows them, with the transpose index their
+        // ranges need ([`crate::driver::drive`]).
+        cross_pairs: 0,
+        transpose_index: false,
+        ..Capacity::for_particles(particles, walls)
+    }
 }
 
 /// The host's own bytes per particle beside the kernel's storage: the list read or

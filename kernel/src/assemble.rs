@@ -202,18 +202,25 @@ pub(crate) fn pre_drift(job: &mut PreDrift<'_>, gravity: Vec3, dt: Real) {
     for (b, a) in job.head_bodies.iter_mut().zip(job.head_aux.iter_mut()) {
         integrate::kick_drift_one(b, a, gravity, dt);
     }
-    for (b, a) in job.tail_bodies.iter_mut().zip(job.tail_aux.iter_mut()) {
+    for (k, (b, a)) in job
+        .tail_bodies
+        .iter_mut()
+        .zip(job.tail_aux.iter_mut())
+        .enumerate()
+    {
         integrate::kick_drift_one(b, a, gravity, dt);
-        zero_sums(a);
+        zero_sums(a, job.tail_moments.get_mut(k));
     }
-    job.tail_moments.fill(Moment::ZERO);
 }
 
-/// Start a particle's sums at zero (its bond moment is zeroed with it where it is held).
+/// Start a particle's sums at zero, its bond moment `m` with them where it is held.
 #[inline(always)]
-fn zero_sums(a: &mut Aux) {
+fn zero_sums(a: &mut Aux, m: Option<&mut Moment>) {
     a.force = Vec3::ZERO;
     a.torque = Vec3::ZERO;
+    if let Some(m) = m {
+        *m = Moment::ZERO;
+    }
 }
 
 /// One range for the cross-pair pass: its rows, and every particle (read-only).
@@ -410,10 +417,7 @@ pub(crate) fn assemble(
             while drifted < upto {
                 let (b, a) = (&mut job.p.bodies[drifted], &mut job.p.aux[drifted]);
                 integrate::kick_drift_one(b, a, shared.gravity, shared.dt);
-                zero_sums(a);
-                if let Some(m) = job.p.moments.get_mut(drifted) {
-                    *m = Moment::ZERO;
-                }
+                zero_sums(a, job.p.moments.get_mut(drifted));
                 drifted += 1;
             }
         }
@@ -464,8 +468,8 @@ pub(crate) fn assemble(
 fn close(job: &mut AssembleJob<'_>, p: usize, shared: &Shared<'_>, stats: &mut AssembleStats) {
     let b = &mut job.p.bodies[p];
     let a = &mut job.p.aux[p];
-    // Absent loads and moments add +0, as the zero sums they used to be (a −0 stays
-    // −0 + +0 = +0, the same bits).
+    // An absent load or moment adds +0, as the zero fields it replaces did: the same bits
+    // (a −0 sum turns into +0 either way).
     let load = job.p.loads.get(p).map_or(Vec3::ZERO, |l| l.force);
     let moment = job.p.moments.get(p).map_or(Vec3::ZERO, |m| m.sum);
     let mut force = a.force + load;

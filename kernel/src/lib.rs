@@ -39,8 +39,8 @@ pub use params::{
 pub use samples::{ParticleRecord, PressureSample, RunStatus, VelocitySample, MAX_CELLS};
 pub use sensor::{PressureCell, ProbeReading, VelocityProbe, MAX_PROBES};
 pub use storage::{
-    Aux, Body, BondSlot, Capacity, Column, HistorySlot, InlineStorage, Listed, Load, Moment,
-    PairOut, PairSlot, Storage, WallSlot,
+    Aux, Body, BondSlot, Capacity, Column, HistorySlot, InlineStorage, Lengths, Listed, Load,
+    Moment, PairOut, PairSlot, Storage, WallSlot,
 };
 pub use stress::{ContactForce, ForceSlab, Region};
 pub use world::{Parked, Sphere, StepStats, World};

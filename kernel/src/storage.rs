@@ -377,6 +377,32 @@ impl Capacity {
         }
     }
 
+    /// The length of every slice of a [`Storage`] with these capacities (the table
+    /// above). Saturates instead of overflowing.
+    pub const fn lengths(&self) -> Lengths {
+        const fn held(yes: bool, len: usize) -> usize {
+            if yes {
+                len
+            } else {
+                0
+            }
+        }
+        Lengths {
+            particles: self.particles,
+            moments: held(self.bonds, self.particles),
+            loads: held(self.loads, self.particles),
+            pairs: self.pairs,
+            bonds: held(self.bonds, self.pairs),
+            history: self.histories,
+            history_bonds: held(self.bonds, self.histories),
+            pair_out: self.cross_pairs,
+            pairs_by_j: held(self.transpose_index, self.pairs),
+            columns: held(self.transpose_index, self.particles),
+            walls: self.wall_contacts.saturating_mul(2),
+            cells: self.cells.saturating_add(1),
+        }
+    }
+
     /// Bytes of every array of a [`Storage`] with these capacities (the table above), so a
     /// host can refuse a scene that would not fit in memory before allocating. Saturates at
     /// `u64::MAX` instead of overflowing.
@@ -384,50 +410,64 @@ impl Capacity {
         const fn times(count: usize, size: usize) -> u64 {
             (count as u64).saturating_mul(size as u64)
         }
-        let p = self.particles;
-        let pairs = self.pairs;
-        let index = core::mem::size_of::<u32>();
-        let moment = if self.bonds {
-            core::mem::size_of::<Moment>()
-        } else {
-            0
-        };
-        let load = if self.loads {
-            core::mem::size_of::<Load>()
-        } else {
-            0
-        };
-        let column = if self.transpose_index {
-            core::mem::size_of::<Column>()
-        } else {
-            0
-        };
-        let record = core::mem::size_of::<Body>()
-            + core::mem::size_of::<Aux>()
-            + core::mem::size_of::<Listed>()
-            + column
-            + moment
-            + load
-            + 2 * index;
-        let per_particle = times(p, record);
-        let bond = if self.bonds {
-            core::mem::size_of::<BondSlot>()
-        } else {
-            0
-        };
-        let slot = core::mem::size_of::<PairSlot>();
-        let transpose = if self.transpose_index { index } else { 0 };
-        let history = core::mem::size_of::<HistorySlot>();
-        let per_pair = times(pairs, slot + bond + transpose)
-            .saturating_add(times(self.histories, history + bond))
-            .saturating_add(times(self.cross_pairs, core::mem::size_of::<PairOut>()));
-        let walls = times(self.wall_contacts, 2 * core::mem::size_of::<WallSlot>());
-        let cells = times(self.cells.saturating_add(1), index);
-        per_particle
-            .saturating_add(per_pair)
-            .saturating_add(walls)
-            .saturating_add(cells)
+        use core::mem::size_of;
+        let l = self.lengths();
+        // `bodies`, `aux`, `listed` and the two indices `sorted` and `index`.
+        let records =
+            size_of::<Body>() + size_of::<Aux>() + size_of::<Listed>() + 2 * size_of::<u32>();
+        let parts = [
+            times(l.particles, records),
+            times(l.moments, size_of::<Moment>()),
+            times(l.loads, size_of::<Load>()),
+            times(l.pairs, size_of::<PairSlot>()),
+            times(l.bonds, size_of::<BondSlot>()),
+            times(l.history, size_of::<HistorySlot>()),
+            times(l.history_bonds, size_of::<BondSlot>()),
+            times(l.pair_out, size_of::<PairOut>()),
+            times(l.pairs_by_j, size_of::<u32>()),
+            times(l.columns, size_of::<Column>()),
+            times(l.walls, size_of::<WallSlot>()),
+            times(l.cells, size_of::<u32>()),
+        ];
+        let mut total = 0u64;
+        let mut k = 0;
+        while k < parts.len() {
+            total = total.saturating_add(parts[k]);
+            k += 1;
+        }
+        total
     }
+}
+
+/// The length of every slice of a [`Storage`] ([`Capacity::lengths`]): what a host
+/// allocates, and grows to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Lengths {
+    /// `bodies`, `aux`, `listed`, `sorted` and `index`.
+    pub particles: usize,
+    /// `moments`.
+    pub moments: usize,
+    /// `loads`.
+    pub loads: usize,
+    /// `pairs`.
+    pub pairs: usize,
+    /// `bonds`.
+    pub bonds: usize,
+    /// `history`.
+    pub history: usize,
+    /// `history_bonds`.
+    pub history_bonds: usize,
+    /// `pair_out`.
+    pub pair_out: usize,
+    /// `pairs_by_j`.
+    pub pairs_by_j: usize,
+    /// `columns`.
+    pub columns: usize,
+    /// `walls` (both halves).
+    pub walls: usize,
+    /// `cells`.
+    pub cells: usize,
 }
 
 /// Inline storage for a compile-time capacity, all-zero and `const`-constructible, so it

@@ -270,11 +270,9 @@ fn settle(
     generated: &[ParticleInit],
 ) -> Result<Settle, SettleError> {
     let n = generated.len();
-    let mut capacity = sionne_kernel::Capacity::for_particles(n, params.walls.len());
-    capacity.wall_contacts = crate::build::wall_capacity(n);
-    capacity.pairs = crate::build::pair_capacity(n, scene.run.skin_ratio, false, 0);
-    capacity.histories = crate::build::history_capacity(capacity.pairs);
-    capacity.cross_pairs = 0;
+    // The settling is cohesionless.
+    let walls = params.walls.len();
+    let mut capacity = crate::build::first_guess(n, walls, scene.run.skin_ratio, false, 0);
     capacity.cells = capacity.cells.max(cell_count(params, ps.grains.radius_max));
     let mut stage =
         Stage::new(capacity, Room::new(scene, generated.len())).map_err(SettleError::Storage)?;
