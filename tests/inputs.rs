@@ -363,9 +363,9 @@ fn a_contact_table_too_small_for_the_packing_grows_and_the_run_goes_on() {
     let per = written["storage_bytes_per_particle"]
         .as_f64()
         .expect("bytes");
-    // The grown table holds the 1 770 pairs: at least 36 B a pair (the pair record and
-    // its transpose index).
-    assert!(per > (1770.0 * 36.0) / 60.0, "{per} B a particle");
+    // The grown table holds the 1 770 pairs: at least a pair record each.
+    let record = std::mem::size_of::<sionne_kernel::PairSlot>() as f64;
+    assert!(per > 1770.0 * record / 60.0, "{per} B a particle");
 }
 
 #[test]

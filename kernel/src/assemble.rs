@@ -88,10 +88,11 @@ pub(crate) struct Span {
     pub tail: u32,
 }
 
-/// The [`Span`] of every range of the cut `bounds` for the pair table `pairs` (sorted by
-/// `i`), into `out`.
+/// The [`Span`] of every range of the cut `bounds` for the pair table `pairs` (rows in
+/// `aux`), into `out`.
 pub(crate) fn cross_spans(
     pairs: &[PairSlot],
+    aux: &[Aux],
     bounds: &[usize],
     out: &mut heapless::Vec<Span, MAX_CHUNKS>,
 ) {
@@ -106,8 +107,8 @@ pub(crate) fn cross_spans(
         return;
     }
     let mut t = 0;
-    for slot in pairs {
-        let (i, j) = (slot.i as usize, slot.j as usize);
+    for (i, slot) in crate::neighbor::pairs_with_rows(pairs, aux) {
+        let j = slot.j() as usize;
         while t + 1 < out.len() && i >= bounds[t + 1] {
             t += 1;
         }
@@ -225,6 +226,8 @@ fn zero_sums(a: &mut Aux, m: Option<&mut Moment>) {
 
 /// One range for the cross-pair pass: its rows, and every particle (read-only).
 pub(crate) struct CrossJob<'a> {
+    /// The first row with cross pairs (the range's span's tail).
+    pub tail: u32,
     /// End (exclusive) of the range's particles; pairs with `j >= end` are cross pairs.
     pub end: u32,
     /// Pair number of the range's first row.
@@ -242,10 +245,13 @@ pub(crate) struct CrossJob<'a> {
     pub events: BondEvents,
 }
 
-/// Contact plus bond of one pair: force on `i`, torque lever, bond moment on `i`.
+/// Contact plus bond of one pair of particle `i`'s row (storage index): force on `i`,
+/// torque lever, bond moment on `i`.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn pair_total(
     slot: &mut PairSlot,
+    i: u32,
     bond: Option<&mut BondSlot>,
     a: &Body,
     b: &Body,
@@ -253,8 +259,8 @@ fn pair_total(
     stats: &mut PairStats,
     events: &mut BondEvents,
 ) -> Option<(Vec3, Vec3, Vec3)> {
-    let del = a.x - (b.x + shared.images[slot.image as usize]);
-    let contact = contact::pair_contact(slot, a, b, del, shared.law, shared.history_dt, stats);
+    let del = a.x - (b.x + shared.images[slot.image()]);
+    let contact = contact::pair_contact(slot, i, a, b, del, shared.law, shared.history_dt, stats);
     let (Some(bond), Some(law)) = (bond, shared.bond.as_ref()) else {
         return contact.map(|(f, l)| (f, l, Vec3::ZERO));
     };
@@ -276,38 +282,43 @@ fn pair_total(
     }
 }
 
-/// Evaluate the range's cross pairs into their outputs.
-pub(crate) fn cross_pairs(job: &mut CrossJob<'_>, bodies: &[Body], shared: &Shared<'_>) {
+/// Evaluate the range's cross pairs into their outputs (the rows of every particle in
+/// `aux`).
+pub(crate) fn cross_pairs(
+    job: &mut CrossJob<'_>,
+    bodies: &[Body],
+    aux: &[Aux],
+    shared: &Shared<'_>,
+) {
     let mut stats = PairStats::default();
     let mut events = BondEvents::default();
     let with_bonds = !job.bonds.is_empty();
-    let first = job.first;
-    for (k, (slot, out)) in job.slots[first..]
-        .iter_mut()
-        .zip(job.out.iter_mut())
-        .enumerate()
-        .map(|(k, pair)| (first + k, pair))
-    {
-        if slot.j < job.end {
-            continue;
+    let (first, base) = (job.first, job.pair_base as usize);
+    for i in job.tail..job.end {
+        let (lo, hi) = aux[i as usize].pairs;
+        for k in lo as usize - base..hi as usize - base {
+            let slot = &mut job.slots[k];
+            if slot.j() < job.end {
+                continue;
+            }
+            let (a, b) = (&bodies[i as usize], &bodies[slot.j() as usize]);
+            let bond = if with_bonds {
+                Some(&mut job.bonds[k])
+            } else {
+                None
+            };
+            let before = events.broken;
+            let total = pair_total(slot, i, bond, a, b, shared, &mut stats, &mut events);
+            job.breaks.note(base + k, before, &events);
+            job.out[k - first] = match total {
+                Some((force, lever, moment)) => PairOut {
+                    force,
+                    lever,
+                    moment,
+                },
+                None => PairOut::ZERO,
+            };
         }
-        let (a, b) = (&bodies[slot.i as usize], &bodies[slot.j as usize]);
-        let bond = if with_bonds {
-            Some(&mut job.bonds[k])
-        } else {
-            None
-        };
-        let before = events.broken;
-        let total = pair_total(slot, bond, a, b, shared, &mut stats, &mut events);
-        job.breaks.note(job.pair_base as usize + k, before, &events);
-        *out = match total {
-            Some((force, lever, moment)) => PairOut {
-                force,
-                lever,
-                moment,
-            },
-            None => PairOut::ZERO,
-        };
     }
     job.stats = stats;
     job.events = events;
@@ -409,7 +420,7 @@ pub(crate) fn assemble(
         if shared.fused_drift {
             // Row `p` reads particles up to its last partner (rows are sorted by `j`).
             let last = if hi > lo {
-                (job.slots[hi as usize - 1 - pair_base].j as usize + 1).saturating_sub(start)
+                (job.slots[hi as usize - 1 - pair_base].j() as usize + 1).saturating_sub(start)
             } else {
                 0
             };
@@ -423,7 +434,7 @@ pub(crate) fn assemble(
         }
         for k in lo as usize..hi as usize {
             let slot = &mut job.slots[k - pair_base];
-            if slot.j >= end {
+            if slot.j() >= end {
                 let out = &cross_out[windows.slot(job.range, k)];
                 let ai = &mut job.p.aux[p];
                 ai.force += out.force;
@@ -433,7 +444,7 @@ pub(crate) fn assemble(
                 }
                 continue;
             }
-            let j = slot.j as usize - start;
+            let j = slot.j() as usize - start;
             let (a, b) = (&job.p.bodies[p], &job.p.bodies[j]);
             let bond = if with_bonds {
                 Some(&mut job.bonds[k - pair_base])
@@ -441,7 +452,17 @@ pub(crate) fn assemble(
                 None
             };
             let before = stats.bonds.broken;
-            let total = pair_total(slot, bond, a, b, shared, &mut stats.pairs, &mut stats.bonds);
+            let i = job.start + p as u32;
+            let total = pair_total(
+                slot,
+                i,
+                bond,
+                a,
+                b,
+                shared,
+                &mut stats.pairs,
+                &mut stats.bonds,
+            );
             job.breaks.note(k, before, &stats.bonds);
             if let Some((force, lever, moment)) = total {
                 // Without cohesion the moment is zero and its sums stay +0: skip them.

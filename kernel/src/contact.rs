@@ -197,12 +197,14 @@ pub(crate) struct PairStats {
     pub coincident: u32,
 }
 
-/// The contact of one listed pair (`a` = particle `i`, `b` = particle `j`, `del` the branch
-/// vector xᵢ − xⱼ with `j`'s periodic image): force on `i` and torque lever, or `None`
-/// (history reset) when the spheres do not touch.
+/// The contact of one listed pair (`a` = particle `i`, storage index `i`, `b` = particle
+/// `j`, `del` the branch vector xᵢ − xⱼ with `j`'s periodic image): force on `i` and
+/// torque lever, or `None` (history reset) when the spheres do not touch.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn pair_contact(
     slot: &mut PairSlot,
+    i: u32,
     a: &Body,
     b: &Body,
     del: Vec3,
@@ -222,7 +224,7 @@ pub(crate) fn pair_contact(
     }
     let r = math::sqrt(rsq);
     if r < COINCIDENT_FRACTION * radsum {
-        stats.coincident = first_of(stats.coincident, slot.i + 1);
+        stats.coincident = first_of(stats.coincident, i + 1);
     }
     let touch = Touch {
         del,
@@ -246,7 +248,7 @@ pub(crate) fn pair_contact(
     let overlap = radsum - r;
     if overlap > stats.max_overlap_ratio * rmin {
         stats.max_overlap_ratio = overlap / rmin;
-        stats.worst_particle = slot.i;
+        stats.worst_particle = i;
     }
     Some(out)
 }

@@ -85,9 +85,9 @@ impl World<'_> {
         let images = crate::neighbor::image_shifts(&params.domain);
         let bodies = self.live_bodies();
         let mut e = 0.0f64;
-        for slot in self.active_pairs() {
-            let (a, b) = (&bodies[slot.i as usize], &bodies[slot.j as usize]);
-            let del = a.x - (b.x + images[slot.image as usize]);
+        for (i, slot) in self.active_pairs() {
+            let (a, b) = (&bodies[i], &bodies[slot.j() as usize]);
+            let del = a.x - (b.x + images[slot.image()]);
             let overlap = a.radius + b.radius - math::length(del);
             if overlap > 0.0 {
                 let (kn, kt) = law.stiffness(a.radius, b.radius);
@@ -96,14 +96,11 @@ impl World<'_> {
         }
         if let Some(bond) = params.bond {
             let law = BondLaw::new(bond, &params.contact);
-            for (slot, b) in self.active_pairs().iter().zip(self.active_bonds()) {
+            for ((i, slot), b) in self.active_pairs().zip(self.active_bonds()) {
                 if b.state != crate::bond::BONDED {
                     continue;
                 }
-                let (ri, rj) = (
-                    bodies[slot.i as usize].radius,
-                    bodies[slot.j as usize].radius,
-                );
+                let (ri, rj) = (bodies[i].radius, bodies[slot.j() as usize].radius);
                 let g = law.geometry(ri, rj);
                 let (a, i) = (f64::from(g.area), f64::from(g.inertia));
                 let (kn, ks) = (f64::from(g.kn), f64::from(g.ks));

@@ -42,6 +42,14 @@ pub enum Error {
         /// Capacity of the particle storage.
         capacity: usize,
     },
+    /// The particle pool handed to `World::new` is larger than a world can number
+    /// ([`crate::MAX_PARTICLES`]).
+    PoolTooLarge {
+        /// The pool's capacity, particles.
+        capacity: usize,
+        /// The most a world holds.
+        limit: usize,
+    },
     /// The storage slices handed to `World::new` have inconsistent lengths.
     StorageMismatch {
         /// Which slice is too short.
@@ -158,6 +166,10 @@ impl fmt::Display for Error {
             Error::PoolFull { capacity } => {
                 write!(f, "particle pool full ({capacity} particles): raise the pool capacity")
             }
+            Error::PoolTooLarge { capacity, limit } => write!(
+                f,
+                "particle pool of {capacity} particles is over the limit of {limit}"
+            ),
             Error::StorageMismatch { what, len, required } => write!(
                 f,
                 "storage slice `{what}` has length {len}, needs {required}"

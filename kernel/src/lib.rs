@@ -40,7 +40,7 @@ pub use samples::{ParticleRecord, PressureSample, RunStatus, VelocitySample, MAX
 pub use sensor::{PressureCell, ProbeReading, VelocityProbe, MAX_PROBES};
 pub use storage::{
     Aux, Body, BondSlot, Capacity, Column, HistorySlot, InlineStorage, Lengths, Listed, Load,
-    Moment, PairOut, PairSlot, Storage, WallSlot,
+    Moment, PairOut, PairSlot, Storage, WallSlot, MAX_PARTICLES,
 };
 pub use stress::{ContactForce, ForceSlab, Region};
 pub use world::{Parked, Sphere, StepStats, World};

@@ -3,12 +3,13 @@
 //! that), and every particle–wall pair closer than R+skin, is listed; the lists are rebuilt
 //! only when some particle (or wall) may have moved more than the skin allows.
 //!
-//! A rebuild first plans into the inactive halves of the double-buffered tables, touching
-//! nothing the step depends on, so a full table or a particle out of the domain is
-//! reported with the state intact. Only then it commits: positions are wrapped into the
-//! periodic box, the contact history is carried over by merging the old and new tables
-//! (both sorted by `(i, j)`, resp. `(particle, wall)`), and the transpose index the gather
-//! reads is rebuilt — all in fixed orders.
+//! A rebuild first plans, touching nothing the step depends on, so a particle out of the
+//! domain or a history table too small is reported with the state intact. It then sets
+//! the old pairs with a history aside in the history table, searches the new pairs into
+//! the pair table and carries the history over row by row (each particle's row sorted by
+//! `j`; the wall table, double-buffered, by `(particle, wall)`), and rebuilds the
+//! transpose index the gather reads — all in fixed orders. A pair slot does not name its
+//! `i`: the rows (`Aux::pairs`) do.
 
 use crate::bond::NONE as NO_BOND;
 use crate::error::{Cause, Error};
@@ -51,21 +52,42 @@ pub(crate) struct Tables<'w> {
     pub index: &'w mut [u32],
 }
 
-/// The 27 periodic image shifts, indexed `(sx+1) + 3(sy+1) + 9(sz+1)`; 13 is no shift.
-/// The two bodies of a listed pair and their branch vector x_i − (x_j + image shift), m;
-/// `None` when the slot names a body or an image that is not there.
+/// The two bodies of the listed pair `slot` in the row of particle `i`, and their branch
+/// vector x_i − (x_j + image shift), m; `None` when the pair names a body or an image that
+/// is not there.
 #[inline]
 pub(crate) fn pair_branch<'b>(
     bodies: &'b [Body],
     images: &[Vec3; 27],
+    i: usize,
     slot: &PairSlot,
 ) -> Option<(&'b Body, &'b Body, Vec3)> {
-    let a = bodies.get(slot.i as usize)?;
-    let b = bodies.get(slot.j as usize)?;
-    let shift = images.get(slot.image as usize)?;
+    let a = bodies.get(i)?;
+    let b = bodies.get(slot.j() as usize)?;
+    let shift = images.get(slot.image())?;
     Some((a, b, a.x - (b.x + *shift)))
 }
 
+/// Every pair of a table of pairs (the pair or the history table) with the first particle
+/// `i` of its row (the rows of `aux` cover the table in order, so the pairs come in table
+/// order).
+pub(crate) fn pairs_with_rows<'p, T>(
+    pairs: &'p [T],
+    aux: &'p [Aux],
+) -> impl Iterator<Item = (usize, &'p T)> + 'p {
+    aux.iter().enumerate().flat_map(move |(i, a)| {
+        pairs[a.pairs.0 as usize..a.pairs.1 as usize]
+            .iter()
+            .map(move |slot| (i, slot))
+    })
+}
+
+/// The particle whose row of the pair table holds pair `k` (rows in order in `aux`).
+pub(crate) fn row_of(aux: &[Aux], k: usize) -> usize {
+    aux.partition_point(|a| (a.pairs.1 as usize) <= k)
+}
+
+/// The 27 periodic image shifts, indexed `(sx+1) + 3(sy+1) + 9(sz+1)`; 13 is no shift.
 pub(crate) fn image_shifts(domain: &Domain) -> [Vec3; 27] {
     let mut out = [Vec3::ZERO; 27];
     let len = [
@@ -167,12 +189,11 @@ pub(crate) fn rebuild<E: Executor>(
     let old_pair_count = lists.pair_count;
     let bond_count = if bonded { old_pair_count } else { 0 };
     let (index, aux) = (&*t.index, &*t.aux);
-    let with_history = t.pairs[..old_pair_count]
-        .iter()
+    let new = |p: usize| index[aux[p].id as usize];
+    let with_history = pairs_with_rows(&t.pairs[..old_pair_count], &aux[..n])
         .enumerate()
-        .filter(|&(k, slot)| {
-            let new = |p: u32| index[aux[p as usize].id as usize];
-            let flip = new(slot.i) > new(slot.j);
+        .filter(|&(k, (i, slot))| {
+            let flip = new(i) > new(slot.j() as usize);
             let shear = slot.shear.map(|c| if flip { -c } else { c });
             has_history(&shear, t.bonds.get(k).filter(|_| bonded))
         })
@@ -194,13 +215,12 @@ pub(crate) fn rebuild<E: Executor>(
     } else {
         (walls_b, walls_a)
     };
-    let (pairs, bonds) = (&mut *t.pairs, &mut t.bonds[..bond_count]);
+    let (pairs, bonds) = (&mut *t.pairs, &t.bonds[..bond_count]);
     let old_pairs = &mut pairs[..old_pair_count];
     let (index, aux) = (&*t.index, &*t.aux);
     in_chunks(exec, old_pairs, &mut [], &|pairs, _| {
         for slot in pairs {
-            slot.i = index[aux[slot.i as usize].id as usize];
-            slot.j = index[aux[slot.j as usize].id as usize];
+            *slot = slot.with_j(index[aux[slot.j() as usize].id as usize]);
         }
     });
     let old_walls = &mut active_walls[..lists.wall_count];
@@ -213,23 +233,12 @@ pub(crate) fn rebuild<E: Executor>(
         l.x_ref = b.x.to_array();
     }
     let bodies = &*t.bodies;
-    in_chunks(exec, old_pairs, &mut *bonds, &|pairs, bonds| {
-        for (k, slot) in pairs.iter_mut().enumerate() {
-            if slot.i > slot.j {
-                core::mem::swap(&mut slot.i, &mut slot.j);
-                slot.shear = slot.shear.map(|c| -c);
-                if let Some(bond) = bonds.get_mut(k) {
-                    *bond = bond.flipped();
-                }
-            }
-            slot.image = nearest_image(&bodies[slot.i as usize], &bodies[slot.j as usize], domain);
-        }
-    });
     let old_wall_count = lists.wall_count;
-    // The old pairs with a history, sorted by `(i, j)`, into the history table: all the
-    // new table takes over from the old one.
+    // The old pairs with a history (the rows moved with their particles), renumbered and
+    // sorted by `(i, j)`, into the history table: all the new table takes over from the
+    // old one.
     let history_count = sort_histories(
-        (&*old_pairs, &*bonds),
+        (&*old_pairs, bonds),
         (&mut *t.history, &mut *t.history_bonds),
         &mut t.aux[..n],
     );
@@ -255,12 +264,18 @@ pub(crate) fn rebuild<E: Executor>(
     let cell_bounds = balanced_cell_bounds(&cells[..=grid.len()], n, ranges);
     let slab_bounds = even_bounds(pair_cap, ranges);
     let slabs = split_at_bounds(&mut new_pairs[..pair_cap], &slab_bounds);
+    // Each particle's count of pairs as `i`, in the scratch the permutation is done with.
+    let particle_bounds: heapless::Vec<usize, { MAX_CHUNKS + 1 }> =
+        cell_bounds.iter().map(|&c| cells[c] as usize).collect();
+    let row_lengths = &mut t.sorted[..n];
     let mut jobs: heapless::Vec<SearchJob<'_>, MAX_CHUNKS> = slabs
         .into_iter()
+        .zip(split_at_bounds(&mut *row_lengths, &particle_bounds))
         .enumerate()
-        .map(|(k, out)| SearchJob {
+        .map(|(k, (out, rows))| SearchJob {
             cells: cell_bounds[k]..cell_bounds[k + 1],
             out,
+            rows,
             count: 0,
         })
         .collect();
@@ -281,7 +296,7 @@ pub(crate) fn rebuild<E: Executor>(
         bond_states,
     };
     exec.run(&mut jobs, &|job| {
-        job.count = search.run(job.cells.clone(), job.out);
+        job.count = search.run(job.cells.clone(), job.out, job.rows);
     });
     let fits = jobs.iter().all(|j| j.count <= j.out.len());
     let total: usize = jobs.iter().map(|j| j.count).sum();
@@ -296,7 +311,7 @@ pub(crate) fn rebuild<E: Executor>(
         total
     } else if total <= pair_cap {
         // A slab overflowed although the table can hold everything: search serially.
-        search.run(0..grid.len(), &mut new_pairs[..pair_cap])
+        search.run(0..grid.len(), &mut new_pairs[..pair_cap], &mut *row_lengths)
     } else {
         total
     };
@@ -323,15 +338,16 @@ pub(crate) fn rebuild<E: Executor>(
     if new_pair_count > pair_cap || new_wall_count > wall_cap {
         // The renumbered old tables become the active ones again: the old wall table as it
         // was, the pair table as the old pairs with a history (the others carry nothing; a
-        // list build is due, and finds them again).
+        // list build is due, and finds them again). Their rows are the history table's.
         let count = history.len();
-        for (slot, old) in new_pairs.iter_mut().zip(history) {
-            let image = nearest_image(&bodies[old.i as usize], &bodies[old.j as usize], domain);
+        for (slot, (i, old)) in new_pairs
+            .iter_mut()
+            .zip(pairs_with_rows(history, &t.aux[..n]))
+        {
+            let image = nearest_image(&bodies[i], &bodies[old.j as usize], domain);
             *slot = PairSlot {
-                i: old.i,
-                j: old.j,
                 shear: old.shear,
-                image,
+                ..PairSlot::new(old.j, image)
             };
         }
         new_bonds[..history_bonds.len()].copy_from_slice(history_bonds);
@@ -339,7 +355,7 @@ pub(crate) fn rebuild<E: Executor>(
         lists.wall_count = old_wall_count;
         let old_walls = &spare_walls[..old_wall_count];
         let index = (&mut *t.pairs_by_j, &mut *t.columns);
-        lists.indexed = index_pairs(exec, &new_pairs[..count], &mut t.aux[..n], index);
+        lists.indexed = index_pairs(exec, &new_pairs[..count], &t.aux[..n], index);
         index_walls(old_walls, &mut t.aux[..n]);
         return Err(if new_pair_count > pair_cap {
             Error::PairTableFull {
@@ -354,25 +370,38 @@ pub(crate) fn rebuild<E: Executor>(
         });
     }
 
-    // Commit: histories carried over, indices rebuilt, new tables active.
+    // Commit: histories carried over, the new rows, indices rebuilt, new tables active.
     // Bonds of pairs found again carry over; new pairs start unbonded.
+    let row_starts = row_lengths;
+    let mut start = 0;
+    for s in row_starts.iter_mut() {
+        let len = *s;
+        *s = start;
+        start += len;
+    }
     let new_bond_count = if bonded { new_pair_count } else { 0 };
-    carry_histories(
+    carry_pair_histories(
         exec,
-        (history, history_bonds),
-        &mut new_pairs[..new_pair_count],
-        &mut new_bonds[..new_bond_count],
+        (history, history_bonds, &t.aux[..n]),
+        (
+            &mut new_pairs[..new_pair_count],
+            &mut new_bonds[..new_bond_count],
+            row_starts,
+        ),
     );
-    carry_histories(
+    for (i, a) in t.aux[..n].iter_mut().enumerate() {
+        let end = row_starts.get(i + 1).map_or(new_pair_count as u32, |&s| s);
+        a.pairs = (row_starts[i], end);
+    }
+    carry_wall_histories(
         exec,
-        (&spare_walls[..old_wall_count], &[]),
+        &spare_walls[..old_wall_count],
         &mut new_walls[..new_wall_count],
-        &mut [],
     );
     lists.indexed = index_pairs(
         exec,
         &new_pairs[..new_pair_count],
-        &mut t.aux[..n],
+        &t.aux[..n],
         (t.pairs_by_j, t.columns),
     );
     index_walls(&new_walls[..new_wall_count], &mut t.aux[..n]);
@@ -464,35 +493,60 @@ fn has_history(shear: &[Real; 3], bond: Option<&BondSlot>) -> bool {
 }
 
 /// The pairs of `src` with a history ([`has_history`]; their bonds, when `src_bonds`
-/// holds any), sorted by `i` (stable) and then by `j` within each `i`, into `dst`; returns
-/// how many. `aux[..].pairs` is left holding their rows in `dst`.
+/// holds any), in the new numbering, sorted by `i` and then by `j` within each `i`, into
+/// `dst`; returns how many. `src` is the old table with its partners renumbered, and
+/// `aux[p].pairs` the old row of the particle now numbered `p`; a pair renumbered the
+/// other way round (`p > j`) is turned round, its shear negated and its bond flipped.
+/// `aux[..].pairs` is left holding the rows in `dst` (`aux[..].walls` is scratch).
 fn sort_histories(
     (src, src_bonds): (&[PairSlot], &[BondSlot]),
     (dst, dst_bonds): (&mut [HistorySlot], &mut [BondSlot]),
     aux: &mut [Aux],
 ) -> usize {
     let with_bonds = !src_bonds.is_empty();
-    let kept = |k: usize| has_history(&src[k].shear, src_bonds.get(k));
-    let mut count = 0;
-    counting_sort(
-        src.len(),
-        aux,
-        |k| kept(k).then_some(src[k].i as usize),
-        |a| &mut a.pairs,
-        |k, d| {
-            let old = &src[k];
-            dst[d] = HistorySlot {
-                i: old.i,
-                j: old.j,
-                shear: old.shear,
-            };
-            if with_bonds {
-                dst_bonds[d] = src_bonds[k];
+    // Pair `k` of the old row of particle `p`, renumbered: `(i, j, turned round)` when it
+    // has a history.
+    let entry = |p: usize, k: usize| {
+        let j = src[k].j() as usize;
+        let flip = p > j;
+        let shear = src[k].shear.map(|c| if flip { -c } else { c });
+        let bond = src_bonds
+            .get(k)
+            .map(|b| if flip { b.flipped() } else { *b });
+        has_history(&shear, bond.as_ref()).then_some((p.min(j), p.max(j), shear, bond))
+    };
+    let rows = |aux: &[Aux], p: usize| aux[p].pairs.0 as usize..aux[p].pairs.1 as usize;
+    // A counting sort by the new `i`: the rows of `dst` in `walls` first.
+    for a in aux.iter_mut() {
+        a.walls = (0, 0);
+    }
+    for p in 0..aux.len() {
+        for k in rows(aux, p) {
+            if let Some((i, ..)) = entry(p, k) {
+                aux[i].walls.1 += 1;
             }
-            count += 1;
-        },
-    );
-    for a in aux.iter() {
+        }
+    }
+    let mut count = 0u32;
+    for a in aux.iter_mut() {
+        let len = a.walls.1;
+        a.walls = (count, count);
+        count += len;
+    }
+    for p in 0..aux.len() {
+        for k in rows(aux, p) {
+            if let Some((i, j, shear, bond)) = entry(p, k) {
+                let d = aux[i].walls.1 as usize;
+                dst[d] = HistorySlot { j: j as u32, shear };
+                if let (true, Some(bond)) = (with_bonds, bond) {
+                    dst_bonds[d] = bond;
+                }
+                aux[i].walls.1 += 1;
+            }
+        }
+    }
+    for a in aux.iter_mut() {
+        a.pairs = a.walls;
         let row = a.pairs.0 as usize..a.pairs.1 as usize;
         if with_bonds {
             sort_by_j(&mut dst[row.clone()], &mut dst_bonds[row]);
@@ -500,7 +554,7 @@ fn sort_histories(
             sort_by_j(&mut dst[row], &mut []);
         }
     }
-    count
+    count as usize
 }
 
 /// Counting sort of wall contacts by particle (stable, so walls stay ascending), from `src`
@@ -583,6 +637,8 @@ fn neighbour_cell(grid: &Grid, c: [usize; 3], d: [usize; 3]) -> Option<(usize, u
 struct SearchJob<'a> {
     cells: core::ops::Range<usize>,
     out: &'a mut [PairSlot],
+    /// The length of each of the cells' particles' rows.
+    rows: &'a mut [u32],
     count: usize,
 }
 
@@ -633,11 +689,18 @@ impl BondStates<'_> {
 
 impl Search<'_> {
     /// Every pair `(i, j)`, `i < j`, with `i` in the given cells and closer than
-    /// Rᵢ+Rⱼ+skin, sorted by `(i, j)`, into `out`; returns how many there are (writing only
-    /// those that fit).
-    fn run(&self, cell_range: core::ops::Range<usize>, out: &mut [PairSlot]) -> usize {
+    /// Rᵢ+Rⱼ+skin, sorted by `(i, j)`, into `out`, and the length of each `i`'s row into
+    /// `rows` (from the cells' first particle on); returns how many pairs there are
+    /// (writing only those that fit).
+    fn run(
+        &self,
+        cell_range: core::ops::Range<usize>,
+        out: &mut [PairSlot],
+        rows: &mut [u32],
+    ) -> usize {
         let (grid, cells, bodies, images, skin) =
             (self.grid, self.cells, self.bodies, self.images, self.skin);
+        let first_particle = cells[cell_range.start] as usize;
         let cap = out.len();
         let mut count = 0usize;
         let (nx, ny) = (grid.dims[0], grid.dims[1]);
@@ -682,17 +745,13 @@ impl Search<'_> {
                             })
                         {
                             if count < cap {
-                                out[count] = PairSlot {
-                                    i: i as u32,
-                                    j: (lo + j) as u32,
-                                    image,
-                                    ..PairSlot::ZERO
-                                };
+                                out[count] = PairSlot::new((lo + j) as u32, image);
                             }
                             count += 1;
                         }
                     }
                 }
+                rows[i - first_particle] = (count - start) as u32;
                 if count <= cap {
                     sort_by_j(&mut out[start..count], &mut []);
                 }
@@ -731,10 +790,10 @@ const STENCIL: [[usize; 3]; 27] = {
 };
 
 /// Insertion sort of one particle's pairs by partner (short runs, already nearly sorted).
-fn sort_by_j<T: Keyed>(pairs: &mut [T], bonds: &mut [BondSlot]) {
+fn sort_by_j<T: Partner>(pairs: &mut [T], bonds: &mut [BondSlot]) {
     for k in 1..pairs.len() {
         let mut m = k;
-        while m > 0 && pairs[m - 1].key().1 > pairs[m].key().1 {
+        while m > 0 && pairs[m - 1].partner() > pairs[m].partner() {
             pairs.swap(m - 1, m);
             if !bonds.is_empty() {
                 bonds.swap(m - 1, m);
@@ -744,51 +803,31 @@ fn sort_by_j<T: Keyed>(pairs: &mut [T], bonds: &mut [BondSlot]) {
     }
 }
 
-/// A table entry keyed for merging: `(i, j)` or `(particle, wall)`.
+/// An entry of a particle's row of pairs: its partner `j`.
+trait Partner {
+    fn partner(&self) -> u32;
+}
+
+impl Partner for PairSlot {
+    fn partner(&self) -> u32 {
+        self.j()
+    }
+}
+
+impl Partner for HistorySlot {
+    fn partner(&self) -> u32 {
+        self.j
+    }
+}
+
+/// A wall-table entry keyed for merging: `(particle, wall)`.
 trait Keyed {
     fn key(&self) -> (u32, u32);
-}
-
-/// A table entry with persistent contact history, taken over from the old table's entry
-/// of the same key.
-trait History: Keyed {
-    /// What the old table keeps of an entry.
-    type Old: Keyed + Sync;
-    /// Take over the persistent state of the same entry in the old table.
-    fn carry_from(&mut self, old: &Self::Old);
-}
-
-impl Keyed for PairSlot {
-    fn key(&self) -> (u32, u32) {
-        (self.i, self.j)
-    }
-}
-
-impl Keyed for HistorySlot {
-    fn key(&self) -> (u32, u32) {
-        (self.i, self.j)
-    }
-}
-
-impl History for PairSlot {
-    type Old = HistorySlot;
-    fn carry_from(&mut self, old: &HistorySlot) {
-        self.shear = old.shear;
-    }
 }
 
 impl Keyed for WallSlot {
     fn key(&self) -> (u32, u32) {
         (self.particle, u32::from(self.wall))
-    }
-}
-
-impl History for WallSlot {
-    type Old = WallSlot;
-    fn carry_from(&mut self, old: &WallSlot) {
-        self.shear = old.shear;
-        self.side = old.side;
-        self.bond = old.bond;
     }
 }
 
@@ -813,54 +852,94 @@ fn in_chunks<E: Executor, T: Send>(
     exec.run(&mut jobs, &|(items, bonds)| work(items, bonds));
 }
 
-/// Merge two tables sorted by key, in parallel over ranges of `new`: entries of `new`
-/// whose key is in `old` take its history, and their bond (`new_bonds[d]` from
-/// `old_bonds[k]`, both empty without bonds) is carried, the others start unbonded. Each
-/// range starts its merge at the first old entry not below its first key, where the serial
-/// merge would be, so the result is the serial merge's.
-fn carry_histories<E: Executor, T: History + Send>(
+/// The new pair table takes over the history of the old pairs `old`, row by row (both
+/// tables' rows are sorted by `j`): a pair also in `old` takes its shear, and its bond
+/// (`new_bonds[d]` from `old_bonds[k]`, both empty without bonds) is carried; the others
+/// start unbonded. `old_rows[i].pairs` is particle `i`'s row of `old`, `new_starts[i]` the
+/// first pair of its row of `new`. In parallel over ranges of particles; the result does
+/// not depend on the ranges.
+fn carry_pair_histories<E: Executor>(
     exec: &E,
-    (old, old_bonds): (&[T::Old], &[BondSlot]),
-    new: &mut [T],
-    new_bonds: &mut [BondSlot],
+    (old, old_bonds, old_rows): (&[HistorySlot], &[BondSlot], &[Aux]),
+    (new, new_bonds, new_starts): (&mut [PairSlot], &mut [BondSlot], &[u32]),
 ) {
-    in_chunks(exec, new, new_bonds, &|new, bonds| {
+    let n = new_starts.len();
+    let bounds = even_bounds(n, exec.chunks());
+    let total = new.len();
+    let start_of = |i: usize| new_starts.get(i).map_or(total, |&s| s as usize);
+    let pair_bounds: heapless::Vec<usize, { MAX_CHUNKS + 1 }> =
+        bounds.iter().map(|&p| start_of(p)).collect();
+    let bond_bounds = if new_bonds.is_empty() {
+        even_bounds(0, exec.chunks())
+    } else {
+        pair_bounds.clone()
+    };
+    let mut jobs: heapless::Vec<(usize, &mut [PairSlot], &mut [BondSlot]), MAX_CHUNKS> =
+        split_at_bounds(new, &pair_bounds)
+            .into_iter()
+            .zip(split_at_bounds(new_bonds, &bond_bounds))
+            .enumerate()
+            .map(|(t, (pairs, bonds))| (t, pairs, bonds))
+            .collect();
+    exec.run(&mut jobs, &|(t, pairs, bonds)| {
         bonds.fill(BondSlot::ZERO);
-        let Some(first) = new.first() else {
-            return;
-        };
-        let start = old.partition_point(|o| o.key() < first.key());
-        let mut k = start;
-        for (d, slot) in new.iter_mut().enumerate() {
-            let want = slot.key();
-            while k < old.len() && old[k].key() < want {
-                k += 1;
-            }
-            if k < old.len() && old[k].key() == want {
-                slot.carry_from(&old[k]);
-                if let Some(bond) = bonds.get_mut(d) {
-                    *bond = old_bonds[k];
+        let base = pair_bounds[*t];
+        for i in bounds[*t]..bounds[*t + 1] {
+            let (mut k, old_end) = (old_rows[i].pairs.0 as usize, old_rows[i].pairs.1 as usize);
+            for d in start_of(i) - base..start_of(i + 1) - base {
+                let j = pairs[d].j();
+                while k < old_end && old[k].j < j {
+                    k += 1;
+                }
+                if k < old_end && old[k].j == j {
+                    pairs[d].shear = old[k].shear;
+                    if let Some(bond) = bonds.get_mut(d) {
+                        *bond = old_bonds[k];
+                    }
                 }
             }
         }
     });
 }
 
-/// Per-particle ranges of the pair table, and the transpose index grouped by `j`
-/// (ascending pair number, hence ascending `i`, within each group), built in parallel over
-/// ranges of `j`: the index is the same for any cut. Whether the index was built: not
-/// when `by_j` is empty (the storage holds none).
+/// Merge two wall tables sorted by `(particle, wall)`, in parallel over ranges of `new`:
+/// entries of `new` whose key is in `old` take its history. Each range starts its merge at
+/// the first old entry not below its first key, where the serial merge would be, so the
+/// result is the serial merge's.
+fn carry_wall_histories<E: Executor>(exec: &E, old: &[WallSlot], new: &mut [WallSlot]) {
+    in_chunks(exec, new, &mut [], &|new, _| {
+        let Some(first) = new.first() else {
+            return;
+        };
+        let start = old.partition_point(|o| o.key() < first.key());
+        let mut k = start;
+        for slot in new.iter_mut() {
+            let want = slot.key();
+            while k < old.len() && old[k].key() < want {
+                k += 1;
+            }
+            if k < old.len() && old[k].key() == want {
+                slot.shear = old[k].shear;
+                slot.side = old[k].side;
+                slot.bond = old[k].bond;
+            }
+        }
+    });
+}
+
+/// The transpose index of the pair table (rows in `aux`) grouped by `j` (ascending pair
+/// number, hence ascending `i`, within each group), built in parallel over ranges of `j`:
+/// the index is the same for any cut. Whether the index was built: not when `by_j` is
+/// empty (the storage holds none).
 fn index_pairs<E: Executor>(
     exec: &E,
     pairs: &[PairSlot],
-    aux: &mut [Aux],
+    aux: &[Aux],
     (by_j, columns): (&mut [u32], &mut [Column]),
 ) -> bool {
-    rows(pairs, aux, |p| p.i as usize, |a| &mut a.pairs);
     if by_j.is_empty() {
         return false;
     }
-    let aux = &*aux;
     let columns = &mut columns[..aux.len()];
     let n = aux.len();
     let bounds = even_bounds(n, exec.chunks());
@@ -877,7 +956,7 @@ fn index_pairs<E: Executor>(
         while owner + 1 < ranges && i >= bounds[owner + 1] {
             owner += 1;
         }
-        let last_j = pairs[a.pairs.1 as usize - 1].j as usize;
+        let last_j = pairs[a.pairs.1 as usize - 1].j() as usize;
         for (r, f) in first.iter_mut().enumerate().skip(owner + 1) {
             if bounds[r] > last_j {
                 break;
@@ -955,7 +1034,7 @@ impl IndexJob<'_> {
         let end = self.start + self.columns.len();
         let mut count = 0;
         for p in self.pairs {
-            let j = p.j as usize;
+            let j = p.j() as usize;
             if j >= self.start && j < end {
                 self.columns[j - self.start].range.1 += 1;
                 count += 1;
@@ -974,7 +1053,7 @@ impl IndexJob<'_> {
             at += len;
         }
         for (k, p) in self.pairs.iter().enumerate() {
-            let j = p.j as usize;
+            let j = p.j() as usize;
             if j >= self.start && j < end {
                 let a = &mut self.columns[j - self.start];
                 self.by_j[a.range.1 as usize - self.index_base] = (self.pair_base + k) as u32;
@@ -1030,24 +1109,21 @@ mod tests {
     fn histories_carry_alike_for_one_to_five_ranges() {
         // Old pairs (i, i+1) and (i, i+3) for even i; new pairs (i, i+1) and (i, i+2) for
         // every i: a new pair takes the history and bond of the old pair with its key.
-        let slot = |i: u32, j: u32, tag: Real| PairSlot {
-            i,
-            j,
-            shear: [tag, 0.0, 0.0],
-            ..PairSlot::ZERO
-        };
         let mut old = heapless::Vec::<HistorySlot, 64>::new();
         let mut old_bonds = heapless::Vec::<BondSlot, 64>::new();
-        for i in (0..30).step_by(2) {
-            for d in [1, 3] {
+        let mut keys = heapless::Vec::<(usize, u32), 64>::new();
+        let mut old_rows = [Aux::ZERO; 30];
+        for i in 0..30u32 {
+            let start = old.len() as u32;
+            for d in [1, 3].into_iter().filter(|_| i % 2 == 0) {
                 let tag = Real::from(u8::try_from(i * 4 + d).unwrap());
                 let j = i + d;
                 old.push(HistorySlot {
-                    i,
                     j,
                     shear: [tag, 0.0, 0.0],
                 })
                 .unwrap();
+                keys.push((i as usize, j)).unwrap();
                 let bond = BondSlot {
                     state: crate::bond::BONDED,
                     normal: tag,
@@ -1055,19 +1131,26 @@ mod tests {
                 };
                 old_bonds.push(bond).unwrap();
             }
+            old_rows[i as usize].pairs = (start, old.len() as u32);
         }
         let fresh: heapless::Vec<PairSlot, 64> = (0..30)
-            .flat_map(|i| [slot(i, i + 1, 0.0), slot(i, i + 2, 0.0)])
+            .flat_map(|i| [PairSlot::new(i + 1, 13), PairSlot::new(i + 2, 13)])
             .collect();
+        let new_starts: [u32; 30] = core::array::from_fn(|i| 2 * i as u32);
         for ranges in 1..=5 {
             let mut new = fresh.clone();
             let mut bonds = [BondSlot {
                 state: crate::bond::BROKEN,
                 ..BondSlot::ZERO
             }; 60];
-            carry_histories(&Reversed(ranges), (&old, &old_bonds), &mut new, &mut bonds);
+            carry_pair_histories(
+                &Reversed(ranges),
+                (&old, &old_bonds, &old_rows),
+                (&mut new, &mut bonds, &new_starts),
+            );
             for (d, s) in new.iter().enumerate() {
-                let found = old.iter().position(|o| (o.i, o.j) == (s.i, s.j));
+                let key = (d / 2, s.j());
+                let found = keys.iter().position(|&o| o == key);
                 let (shear, bond) = match found {
                     Some(k) => (old[k].shear, old_bonds[k]),
                     None => ([0.0; 3], BondSlot::ZERO),
@@ -1085,19 +1168,18 @@ mod tests {
         // groups of j gather pairs from rows of earlier ranges.
         const N: usize = 40;
         let mut pairs = [PairSlot::ZERO; 400];
+        let mut rows = [Aux::ZERO; N];
         let mut count = 0;
-        for i in 0..N {
+        for (i, row) in rows.iter_mut().enumerate() {
+            let start = count;
             for d in 1..13 {
                 let j = i + d;
                 if j < N && (i * 7 + d * 3) % 5 < 2 {
-                    pairs[count] = PairSlot {
-                        i: i as u32,
-                        j: j as u32,
-                        ..PairSlot::ZERO
-                    };
+                    pairs[count] = PairSlot::new(j as u32, 13);
                     count += 1;
                 }
             }
+            row.pairs = (start as u32, count as u32);
         }
         let pairs = &pairs[..count];
         // The index by definition: each group's pair numbers, ascending.
@@ -1105,7 +1187,7 @@ mod tests {
         let mut at = 0;
         for j in 0..N {
             for (k, p) in pairs.iter().enumerate() {
-                if p.j as usize == j {
+                if p.j() as usize == j {
                     expected[at] = k as u32;
                     at += 1;
                 }
@@ -1113,24 +1195,19 @@ mod tests {
         }
         assert_eq!(at, count);
         for ranges in 1..=5 {
-            let mut aux = [Aux::ZERO; N];
             let mut columns = [Column::ZERO; N];
             let mut by_j = [u32::MAX; 400];
             let index = (&mut by_j[..], &mut columns[..]);
-            assert!(index_pairs(&Reversed(ranges), pairs, &mut aux, index));
+            assert!(index_pairs(&Reversed(ranges), pairs, &rows, index));
             assert_eq!(&by_j[..count], &expected[..count], "{ranges} ranges");
-            for (j, (a, c)) in aux.iter().zip(&columns).enumerate() {
+            for (j, c) in columns.iter().enumerate() {
                 let (lo, hi) = (c.range.0 as usize, c.range.1 as usize);
                 assert!(
                     by_j[lo..hi]
                         .iter()
-                        .all(|&q| pairs[q as usize].j as usize == j),
+                        .all(|&q| pairs[q as usize].j() as usize == j),
                     "{ranges} ranges, group {j}"
                 );
-                let (r0, r1) = a.pairs;
-                assert!(pairs[r0 as usize..r1 as usize]
-                    .iter()
-                    .all(|p| p.i as usize == j));
             }
         }
     }

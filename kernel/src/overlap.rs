@@ -34,8 +34,8 @@ impl World<'_> {
     pub fn for_each_overlap(&self, params: &Params, mut visit: impl FnMut(&Overlap)) {
         let images = neighbor::image_shifts(&params.domain);
         let bodies = self.live_bodies();
-        for slot in self.active_pairs() {
-            let Some((a, b, del)) = neighbor::pair_branch(bodies, &images, slot) else {
+        for (i, slot) in self.active_pairs() {
+            let Some((a, b, del)) = neighbor::pair_branch(bodies, &images, i, slot) else {
                 continue;
             };
             let rsq = del.length_squared();

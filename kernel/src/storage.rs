@@ -42,9 +42,9 @@ const _: () = assert!(
         && core::mem::size_of::<Aux>() == 64
         && core::mem::size_of::<BondSlot>() == 44
         && core::mem::size_of::<WallSlot>() == 64
-        && core::mem::size_of::<PairSlot>() == 24
+        && core::mem::size_of::<PairSlot>() == 16
         && core::mem::size_of::<Listed>() == 12
-        && core::mem::size_of::<HistorySlot>() == 20
+        && core::mem::size_of::<HistorySlot>() == 16
 );
 
 impl Body {
@@ -148,39 +148,73 @@ impl Load {
     pub const ZERO: Load = Load { force: Vec3::ZERO };
 }
 
-/// Persistent state of one particle pair within reach (cutoff plus skin). 24 bytes in
-/// `f32`: the shear history is stored packed, and the dashpots are found from the radii
-/// and masses when the pair touches.
+/// The largest number of particles a world holds: a pair slot packs its partner's
+/// storage index into the low 27 bits of a word and the periodic image into the top 5.
+pub const MAX_PARTICLES: usize = 1 << PARTNER_BITS;
+
+/// Bits of a pair slot's partner word that hold the partner's storage index.
+const PARTNER_BITS: u32 = 27;
+
+/// Persistent state of one particle pair within reach (cutoff plus skin), in the row of
+/// its first particle `i` (`i < j`; the rows, `Aux::pairs`, give `i`). 16 bytes in `f32`:
+/// the partner and its periodic image share a word, the shear history is stored packed,
+/// and the dashpots are found from the radii and masses when the pair touches.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PairSlot {
-    /// First particle (storage index), `i < j`.
-    pub(crate) i: u32,
-    /// Second particle (storage index).
-    pub(crate) j: u32,
+    /// Second particle `j` (storage index, below [`MAX_PARTICLES`]) in the low 27 bits; the
+    /// periodic image of `j` seen from `i` in the top 5 (index into the 27 image shifts;
+    /// 13 = none).
+    pub(crate) partner: u32,
     /// Tangential spring displacement (shear history), m.
     pub(crate) shear: [Real; 3],
-    /// Periodic image of `j` seen from `i` (index into the 27 image shifts; 13 = none).
-    pub(crate) image: u8,
 }
 
 impl PairSlot {
     /// An all-zero record.
     pub const ZERO: PairSlot = PairSlot {
-        i: 0,
-        j: 0,
+        partner: 0,
         shear: [0.0; 3],
-        image: 0,
     };
+
+    /// A pair with partner `j` (below [`MAX_PARTICLES`]) under periodic image `image`
+    /// (below 27), and no history.
+    #[inline(always)]
+    pub(crate) const fn new(j: u32, image: u8) -> PairSlot {
+        PairSlot {
+            partner: j | (image as u32) << PARTNER_BITS,
+            shear: [0.0; 3],
+        }
+    }
+
+    /// The second particle (storage index).
+    #[inline(always)]
+    pub(crate) const fn j(&self) -> u32 {
+        self.partner & ((1 << PARTNER_BITS) - 1)
+    }
+
+    /// The periodic image of `j` seen from `i` (index into the 27 image shifts).
+    #[inline(always)]
+    pub(crate) const fn image(&self) -> usize {
+        (self.partner >> PARTNER_BITS) as usize
+    }
+
+    /// The same pair with partner `j` (the image kept).
+    #[inline(always)]
+    pub(crate) const fn with_j(self, j: u32) -> PairSlot {
+        PairSlot {
+            partner: j | (self.partner & !((1 << PARTNER_BITS) - 1)),
+            ..self
+        }
+    }
 }
 
-/// What a list build keeps of an old pair with a history while it searches the new pairs:
-/// the pair and its shear displacement (the dashpots and the periodic image are found
-/// again for the new table).
+/// What a list build keeps of an old pair with a history while it searches the new pairs,
+/// in the row of its first particle `i` (after the renumbering; `i < j`): the partner and
+/// the shear displacement (the dashpots and the periodic image are found again for the
+/// new table).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HistorySlot {
-    /// First particle (storage index, after the renumbering), `i < j`.
-    pub(crate) i: u32,
-    /// Second particle.
+    /// Second particle (storage index, after the renumbering).
     pub(crate) j: u32,
     /// Tangential spring displacement (shear history), m.
     pub(crate) shear: [Real; 3],
@@ -189,7 +223,6 @@ pub struct HistorySlot {
 impl HistorySlot {
     /// An all-zero record.
     pub const ZERO: HistorySlot = HistorySlot {
-        i: 0,
         j: 0,
         shear: [0.0; 3],
     };
@@ -591,5 +624,19 @@ mod tests {
         let params = crate::params::test_params(domain, (0.0, 0.0), 0.01);
         let stats = world.step(&params, &Serial).unwrap();
         assert_eq!(stats.contacts, 7, "a touching chain of 8 spheres");
+    }
+
+    #[test]
+    fn a_pair_slot_keeps_every_partner_and_image_apart() {
+        for j in [0, 1, 12_345, MAX_PARTICLES as u32 - 1] {
+            for image in 0..27u8 {
+                let slot = PairSlot::new(j, image);
+                assert_eq!((slot.j(), slot.image()), (j, usize::from(image)));
+                let other = (j ^ 0x555_5555) & (MAX_PARTICLES as u32 - 1);
+                let moved = slot.with_j(other);
+                assert_eq!((moved.j(), moved.image()), (other, usize::from(image)));
+                assert_eq!(moved.shear, [0.0; 3]);
+            }
+        }
     }
 }

@@ -334,8 +334,7 @@ impl World<'_> {
         let bodies = self.live_bodies();
         let contacts = self
             .active_pairs()
-            .iter()
-            .filter(|s| touching(s, bodies, &images).is_some())
+            .filter(|&(i, s)| touching(i, s, bodies, &images).is_some())
             .count();
         2.0 * contacts as f64 / n as f64
     }
@@ -353,10 +352,10 @@ impl World<'_> {
         let images = neighbor::image_shifts(&params.domain);
         let (bodies, pairs, counts) = self.pairs_and_scratch();
         counts.fill(0);
-        for slot in pairs {
-            if touching(slot, bodies, &images).is_some() {
-                for p in [slot.i, slot.j] {
-                    if let Some(c) = counts.get_mut(p as usize) {
+        for (i, slot) in pairs {
+            if touching(i, slot, bodies, &images).is_some() {
+                for p in [i, slot.j() as usize] {
+                    if let Some(c) = counts.get_mut(p) {
                         *c += 1;
                     }
                 }
@@ -553,9 +552,9 @@ impl World<'_> {
         } else {
             &[]
         };
-        for (k, slot) in self.active_pairs().iter().enumerate() {
+        for (k, (i, slot)) in self.active_pairs().enumerate() {
             let bonded = bonds.get(k).filter(|b| b.state == bond::BONDED);
-            let Some((a, b, del)) = neighbor::pair_branch(bodies, &images, slot) else {
+            let Some((a, b, del)) = neighbor::pair_branch(bodies, &images, i, slot) else {
                 continue;
             };
             let rsq = del.length_squared();
@@ -568,8 +567,9 @@ impl World<'_> {
             // The step's own contact law, on a copy of the slot, with no history advance.
             let mut copy = *slot;
             let mut unused = contact::PairStats::default();
-            let mut force = contact::pair_contact(&mut copy, a, b, del, &law, 0.0, &mut unused)
-                .map_or(Vec3::ZERO, |(f, _)| f);
+            let mut force =
+                contact::pair_contact(&mut copy, i as u32, a, b, del, &law, 0.0, &mut unused)
+                    .map_or(Vec3::ZERO, |(f, _)| f);
             if let Some(bond) = bonded {
                 // The bond's forces are its state (updated by the last step): F̄ₙ along
                 // n (compression positive) plus F̄ₛ, on i.
@@ -677,13 +677,16 @@ pub(crate) fn lens_volume(a: f64, b: f64, d: f64) -> f64 {
     core::f64::consts::PI * h * h * (d * d + 2.0 * d * (a + b) - 3.0 * e * e) / (12.0 * d)
 }
 
-/// The branch vector and distance of a listed pair if it touches (the step's criterion:
-/// |xᵢ − xⱼ| < Rᵢ + Rⱼ; coincident centres are skipped).
+/// The branch vector and distance of the listed pair `slot` of particle `i`'s row if it
+/// touches (the step's criterion: |xᵢ − xⱼ| < Rᵢ + Rⱼ; coincident centres are skipped).
 #[inline]
-fn touching(slot: &PairSlot, bodies: &[Body], images: &[Vec3; 27]) -> Option<(Vec3, Real)> {
-    let (a, b) = (bodies.get(slot.i as usize)?, bodies.get(slot.j as usize)?);
-    let shift = *images.get(slot.image as usize)?;
-    let del = a.x - (b.x + shift);
+fn touching(
+    i: usize,
+    slot: &PairSlot,
+    bodies: &[Body],
+    images: &[Vec3; 27],
+) -> Option<(Vec3, Real)> {
+    let (a, b, del) = neighbor::pair_branch(bodies, images, i, slot)?;
     let rsq = del.length_squared();
     let radsum = a.radius + b.radius;
     (rsq < radsum * radsum && rsq > 0.0).then(|| (del, math::sqrt(rsq)))

@@ -251,10 +251,16 @@ impl<'a> World<'a> {
             )?;
         }
         check("cells", storage.cells.len(), 2)?;
-        if n > u32::MAX as usize / 2 || p > u32::MAX as usize / 2 {
+        if n > crate::storage::MAX_PARTICLES {
+            return Err(Error::PoolTooLarge {
+                capacity: n,
+                limit: crate::storage::MAX_PARTICLES,
+            });
+        }
+        if p > u32::MAX as usize / 2 {
             return Err(Error::StorageMismatch {
-                what: "bodies/pairs",
-                len: n.max(p),
+                what: "pairs",
+                len: p,
                 required: u32::MAX as usize / 2,
             });
         }
@@ -602,15 +608,25 @@ impl<'a> World<'a> {
 
     /// The live particles, the active pair table, and the list build's per-particle
     /// scratch (free between list builds) for a diagnostic that counts per particle.
-    pub(crate) fn pairs_and_scratch(&mut self) -> (&[Body], &[PairSlot], &mut [u32]) {
+    pub(crate) fn pairs_and_scratch(
+        &mut self,
+    ) -> (
+        &[Body],
+        impl Iterator<Item = (usize, &PairSlot)> + '_,
+        &mut [u32],
+    ) {
         let n = self.s.len;
         let pairs = &self.pairs[..self.s.lists.pair_count];
-        (&self.bodies[..n], pairs, &mut self.sorted[..n])
+        let rows = neighbor::pairs_with_rows(pairs, &self.aux[..n]);
+        (&self.bodies[..n], rows, &mut self.sorted[..n])
     }
 
-    /// The active pair table.
-    pub(crate) fn active_pairs(&self) -> &[PairSlot] {
-        &self.pairs[..self.s.lists.pair_count]
+    /// The active pair table, in order, each pair with the first particle `i` of its row.
+    pub(crate) fn active_pairs(&self) -> impl Iterator<Item = (usize, &PairSlot)> + '_ {
+        neighbor::pairs_with_rows(
+            &self.pairs[..self.s.lists.pair_count],
+            &self.aux[..self.s.len],
+        )
     }
 
     /// The bond states beside the active pair table (empty without bond storage).
@@ -944,6 +960,7 @@ impl World<'_> {
                 .zip(bonds)
                 .enumerate()
                 .map(|(t, ((slots, out), bonds))| CrossJob {
+                    tail: self.s.spans.spans[t].tail,
                     end: bounds[t + 1] as u32,
                     pair_base: row_bounds[t] as u32,
                     first: windows.first(t) - row_bounds[t],
@@ -955,9 +972,9 @@ impl World<'_> {
                     events: BondEvents::default(),
                 })
                 .collect();
-            let bodies: &[Body] = &self.bodies[..n];
+            let (bodies, aux): (&[Body], &[Aux]) = (&self.bodies[..n], &self.aux[..n]);
             exec.run(&mut jobs, &|job| {
-                assemble::cross_pairs(job, bodies, &shared);
+                assemble::cross_pairs(job, bodies, aux, &shared);
             });
             for ((job, log), t) in jobs
                 .iter()
@@ -1164,7 +1181,8 @@ impl World<'_> {
         );
         if self.s.spans.key.as_ref() != Some(&key) {
             let pairs = &self.pairs[..self.s.lists.pair_count];
-            assemble::cross_spans(pairs, bounds, &mut self.s.spans.spans);
+            let aux = &self.aux[..self.s.len];
+            assemble::cross_spans(pairs, aux, bounds, &mut self.s.spans.spans);
             self.s.spans.key = Some(key);
         }
     }
@@ -1319,10 +1337,14 @@ impl World<'_> {
                 continue;
             }
             bond.state = crate::bond::BROKEN;
-            let (a, b) = (&self.bodies[slot.i as usize], &self.bodies[slot.j as usize]);
-            let del = a.x - (b.x + images[slot.image as usize]);
+            let (i, j) = (
+                neighbor::row_of(&self.aux[..self.s.len], k as usize),
+                slot.j() as usize,
+            );
+            let (a, b) = (&self.bodies[i], &self.bodies[j]);
+            let del = a.x - (b.x + images[slot.image()]);
             let at = a.x - del * (a.radius / (a.radius + b.radius));
-            let (ia, ib) = (self.aux[slot.i as usize].id, self.aux[slot.j as usize].id);
+            let (ia, ib) = (self.aux[i].id, self.aux[j].id);
             let record = BondBreak {
                 step,
                 particles: if ia < ib { [ia, ib] } else { [ib, ia] },
