@@ -432,6 +432,7 @@ pub(crate) fn assemble(
                 drifted += 1;
             }
         }
+        let i = job.start + p as u32;
         for k in lo as usize..hi as usize {
             let slot = &mut job.slots[k - pair_base];
             if slot.j() >= end {
@@ -452,7 +453,6 @@ pub(crate) fn assemble(
                 None
             };
             let before = stats.bonds.broken;
-            let i = job.start + p as u32;
             let total = pair_total(
                 slot,
                 i,

@@ -218,7 +218,7 @@ pub(crate) fn rebuild<E: Executor>(
     let (pairs, bonds) = (&mut *t.pairs, &t.bonds[..bond_count]);
     let old_pairs = &mut pairs[..old_pair_count];
     let (index, aux) = (&*t.index, &*t.aux);
-    in_chunks(exec, old_pairs, &mut [], &|pairs, _| {
+    in_chunks(exec, old_pairs, &|pairs| {
         for slot in pairs {
             *slot = slot.with_j(index[aux[slot.j() as usize].id as usize]);
         }
@@ -820,36 +820,17 @@ impl Partner for HistorySlot {
     }
 }
 
-/// A wall-table entry keyed for merging: `(particle, wall)`.
-trait Keyed {
-    fn key(&self) -> (u32, u32);
+/// A wall-table entry's merge key: `(particle, wall)`.
+fn wall_key(w: &WallSlot) -> (u32, u32) {
+    (w.particle, u32::from(w.wall))
 }
 
-impl Keyed for WallSlot {
-    fn key(&self) -> (u32, u32) {
-        (self.particle, u32::from(self.wall))
-    }
-}
-
-/// `work` on the executor's chunks of `items` and of `bonds` cut alike (`bonds` is empty,
-/// or as long as `items`: entry k belongs to item k).
-fn in_chunks<E: Executor, T: Send>(
-    exec: &E,
-    items: &mut [T],
-    bonds: &mut [BondSlot],
-    work: &(dyn Fn(&mut [T], &mut [BondSlot]) + Sync),
-) {
+/// `work` on the executor's chunks of `items`.
+fn in_chunks<E: Executor, T: Send>(exec: &E, items: &mut [T], work: &(dyn Fn(&mut [T]) + Sync)) {
     let bounds = even_bounds(items.len(), exec.chunks());
-    let item_chunks = split_at_bounds(items, &bounds);
-    let bond_bounds = if bonds.is_empty() {
-        even_bounds(0, exec.chunks())
-    } else {
-        bounds.clone()
-    };
-    let bond_chunks = split_at_bounds(bonds, &bond_bounds);
-    let mut jobs: heapless::Vec<(&mut [T], &mut [BondSlot]), MAX_CHUNKS> =
-        item_chunks.into_iter().zip(bond_chunks).collect();
-    exec.run(&mut jobs, &|(items, bonds)| work(items, bonds));
+    let mut jobs: heapless::Vec<&mut [T], MAX_CHUNKS> =
+        split_at_bounds(items, &bounds).into_iter().collect();
+    exec.run(&mut jobs, &|items| work(items));
 }
 
 /// The new pair table takes over the history of the old pairs `old`, row by row (both
@@ -907,18 +888,18 @@ fn carry_pair_histories<E: Executor>(
 /// the first old entry not below its first key, where the serial merge would be, so the
 /// result is the serial merge's.
 fn carry_wall_histories<E: Executor>(exec: &E, old: &[WallSlot], new: &mut [WallSlot]) {
-    in_chunks(exec, new, &mut [], &|new, _| {
+    in_chunks(exec, new, &|new| {
         let Some(first) = new.first() else {
             return;
         };
-        let start = old.partition_point(|o| o.key() < first.key());
+        let start = old.partition_point(|o| wall_key(o) < wall_key(first));
         let mut k = start;
         for slot in new.iter_mut() {
-            let want = slot.key();
-            while k < old.len() && old[k].key() < want {
+            let want = wall_key(slot);
+            while k < old.len() && wall_key(&old[k]) < want {
                 k += 1;
             }
-            if k < old.len() && old[k].key() == want {
+            if k < old.len() && wall_key(&old[k]) == want {
                 slot.shear = old[k].shear;
                 slot.side = old[k].side;
                 slot.bond = old[k].bond;
