@@ -4,7 +4,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use sionne_benches::dense_bed;
 use sionne_host::arena::Arena;
 use sionne_host::threads::Threads;
-use sionne_kernel::{Executor, Params, Sphere, World};
+use sionne_kernel::{Executor, Params, Phase, Sphere, World};
 
 const SIZES: [usize; 3] = [4_000, 22_000, 100_000];
 
@@ -93,8 +93,8 @@ fn fork_join(c: &mut Criterion) {
         let mut chunks = vec![0u64; threads];
         group.bench_with_input(BenchmarkId::new("three_phases", threads), &(), |b, ()| {
             b.iter(|| {
-                for _ in 0..3 {
-                    exec.run(&mut chunks, &|acc: &mut u64| {
+                for phase in [Phase::PreDrift, Phase::CrossPairs, Phase::Assembly] {
+                    exec.run(phase, &mut chunks, &|acc: &mut u64| {
                         for k in 0..1000u64 {
                             *acc = std::hint::black_box(acc.wrapping_add(k));
                         }

@@ -339,6 +339,54 @@ fn an_unstable_run_keeps_the_trace_and_writes_the_summary() {
 }
 
 #[test]
+fn a_run_times_its_parallel_phases_within_its_wall_time() {
+    let dir = Scratch::new("phases");
+    let summary = dir.path("summary.json");
+    for threads in ["1", "2"] {
+        run(&[
+            "bed-small",
+            "--quiet",
+            "--steps",
+            "3000",
+            "--threads",
+            threads,
+            "--summary",
+            &text(&summary),
+        ])
+        .expect("bed-small runs");
+        let s = read_summary(&summary);
+        let phases = s["phases"]
+            .as_array()
+            .unwrap_or_else(|| panic!("phases in {s}"));
+        let phase = |name: &str| phases.iter().find(|p| p["phase"] == name);
+        let calls = |name: &str| phase(name).map_or(0, |p| p["calls"].as_u64().unwrap());
+        // Every step assembles once; every list build after the priming searches once.
+        assert_eq!(calls("assembly"), 3000, "{s}");
+        let rebuilds = s["rebuilds"].as_u64().unwrap();
+        assert!(rebuilds > 1, "the bed settles through list builds: {s}");
+        assert_eq!(calls("pair_search"), rebuilds - 1, "{s}");
+        let mut inside = 0.0;
+        for p in phases {
+            let t = |key: &str| p[key].as_f64().unwrap_or_else(|| panic!("{key} in {p}"));
+            // Each chunk runs inside its phase's call.
+            assert!(t("busy_min_s") <= t("busy_mean_s"), "{p}");
+            assert!(t("busy_mean_s") <= t("busy_max_s"), "{p}");
+            assert!(t("busy_max_s") <= t("wall_s"), "{p}");
+            assert!(
+                p["calls"].as_u64().unwrap() > 0,
+                "a phase that never ran is left out: {p}"
+            );
+            inside += t("wall_s");
+        }
+        // And every call inside the stepping.
+        let wall = s["wall_s"].as_f64().unwrap();
+        let serial = s["serial_s"].as_f64().unwrap();
+        assert!(inside <= wall && serial >= 0.0, "{s}");
+        assert!((wall - inside - serial).abs() <= 1e-9 * wall, "{s}");
+    }
+}
+
+#[test]
 fn a_good_run_writes_summary_and_trace() {
     let dir = Scratch::new("good");
     let trace = dir.path("trace.csv");

@@ -102,7 +102,12 @@ impl sionne_kernel::Executor for Reversed {
     fn chunks(&self) -> usize {
         self.0
     }
-    fn run<C: Send>(&self, chunks: &mut [C], work: &(dyn Fn(&mut C) + Sync)) {
+    fn run<C: Send>(
+        &self,
+        _: sionne_kernel::Phase,
+        chunks: &mut [C],
+        work: &(dyn Fn(&mut C) + Sync),
+    ) {
         self.1.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         for c in chunks.iter_mut().rev() {
             work(c);

@@ -60,6 +60,8 @@ fn results(out: &Path) -> Vec<Value> {
                     "settle_wall_s",
                     "wall_s_per_simulated_s",
                     "packing_from_cache",
+                    "phases",
+                    "serial_s",
                 ] {
                     m.remove(k);
                 }

@@ -15,7 +15,7 @@
 use crate::arena::{Refused, Stage};
 use crate::error::Error;
 use crate::telemetry::FaceLoadSample;
-use crate::threads::Threads;
+use crate::threads::{PhaseTimes, Threads};
 use serde::{Deserialize, Serialize};
 use sionne_kernel::{Params, PressureSample, StepStats, VelocitySample, World};
 use std::time::Instant;
@@ -162,6 +162,8 @@ pub struct Outcome {
     pub stopped: Option<(Stop, String)>,
     /// Times the storage grew (a list build found a table too small).
     pub growths: u32,
+    /// Each parallel phase's times over the stepping (the priming excluded).
+    pub phases: PhaseTimes,
 }
 
 impl Outcome {
@@ -229,6 +231,7 @@ pub fn drive(
         stop(&mut out, Stop::Output, e.to_string());
     }
     let mut ok = out.stopped.is_none();
+    threads.take_timing();
     let start = Instant::now();
     let mut k = 0;
     let mut cross_refused = false;
@@ -285,6 +288,7 @@ pub fn drive(
         ok = out.stopped.is_none();
     }
     out.wall_s = start.elapsed().as_secs_f64();
+    out.phases = threads.take_timing();
     let frame = Frame {
         world: &world,
         params,

@@ -9,13 +9,84 @@
 /// Largest number of chunks a phase is cut into.
 pub const MAX_CHUNKS: usize = 64;
 
+/// The kernel's parallel phases, named for an executor that times them (what runs
+/// between them is serial).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[non_exhaustive]
+pub enum Phase {
+    /// A list build's pair search.
+    PairSearch,
+    /// A list build renumbering the old pairs' partners to the new particle order.
+    RenumberPairs,
+    /// A list build carrying the shear and bond histories over to the new pair table.
+    CarryPairHistories,
+    /// A list build carrying the wall contacts' histories over.
+    CarryWallHistories,
+    /// A list build's transpose index (each particle's pairs as the partner).
+    TransposeIndex,
+    /// The kick-drift, on a step that does not fuse it into the assembly.
+    Drift,
+    /// The kick-drift of the particles the cross pairs read, before them.
+    PreDrift,
+    /// The pairs whose partners lie in a later range.
+    CrossPairs,
+    /// The per-particle assembly: pair and wall forces, closing kick.
+    Assembly,
+}
+
+impl Phase {
+    /// Every phase, in the order of [`Phase::index`].
+    pub const ALL: [Phase; 9] = [
+        Phase::PairSearch,
+        Phase::RenumberPairs,
+        Phase::CarryPairHistories,
+        Phase::CarryWallHistories,
+        Phase::TransposeIndex,
+        Phase::Drift,
+        Phase::PreDrift,
+        Phase::CrossPairs,
+        Phase::Assembly,
+    ];
+
+    /// The phase's place in [`Phase::ALL`].
+    #[must_use]
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+
+    /// The phase's name in reports (`snake_case`).
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Phase::PairSearch => "pair_search",
+            Phase::RenumberPairs => "renumber_pairs",
+            Phase::CarryPairHistories => "carry_pair_histories",
+            Phase::CarryWallHistories => "carry_wall_histories",
+            Phase::TransposeIndex => "transpose_index",
+            Phase::Drift => "drift",
+            Phase::PreDrift => "pre_drift",
+            Phase::CrossPairs => "cross_pairs",
+            Phase::Assembly => "assembly",
+        }
+    }
+}
+
 /// Runs the chunks of one phase.
 pub trait Executor: Sync {
     /// How many chunks to cut each phase into (clamped to `1..=MAX_CHUNKS`).
     fn chunks(&self) -> usize;
 
-    /// Run `work` once on every chunk and return when all are done.
-    fn run<C: Send>(&self, chunks: &mut [C], work: &(dyn Fn(&mut C) + Sync));
+    /// Run `work` once on every chunk of `phase` and return when all are done.
+    fn run<C: Send>(&self, phase: Phase, chunks: &mut [C], work: &(dyn Fn(&mut C) + Sync));
+
+    /// How long each chunk of the last call of `phase` was busy, ns, into `out` (one per
+    /// chunk, in chunk order); `false` when this executor does not time its chunks. The
+    /// kernel then cuts its ranges by its own model of their work; with the times it
+    /// follows them. Either way the state is the same: the cut only sets the speed.
+    fn busy_ns(&self, phase: Phase, out: &mut [u64]) -> bool {
+        let _ = (phase, out);
+        false
+    }
 }
 
 /// Runs every chunk on the calling thread, in order.
@@ -27,7 +98,7 @@ impl Executor for Serial {
         1
     }
 
-    fn run<C: Send>(&self, chunks: &mut [C], work: &(dyn Fn(&mut C) + Sync)) {
+    fn run<C: Send>(&self, _: Phase, chunks: &mut [C], work: &(dyn Fn(&mut C) + Sync)) {
         for c in chunks {
             work(c);
         }
@@ -73,5 +144,13 @@ mod tests {
         let parts = split_at_bounds(&mut data, &b);
         let lens: heapless::Vec<usize, 4> = parts.iter().map(|p| p.len()).collect();
         assert_eq!(&lens[..], &[3, 3, 4]);
+    }
+
+    #[test]
+    fn every_phase_has_its_place_and_a_name_of_its_own() {
+        for (k, phase) in Phase::ALL.iter().enumerate() {
+            assert_eq!(phase.index(), k);
+            assert!(Phase::ALL[..k].iter().all(|p| p.name() != phase.name()));
+        }
     }
 }

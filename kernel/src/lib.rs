@@ -29,7 +29,7 @@ pub use heapless;
 pub use bond::{BondBreak, MAX_BREAKS};
 pub use diagnostics::Fnv1a;
 pub use error::{Cause, Error};
-pub use exec::{Executor, Serial, MAX_CHUNKS};
+pub use exec::{Executor, Phase, Serial, MAX_CHUNKS};
 pub use math::Real;
 pub use overlap::Overlap;
 pub use params::{

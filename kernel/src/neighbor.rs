@@ -13,7 +13,7 @@
 
 use crate::bond::NONE as NO_BOND;
 use crate::error::{Cause, Error};
-use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
+use crate::exec::{even_bounds, split_at_bounds, Executor, Phase, MAX_CHUNKS};
 use crate::grid::Grid;
 use crate::math::{Real, Vec3};
 use crate::params::Domain;
@@ -31,6 +31,66 @@ pub(crate) struct Lists {
     pub wall_count: usize,
     /// Whether the transpose index is held and matches the pair table.
     pub indexed: bool,
+    /// How the last pair search's finds fell to its ranges.
+    pub search_split: SearchSplit,
+}
+
+/// How many pairs each range of the last pair search found, so that the next search gives
+/// a denser range a larger slab of the table (they change little between list builds).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct SearchSplit {
+    ranges: usize,
+    counts: [u64; MAX_CHUNKS],
+}
+
+impl Default for SearchSplit {
+    fn default() -> SearchSplit {
+        SearchSplit {
+            ranges: 0,
+            counts: [0; MAX_CHUNKS],
+        }
+    }
+}
+
+impl SearchSplit {
+    /// Keep what a search over `counts.len()` ranges found.
+    fn note(&mut self, counts: &[u64]) {
+        self.ranges = counts.len().min(MAX_CHUNKS);
+        self.counts[..self.ranges].copy_from_slice(&counts[..self.ranges]);
+    }
+
+    /// The counts of the last search if it had `ranges` ranges (empty otherwise).
+    fn counts(&self, ranges: usize) -> &[u64] {
+        if self.ranges == ranges {
+            &self.counts[..ranges]
+        } else {
+            &[]
+        }
+    }
+}
+
+/// Bounds cutting a table of `cap` slots into `ranges` slabs: in proportion to `counts`
+/// (one per range, not all zero), evenly otherwise. Slab k then holds at least
+/// ⌊cap·counts[k]/Σcounts⌋ slots, so when `counts` are what each range finds and their sum
+/// is at most `cap`, every range's finds fit.
+fn slab_bounds(
+    cap: usize,
+    counts: &[u64],
+    ranges: usize,
+) -> heapless::Vec<usize, { MAX_CHUNKS + 1 }> {
+    let total: u128 = counts.iter().map(|&c| u128::from(c)).sum();
+    if counts.len() != ranges || total == 0 {
+        return even_bounds(cap, ranges);
+    }
+    let mut out = heapless::Vec::new();
+    let mut below = 0u128;
+    let _ = out.push(0);
+    for &c in counts {
+        below += u128::from(c);
+        // cap·below/total ≤ cap.
+        let _ = out.push((cap as u128 * below / total) as usize);
+    }
+    out
 }
 
 /// The storage a rebuild works on.
@@ -218,7 +278,7 @@ pub(crate) fn rebuild<E: Executor>(
     let (pairs, bonds) = (&mut *t.pairs, &t.bonds[..bond_count]);
     let old_pairs = &mut pairs[..old_pair_count];
     let (index, aux) = (&*t.index, &*t.aux);
-    in_chunks(exec, old_pairs, &|pairs| {
+    in_chunks(exec, Phase::RenumberPairs, old_pairs, &|pairs| {
         for slot in pairs {
             *slot = slot.with_j(index[aux[slot.j() as usize].id as usize]);
         }
@@ -262,23 +322,10 @@ pub(crate) fn rebuild<E: Executor>(
     let cells = &*t.cells;
     let ranges = exec.chunks().clamp(1, MAX_CHUNKS);
     let cell_bounds = balanced_cell_bounds(&cells[..=grid.len()], n, ranges);
-    let slab_bounds = even_bounds(pair_cap, ranges);
-    let slabs = split_at_bounds(&mut new_pairs[..pair_cap], &slab_bounds);
     // Each particle's count of pairs as `i`, in the scratch the permutation is done with.
     let particle_bounds: heapless::Vec<usize, { MAX_CHUNKS + 1 }> =
         cell_bounds.iter().map(|&c| cells[c] as usize).collect();
     let row_lengths = &mut t.sorted[..n];
-    let mut jobs: heapless::Vec<SearchJob<'_>, MAX_CHUNKS> = slabs
-        .into_iter()
-        .zip(split_at_bounds(&mut *row_lengths, &particle_bounds))
-        .enumerate()
-        .map(|(k, (out, rows))| SearchJob {
-            cells: cell_bounds[k]..cell_bounds[k + 1],
-            out,
-            rows,
-            count: 0,
-        })
-        .collect();
     // Beyond the contact reach, within the bond reach: only the pairs the old table holds
     // with a bond state (`aux[..].pairs` are the history table's rows now).
     let bond_states = (bonded && bond_reach > 0.0).then(|| BondStates {
@@ -295,25 +342,33 @@ pub(crate) fn rebuild<E: Executor>(
         skin: pair_skin,
         bond_states,
     };
-    exec.run(&mut jobs, &|job| {
-        job.count = search.run(job.cells.clone(), job.out, job.rows);
-    });
-    let fits = jobs.iter().all(|j| j.count <= j.out.len());
-    let total: usize = jobs.iter().map(|j| j.count).sum();
-    let counts: heapless::Vec<usize, MAX_CHUNKS> = jobs.iter().map(|j| j.count).collect();
-    drop(jobs);
-    let count = if fits {
+    let ranges_of = SearchRanges {
+        cells: &cell_bounds,
+        particles: &particle_bounds,
+    };
+    let table = &mut new_pairs[..pair_cap];
+    let slabs = slab_bounds(pair_cap, lists.search_split.counts(ranges), ranges);
+    let mut found = ranges_of.search(exec, &search, &slabs, table, row_lengths);
+    if !found.fits && found.total <= pair_cap {
+        // A slab overflowed although the table holds everything: again, with each range's
+        // slab in proportion to what it found (which then fits, see `slab_bounds`).
+        let slabs = slab_bounds(pair_cap, &found.counts, ranges);
+        found = ranges_of.search(exec, &search, &slabs, table, row_lengths);
+    }
+    lists.search_split.note(&found.counts);
+    let count = if found.fits {
         let mut dest = 0;
-        for (k, &c) in counts.iter().enumerate() {
-            new_pairs.copy_within(slab_bounds[k]..slab_bounds[k] + c, dest);
-            dest += c;
+        for (k, &c) in found.counts.iter().enumerate() {
+            let from = found.slabs[k];
+            new_pairs.copy_within(from..from + c as usize, dest);
+            dest += c as usize;
         }
-        total
-    } else if total <= pair_cap {
-        // A slab overflowed although the table can hold everything: search serially.
-        search.run(0..grid.len(), &mut new_pairs[..pair_cap], &mut *row_lengths)
+        dest
+    } else if found.total <= pair_cap {
+        // Not reached (the second search fits); kept so that the table is right regardless.
+        search.run(0..grid.len(), table, row_lengths)
     } else {
-        total
+        found.total
     };
     let new_pair_count = count;
     let mut count = 0usize;
@@ -633,6 +688,59 @@ fn neighbour_cell(grid: &Grid, c: [usize; 3], d: [usize; 3]) -> Option<(usize, u
     Some((grid.index(out), image as u8))
 }
 
+/// The ranges a pair search is cut into: of cells, and the particles they hold (one more
+/// bound than ranges each).
+struct SearchRanges<'a> {
+    cells: &'a [usize],
+    particles: &'a [usize],
+}
+
+/// What a parallel pair search found.
+struct Found {
+    /// Whether every range's pairs fit its slab.
+    fits: bool,
+    /// Pairs found, in all.
+    total: usize,
+    /// Pairs found by each range.
+    counts: heapless::Vec<u64, MAX_CHUNKS>,
+    /// Where each range's slab starts in the table (one more bound than ranges).
+    slabs: heapless::Vec<usize, { MAX_CHUNKS + 1 }>,
+}
+
+impl SearchRanges<'_> {
+    /// `search` over each range in parallel, into its slab `slabs[k]..slabs[k + 1]` of
+    /// `table`, the particles' row lengths into `rows`.
+    fn search<E: Executor>(
+        &self,
+        exec: &E,
+        search: &Search<'_>,
+        slabs: &[usize],
+        table: &mut [PairSlot],
+        rows: &mut [u32],
+    ) -> Found {
+        let mut jobs: heapless::Vec<SearchJob<'_>, MAX_CHUNKS> = split_at_bounds(table, slabs)
+            .into_iter()
+            .zip(split_at_bounds(rows, self.particles))
+            .enumerate()
+            .map(|(k, (out, rows))| SearchJob {
+                cells: self.cells[k]..self.cells[k + 1],
+                out,
+                rows,
+                count: 0,
+            })
+            .collect();
+        exec.run(Phase::PairSearch, &mut jobs, &|job| {
+            job.count = search.run(job.cells.clone(), job.out, job.rows);
+        });
+        Found {
+            fits: jobs.iter().all(|j| j.count <= j.out.len()),
+            total: jobs.iter().map(|j| j.count).sum(),
+            counts: jobs.iter().map(|j| j.count as u64).collect(),
+            slabs: slabs.iter().copied().collect(),
+        }
+    }
+}
+
 /// One range of cells for the pair search.
 struct SearchJob<'a> {
     cells: core::ops::Range<usize>,
@@ -826,11 +934,16 @@ fn wall_key(w: &WallSlot) -> (u32, u32) {
 }
 
 /// `work` on the executor's chunks of `items`.
-fn in_chunks<E: Executor, T: Send>(exec: &E, items: &mut [T], work: &(dyn Fn(&mut [T]) + Sync)) {
+fn in_chunks<E: Executor, T: Send>(
+    exec: &E,
+    phase: Phase,
+    items: &mut [T],
+    work: &(dyn Fn(&mut [T]) + Sync),
+) {
     let bounds = even_bounds(items.len(), exec.chunks());
     let mut jobs: heapless::Vec<&mut [T], MAX_CHUNKS> =
         split_at_bounds(items, &bounds).into_iter().collect();
-    exec.run(&mut jobs, &|items| work(items));
+    exec.run(phase, &mut jobs, &|items| work(items));
 }
 
 /// The new pair table takes over the history of the old pairs `old`, row by row (both
@@ -862,7 +975,11 @@ fn carry_pair_histories<E: Executor>(
             .enumerate()
             .map(|(t, (pairs, bonds))| (t, pairs, bonds))
             .collect();
-    exec.run(&mut jobs, &|(t, pairs, bonds)| {
+    exec.run(Phase::CarryPairHistories, &mut jobs, &|(
+        t,
+        pairs,
+        bonds,
+    )| {
         bonds.fill(BondSlot::ZERO);
         let base = pair_bounds[*t];
         for i in bounds[*t]..bounds[*t + 1] {
@@ -888,7 +1005,7 @@ fn carry_pair_histories<E: Executor>(
 /// the first old entry not below its first key, where the serial merge would be, so the
 /// result is the serial merge's.
 fn carry_wall_histories<E: Executor>(exec: &E, old: &[WallSlot], new: &mut [WallSlot]) {
-    in_chunks(exec, new, &|new| {
+    in_chunks(exec, Phase::CarryWallHistories, new, &|new| {
         let Some(first) = new.first() else {
             return;
         };
@@ -969,7 +1086,7 @@ fn index_pairs<E: Executor>(
             by_j: &mut [],
         })
         .collect();
-    exec.run(&mut jobs, &|job| job.count_groups());
+    exec.run(Phase::TransposeIndex, &mut jobs, &|job| job.count_groups());
     let mut index_bounds: heapless::Vec<usize, { MAX_CHUNKS + 1 }> = heapless::Vec::new();
     let _ = index_bounds.push(0);
     for job in &jobs {
@@ -984,7 +1101,7 @@ fn index_pairs<E: Executor>(
         job.index_base = base;
         job.by_j = part;
     }
-    exec.run(&mut jobs, &|job| job.place());
+    exec.run(Phase::TransposeIndex, &mut jobs, &|job| job.place());
     true
 }
 
@@ -1079,9 +1196,35 @@ mod tests {
         fn chunks(&self) -> usize {
             self.0
         }
-        fn run<C: Send>(&self, chunks: &mut [C], work: &(dyn Fn(&mut C) + Sync)) {
+        fn run<C: Send>(&self, _: Phase, chunks: &mut [C], work: &(dyn Fn(&mut C) + Sync)) {
             for c in chunks.iter_mut().rev() {
                 work(c);
+            }
+        }
+    }
+
+    #[test]
+    fn slabs_in_proportion_to_the_finds_hold_them_all() {
+        // Without counts, or with as many zeros: even slabs.
+        assert_eq!(&slab_bounds(10, &[], 3)[..], &even_bounds(10, 3)[..]);
+        assert_eq!(&slab_bounds(10, &[0, 0, 0], 3)[..], &even_bounds(10, 3)[..]);
+        // Counts for another number of ranges are not used.
+        assert_eq!(&slab_bounds(10, &[5, 5], 3)[..], &even_bounds(10, 3)[..]);
+        // Any finds that the table holds fit their slabs, to the last slot.
+        for counts in [
+            &[7u64, 3][..],
+            &[1, 1, 1, 97],
+            &[0, 13, 0, 2, 9],
+            &[33, 34, 33],
+            &[1],
+        ] {
+            let total: u64 = counts.iter().sum();
+            for cap in [total, total + 1, total + 7, 3 * total + 1] {
+                let b = slab_bounds(cap as usize, counts, counts.len());
+                assert_eq!((b[0], b[counts.len()]), (0, cap as usize));
+                for (k, &c) in counts.iter().enumerate() {
+                    assert!((b[k + 1] - b[k]) as u64 >= c, "{counts:?} in {cap}: {b:?}");
+                }
             }
         }
     }

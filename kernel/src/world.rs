@@ -8,7 +8,7 @@ use crate::bond::{BondBreak, BondEvents, BondLaw, BreakLog, MAX_BREAKS};
 use crate::contact::{Law, PairStats};
 use crate::cut::{Bounds, Cut};
 use crate::error::{Cause, Error};
-use crate::exec::{even_bounds, split_at_bounds, Executor, MAX_CHUNKS};
+use crate::exec::{even_bounds, split_at_bounds, Executor, Phase, MAX_CHUNKS};
 use crate::integrate::{self, DriftJob};
 use crate::math::{self, Real, Vec3};
 use crate::neighbor::{self, Lists, Tables};
@@ -884,7 +884,9 @@ impl World<'_> {
             .zip(aux)
             .map(|(bodies, aux)| DriftJob { bodies, aux })
             .collect();
-        exec.run(&mut jobs, &|job| integrate::kick_drift(job, gravity, dt));
+        exec.run(Phase::Drift, &mut jobs, &|job| {
+            integrate::kick_drift(job, gravity, dt);
+        });
     }
 
     /// Loads at the current positions (see [`crate::assemble`]), with the closing kick
@@ -944,6 +946,10 @@ impl World<'_> {
 
         // Touching pairs and live bonds of each range's cross pairs (for the next cut).
         let mut cross_touches = [0u32; MAX_CHUNKS];
+        // What each range was busy with this step, ns, if the executor times its chunks.
+        let mut busy = [0u64; MAX_CHUNKS];
+        let mut cross_busy = [0u64; MAX_CHUNKS];
+        let mut cross_timed = true;
 
         // 1. Cross pairs (none with a single range).
         if ranges > 1 {
@@ -973,9 +979,10 @@ impl World<'_> {
                 })
                 .collect();
             let (bodies, aux): (&[Body], &[Aux]) = (&self.bodies[..n], &self.aux[..n]);
-            exec.run(&mut jobs, &|job| {
+            exec.run(Phase::CrossPairs, &mut jobs, &|job| {
                 assemble::cross_pairs(job, bodies, aux, &shared);
             });
+            cross_timed = exec.busy_ns(Phase::CrossPairs, &mut cross_busy[..jobs.len()]);
             for ((job, log), t) in jobs
                 .iter()
                 .zip(cross_breaks.iter_mut())
@@ -1041,15 +1048,20 @@ impl World<'_> {
             .collect();
         let cross_out: &[PairOut] = &self.pair_out[..windows.total];
         let by_j: &[u32] = self.pairs_by_j.get(..pair_count).unwrap_or(&[]);
-        exec.run(&mut jobs, &|job| {
+        exec.run(Phase::Assembly, &mut jobs, &|job| {
             assemble::assemble(job, cross_out, &windows, by_j, &shared);
         });
 
         let broken_pairs = broken_pairs(&cross_breaks, jobs.iter().map(|j| &j.breaks));
+        let timed = cross_timed && exec.busy_ns(Phase::Assembly, &mut busy[..jobs.len()]);
+        for (b, c) in busy.iter_mut().zip(cross_busy) {
+            *b += c;
+        }
         self.s.cut.record(
             jobs.iter()
                 .zip(cross_touches)
                 .map(|(j, c)| c + j.stats.pairs.contacts + j.stats.bonds.bonds),
+            timed.then_some(&busy[..jobs.len()]),
         );
         let mut g = AssembleStats::default();
         for job in &jobs {
@@ -1219,7 +1231,9 @@ impl World<'_> {
             });
         }
         let (gravity, dt) = (shared.gravity, shared.dt);
-        exec.run(&mut jobs, &|job| assemble::pre_drift(job, gravity, dt));
+        exec.run(Phase::PreDrift, &mut jobs, &|job| {
+            assemble::pre_drift(job, gravity, dt);
+        });
     }
 }
 

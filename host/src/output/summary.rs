@@ -19,7 +19,7 @@
 //! (one line) and `stop` (what stopped it).
 
 use crate::driver::Outcome;
-use crate::threads::Threads;
+use crate::threads::{PhaseTime, Threads};
 use serde::{Deserialize, Serialize};
 use sionne_kernel::{Params, World};
 
@@ -96,9 +96,28 @@ pub struct Summary {
     /// too small (added later with `#[serde(default)]`; each growth keeps the bits).
     #[serde(default)]
     pub storage_growths: Option<u32>,
+    /// Each parallel phase of the kernel over the stepping, the ones that never ran left
+    /// out (added later with `#[serde(default)]`; empty in summaries before it).
+    #[serde(default)]
+    pub phases: Vec<PhaseReport>,
+    /// The stepping's wall time outside the parallel phases — the kernel's serial code
+    /// and the host's outputs — s (`wall_s` less every phase's `wall_s`; added later
+    /// with `#[serde(default)]`).
+    #[serde(default)]
+    pub serial_s: Option<f64>,
     /// The pylon scene's results, for a pylon scene (flattened into the same object).
     #[serde(flatten)]
     pub pylon: Option<PylonReport>,
+}
+
+/// One parallel phase's times over the stepping ([`crate::threads::PhaseTime`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PhaseReport {
+    /// The phase ([`sionne_kernel::Phase::name`]).
+    pub phase: String,
+    /// Its times.
+    #[serde(flatten)]
+    pub time: PhaseTime,
 }
 
 /// The pylon scene's part of the summary.
@@ -574,6 +593,17 @@ impl Summary {
                 .then(|| world.capacity().storage_bytes() as f64 / world.len() as f64),
             listed_pairs: Some(world.listed().0 as u64),
             storage_growths: Some(outcome.growths),
+            phases: sionne_kernel::Phase::ALL
+                .iter()
+                .zip(&outcome.phases)
+                .filter(|(_, t)| t.calls > 0)
+                .map(|(p, t)| PhaseReport {
+                    phase: p.name().to_owned(),
+                    time: *t,
+                })
+                .collect(),
+            serial_s: (done > 0)
+                .then(|| wall_s - outcome.phases.iter().map(|t| t.wall_s).sum::<f64>()),
             pylon: None,
         }
     }
