@@ -459,7 +459,11 @@ fn same_bits_for_any_thread_count_and_from_the_cache() {
         (
             s["state_hash"].as_str().unwrap().to_owned(),
             s["packing_from_cache"].as_bool().unwrap(),
-            (s["sensors"].clone(), s["face_load"].clone()),
+            (
+                s["sensors"].clone(),
+                s["face_load"].clone(),
+                s["overlap"].clone(),
+            ),
         )
     };
     let first = hash("2");
@@ -469,5 +473,11 @@ fn same_bits_for_any_thread_count_and_from_the_cache() {
         "the second run reads the settled packing from the cache"
     );
     assert_eq!(first.0, one, "1 and 2 threads differ");
+    // The overlap walk runs on the threads too: its counts come out the same.
+    assert!(
+        sensors.2["contacts_sampled"].as_u64().unwrap() > 0,
+        "{}",
+        sensors.2
+    );
     assert_eq!(first.2, sensors);
 }

@@ -32,11 +32,14 @@ pub enum Phase {
     CrossPairs,
     /// The per-particle assembly: pair and wall forces, closing kick.
     Assembly,
+    /// A walk over the current contacts' overlaps for the caller's statistics
+    /// ([`crate::World::for_each_overlap`]), outside the step.
+    Overlaps,
 }
 
 impl Phase {
     /// Every phase, in the order of [`Phase::index`].
-    pub const ALL: [Phase; 9] = [
+    pub const ALL: [Phase; 10] = [
         Phase::PairSearch,
         Phase::RenumberPairs,
         Phase::CarryPairHistories,
@@ -46,6 +49,7 @@ impl Phase {
         Phase::PreDrift,
         Phase::CrossPairs,
         Phase::Assembly,
+        Phase::Overlaps,
     ];
 
     /// The phase's place in [`Phase::ALL`].
@@ -67,6 +71,7 @@ impl Phase {
             Phase::PreDrift => "pre_drift",
             Phase::CrossPairs => "cross_pairs",
             Phase::Assembly => "assembly",
+            Phase::Overlaps => "overlaps",
         }
     }
 }

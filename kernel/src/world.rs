@@ -622,6 +622,11 @@ impl<'a> World<'a> {
     }
 
     /// The active pair table, in order, each pair with the first particle `i` of its row.
+    /// The active pair table (its rows are the live particles' `Aux::pairs`).
+    pub(crate) fn active_pair_slots(&self) -> &[PairSlot] {
+        &self.pairs[..self.s.lists.pair_count]
+    }
+
     pub(crate) fn active_pairs(&self) -> impl Iterator<Item = (usize, &PairSlot)> + '_ {
         neighbor::pairs_with_rows(
             &self.pairs[..self.s.lists.pair_count],

@@ -54,6 +54,8 @@ struct Flow<'a> {
     ps: &'a PylonScene,
     instruments: Instruments,
     overlap: OverlapMeter,
+    /// The run's threads (the overlap walk runs on them).
+    threads: &'a Threads,
     dt: f64,
 }
 
@@ -65,7 +67,8 @@ impl Scenario for Flow<'_> {
         step: u64,
     ) -> Result<Option<Samples>, Error> {
         let time = step as f64 * self.dt;
-        self.overlap.after_step(world, params, step, time);
+        self.overlap
+            .after_step(world, params, self.threads, step, time);
         let reading = if step == 0 {
             Some(self.instruments.read(world, params, step, time)?)
         } else {
@@ -190,6 +193,7 @@ pub fn run(
         ps,
         instruments,
         overlap,
+        threads: &threads,
         dt,
     };
     let setup = telemetry.map(|options| TelemetrySetup {

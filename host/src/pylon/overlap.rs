@@ -3,13 +3,16 @@
 //!
 //! Every step: the kernel's largest overlap (`StepStats::max_overlap_ratio`) and its count
 //! of centres inside the pylon. At each instrument sample of the window: every contact's
-//! overlap ([`World::for_each_overlap`]) into fixed histograms — all contacts, the
-//! particle–pylon contacts, and the particle pairs of the jam in front of the pylon — from
-//! which the 99th percentile and the fractions beyond 0.5 R and 1 R are read.
+//! overlap ([`World::for_each_overlap`], on the run's threads: one tally each, summed
+//! after the walk, so the same counts for any thread count) into fixed histograms — all
+//! contacts, the particle–pylon contacts, and the particle pairs of the jam in front of
+//! the pylon — from which the 99th percentile and the fractions beyond 0.5 R and 1 R are
+//! read.
 
 use super::{geometry, PylonScene};
 use crate::output::summary::{OverlapReport, OverlapSet};
 use crate::scene::OverlapSpec;
+use crate::threads::Threads;
 use sionne_kernel::{Overlap, Params, World};
 
 /// Histogram bins per unit of overlap ratio.
@@ -48,6 +51,17 @@ impl Histogram {
         self.max = self.max.max(ratio);
     }
 
+    /// Add `other`'s counts and maximum, and empty it.
+    fn take_from(&mut self, other: &mut Histogram) {
+        for (sum, n) in self.bins.iter_mut().zip(other.bins.iter_mut()) {
+            *sum += std::mem::take(n);
+        }
+        self.count += std::mem::take(&mut other.count);
+        self.beyond_half += std::mem::take(&mut other.beyond_half);
+        self.beyond_one += std::mem::take(&mut other.beyond_one);
+        self.max = self.max.max(std::mem::take(&mut other.max));
+    }
+
     /// The `q` quantile (0..1), linear within its bin (`None` when empty).
     #[allow(clippy::cast_precision_loss)]
     fn quantile(&self, q: f64) -> Option<f64> {
@@ -79,17 +93,64 @@ impl Histogram {
     }
 }
 
-/// The overlaps of a flow, accumulated step by step.
-pub struct OverlapMeter {
-    policy: OverlapSpec,
-    pylon_wall: u8,
-    /// The jam box: lower and upper corner, m.
-    jam: ([f64; 3], [f64; 3]),
-    sample_every: u64,
-    start_s: f64,
+/// The three histograms of the sampled contacts.
+struct Tally {
     all: Histogram,
     pylon: Histogram,
     jam_pairs: Histogram,
+}
+
+/// Which contacts go to which histogram: the pylon's wall, and the jam box (lower and
+/// upper corner, m) of the particle pairs.
+#[derive(Clone, Copy)]
+struct Sorting {
+    pylon_wall: u8,
+    jam: ([f64; 3], [f64; 3]),
+}
+
+impl Tally {
+    fn new() -> Tally {
+        Tally {
+            all: Histogram::new(),
+            pylon: Histogram::new(),
+            jam_pairs: Histogram::new(),
+        }
+    }
+
+    fn add(&mut self, o: &Overlap, sorting: Sorting) {
+        let ratio = f64::from(o.ratio);
+        self.all.add(ratio);
+        let (lo, hi) = sorting.jam;
+        match o.wall {
+            Some(w) if w == sorting.pylon_wall => self.pylon.add(ratio),
+            Some(_) => {}
+            None => {
+                let p = o.point.map(f64::from);
+                if (0..3).all(|a| p[a] >= lo[a] && p[a] < hi[a]) {
+                    self.jam_pairs.add(ratio);
+                }
+            }
+        }
+    }
+
+    /// Add `other`'s counts, and empty it.
+    fn take_from(&mut self, other: &mut Tally) {
+        self.all.take_from(&mut other.all);
+        self.pylon.take_from(&mut other.pylon);
+        self.jam_pairs.take_from(&mut other.jam_pairs);
+    }
+}
+
+/// The overlaps of a flow, accumulated step by step.
+pub struct OverlapMeter {
+    policy: OverlapSpec,
+    sorting: Sorting,
+    sample_every: u64,
+    start_s: f64,
+    /// Every sample's contacts.
+    total: Tally,
+    /// One per thread, for a walk (empty between walks).
+    walks: Vec<Tally>,
     window_max: Option<f64>,
     before_max: Option<f64>,
     deep: u64,
@@ -111,16 +172,17 @@ impl OverlapMeter {
         let nose = ps.pylon.x;
         OverlapMeter {
             policy,
-            pylon_wall: u8::try_from(pylon_wall).unwrap_or(u8::MAX),
-            jam: (
-                [nose - w, yc - w, 0.0],
-                [nose + geometry::wedge_depth(ps), yc + w, ps.flow.height],
-            ),
+            sorting: Sorting {
+                pylon_wall: u8::try_from(pylon_wall).unwrap_or(u8::MAX),
+                jam: (
+                    [nose - w, yc - w, 0.0],
+                    [nose + geometry::wedge_depth(ps), yc + w, ps.flow.height],
+                ),
+            },
             sample_every: sample_every.max(1),
             start_s: ps.sensors.start,
-            all: Histogram::new(),
-            pylon: Histogram::new(),
-            jam_pairs: Histogram::new(),
+            total: Tally::new(),
+            walks: Vec::new(),
             window_max: None,
             before_max: None,
             deep: 0,
@@ -130,8 +192,15 @@ impl OverlapMeter {
     }
 
     /// Take the state after flow step `step` (the priming at step 0), `time_s` s after the
-    /// flow start.
-    pub fn after_step(&mut self, world: &World<'_>, params: &Params, step: u64, time_s: f64) {
+    /// flow start; a sample's walk over the contacts runs on `threads`.
+    pub fn after_step(
+        &mut self,
+        world: &World<'_>,
+        params: &Params,
+        threads: &Threads,
+        step: u64,
+        time_s: f64,
+    ) {
         let stats = world.last_stats();
         let max = f64::from(stats.max_overlap_ratio);
         let keep = |m: &mut Option<f64>| *m = Some(m.map_or(max, |v: f64| v.max(max)));
@@ -147,27 +216,23 @@ impl OverlapMeter {
         if step % self.sample_every != 0 {
             return;
         }
-        let (lo, hi) = self.jam;
-        world.for_each_overlap(params, |o: &Overlap| {
-            let ratio = f64::from(o.ratio);
-            self.all.add(ratio);
-            match o.wall {
-                Some(w) if w == self.pylon_wall => self.pylon.add(ratio),
-                Some(_) => {}
-                None => {
-                    let p = o.point.map(f64::from);
-                    if (0..3).all(|a| p[a] >= lo[a] && p[a] < hi[a]) {
-                        self.jam_pairs.add(ratio);
-                    }
-                }
-            }
+        let ranges = threads.threads().min(sionne_kernel::MAX_CHUNKS);
+        if self.walks.len() != ranges {
+            self.walks = (0..ranges).map(|_| Tally::new()).collect();
+        }
+        let sorting = self.sorting;
+        world.for_each_overlap(threads, params, &mut self.walks, &|t: &mut Tally, o| {
+            t.add(o, sorting);
         });
+        for walk in &mut self.walks {
+            self.total.take_from(walk);
+        }
     }
 
     /// The summary's `overlap` object.
     #[must_use]
     pub fn report(&self) -> OverlapReport {
-        let all = self.all.set();
+        let all = self.total.all.set();
         OverlapReport {
             policy: self.policy.name().to_owned(),
             max_ratio: self.window_max,
@@ -178,8 +243,8 @@ impl OverlapMeter {
             pylon_deep_penetrations: self.deep,
             steps_with_deep_penetration: self.deep_steps,
             window_steps: self.window_steps,
-            pylon: self.pylon.set(),
-            jam: self.jam_pairs.set(),
+            pylon: self.total.pylon.set(),
+            jam: self.total.jam_pairs.set(),
             before_window_max_ratio: self.before_max,
         }
     }
