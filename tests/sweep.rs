@@ -91,6 +91,36 @@ const IDS: [&str; 4] = [
 ];
 
 #[test]
+fn a_reader_that_went_away_stops_neither_a_sweep_nor_its_collection() {
+    let dir = Scratch::new("closed-stdout");
+    let sweep = dir.write("bed.toml", BED);
+    let out = dir.path("out");
+    // Standard output a pipe whose reader is gone before the run starts (`| head`).
+    let closed = || {
+        let (reader, writer) = std::io::pipe().expect("a pipe");
+        drop(reader);
+        writer
+    };
+    for args in [
+        vec!["sweep", s(&sweep), "--out", s(&out), "--quiet"],
+        vec!["sweep", s(&sweep), "--out", s(&out), "--collect"],
+    ] {
+        std::fs::remove_file(out.join("report.md")).ok();
+        let o = Command::new(sionne_bin!())
+            .args(&args)
+            .stdout(closed())
+            .output()
+            .expect("run sionne");
+        // The cases, the results and the report are written; the line that says so cannot
+        // be, which ends the command quietly with exit code 1 (as `inspect F | head` does).
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
+        assert_eq!(stderr(&o), "", "{args:?}");
+        assert_eq!(results(&out).len(), 4, "{args:?}");
+        assert!(out.join("report.md").is_file(), "{args:?}");
+    }
+}
+
+#[test]
 fn a_sweep_runs_resumes_and_reruns_a_removed_case() {
     let dir = Scratch::new("resume");
     let sweep = dir.write("bed.toml", BED);

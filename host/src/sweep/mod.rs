@@ -72,16 +72,20 @@ pub fn sweep(opts: &SweepOptions) -> Result<(), SweepError> {
             let missing = results::collect(&out, &spec, &cases).map_err(|e| e.in_out(&opts.out))?;
             note_strangers(&out, &opts.out, &cases);
             let done = cases.len() - missing.len();
-            println!(
-                "collected {done} of {} cases into {shown}/{} and {shown}/{}",
+            tell(&format!(
+                "collected {done} of {} cases into {shown}/{} and {shown}/{}\n",
                 cases.len(),
                 results::RESULTS_JSONL,
                 results::RESULTS_CSV
-            );
+            ));
             if !missing.is_empty() {
                 let first: Vec<&str> = missing.iter().take(5).map(String::as_str).collect();
                 let more = if missing.len() > 5 { ", …" } else { "" };
-                println!("{} missing: {}{more}", missing.len(), first.join(", "));
+                tell(&format!(
+                    "{} missing: {}{more}\n",
+                    missing.len(),
+                    first.join(", ")
+                ));
             }
             Ok(())
         }
@@ -99,12 +103,12 @@ pub fn sweep(opts: &SweepOptions) -> Result<(), SweepError> {
             let text = slurm::script(&spec, cases.len(), &binary, &sweep_arg, &out);
             let path = out.join(slurm::SCRIPT);
             case::write_atomic(&path, &text)?;
-            println!(
-                "wrote {shown}/{}: {} array tasks; sbatch it, then: sionne sweep {} --out {shown} --collect",
+            tell(&format!(
+                "wrote {shown}/{}: {} array tasks; sbatch it, then: sionne sweep {} --out {shown} --collect\n",
                 slurm::SCRIPT,
                 cases.len(),
                 opts.sweep
-            );
+            ));
             Ok(())
         }
         Action::Task(k) => {
@@ -126,7 +130,7 @@ pub fn sweep(opts: &SweepOptions) -> Result<(), SweepError> {
             } else {
                 ""
             };
-            println!("case {k} ({}): {status}{how}", case.id);
+            tell(&format!("case {k} ({}): {status}{how}\n", case.id));
             Ok(())
         }
         Action::Local { jobs } => {
@@ -151,12 +155,12 @@ pub fn sweep(opts: &SweepOptions) -> Result<(), SweepError> {
                     progress: !opts.quiet,
                 },
             )?;
-            println!(
-                "sweep '{}': {} cases in {shown} (results.jsonl, results.csv)",
+            tell(&format!(
+                "sweep '{}': {} cases in {shown} (results.jsonl, results.csv)\n{}",
                 spec.name,
-                cases.len()
-            );
-            print!("{}", tally.table());
+                cases.len(),
+                tally.table()
+            ));
             if tally.not_run > 0 {
                 return Err(SweepError::Interrupted {
                     not_run: tally.not_run,
@@ -182,6 +186,14 @@ fn out_error(out: &Path, source: std::io::Error) -> SweepError {
         out: out.to_owned(),
         source,
     }
+}
+
+/// Text for the user on stdout. Its reader going away (a closed pipe: `| head`) does not
+/// stop a sweep or its collection midway: their results go to files, and the report after
+/// them is still written (whose own line then ends the command quietly, with exit code 1,
+/// as [`crate::output::stdout`] does). What cannot be written here is dropped.
+pub(crate) fn tell(text: &str) {
+    let _ = crate::output::stdout::print(text);
 }
 
 /// Say how many folders in `out/cases` are not cases of this sweep (they are ignored).

@@ -299,7 +299,7 @@ pub fn run_local(
     let bar = progress_bar(cases.len(), skipped, opts.progress);
     let say = |text: String| match &bar {
         Some(b) => b.println(text),
-        None if opts.progress => println!("{text}"),
+        None if opts.progress => super::tell(&format!("{text}\n")),
         None => {}
     };
     if skipped > 0 {
