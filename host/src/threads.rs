@@ -164,36 +164,30 @@ impl Executor for Threads {
     fn run<C: Send>(&self, phase: Phase, chunks: &mut [C], work: &(dyn Fn(&mut C) + Sync)) {
         // The kernel cuts a phase into at most MAX_CHUNKS chunks; any beyond go untimed.
         let mut busy = [0.0f64; MAX_CHUNKS];
-        let timed = |c: &mut C, busy: &mut f64| {
-            let t = Instant::now();
-            work(c);
-            *busy = t.elapsed().as_secs_f64();
+        let run_one = |c: &mut C, slot: Option<&mut f64>| match slot {
+            Some(b) => {
+                let t = Instant::now();
+                work(c);
+                *b = t.elapsed().as_secs_f64();
+            }
+            None => work(c),
         };
+        let slots = busy
+            .iter_mut()
+            .map(Some)
+            .chain(std::iter::repeat_with(|| None));
+        let mut jobs = chunks.iter_mut().zip(slots);
         let start = Instant::now();
         match &self.pool {
-            None => {
-                let mut slots = busy.iter_mut();
-                for c in chunks.iter_mut() {
-                    match slots.next() {
-                        Some(b) => timed(c, b),
-                        None => work(c),
-                    }
-                }
-            }
+            None => jobs.for_each(|(c, b)| run_one(c, b)),
             Some(pool) => pool.in_place_scope(|s| {
-                let mut slots = busy.iter_mut();
-                let mut chunks = chunks.iter_mut();
-                let first = chunks.next().zip(slots.next());
-                for c in chunks {
-                    let slot = slots.next();
-                    let timed = &timed;
-                    s.spawn(move |_| match slot {
-                        Some(b) => timed(c, b),
-                        None => work(c),
-                    });
+                let first = jobs.next();
+                for (c, b) in jobs {
+                    let run_one = &run_one;
+                    s.spawn(move |_| run_one(c, b));
                 }
                 if let Some((c, b)) = first {
-                    timed(c, b);
+                    run_one(c, b);
                 }
             }),
         }

@@ -75,7 +75,7 @@ impl Cut {
             Some(busy) if busy.len() == self.touches.len() => {
                 if self.busy.len() != busy.len() {
                     self.busy.clear();
-                    let _ = self.busy.extend_from_slice(&[0; MAX_CHUNKS][..busy.len()]);
+                    let _ = self.busy.resize(busy.len(), 0);
                 }
                 for (sum, &b) in self.busy.iter_mut().zip(busy) {
                     *sum = sum.saturating_add(b);

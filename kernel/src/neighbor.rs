@@ -347,28 +347,26 @@ pub(crate) fn rebuild<E: Executor>(
         particles: &particle_bounds,
     };
     let table = &mut new_pairs[..pair_cap];
-    let slabs = slab_bounds(pair_cap, lists.search_split.counts(ranges), ranges);
+    let mut slabs = slab_bounds(pair_cap, lists.search_split.counts(ranges), ranges);
     let mut found = ranges_of.search(exec, &search, &slabs, table, row_lengths);
-    if !found.fits && found.total <= pair_cap {
+    let total = |found: &Found| found.counts.iter().sum::<u64>() as usize;
+    if !found.fits && total(&found) <= pair_cap {
         // A slab overflowed although the table holds everything: again, with each range's
-        // slab in proportion to what it found (which then fits, see `slab_bounds`).
-        let slabs = slab_bounds(pair_cap, &found.counts, ranges);
+        // slab in proportion to what it found, which then fits (see `slab_bounds`). So a
+        // search that does not fit below found more pairs than the table holds.
+        slabs = slab_bounds(pair_cap, &found.counts, ranges);
         found = ranges_of.search(exec, &search, &slabs, table, row_lengths);
     }
     lists.search_split.note(&found.counts);
     let count = if found.fits {
         let mut dest = 0;
-        for (k, &c) in found.counts.iter().enumerate() {
-            let from = found.slabs[k];
+        for (&from, &c) in slabs.iter().zip(&found.counts) {
             new_pairs.copy_within(from..from + c as usize, dest);
             dest += c as usize;
         }
         dest
-    } else if found.total <= pair_cap {
-        // Not reached (the second search fits); kept so that the table is right regardless.
-        search.run(0..grid.len(), table, row_lengths)
     } else {
-        found.total
+        total(&found)
     };
     let new_pair_count = count;
     let mut count = 0usize;
@@ -699,12 +697,8 @@ struct SearchRanges<'a> {
 struct Found {
     /// Whether every range's pairs fit its slab.
     fits: bool,
-    /// Pairs found, in all.
-    total: usize,
     /// Pairs found by each range.
     counts: heapless::Vec<u64, MAX_CHUNKS>,
-    /// Where each range's slab starts in the table (one more bound than ranges).
-    slabs: heapless::Vec<usize, { MAX_CHUNKS + 1 }>,
 }
 
 impl SearchRanges<'_> {
@@ -734,9 +728,7 @@ impl SearchRanges<'_> {
         });
         Found {
             fits: jobs.iter().all(|j| j.count <= j.out.len()),
-            total: jobs.iter().map(|j| j.count).sum(),
             counts: jobs.iter().map(|j| j.count as u64).collect(),
-            slabs: slabs.iter().copied().collect(),
         }
     }
 }

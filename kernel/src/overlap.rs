@@ -63,12 +63,11 @@ impl World<'_> {
         let mut jobs: heapless::Vec<(usize, &mut A), MAX_CHUNKS> =
             accs.iter_mut().take(k).enumerate().collect();
         exec.run(Phase::Overlaps, &mut jobs, &|(t, acc)| {
-            for i in particle_bounds[*t]..particle_bounds[*t + 1] {
-                let (lo, hi) = aux[i].pairs;
-                for slot in pairs.get(lo as usize..hi as usize).unwrap_or(&[]) {
-                    if let Some(o) = pair_overlap(bodies, &images, i, slot) {
-                        visit(acc, &o);
-                    }
+            let first = particle_bounds[*t];
+            let rows = &aux[first..particle_bounds[*t + 1]];
+            for (i, slot) in neighbor::pairs_with_rows(pairs, rows) {
+                if let Some(o) = pair_overlap(bodies, &images, first + i, slot) {
+                    visit(acc, &o);
                 }
             }
             for slot in &walls[wall_bounds[*t]..wall_bounds[*t + 1]] {

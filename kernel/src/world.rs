@@ -621,17 +621,14 @@ impl<'a> World<'a> {
         (&self.bodies[..n], rows, &mut self.sorted[..n])
     }
 
-    /// The active pair table, in order, each pair with the first particle `i` of its row.
     /// The active pair table (its rows are the live particles' `Aux::pairs`).
     pub(crate) fn active_pair_slots(&self) -> &[PairSlot] {
         &self.pairs[..self.s.lists.pair_count]
     }
 
+    /// The active pair table, in order, each pair with the first particle `i` of its row.
     pub(crate) fn active_pairs(&self) -> impl Iterator<Item = (usize, &PairSlot)> + '_ {
-        neighbor::pairs_with_rows(
-            &self.pairs[..self.s.lists.pair_count],
-            &self.aux[..self.s.len],
-        )
+        neighbor::pairs_with_rows(self.active_pair_slots(), self.live_aux())
     }
 
     /// The bond states beside the active pair table (empty without bond storage).
