@@ -47,6 +47,20 @@ const _: () = assert!(
         && core::mem::size_of::<HistorySlot>() == 16
 );
 
+// A float right after each packed 3-vector of the bond and wall records (see [`BondSlot`]).
+const _: () = {
+    use core::mem::{offset_of, size_of};
+    let v = size_of::<[Real; 3]>();
+    assert!(
+        offset_of!(BondSlot, shear) == 0
+            && offset_of!(BondSlot, twist) == v
+            && offset_of!(BondSlot, bend) == 2 * v
+            && offset_of!(BondSlot, normal) == 3 * v
+            && offset_of!(WallSlot, shear) == 0
+            && offset_of!(WallSlot, bond) == v
+    );
+};
+
 impl Body {
     /// An all-zero record (an empty pool slot).
     pub const ZERO: Body = Body {
@@ -254,18 +268,25 @@ impl PairOut {
 /// Stored packed (plain arrays, 44 bytes in `f32` instead of the 64 of three aligned
 /// vectors: a bonded run holds two of these per pair slot); the kernel's bond module unpacks it into
 /// vectors for the step and packs it back, which changes no bit.
+///
+/// The field order is fixed so that a float follows each 3-vector: the compiler loads a
+/// packed vector 16 bytes wide when the record has them, and multiplies the fourth lane
+/// with the other three. Read from the state byte, that lane is a subnormal float, which
+/// costs a microcode assist on every multiply (a quarter of a bonded run's assembly time
+/// on this project's machine).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
 pub struct BondSlot {
-    /// [`crate::bond`] state: none, bonded, or broken (waiting for the pair to separate).
-    pub(crate) state: u8,
-    /// Normal bond force F̄ₙ, N (compression positive).
-    pub(crate) normal: Real,
     /// Shear bond force F̄ₛ on `i`, N.
     pub(crate) shear: [Real; 3],
     /// Twisting moment M̄ₜ on `i` (along the normal), N·m.
     pub(crate) twist: [Real; 3],
     /// Bending moment M̄_b on `i` (in the contact plane), N·m.
     pub(crate) bend: [Real; 3],
+    /// Normal bond force F̄ₙ, N (compression positive).
+    pub(crate) normal: Real,
+    /// [`crate::bond`] state: none, bonded, or broken (waiting for the pair to separate).
+    pub(crate) state: u8,
 }
 
 impl BondSlot {
@@ -280,19 +301,23 @@ impl BondSlot {
 }
 
 /// Persistent state of one particle–wall pair within reach.
+///
+/// Its fields are in a fixed order for the reason [`BondSlot`] gives: the shear history is
+/// followed by the bond's shear, a float.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
 pub struct WallSlot {
+    /// Tangential spring displacement, m (packed like [`BondSlot`]: 64 bytes a slot in
+    /// `f32` instead of 96).
+    pub(crate) shear: [Real; 3],
+    /// Bond to the wall (only used when the run bonds walls).
+    pub(crate) bond: BondSlot,
     /// Particle (storage index).
     pub(crate) particle: u32,
     /// Wall index in [`crate::Params::walls`].
     pub(crate) wall: u8,
     /// Where the centre was at the last evaluation (`wall::side`; fits the padding).
     pub(crate) side: u8,
-    /// Tangential spring displacement, m (packed like [`BondSlot`]: 64 bytes a slot in
-    /// `f32` instead of 96).
-    pub(crate) shear: [Real; 3],
-    /// Bond to the wall (only used when the run bonds walls).
-    pub(crate) bond: BondSlot,
 }
 
 impl WallSlot {
