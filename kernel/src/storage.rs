@@ -272,8 +272,8 @@ impl PairOut {
 /// The field order is fixed so that a float follows each 3-vector: the compiler loads a
 /// packed vector 16 bytes wide when the record has them, and multiplies the fourth lane
 /// with the other three. Read from the state byte, that lane is a subnormal float, which
-/// costs a microcode assist on every multiply (a quarter of a bonded run's assembly time
-/// on this project's machine).
+/// an x86 core without flush-to-zero multiplies on a slow path (about a quarter of a
+/// bonded run's assembly time, docs/performance.md, round 9).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C)]
 pub struct BondSlot {
