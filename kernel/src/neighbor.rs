@@ -358,17 +358,14 @@ pub(crate) fn rebuild<E: Executor>(
         found = ranges_of.search(exec, &search, &slabs, table, row_lengths);
     }
     lists.search_split.note(&found.counts);
-    let count = if found.fits {
+    let new_pair_count = total(&found);
+    if found.fits {
         let mut dest = 0;
         for (&from, &c) in slabs.iter().zip(&found.counts) {
             new_pairs.copy_within(from..from + c as usize, dest);
             dest += c as usize;
         }
-        dest
-    } else {
-        total(&found)
-    };
-    let new_pair_count = count;
+    }
     let mut count = 0usize;
     for (p, b) in bodies[..n].iter().enumerate() {
         if b.inv_mass == 0.0 {
