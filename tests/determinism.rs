@@ -60,9 +60,9 @@ fn one_two_and_three_threads_give_the_same_bits() {
 #[test]
 fn golden_hash() {
     let expected = if sionne_host::run::precision() == "f64" {
-        "96f1c9ea8e205b7d"
+        "a1dfa1f4ae26f38f"
     } else {
-        "1ca87d568f313899"
+        "ae9d7496acfc7fa6"
     };
     assert_eq!(run_bed(1, 4000).state_hash, expected);
 }

@@ -3,8 +3,8 @@
 
 use proptest::prelude::*;
 use sionne_host::arena::Arena;
-use sionne_kernel::{Capacity, Error, Real, Serial, Sphere};
-use sionne_tests::{hooke, params};
+use sionne_kernel::{Capacity, Error, Real, Serial, Sphere, Wall};
+use sionne_tests::{hooke, params, with_wall};
 
 fn sphere_strategy() -> impl Strategy<Value = Sphere> {
     (
@@ -139,5 +139,83 @@ proptest! {
             }
         }
         prop_assert_eq!(stats.contacts, expected);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// In a sheared flow past a wall that moves into it, the lists, rebuilt only when the
+    /// rebuild test says, miss no contact: after every step the touching pairs and the
+    /// touching particle–wall pairs are those a brute-force search of the positions finds.
+    #[test]
+    fn lists_miss_no_contact_in_a_sheared_flow(
+        pts in prop::collection::vec(
+            (prop::array::uniform3(-0.01f64..0.01), prop::array::uniform3(-0.3f64..0.3), 0.02f64..0.04),
+            2..108,
+        ),
+        shear in 2.0f64..8.0,
+    ) {
+        let size = 0.6f64;
+        // The floor rises into the lowest layer of spheres (bottoms at 0.10–0.14 m).
+        let (floor, rise) = (0.095, 1.5);
+        let mut p = params(hooke(6283.0, 2513.0, 0.0, 0.0, 0.5), 1e-4, size as Real);
+        p.domain.periodic = [true, true, false];
+        p.skin = 0.002;
+        p = with_wall(p, Wall::floor(floor as Real).moving([0.0, 0.0, rise as Real]));
+        let mut arena = Arena::new(Capacity::for_particles(pts.len(), 0));
+        let mut world = arena.world().unwrap();
+        for (k, (jitter, dv, r)) in pts.iter().enumerate() {
+            // One sphere per cell of a 6 × 6 × 3 lattice of 0.1 m, so that none overlap.
+            let cell = [k % 6, k / 6 % 6, k / 36].map(|c| c as f64 * 0.1 + 0.05);
+            let x = [cell[0] + jitter[0], cell[1] + jitter[1], 0.1 + cell[2] + jitter[2]];
+            // Along x at 1 m/s, sheared with the height by ±shear·0.15 m/s.
+            let v = [1.0 + shear * (x[2] - 0.3) + dv[0], dv[1], dv[2]];
+            world
+                .spawn(Sphere {
+                    velocity: v.map(|c| c as Real),
+                    ..Sphere::at_rest(x.map(|c| c as Real), *r as Real, 500.0)
+                })
+                .unwrap();
+        }
+        let (mut rebuilds, mut wall_contacts, mut compared) = (0, 0, 0);
+        for _ in 0..400 {
+            let stats = world.step(&p, &Serial).unwrap();
+            rebuilds += u32::from(stats.rebuilt);
+            let floor_now = floor + rise * world.time();
+            let at = |i: usize| world.position(i).unwrap().map(f64::from);
+            let radius = |i: usize| f64::from(world.radius(i).unwrap());
+            // A step with a pair within rounding of touching is not compared: f32 and f64
+            // may disagree there.
+            let (mut pairs, mut walls, mut close) = (0u32, 0u32, false);
+            for a in 0..world.len() {
+                let gap = at(a)[2] - floor_now - radius(a);
+                close |= gap.abs() < 1e-5;
+                walls += u32::from(gap < 0.0);
+                for b in a + 1..world.len() {
+                    let mut d2 = 0.0;
+                    for k in 0..3 {
+                        let mut d = at(a)[k] - at(b)[k];
+                        if k < 2 {
+                            d -= size * (d / size).round();
+                        }
+                        d2 += d * d;
+                    }
+                    let gap = d2.sqrt() - radius(a) - radius(b);
+                    close |= gap.abs() < 1e-5;
+                    pairs += u32::from(gap < 0.0);
+                }
+            }
+            if close {
+                continue;
+            }
+            compared += 1;
+            prop_assert_eq!(stats.contacts, pairs, "step {}", world.step_count());
+            prop_assert_eq!(stats.wall_contacts, walls, "step {}", world.step_count());
+            wall_contacts += walls;
+        }
+        prop_assert!(rebuilds >= 10, "{} list builds", rebuilds);
+        prop_assert!(wall_contacts > 0, "the floor reached no sphere");
+        prop_assert!(compared >= 360, "{} of 400 steps compared", compared);
     }
 }

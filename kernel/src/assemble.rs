@@ -23,6 +23,7 @@ use crate::contact::{self, Law, PairStats};
 use crate::exec::MAX_CHUNKS;
 use crate::integrate;
 use crate::math::{self, Real, Vec3};
+use crate::neighbor::Moved;
 use crate::params::{Forcing, OverlapPolicy};
 use crate::storage::{
     Aux, Body, BondSlot, Column, Listed, Load, Moment, PairOut, PairSlot, WallSlot,
@@ -36,8 +37,8 @@ pub(crate) struct AssembleStats {
     pub pairs: PairStats,
     /// Bond counts.
     pub bonds: BondEvents,
-    /// Largest squared distance of a particle from its list-build position, m².
-    pub max_moved2: Real,
+    /// The particles' displacements since the list build.
+    pub moved: Moved,
     /// Largest squared displacement of the next drift alone, m².
     pub max_step2: Real,
     /// Touching particle–wall pairs.
@@ -574,10 +575,8 @@ fn close(job: &mut AssembleJob<'_>, p: usize, shared: &Shared<'_>, stats: &mut A
     if b.inv_mass != 0.0 {
         let next = b.v + (force * b.inv_mass + shared.gravity) * (0.5 * dt);
         let step2 = next.length_squared() * dt * dt;
-        let moved2 = (b.x - math::vec3(job.p.listed[p].x_ref)).length_squared();
-        if moved2 > stats.max_moved2 {
-            stats.max_moved2 = moved2;
-        }
+        let moved = b.x - math::vec3(job.p.listed[p].x_ref);
+        stats.moved.note(moved, moved + next * dt);
         if step2 > stats.max_step2 {
             stats.max_step2 = step2;
         }

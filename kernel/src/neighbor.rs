@@ -15,7 +15,7 @@ use crate::bond::NONE as NO_BOND;
 use crate::error::{Cause, Error};
 use crate::exec::{even_bounds, split_at_bounds, Executor, Phase, MAX_CHUNKS};
 use crate::grid::Grid;
-use crate::math::{Real, Vec3};
+use crate::math::{self, Real, Vec3};
 use crate::params::Domain;
 use crate::storage::{Aux, Body, BondSlot, Column, HistorySlot, Listed, Load, PairSlot, WallSlot};
 use crate::wall::WallNow;
@@ -33,6 +33,82 @@ pub(crate) struct Lists {
     pub indexed: bool,
     /// How the last pair search's finds fell to its ranges.
     pub search_split: SearchSplit,
+}
+
+/// How far the particles have moved since the list build, as the rebuild test reads it.
+///
+/// Two listed particles can have closed by at most |dᵢ − dⱼ|, with d a particle's
+/// displacement since the build. The standard test bounds that by twice the largest |d|.
+/// The per-axis box of all the displacements bounds it too, by the box's diagonal: in a
+/// flow that carries the grains one way (a plug, a shear) the diagonal is about the
+/// largest |d|, half the standard bound, so the lists last about twice as many steps.
+///
+/// The box is taken of the displacements the particles will have after the next drift,
+/// which the assembly knows, and holds the origin, so that it also bounds the pairs with
+/// particles that do not move. The test uses whichever bound is less.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Moved {
+    /// Largest squared displacement of a particle since the list build, m².
+    pub max2: Real,
+    /// Least displacement along each axis after the next drift (at most 0), m.
+    pub lo: Vec3,
+    /// Greatest displacement along each axis after the next drift (at least 0), m.
+    pub hi: Vec3,
+}
+
+impl Moved {
+    /// Just after a list build, with `next_step` (m) the longest next drift.
+    pub(crate) fn at_build(next_step: Real) -> Moved {
+        Moved {
+            max2: 0.0,
+            lo: Vec3::splat(-next_step),
+            hi: Vec3::splat(next_step),
+        }
+    }
+
+    /// Count a particle displaced by `now` (m) since the list build, and by `ahead` (m)
+    /// after its next drift.
+    #[inline(always)]
+    pub(crate) fn note(&mut self, now: Vec3, ahead: Vec3) {
+        let d2 = now.length_squared();
+        if d2 > self.max2 {
+            self.max2 = d2;
+        }
+        self.lo = self.lo.min(ahead);
+        self.hi = self.hi.max(ahead);
+    }
+
+    /// Take in another range's displacements.
+    pub(crate) fn merge(&mut self, o: &Moved) {
+        self.max2 = self.max2.max(o.max2);
+        self.lo = self.lo.min(o.lo);
+        self.hi = self.hi.max(o.hi);
+    }
+
+    /// Bound on how much closer any two particles will have come after the next drift,
+    /// with `next_step` (m) the longest next drift, m.
+    pub(crate) fn pair_bound(&self, next_step: Real) -> Real {
+        let diagonal = math::length(self.hi - self.lo);
+        let standard = 2.0 * (math::sqrt(self.max2) + next_step);
+        if diagonal < standard {
+            diagonal
+        } else {
+            standard
+        }
+    }
+
+    /// Bound on how much closer any particle will have come after the next drift to a wall
+    /// that has moved by `shift` (m) since the build, m: the box's corner farthest from the
+    /// shift, or the largest |d| plus the longest next drift plus |shift|.
+    pub(crate) fn wall_bound(&self, shift: Vec3, next_step: Real) -> Real {
+        let corner = math::length((self.hi - shift).abs().max((self.lo - shift).abs()));
+        let standard = math::sqrt(self.max2) + next_step + math::length(shift);
+        if corner < standard {
+            corner
+        } else {
+            standard
+        }
+    }
 }
 
 /// How many pairs each range of the last pair search found, so that the next search gives
@@ -1177,6 +1253,52 @@ fn rows<T>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The rebuild test's bounds hold for every pair of a random set of displacements
+    /// (and a particle that stays put) and for walls shifted any way, and the box bound is
+    /// about half the standard one when the grains move one way.
+    #[test]
+    fn moved_bounds_every_pair_and_wall() {
+        let mut seed = 0x2545_f491_u32;
+        let mut unit = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 17;
+            seed ^= seed << 5;
+            (seed >> 8) as Real / (1u32 << 24) as Real
+        };
+        for drift in [0.0, 1.0] {
+            let mut moved = Moved::default();
+            let mut ahead = [Vec3::ZERO; 64];
+            let mut next = 0.0;
+            for a in &mut ahead[1..] {
+                let now =
+                    Vec3::new(drift * unit(), 0.1 * (unit() - 0.5), 0.1 * (unit() - 0.5)) * 0.01;
+                let step = Vec3::new(unit() - 0.5, unit() - 0.5, unit() - 0.5) * 0.001;
+                let len = math::length(step);
+                next = if len > next { len } else { next };
+                *a = now + step;
+                moved.note(now, *a);
+            }
+            let bound = moved.pair_bound(next);
+            for a in &ahead {
+                for b in &ahead {
+                    assert!(math::length(*a - *b) <= bound, "{a} {b} {bound}");
+                }
+            }
+            for k in 0..16 {
+                let shift =
+                    Vec3::new(unit() - 0.5, unit() - 0.5, unit() - 0.5) * (0.002 * k as Real);
+                let wall = moved.wall_bound(shift, next);
+                for a in &ahead {
+                    assert!(math::length(*a - shift) <= wall, "{a} {shift} {wall}");
+                }
+            }
+            let standard = 2.0 * (math::sqrt(moved.max2) + next);
+            if drift > 0.0 {
+                assert!(bound < 0.7 * standard, "{bound} against {standard}");
+            }
+        }
+    }
 
     /// Cuts every phase into a fixed number of chunks, run in reverse order.
     struct Reversed(usize);

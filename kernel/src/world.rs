@@ -11,7 +11,7 @@ use crate::error::{Cause, Error};
 use crate::exec::{even_bounds, split_at_bounds, Executor, Phase, MAX_CHUNKS};
 use crate::integrate::{self, DriftJob};
 use crate::math::{self, Real, Vec3};
-use crate::neighbor::{self, Lists, Tables};
+use crate::neighbor::{self, Lists, Moved, Tables};
 use crate::params::{Domain, Forcing, OverlapPolicy, Params, MAX_WALLS};
 use crate::stability;
 use crate::storage::{
@@ -137,7 +137,9 @@ struct State {
     primed: bool,
     checked: Option<Checked>,
     dt_crit: f64,
-    next_displacement: Real,
+    /// The particles' displacements since the list build, as of the last evaluation.
+    moved: Moved,
+    /// Largest displacement of a particle in the next drift alone, m.
     next_step: Real,
     worst_overlap: u32,
     /// A numerically broken state the last evaluation found: (storage index, cause).
@@ -295,7 +297,7 @@ impl<'a> World<'a> {
                 primed: false,
                 checked: None,
                 dt_crit: f64::INFINITY,
-                next_displacement: 0.0,
+                moved: Moved::default(),
                 next_step: 0.0,
                 worst_overlap: 0,
                 broken: None,
@@ -811,11 +813,16 @@ impl World<'_> {
             .fold(0.0, |a: Real, b| if b > a { b } else { a });
         let valid = self.s.list_key.as_ref() == Some(&key);
         let t_new = self.s.time + f64::from(params.dt);
-        let wall_travel = wall_speed * (t_new - self.s.built_time) as Real;
-        let needed = force
-            || !valid
-            || 2.0 * self.s.next_displacement >= skin
-            || self.s.next_displacement + wall_travel >= skin;
+        // Whether, after the next drift, a pair may have closed by the skin, or a particle
+        // come closer by the skin to a wall (which has moved since the build).
+        let (moved, next_step) = (self.s.moved, self.s.next_step);
+        let (travel_new, _) = wall::ramp_motion(t_new, params.ramp_time);
+        let (travel_built, _) = wall::ramp_motion(self.s.built_time, params.ramp_time);
+        let walls_reached = params.walls.iter().any(|w| {
+            let shift = math::vec3(w.velocity) * (travel_new - travel_built);
+            moved.wall_bound(shift, next_step) >= skin
+        });
+        let needed = force || !valid || moved.pair_bound(next_step) >= skin || walls_reached;
         if !needed {
             return Ok(false);
         }
@@ -859,7 +866,7 @@ impl World<'_> {
         )?;
         self.s.list_key = Some(key);
         self.s.built_time = self.s.time;
-        self.s.next_displacement = self.s.next_step;
+        self.s.moved = Moved::at_build(self.s.next_step);
         Ok(true)
     }
 
@@ -1075,7 +1082,7 @@ impl World<'_> {
                 g.max_wall_overlap_ratio = s.max_wall_overlap_ratio;
                 g.worst_wall_particle = s.worst_wall_particle;
             }
-            g.max_moved2 = g.max_moved2.max(s.max_moved2);
+            g.moved.merge(&s.moved);
             g.max_step2 = g.max_step2.max(s.max_step2);
             if g.non_finite == 0 {
                 g.non_finite = s.non_finite;
@@ -1087,9 +1094,8 @@ impl World<'_> {
         }
         drop(jobs);
 
-        // Bounds of the next drift: |x − x_ref| + |Δx| ≤ max|x − x_ref| + max|Δx|.
         self.s.next_step = math::sqrt(g.max_step2);
-        self.s.next_displacement = math::sqrt(g.max_moved2) + self.s.next_step;
+        self.s.moved = g.moved;
         let (max_overlap_ratio, worst) = if g.max_wall_overlap_ratio > pair_stats.max_overlap_ratio
         {
             (g.max_wall_overlap_ratio, g.worst_wall_particle)

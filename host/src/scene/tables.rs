@@ -8,9 +8,10 @@ use super::{
 use std::path::{Path, PathBuf};
 use toml::Value;
 
-/// Largest neighbour skin a scene may ask for, in mean radii. The list is rebuilt when a
-/// particle may have moved half the skin, so a skin of 8 radii already lets a particle
-/// travel 4 radii between rebuilds — rebuilds are rare long before that — while the pairs
+/// Largest neighbour skin a scene may ask for, in mean radii. The list is rebuilt when two
+/// particles may have closed by the skin, so a particle travels half to all of it between
+/// builds: a skin of 8 radii already lets it travel 4–8 radii — rebuilds are rare long
+/// before that — while the pairs
 /// listed grow with the cube of the reach 2 + skin: 320 a particle at 8, forty times the
 /// default's 8. Beyond it the pair table only grows (at 1 000 the table of `bed-small`
 /// alone would need terabytes).
