@@ -93,14 +93,35 @@ fn cohesionless_plug_flow_pressure_rises_with_depth() {
     assert!(result.is_ok(), "{result:?}");
     let s = summary.unwrap();
     let p = pressures(&s);
-    eprintln!("mini-plug without cohesion: pressures {p:?} Pa");
+    eprintln!("mini-plug without cohesion: cells {p:?} Pa");
     assert_eq!(p.len(), 3);
-    // The top cell reads less than both deeper ones. Bottom against middle is not
-    // resolved in the 0.2 s window walls mode allows here (std ≈ mean, ~20 independent
-    // samples): the f32 build gave 43 > 23 kPa, the f64 build 23 < 26 kPa.
+    assert!(p.iter().all(|&x| x > 0.0), "every cell is loaded: {p:?}");
+    // The cells do not resolve the profile in the 0.2 s window walls mode allows here
+    // (about 20 independent samples each): the f32 build reads 7.3 ± 3.1, 33.1 ± 8.2 and
+    // 18.5 ± 3.6 kPa bottom up, the f64 build 31.7 ± 6.9, 21.4 ± 5.8 and 20.7 ± 5.9 kPa.
+    // The face load's 1 m bands do: the lower band against the upper one taken per metre
+    // of the flow it faces (1 m to the flow height), with both SEs. Measured: 19.9 ± 1.8
+    // against 13.0 ± 1.4 kPa (f32, 3.1 SE), 18.1 ± 1.3 against 13.5 ± 1.2 kPa (f64, 2.6 SE).
+    let bands = s["face_load"]["bands"].as_array().unwrap();
+    let band = |k: usize| {
+        (
+            f(&bands[k], "pressure_mean_pa"),
+            f(&bands[k], "pressure_se_pa"),
+        )
+    };
+    let h = f(&s, "flow_height_m");
     assert!(
-        p[2] > 0.0 && p[0] > p[2] && p[1] > p[2],
-        "pressure must rise with depth: {p:?}"
+        f(&bands[1], "z_lo_m") == 1.0 && h > 1.0 && h < 2.0,
+        "{bands:?}, h = {h}"
+    );
+    let ((low, low_se), (high, high_se)) = (band(0), band(1));
+    let (high, high_se) = (high / (h - 1.0), high_se / (h - 1.0));
+    eprintln!(
+        "face load: {low} ± {low_se} Pa below 1 m, {high} ± {high_se} Pa per m of flow above"
+    );
+    assert!(
+        low - high > 2.0 * (low_se * low_se + high_se * high_se).sqrt(),
+        "the face load must rise with depth: {low} ± {low_se} against {high} ± {high_se} Pa"
     );
     assert!(s["bonds"].as_u64() == Some(0) && s["bond_number"].as_f64() == Some(0.0));
 }
