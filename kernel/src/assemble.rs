@@ -37,10 +37,8 @@ pub(crate) struct AssembleStats {
     pub pairs: PairStats,
     /// Bond counts.
     pub bonds: BondEvents,
-    /// The particles' displacements since the list build.
+    /// The particles' displacements since the list build and in the next drift.
     pub moved: Moved,
-    /// Largest squared displacement of the next drift alone, m².
-    pub max_step2: Real,
     /// Touching particle–wall pairs.
     pub wall_contacts: u32,
     /// Largest wall overlap as a fraction of the radius.
@@ -576,9 +574,6 @@ fn close(job: &mut AssembleJob<'_>, p: usize, shared: &Shared<'_>, stats: &mut A
         let next = b.v + (force * b.inv_mass + shared.gravity) * (0.5 * dt);
         let step2 = next.length_squared() * dt * dt;
         let moved = b.x - math::vec3(job.p.listed[p].x_ref);
-        stats.moved.note(moved, moved + next * dt);
-        if step2 > stats.max_step2 {
-            stats.max_step2 = step2;
-        }
+        stats.moved.note(moved, next * dt, step2);
     }
 }

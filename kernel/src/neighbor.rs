@@ -50,6 +50,8 @@ pub(crate) struct Lists {
 pub(crate) struct Moved {
     /// Largest squared displacement of a particle since the list build, m².
     pub max2: Real,
+    /// Largest squared displacement of a particle in the next drift alone, m².
+    pub step2: Real,
     /// Least displacement along each axis after the next drift (at most 0), m.
     pub lo: Vec3,
     /// Greatest displacement along each axis after the next drift (at least 0), m.
@@ -57,23 +59,24 @@ pub(crate) struct Moved {
 }
 
 impl Moved {
-    /// Just after a list build, with `next_step` (m) the longest next drift.
-    pub(crate) fn at_build(next_step: Real) -> Moved {
+    /// The same next drifts, just after a list build (nothing has moved since).
+    pub(crate) fn at_build(&self) -> Moved {
+        let next_step = self.next_step();
         Moved {
             max2: 0.0,
+            step2: self.step2,
             lo: Vec3::splat(-next_step),
             hi: Vec3::splat(next_step),
         }
     }
 
-    /// Count a particle displaced by `now` (m) since the list build, and by `ahead` (m)
-    /// after its next drift.
+    /// Count a particle displaced by `now` (m) since the list build, whose next drift is
+    /// `step` (m) long, `step2` (m²) its squared length.
     #[inline(always)]
-    pub(crate) fn note(&mut self, now: Vec3, ahead: Vec3) {
-        let d2 = now.length_squared();
-        if d2 > self.max2 {
-            self.max2 = d2;
-        }
+    pub(crate) fn note(&mut self, now: Vec3, step: Vec3, step2: Real) {
+        let ahead = now + step;
+        self.max2 = self.max2.max(now.length_squared());
+        self.step2 = self.step2.max(step2);
         self.lo = self.lo.min(ahead);
         self.hi = self.hi.max(ahead);
     }
@@ -81,33 +84,28 @@ impl Moved {
     /// Take in another range's displacements.
     pub(crate) fn merge(&mut self, o: &Moved) {
         self.max2 = self.max2.max(o.max2);
+        self.step2 = self.step2.max(o.step2);
         self.lo = self.lo.min(o.lo);
         self.hi = self.hi.max(o.hi);
     }
 
-    /// Bound on how much closer any two particles will have come after the next drift,
-    /// with `next_step` (m) the longest next drift, m.
-    pub(crate) fn pair_bound(&self, next_step: Real) -> Real {
+    /// Longest next drift of a particle, m.
+    pub(crate) fn next_step(&self) -> Real {
+        math::sqrt(self.step2)
+    }
+
+    /// Bound on how much closer any two particles will have come after the next drift, m.
+    pub(crate) fn pair_bound(&self) -> Real {
         let diagonal = math::length(self.hi - self.lo);
-        let standard = 2.0 * (math::sqrt(self.max2) + next_step);
-        if diagonal < standard {
-            diagonal
-        } else {
-            standard
-        }
+        diagonal.min(2.0 * (math::sqrt(self.max2) + self.next_step()))
     }
 
     /// Bound on how much closer any particle will have come after the next drift to a wall
     /// that has moved by `shift` (m) since the build, m: the box's corner farthest from the
     /// shift, or the largest |d| plus the longest next drift plus |shift|.
-    pub(crate) fn wall_bound(&self, shift: Vec3, next_step: Real) -> Real {
+    pub(crate) fn wall_bound(&self, shift: Vec3) -> Real {
         let corner = math::length((self.hi - shift).abs().max((self.lo - shift).abs()));
-        let standard = math::sqrt(self.max2) + next_step + math::length(shift);
-        if corner < standard {
-            corner
-        } else {
-            standard
-        }
+        corner.min(math::sqrt(self.max2) + self.next_step() + math::length(shift))
     }
 }
 
@@ -1269,17 +1267,14 @@ mod tests {
         for drift in [0.0, 1.0] {
             let mut moved = Moved::default();
             let mut ahead = [Vec3::ZERO; 64];
-            let mut next = 0.0;
             for a in &mut ahead[1..] {
                 let now =
                     Vec3::new(drift * unit(), 0.1 * (unit() - 0.5), 0.1 * (unit() - 0.5)) * 0.01;
                 let step = Vec3::new(unit() - 0.5, unit() - 0.5, unit() - 0.5) * 0.001;
-                let len = math::length(step);
-                next = if len > next { len } else { next };
                 *a = now + step;
-                moved.note(now, *a);
+                moved.note(now, step, step.length_squared());
             }
-            let bound = moved.pair_bound(next);
+            let bound = moved.pair_bound();
             for a in &ahead {
                 for b in &ahead {
                     assert!(math::length(*a - *b) <= bound, "{a} {b} {bound}");
@@ -1288,12 +1283,12 @@ mod tests {
             for k in 0..16 {
                 let shift =
                     Vec3::new(unit() - 0.5, unit() - 0.5, unit() - 0.5) * (0.002 * k as Real);
-                let wall = moved.wall_bound(shift, next);
+                let wall = moved.wall_bound(shift);
                 for a in &ahead {
                     assert!(math::length(*a - shift) <= wall, "{a} {shift} {wall}");
                 }
             }
-            let standard = 2.0 * (math::sqrt(moved.max2) + next);
+            let standard = 2.0 * (math::sqrt(moved.max2) + moved.next_step());
             if drift > 0.0 {
                 assert!(bound < 0.7 * standard, "{bound} against {standard}");
             }

@@ -137,10 +137,9 @@ struct State {
     primed: bool,
     checked: Option<Checked>,
     dt_crit: f64,
-    /// The particles' displacements since the list build, as of the last evaluation.
+    /// The particles' displacements since the list build and in the next drift, as of
+    /// the last evaluation.
     moved: Moved,
-    /// Largest displacement of a particle in the next drift alone, m.
-    next_step: Real,
     worst_overlap: u32,
     /// A numerically broken state the last evaluation found: (storage index, cause).
     broken: Option<(u32, Cause)>,
@@ -298,7 +297,6 @@ impl<'a> World<'a> {
                 checked: None,
                 dt_crit: f64::INFINITY,
                 moved: Moved::default(),
-                next_step: 0.0,
                 worst_overlap: 0,
                 broken: None,
                 last: StepStats::default(),
@@ -815,19 +813,20 @@ impl World<'_> {
         let t_new = self.s.time + f64::from(params.dt);
         // Whether, after the next drift, a pair may have closed by the skin, or a particle
         // come closer by the skin to a wall (which has moved since the build).
-        let (moved, next_step) = (self.s.moved, self.s.next_step);
+        let moved = self.s.moved;
         let (travel_new, _) = wall::ramp_motion(t_new, params.ramp_time);
         let (travel_built, _) = wall::ramp_motion(self.s.built_time, params.ramp_time);
         let walls_reached = params.walls.iter().any(|w| {
             let shift = math::vec3(w.velocity) * (travel_new - travel_built);
-            moved.wall_bound(shift, next_step) >= skin
+            moved.wall_bound(shift) >= skin
         });
-        let needed = force || !valid || moved.pair_bound(next_step) >= skin || walls_reached;
+        let needed = force || !valid || moved.pair_bound() >= skin || walls_reached;
         if !needed {
             return Ok(false);
         }
         if valid
-            && (2.0 * self.s.next_step >= skin || self.s.next_step + wall_speed * params.dt >= skin)
+            && (2.0 * moved.next_step() >= skin
+                || moved.next_step() + wall_speed * params.dt >= skin)
         {
             return Err(Error::Unstable {
                 step: self.s.step,
@@ -866,7 +865,7 @@ impl World<'_> {
         )?;
         self.s.list_key = Some(key);
         self.s.built_time = self.s.time;
-        self.s.moved = Moved::at_build(self.s.next_step);
+        self.s.moved = self.s.moved.at_build();
         Ok(true)
     }
 
@@ -1083,7 +1082,6 @@ impl World<'_> {
                 g.worst_wall_particle = s.worst_wall_particle;
             }
             g.moved.merge(&s.moved);
-            g.max_step2 = g.max_step2.max(s.max_step2);
             if g.non_finite == 0 {
                 g.non_finite = s.non_finite;
             }
@@ -1094,7 +1092,6 @@ impl World<'_> {
         }
         drop(jobs);
 
-        self.s.next_step = math::sqrt(g.max_step2);
         self.s.moved = g.moved;
         let (max_overlap_ratio, worst) = if g.max_wall_overlap_ratio > pair_stats.max_overlap_ratio
         {
